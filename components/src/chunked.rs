@@ -1,0 +1,307 @@
+//! A dense, chunked 3D array over integer coordinates, allocated on demand.
+//!
+//! Both the block occupancy (one `u32` per 0.25 m cell) and the bone storage (one `Vec3` per
+//! 1 m lattice point) are instances of [`ChunkedVolume`]. Chunks are cubes of `2^LOG2` cells a
+//! side, stored back to back in one `Vec`; a dense index over the bounding box of all chunks
+//! finds a chunk in O(1) without hashing. Iteration goes by chunk coordinate (z, then y, then x)
+//! and never by allocation order, so it is canonical: two volumes with equal contents iterate
+//! identically, however they were filled.
+
+use glam::IVec3;
+
+/// Sentinel in the chunk index: no chunk allocated there.
+const NO_CHUNK: u32 = u32::MAX;
+
+/// The most chunk-index entries a volume may hold (64 MiB of index). Placing data further
+/// apart than this is refused instead of exhausting memory.
+pub const MAX_INDEX_ENTRIES: usize = 1 << 24;
+
+/// A volume could not grow to hold a coordinate: its chunk index would be too large.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+#[error("coordinate {coord} is too far from the rest of the volume (index would exceed {MAX_INDEX_ENTRIES} chunks)")]
+pub struct VolumeTooLarge {
+    /// The coordinate that could not be stored.
+    pub coord: IVec3,
+}
+
+/// Dense chunked storage of `T` over `IVec3` coordinates; absent entries read as `T::default()`.
+#[derive(Clone, Debug)]
+pub struct ChunkedVolume<T: Copy + Default, const LOG2: u32> {
+    /// Chunk coordinate of the index box's minimum corner.
+    index_min: IVec3,
+    /// Size of the index box in chunks.
+    index_dims: IVec3,
+    /// `index_dims.x * y * z` slots, each a chunk number or [`NO_CHUNK`].
+    index: Vec<u32>,
+    /// Chunk coordinate of each allocated chunk, by chunk number.
+    chunk_coords: Vec<IVec3>,
+    /// Each chunk's entries, by chunk number. Separate boxes: growing never copies bone data
+    /// and holds no slack.
+    data: Vec<Box<[T]>>,
+}
+
+impl<T: Copy + Default, const LOG2: u32> Default for ChunkedVolume<T, LOG2> {
+    fn default() -> Self {
+        Self {
+            index_min: IVec3::ZERO,
+            index_dims: IVec3::ZERO,
+            index: Vec::new(),
+            chunk_coords: Vec::new(),
+            data: Vec::new(),
+        }
+    }
+}
+
+impl<T: Copy + Default, const LOG2: u32> ChunkedVolume<T, LOG2> {
+    /// Edge of a chunk in entries.
+    pub const EDGE: i32 = 1 << LOG2;
+    /// Entries per chunk.
+    pub const CHUNK_LEN: usize = 1 << (3 * LOG2);
+    const MASK: i32 = (1 << LOG2) - 1;
+
+    /// An empty volume.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// The chunk coordinate holding `p`.
+    #[inline]
+    pub fn chunk_of(p: IVec3) -> IVec3 {
+        IVec3::new(p.x >> LOG2, p.y >> LOG2, p.z >> LOG2)
+    }
+
+    #[inline]
+    fn local_index(p: IVec3) -> usize {
+        let l = p & Self::MASK;
+        ((((l.z << LOG2) | l.y) << LOG2) | l.x) as usize
+    }
+
+    #[inline]
+    fn index_slot(&self, chunk: IVec3) -> Option<usize> {
+        let r = chunk - self.index_min;
+        if r.x < 0
+            || r.y < 0
+            || r.z < 0
+            || r.x >= self.index_dims.x
+            || r.y >= self.index_dims.y
+            || r.z >= self.index_dims.z
+        {
+            return None;
+        }
+        Some(((r.z * self.index_dims.y + r.y) * self.index_dims.x + r.x) as usize)
+    }
+
+    /// The chunk number holding `p`, if allocated.
+    #[inline]
+    fn chunk_number(&self, p: IVec3) -> Option<usize> {
+        let slot = self.index_slot(Self::chunk_of(p))?;
+        let n = self.index[slot];
+        (n != NO_CHUNK).then_some(n as usize)
+    }
+
+    /// The value at `p` (default where nothing was written).
+    #[inline]
+    pub fn get(&self, p: IVec3) -> T {
+        match self.chunk_number(p) {
+            Some(n) => self.data[n][Self::local_index(p)],
+            None => T::default(),
+        }
+    }
+
+    /// Mutable access to `p`, allocating its chunk if needed.
+    #[inline]
+    pub fn get_mut(&mut self, p: IVec3) -> Result<&mut T, VolumeTooLarge> {
+        let n = match self.chunk_number(p) {
+            Some(n) => n,
+            None => self.allocate(p)?,
+        };
+        Ok(&mut self.data[n][Self::local_index(p)])
+    }
+
+    /// Mutable access to `p` only if its chunk exists (never allocates).
+    #[inline]
+    pub fn get_existing_mut(&mut self, p: IVec3) -> Option<&mut T> {
+        let n = self.chunk_number(p)?;
+        Some(&mut self.data[n][Self::local_index(p)])
+    }
+
+    /// Allocates (zeroed) every chunk that intersects the inclusive box `lo..=hi`.
+    pub fn ensure_box(&mut self, lo: IVec3, hi: IVec3) -> Result<(), VolumeTooLarge> {
+        let (clo, chi) = (Self::chunk_of(lo), Self::chunk_of(hi));
+        self.grow_index(clo, chi, lo)?;
+        for z in clo.z..=chi.z {
+            for y in clo.y..=chi.y {
+                for x in clo.x..=chi.x {
+                    let c = IVec3::new(x, y, z);
+                    if self.chunk_number(c << LOG2).is_none() {
+                        self.allocate(c << LOG2)?;
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn allocate(&mut self, p: IVec3) -> Result<usize, VolumeTooLarge> {
+        let chunk = Self::chunk_of(p);
+        self.grow_index(chunk, chunk, p)?;
+        let slot = self.index_slot(chunk).expect("index grown to hold chunk");
+        let n = self.chunk_coords.len();
+        self.index[slot] = n as u32;
+        self.chunk_coords.push(chunk);
+        self.data
+            .push(vec![T::default(); Self::CHUNK_LEN].into_boxed_slice());
+        Ok(n)
+    }
+
+    /// Grows the index box to hold chunk coordinates `lo..=hi`, with slack so that growing
+    /// one chunk at a time stays amortised O(1).
+    fn grow_index(&mut self, lo: IVec3, hi: IVec3, coord: IVec3) -> Result<(), VolumeTooLarge> {
+        let cur_max = self.index_min + self.index_dims - IVec3::ONE;
+        if !self.index.is_empty()
+            && lo.cmpge(self.index_min).all()
+            && hi.cmple(cur_max).all()
+        {
+            return Ok(());
+        }
+        let (mut new_min, mut new_max) = if self.index.is_empty() {
+            (lo, hi)
+        } else {
+            (self.index_min.min(lo), cur_max.max(hi))
+        };
+        // Slack: grow each side that had to move by half the current extent (at least 1).
+        if !self.index.is_empty() {
+            let slack = (self.index_dims / 2).max(IVec3::ONE);
+            new_min = IVec3::select(lo.cmplt(self.index_min), new_min - slack, new_min);
+            new_max = IVec3::select(hi.cmpgt(cur_max), new_max + slack, new_max);
+        }
+        let dims = new_max - new_min + IVec3::ONE;
+        let total = dims.x as i64 * dims.y as i64 * dims.z as i64;
+        if total > MAX_INDEX_ENTRIES as i64 {
+            // Retry without slack before refusing.
+            let (tight_min, tight_max) = if self.index.is_empty() {
+                (lo, hi)
+            } else {
+                (self.index_min.min(lo), cur_max.max(hi))
+            };
+            let td = tight_max - tight_min + IVec3::ONE;
+            if td.x as i64 * td.y as i64 * td.z as i64 > MAX_INDEX_ENTRIES as i64 {
+                return Err(VolumeTooLarge { coord });
+            }
+            new_min = tight_min;
+            new_max = tight_max;
+        }
+        let dims = new_max - new_min + IVec3::ONE;
+        let mut index = vec![NO_CHUNK; (dims.x * dims.y * dims.z) as usize];
+        for (n, &c) in self.chunk_coords.iter().enumerate() {
+            let r = c - new_min;
+            index[((r.z * dims.y + r.y) * dims.x + r.x) as usize] = n as u32;
+        }
+        self.index = index;
+        self.index_min = new_min;
+        self.index_dims = dims;
+        Ok(())
+    }
+
+    /// Number of allocated chunks.
+    pub fn chunk_count(&self) -> usize {
+        self.chunk_coords.len()
+    }
+
+    /// Bytes held: chunk data plus the index and chunk table.
+    pub fn memory_bytes(&self) -> usize {
+        self.data.len() * Self::CHUNK_LEN * size_of::<T>()
+            + self.data.capacity() * size_of::<Box<[T]>>()
+            + self.index.capacity() * size_of::<u32>()
+            + self.chunk_coords.capacity() * size_of::<IVec3>()
+    }
+
+    /// Chunk coordinates of all allocated chunks in canonical (z, y, x) order.
+    pub fn chunks_canonical(&self) -> impl Iterator<Item = IVec3> + '_ {
+        self.index.iter().enumerate().filter_map(move |(slot, &n)| {
+            (n != NO_CHUNK).then(|| {
+                let s = slot as i32;
+                let d = self.index_dims;
+                self.index_min + IVec3::new(s % d.x, (s / d.x) % d.y, s / (d.x * d.y))
+            })
+        })
+    }
+
+    /// The entries of one allocated chunk, in local (z, y, x) order, with their coordinates.
+    pub fn chunk_entries(&self, chunk: IVec3) -> impl Iterator<Item = (IVec3, T)> + '_ {
+        let n = self
+            .index_slot(chunk)
+            .map(|s| self.index[s])
+            .filter(|&n| n != NO_CHUNK);
+        let base = chunk << LOG2;
+        let data = n.map(|n| &self.data[n as usize][..]);
+        data.into_iter().flat_map(move |d| {
+            d.iter().enumerate().map(move |(i, &v)| {
+                let i = i as i32;
+                let l = IVec3::new(
+                    i & Self::MASK,
+                    (i >> LOG2) & Self::MASK,
+                    i >> (2 * LOG2),
+                );
+                (base + l, v)
+            })
+        })
+    }
+
+    /// Every stored entry in canonical order: chunks by coordinate, entries by (z, y, x).
+    pub fn iter_canonical(&self) -> impl Iterator<Item = (IVec3, T)> + '_ {
+        self.chunks_canonical()
+            .flat_map(move |c| self.chunk_entries(c))
+    }
+
+    /// Sets every stored entry back to `T::default()`, keeping the chunks.
+    pub fn clear_values(&mut self) {
+        for chunk in &mut self.data {
+            chunk.fill(T::default());
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn absent_entries_read_as_default_and_writes_persist() {
+        let mut v: ChunkedVolume<u32, 2> = ChunkedVolume::new();
+        assert_eq!(v.get(IVec3::new(5, -7, 100)), 0);
+        *v.get_mut(IVec3::new(5, -7, 100)).unwrap() = 9;
+        *v.get_mut(IVec3::new(-300, 2, 0)).unwrap() = 4;
+        assert_eq!(v.get(IVec3::new(5, -7, 100)), 9);
+        assert_eq!(v.get(IVec3::new(-300, 2, 0)), 4);
+        assert_eq!(v.get(IVec3::new(6, -7, 100)), 0);
+    }
+
+    #[test]
+    fn iteration_is_canonical_whatever_the_allocation_order() {
+        let pts = [IVec3::new(9, 0, 0), IVec3::new(-5, 3, 1), IVec3::new(0, 0, -9)];
+        let mut a: ChunkedVolume<u32, 2> = ChunkedVolume::new();
+        let mut b: ChunkedVolume<u32, 2> = ChunkedVolume::new();
+        for (i, p) in pts.iter().enumerate() {
+            *a.get_mut(*p).unwrap() = i as u32 + 1;
+        }
+        for (i, p) in pts.iter().enumerate().rev() {
+            *b.get_mut(*p).unwrap() = i as u32 + 1;
+        }
+        let ea: Vec<_> = a.iter_canonical().collect();
+        let eb: Vec<_> = b.iter_canonical().collect();
+        assert_eq!(ea, eb);
+        // Ordered by z, then y, then x.
+        let nz: Vec<_> = ea.iter().filter(|e| e.1 != 0).map(|e| e.0).collect();
+        assert_eq!(nz, vec![pts[2], pts[1], pts[0]]);
+    }
+
+    #[test]
+    fn far_apart_coordinates_are_refused_not_allocated() {
+        let mut v: ChunkedVolume<u32, 2> = ChunkedVolume::new();
+        *v.get_mut(IVec3::new(0, 0, 0)).unwrap() = 1;
+        let err = v.get_mut(IVec3::new(1 << 20, 1 << 20, 1 << 20)).unwrap_err();
+        assert_eq!(err.coord, IVec3::new(1 << 20, 1 << 20, 1 << 20));
+        assert_eq!(v.get(IVec3::ZERO), 1);
+    }
+}

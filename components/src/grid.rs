@@ -1,0 +1,204 @@
+//! The block grid: which block occupies each 0.25 m cell, in O(1).
+
+use crate::block::{Block, BlockSize};
+use crate::chunked::{ChunkedVolume, VolumeTooLarge};
+use bevy_ecs::prelude::*;
+use glam::IVec3;
+
+/// Stable identity of a grid within a scenario (entity ids are not: they depend on spawn order).
+#[derive(
+    Component, Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Default, serde::Serialize, serde::Deserialize,
+)]
+#[serde(transparent)]
+pub struct GridId(pub u32);
+
+/// Why a block could not be placed.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum PlaceError {
+    /// Another block already covers a cell of the new one.
+    #[error("block of {size} at {min} overlaps the block at {other_min}")]
+    Overlap {
+        /// Where the new block would sit.
+        min: IVec3,
+        /// Its size.
+        size: BlockSize,
+        /// Minimum cell of the block in the way.
+        other_min: IVec3,
+    },
+    /// The grid cannot grow that far.
+    #[error(transparent)]
+    TooLarge(#[from] VolumeTooLarge),
+}
+
+/// Occupancy of one grid: cell → block entity, O(1) through dense chunks of 16³ cells.
+///
+/// Each cell stores a 4-byte slot number (0 = empty); slots name block entities. The
+/// occupancy is kept in step with the `Block` entities by [`crate::spawn_block`] and
+/// [`crate::despawn_block`]; systems only read it or clear destroyed blocks from it.
+#[derive(Component, Clone, Debug, Default)]
+pub struct BlockGrid {
+    cells: ChunkedVolume<u32, 4>,
+    slots: Vec<Option<(Entity, Block)>>,
+    free: Vec<u32>,
+    count: usize,
+}
+
+impl BlockGrid {
+    /// An empty grid.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Whether any block covers cell `c`.
+    #[inline]
+    pub fn is_occupied(&self, c: IVec3) -> bool {
+        self.cells.get(c) != 0
+    }
+
+    /// Whether every cell of the run `start, start + step, …` (`len` cells) is occupied.
+    #[inline]
+    pub fn run_occupied(&self, start: IVec3, step: IVec3, len: i32) -> bool {
+        (0..len).all(|i| self.is_occupied(start + step * i))
+    }
+
+    /// The block covering cell `c`: its entity and data.
+    #[inline]
+    pub fn block_at(&self, c: IVec3) -> Option<(Entity, Block)> {
+        match self.cells.get(c) {
+            0 => None,
+            s => self.slots[(s - 1) as usize],
+        }
+    }
+
+    /// Number of blocks in the grid.
+    pub fn len(&self) -> usize {
+        self.count
+    }
+
+    /// Whether the grid has no blocks.
+    pub fn is_empty(&self) -> bool {
+        self.count == 0
+    }
+
+    /// Checks that `block` could be placed: in range and overlapping nothing.
+    pub fn check_free(&self, block: &Block) -> Result<(), PlaceError> {
+        let n = block.size.cells();
+        for z in 0..n {
+            for y in 0..n {
+                for x in 0..n {
+                    if let Some((_, other)) = self.block_at(block.min + IVec3::new(x, y, z)) {
+                        return Err(PlaceError::Overlap {
+                            min: block.min,
+                            size: block.size,
+                            other_min: other.min,
+                        });
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Records `block` (owned by `entity`) in the occupancy. Fails, changing nothing, when it
+    /// would overlap another block or the grid cannot grow that far.
+    pub fn insert(&mut self, entity: Entity, block: Block) -> Result<(), PlaceError> {
+        self.check_free(&block)?;
+        let n = block.size.cells();
+        let hi = block.min + IVec3::splat(n - 1);
+        self.cells.ensure_box(block.min, hi)?;
+        let slot = match self.free.pop() {
+            Some(s) => {
+                self.slots[s as usize] = Some((entity, block));
+                s
+            }
+            None => {
+                self.slots.push(Some((entity, block)));
+                (self.slots.len() - 1) as u32
+            }
+        };
+        self.fill(block, slot + 1);
+        self.count += 1;
+        Ok(())
+    }
+
+    /// Removes the block whose minimum cell is `min`; returns its entity and data.
+    pub fn remove(&mut self, min: IVec3) -> Option<(Entity, Block)> {
+        let s = self.cells.get(min);
+        let (entity, block) = self.slots.get(s.checked_sub(1)? as usize).copied().flatten()?;
+        if block.min != min {
+            return None;
+        }
+        self.fill(block, 0);
+        self.slots[(s - 1) as usize] = None;
+        self.free.push(s - 1);
+        self.count -= 1;
+        Some((entity, block))
+    }
+
+    fn fill(&mut self, block: Block, value: u32) {
+        let n = block.size.cells();
+        for z in 0..n {
+            for y in 0..n {
+                for x in 0..n {
+                    let c = block.min + IVec3::new(x, y, z);
+                    *self.cells.get_existing_mut(c).expect("chunks allocated on insert") = value;
+                }
+            }
+        }
+    }
+
+    /// All blocks, sorted by minimum cell (canonical order, independent of placement order).
+    pub fn blocks_sorted(&self) -> Vec<(Entity, Block)> {
+        let mut v: Vec<_> = self.slots.iter().flatten().copied().collect();
+        v.sort_by_key(|(_, b)| (b.min.z, b.min.y, b.min.x));
+        v
+    }
+
+    /// Bytes held by the occupancy.
+    pub fn memory_bytes(&self) -> usize {
+        self.cells.memory_bytes() + self.slots.capacity() * size_of::<Option<(Entity, Block)>>()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::block::BlockKindId;
+
+    fn block(min: IVec3, size: BlockSize) -> Block {
+        Block { min, size, kind: BlockKindId(0) }
+    }
+
+    #[test]
+    fn overlapping_placement_is_an_error_not_an_overwrite() {
+        let mut g = BlockGrid::new();
+        let e = Entity::from_raw_u32(1).unwrap();
+        g.insert(e, block(IVec3::ZERO, BlockSize::TwoAndHalf)).unwrap();
+        let err = g
+            .insert(e, block(IVec3::new(9, 9, 9), BlockSize::Quarter))
+            .unwrap_err();
+        assert!(matches!(err, PlaceError::Overlap { other_min, .. } if other_min == IVec3::ZERO));
+        assert_eq!(g.len(), 1);
+        assert!(!g.is_occupied(IVec3::new(10, 9, 9)));
+        assert!(g.insert(e, block(IVec3::new(10, 9, 9), BlockSize::Quarter)).is_ok());
+    }
+
+    #[test]
+    fn lookup_covers_every_cell_and_remove_clears_them() {
+        let mut g = BlockGrid::new();
+        let e = Entity::from_raw_u32(7).unwrap();
+        let b = block(IVec3::new(-3, -1, 2), BlockSize::One);
+        g.insert(e, b).unwrap();
+        for z in 0..4 {
+            for y in 0..4 {
+                for x in 0..4 {
+                    assert_eq!(g.block_at(b.min + IVec3::new(x, y, z)), Some((e, b)));
+                }
+            }
+        }
+        assert!(g.block_at(IVec3::new(1, -1, 2)).is_none());
+        assert_eq!(g.remove(b.min), Some((e, b)));
+        assert!(!g.is_occupied(b.min));
+        assert!(g.is_empty());
+    }
+}

@@ -1,0 +1,156 @@
+//! The canonical state hash: bones and blocks, independent of entity ids, spawn order,
+//! allocation order and platform.
+
+use crate::block::{Block, GridMember, Integrity};
+use crate::bones::BoneStorage;
+use crate::config::SimulationConfiguration;
+use crate::grid::GridId;
+use bevy_ecs::prelude::*;
+use glam::{IVec3, Vec3};
+use xxhash_rust::xxh3::Xxh3;
+
+/// A stable 64-bit hasher (xxh3) over canonical little-endian encodings.
+///
+/// Floats are hashed by their bits with −0.0 folded to +0.0, so equal values always hash
+/// equally; `std`'s `DefaultHasher` is never used because its output may change between
+/// Rust releases.
+#[derive(Default)]
+pub struct StateHasher(Xxh3);
+
+impl StateHasher {
+    /// A fresh hasher.
+    pub fn new() -> Self {
+        Self(Xxh3::new())
+    }
+    /// Feeds a `u32`.
+    pub fn u32(&mut self, x: u32) {
+        self.0.update(&x.to_le_bytes());
+    }
+    /// Feeds a `u64`.
+    pub fn u64(&mut self, x: u64) {
+        self.0.update(&x.to_le_bytes());
+    }
+    /// Feeds an `i32`.
+    pub fn i32(&mut self, x: i32) {
+        self.0.update(&x.to_le_bytes());
+    }
+    /// Feeds an `f32` canonically (−0.0 → +0.0).
+    pub fn f32(&mut self, x: f32) {
+        let x = if x == 0.0 { 0.0f32 } else { x };
+        self.u32(x.to_bits());
+    }
+    /// Feeds an integer vector.
+    pub fn ivec3(&mut self, v: IVec3) {
+        self.i32(v.x);
+        self.i32(v.y);
+        self.i32(v.z);
+    }
+    /// Feeds a float vector.
+    pub fn vec3(&mut self, v: Vec3) {
+        self.f32(v.x);
+        self.f32(v.y);
+        self.f32(v.z);
+    }
+    /// Feeds bytes, prefixed by their length.
+    pub fn bytes(&mut self, b: &[u8]) {
+        self.u64(b.len() as u64);
+        self.0.update(b);
+    }
+    /// The digest.
+    pub fn finish(&self) -> u64 {
+        self.0.digest()
+    }
+}
+
+/// Feeds one grid's bones: every non-zero bone with its lattice index, in canonical order.
+/// Zero bones are skipped so that how much storage was allocated never changes the hash.
+pub fn hash_bones(h: &mut StateHasher, bones: &BoneStorage) {
+    let mut count = 0u64;
+    for (b, v) in bones.iter_nonzero() {
+        h.ivec3(b);
+        h.vec3(v);
+        count += 1;
+    }
+    h.u64(count);
+}
+
+/// The state hash of a world: for every grid in [`GridId`] order, its blocks sorted by
+/// position (position, size, type name, integrity) and its non-zero bones.
+pub fn state_hash(world: &mut World) -> u64 {
+    let mut grids: Vec<(GridId, Entity)> = world
+        .query::<(Entity, &GridId)>()
+        .iter(world)
+        .map(|(e, id)| (*id, e))
+        .collect();
+    grids.sort();
+    let mut blocks: Vec<(Entity, Block, f32)> = world
+        .query::<(&GridMember, &Block, &Integrity)>()
+        .iter(world)
+        .map(|(g, b, i)| (g.0, *b, i.0))
+        .collect();
+    blocks.sort_by_key(|(g, b, _)| (*g, b.min.z, b.min.y, b.min.x));
+    let cfg = world.get_resource::<SimulationConfiguration>();
+    let mut h = StateHasher::new();
+    for (id, grid) in grids {
+        h.u32(id.0);
+        let mine: Vec<_> = blocks.iter().filter(|(g, _, _)| *g == grid).collect();
+        h.u64(mine.len() as u64);
+        for (_, b, integrity) in mine {
+            h.ivec3(b.min);
+            h.i32(b.size.cells());
+            match cfg {
+                Some(c) if (b.kind.0 as usize) < c.blocks.len() => h.bytes(c.block(b.kind).name.as_bytes()),
+                _ => h.u32(b.kind.0 as u32),
+            }
+            h.f32(*integrity);
+        }
+        if let Some(bones) = world.get::<BoneStorage>(grid) {
+            hash_bones(&mut h, bones);
+        }
+    }
+    h.finish()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn negative_zero_hashes_as_positive_zero() {
+        let (mut a, mut b) = (StateHasher::new(), StateHasher::new());
+        a.f32(0.0);
+        b.f32(-0.0);
+        assert_eq!(a.finish(), b.finish());
+    }
+
+    #[test]
+    fn the_hash_function_is_stable() {
+        // xxh3-64 of the canonical encoding: fixed forever, so golden files stay valid.
+        let mut h = StateHasher::new();
+        h.ivec3(IVec3::new(1, -2, 3));
+        h.vec3(Vec3::new(0.5, -0.25, 1.0));
+        assert_eq!(h.finish(), {
+            let mut raw = Vec::new();
+            for x in [1i32, -2, 3] {
+                raw.extend_from_slice(&x.to_le_bytes());
+            }
+            for x in [0.5f32, -0.25, 1.0] {
+                raw.extend_from_slice(&x.to_bits().to_le_bytes());
+            }
+            xxhash_rust::xxh3::xxh3_64(&raw)
+        });
+    }
+
+    #[test]
+    fn allocated_zero_bones_do_not_change_the_bone_hash() {
+        let mut a = BoneStorage::new();
+        let mut b = BoneStorage::new();
+        a.set(IVec3::new(3, 3, 3), Vec3::X).unwrap();
+        b.set(IVec3::new(-40, 0, 0), Vec3::ZERO).unwrap();
+        b.set(IVec3::new(3, 3, 3), Vec3::X).unwrap();
+        let (mut ha, mut hb) = (StateHasher::new(), StateHasher::new());
+        hash_bones(&mut ha, &a);
+        hash_bones(&mut hb, &b);
+        assert_eq!(ha.finish(), hb.finish());
+    }
+}

@@ -1,0 +1,32 @@
+#![doc = include_str!("../README.md")]
+
+pub mod block;
+pub mod bones;
+pub mod chunked;
+pub mod config;
+pub mod events;
+pub mod falloff;
+pub mod grid;
+pub mod hash;
+pub mod world;
+
+pub use block::*;
+pub use bones::*;
+pub use config::*;
+pub use events::*;
+pub use falloff::Falloff;
+pub use grid::*;
+pub use hash::{state_hash, StateHasher};
+pub use world::*;
+
+/// Everything a system or app usually needs.
+pub mod prelude {
+    pub use crate::block::*;
+    pub use crate::bones::*;
+    pub use crate::config::*;
+    pub use crate::events::*;
+    pub use crate::falloff::Falloff;
+    pub use crate::grid::*;
+    pub use crate::hash::{state_hash, StateHasher};
+    pub use crate::world::*;
+}

@@ -1,0 +1,74 @@
+//! Building a world: grids and blocks as entities, kept in step with each grid's occupancy.
+
+use crate::block::{Block, BlockKindId, GridMember, Integrity};
+use crate::bones::BoneStorage;
+use crate::config::SimulationConfiguration;
+use crate::events::{DestructionLog, DestructionQueue, PendingEvents, ScenarioSeed, SimulationTick};
+use crate::grid::{BlockGrid, GridId, PlaceError};
+use bevy_ecs::prelude::*;
+use glam::IVec3;
+
+/// A world with the simulation's resources: configuration, seed, tick, queues.
+pub fn new_world(config: SimulationConfiguration, seed: u64) -> World {
+    let mut world = World::new();
+    world.insert_resource(config);
+    world.insert_resource(ScenarioSeed(seed));
+    world.insert_resource(SimulationTick(0));
+    world.insert_resource(PendingEvents::default());
+    world.insert_resource(DestructionQueue::default());
+    world.insert_resource(DestructionLog::default());
+    world
+}
+
+/// Spawns an empty grid: its occupancy and bone storage.
+pub fn spawn_grid(world: &mut World, id: GridId) -> Entity {
+    world.spawn((id, BlockGrid::new(), BoneStorage::new())).id()
+}
+
+/// The entity of the grid with this id.
+pub fn find_grid(world: &mut World, id: GridId) -> Option<Entity> {
+    world
+        .query::<(Entity, &GridId)>()
+        .iter(world)
+        .find(|(_, g)| **g == id)
+        .map(|(e, _)| e)
+}
+
+/// Spawns a block of kind `kind` (its size and integrity from the configuration) at `min`.
+/// Overlapping another block is an error and changes nothing.
+pub fn spawn_block(
+    world: &mut World,
+    grid: Entity,
+    min: IVec3,
+    kind: BlockKindId,
+) -> Result<Entity, PlaceError> {
+    let def = world.resource::<SimulationConfiguration>().block(kind).clone();
+    let block = Block { min, size: def.size, kind };
+    world
+        .get::<BlockGrid>(grid)
+        .expect("grid entity has a BlockGrid")
+        .check_free(&block)?;
+    let e = world.spawn((block, Integrity(def.integrity), GridMember(grid))).id();
+    let mut g = world.entity_mut(grid);
+    let placed = g.get_mut::<BoneStorage>().expect("grid has bones").ensure_block(&block);
+    let placed = placed
+        .map_err(PlaceError::from)
+        .and_then(|_| g.get_mut::<BlockGrid>().expect("grid").insert(e, block));
+    if let Err(err) = placed {
+        world.despawn(e);
+        return Err(err);
+    }
+    Ok(e)
+}
+
+/// Removes a block from its grid and the world. Bones are untouched.
+pub fn despawn_block(world: &mut World, block: Entity) {
+    let (Some(b), Some(g)) = (world.get::<Block>(block).copied(), world.get::<GridMember>(block).copied())
+    else {
+        return;
+    };
+    if let Some(mut grid) = world.get_mut::<BlockGrid>(g.0) {
+        grid.remove(b.min);
+    }
+    world.despawn(block);
+}

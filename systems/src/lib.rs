@@ -1,0 +1,18 @@
+#![doc = include_str!("../README.md")]
+
+pub mod block_events;
+pub mod calibration;
+pub mod constraints;
+pub mod destruction;
+pub mod rng;
+pub mod schedule;
+
+pub use schedule::{build_schedule, Simulation, SimulationTickSchedule, TickSystems};
+
+/// Everything an app usually needs.
+pub mod prelude {
+    pub use crate::block_events::EventStats;
+    pub use crate::constraints::ConstraintStats;
+    pub use crate::schedule::{build_schedule, Simulation, SimulationTickSchedule, TickSystems};
+    pub use dentlab_components::prelude::*;
+}

@@ -1,0 +1,153 @@
+//! The fixed-step tick: one single-threaded schedule, systems in the order of spec §8.
+
+use crate::block_events::{block_event_system, EventStats};
+use crate::constraints::{bone_constraint_system, ConstraintStats};
+use crate::destruction::destruction_system;
+use bevy_ecs::prelude::*;
+use bevy_ecs::schedule::{
+    LogLevel, ScheduleBuildSettings, ScheduleConfigs, ScheduleLabel, SingleThreadedExecutor,
+};
+use bevy_ecs::system::ScheduleSystem;
+use dentlab_components::prelude::*;
+
+/// Seconds of simulated time per tick (60 Hz). Simulation never reads a clock: a tick is a tick.
+pub const DEFAULT_TICKS_PER_SECOND: u32 = 60;
+
+/// The label of the tick schedule.
+#[derive(ScheduleLabel, Clone, Debug, PartialEq, Eq, Hash)]
+pub struct SimulationTickSchedule;
+
+/// The phases of a tick, run in this order (spec §8).
+#[derive(SystemSet, Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum TickSystems {
+    /// Scripted and user events.
+    Events,
+    /// Projectiles move and hit.
+    Projectiles,
+    /// Explosions.
+    Explosions,
+    /// Light impacts.
+    Impacts,
+    /// Destruction patterns of every block destroyed this tick.
+    Destruction,
+    /// `MaxBoneOffset` clamp is per event; here the no-inversion pass.
+    Constraints,
+    /// Tick counter.
+    Advance,
+}
+
+impl TickSystems {
+    /// All phases in run order.
+    pub const ORDER: [TickSystems; 7] = [
+        Self::Events,
+        Self::Projectiles,
+        Self::Explosions,
+        Self::Impacts,
+        Self::Destruction,
+        Self::Constraints,
+        Self::Advance,
+    ];
+}
+
+fn advance_tick_system(mut tick: ResMut<SimulationTick>) {
+    tick.0 += 1;
+}
+
+/// Which system goes in which phase; the order of this list does not matter.
+fn phase_systems() -> Vec<(TickSystems, ScheduleConfigs<ScheduleSystem>)> {
+    vec![
+        (TickSystems::Events, block_event_system.into_configs()),
+        (TickSystems::Destruction, destruction_system.into_configs()),
+        (TickSystems::Constraints, bone_constraint_system.into_configs()),
+        (TickSystems::Advance, advance_tick_system.into_configs()),
+    ]
+}
+
+/// Builds the tick schedule, adding systems in the order given by `insertion` (a permutation
+/// of the phase systems; `None` is the natural order). The result never depends on it: the
+/// phases are chained, and the schedule refuses to build if two systems with conflicting
+/// access are left unordered.
+pub fn build_schedule_with_insertion(insertion: Option<&[usize]>) -> Schedule {
+    let mut schedule = Schedule::new(SimulationTickSchedule);
+    schedule.set_executor(SingleThreadedExecutor::new());
+    schedule.set_build_settings(ScheduleBuildSettings {
+        ambiguity_detection: LogLevel::Error,
+        ..Default::default()
+    });
+    schedule.configure_sets(
+        (
+            TickSystems::Events,
+            TickSystems::Projectiles,
+            TickSystems::Explosions,
+            TickSystems::Impacts,
+            TickSystems::Destruction,
+            TickSystems::Constraints,
+            TickSystems::Advance,
+        )
+            .chain(),
+    );
+    let mut systems: Vec<Option<_>> = phase_systems().into_iter().map(Some).collect();
+    let order: Vec<usize> = match insertion {
+        Some(o) => o.to_vec(),
+        None => (0..systems.len()).collect(),
+    };
+    for i in order {
+        if let Some((set, sys)) = systems[i].take() {
+            schedule.add_systems(sys.in_set(set));
+        }
+    }
+    schedule
+}
+
+/// Number of systems [`build_schedule_with_insertion`] can permute.
+pub fn phase_system_count() -> usize {
+    phase_systems().len()
+}
+
+/// The tick schedule.
+pub fn build_schedule() -> Schedule {
+    build_schedule_with_insertion(None)
+}
+
+/// Adds the resources the systems read besides those of [`new_world`].
+pub fn init_system_resources(world: &mut World) {
+    world.init_resource::<EventStats>();
+    world.init_resource::<ConstraintStats>();
+}
+
+/// A world, its schedule, and the tick loop.
+pub struct Simulation {
+    /// The ECS world: grids, blocks, resources.
+    pub world: World,
+    /// The tick schedule.
+    pub schedule: Schedule,
+}
+
+impl Simulation {
+    /// A simulation over a new world with `config` and `seed`.
+    pub fn new(config: SimulationConfiguration, seed: u64) -> Self {
+        let mut world = new_world(config, seed);
+        init_system_resources(&mut world);
+        Self { world, schedule: build_schedule() }
+    }
+
+    /// Queues an event for the next tick.
+    pub fn push_event(&mut self, event: BlockEvent) {
+        self.world.resource_mut::<PendingEvents>().0.push(event);
+    }
+
+    /// Runs one tick.
+    pub fn step(&mut self) {
+        self.schedule.run(&mut self.world);
+    }
+
+    /// Ticks run so far.
+    pub fn tick(&self) -> u64 {
+        self.world.resource::<SimulationTick>().0
+    }
+
+    /// The canonical state hash.
+    pub fn state_hash(&mut self) -> u64 {
+        state_hash(&mut self.world)
+    }
+}
