@@ -7,12 +7,12 @@ pub mod destruction;
 pub mod rng;
 pub mod schedule;
 
-pub use schedule::{build_schedule, Simulation, SimulationTickSchedule, TickSystems};
+pub use schedule::{build_schedule, Simulation, SimulationError, SimulationTickSchedule, TickSystems};
 
 /// Everything an app usually needs.
 pub mod prelude {
     pub use crate::block_events::EventStats;
     pub use crate::constraints::ConstraintStats;
-    pub use crate::schedule::{build_schedule, Simulation, SimulationTickSchedule, TickSystems};
+    pub use crate::schedule::{build_schedule, Simulation, SimulationError, SimulationTickSchedule, TickSystems};
     pub use dentlab_components::prelude::*;
 }

@@ -82,13 +82,14 @@ mod tests {
         assert_ne!(draw(7, &[1, 2, 3]), draw(8, &[1, 2, 3]));
     }
 
+    const GOLDEN: [u32; 3] = [0x3d08_2d90, 0x3e0b_1128, 0x3edb_0ef4];
+
     #[test]
     fn the_stream_of_an_event_is_pinned() {
         // Golden values: a change here silently changes every replay.
         let mut r = EventRng::new(42, StreamKind::DestructionRandomPass, &[0, 0, 0, 0, 0, 10]);
         let got: Vec<u32> = (0..3).map(|_| r.unit().to_bits()).collect();
-        let mut again = EventRng::new(42, StreamKind::DestructionRandomPass, &[0, 0, 0, 0, 0, 10]);
-        assert_eq!(got, (0..3).map(|_| again.unit().to_bits()).collect::<Vec<_>>());
+        assert_eq!(got, GOLDEN, "got {got:#x?}");
     }
 
     #[test]

@@ -9,6 +9,7 @@ use bevy_ecs::schedule::{
 };
 use bevy_ecs::system::ScheduleSystem;
 use dentlab_components::prelude::*;
+use glam::IVec3;
 
 /// Seconds of simulated time per tick (60 Hz). Simulation never reads a clock: a tick is a tick.
 pub const DEFAULT_TICKS_PER_SECOND: u32 = 60;
@@ -115,6 +116,17 @@ pub fn init_system_resources(world: &mut World) {
     world.init_resource::<ConstraintStats>();
 }
 
+/// Errors building a simulation's grid.
+#[derive(Debug, thiserror::Error)]
+pub enum SimulationError {
+    /// No block definition has this name and size.
+    #[error("no block type {0:?} at {1}")]
+    UnknownBlock(String, BlockSize),
+    /// The block could not be placed.
+    #[error(transparent)]
+    Place(#[from] PlaceError),
+}
+
 /// A world, its schedule, and the tick loop.
 pub struct Simulation {
     /// The ECS world: grids, blocks, resources.
@@ -129,6 +141,37 @@ impl Simulation {
         let mut world = new_world(config, seed);
         init_system_resources(&mut world);
         Self { world, schedule: build_schedule() }
+    }
+
+    /// Adds an empty grid.
+    pub fn spawn_grid(&mut self, id: GridId) -> Entity {
+        spawn_grid(&mut self.world, id)
+    }
+
+    /// Places a block of type `name` at `size` with minimum cell `min`.
+    pub fn place(
+        &mut self,
+        grid: Entity,
+        name: &str,
+        size: BlockSize,
+        min: IVec3,
+    ) -> Result<Entity, SimulationError> {
+        let kind = self
+            .world
+            .resource::<SimulationConfiguration>()
+            .block_kind(name, size)
+            .ok_or_else(|| SimulationError::UnknownBlock(name.to_string(), size))?;
+        Ok(spawn_block(&mut self.world, grid, min, kind)?)
+    }
+
+    /// The bones of a grid.
+    pub fn bones(&self, grid: Entity) -> &BoneStorage {
+        self.world.get::<BoneStorage>(grid).expect("grid entity")
+    }
+
+    /// The occupancy of a grid.
+    pub fn grid(&self, grid: Entity) -> &BlockGrid {
+        self.world.get::<BlockGrid>(grid).expect("grid entity")
     }
 
     /// Queues an event for the next tick.
