@@ -1,1 +1,362 @@
-fn main(){}
+//! dentlab's deformation benchmarks, each against an SE1-style baseline run in the same
+//! process: bones in a `HashMap<IVec3, Vec3>` and cubes in a `HashMap<IVec3, u32>`, both with
+//! the standard hasher, as SE1's `Dictionary`s. The baseline does the same work with the same
+//! geometry and random streams; only the storage differs. Run with
+//! `cargo bench --bench deformation`; it prints rates, ratios and the targets.
+#![allow(clippy::disallowed_types, clippy::needless_range_loop, missing_docs)] // the baseline *is* a HashMap
+
+use bevy_ecs::entity::Entity;
+use dentlab_systems::destruction::{
+    EDGES, PatternScratch, destroy_block_bones, destruction_rng, edge_geometry,
+};
+use dentlab_systems::prelude::*;
+use dentlab_systems::radial::radial_push;
+use dentlab_systems::rng::EventRng;
+use glam::{IVec3, Vec3};
+use std::collections::HashMap;
+use std::hint::black_box;
+use std::time::Instant;
+
+/// Median seconds per operation over `samples` samples; `setup` runs untimed before each.
+fn time_per_op(samples: usize, mut setup: impl FnMut(), mut f: impl FnMut() -> u64) -> f64 {
+    setup();
+    f(); // warm up
+    let mut t: Vec<f64> = (0..samples)
+        .map(|_| {
+            setup();
+            let start = Instant::now();
+            let done = f();
+            start.elapsed().as_secs_f64() / done.max(1) as f64
+        })
+        .collect();
+    t.sort_by(f64::total_cmp);
+    t[t.len() / 2]
+}
+
+// ---------------------------------------------------------------- SE1-style baseline store
+
+struct Se1Grid {
+    cubes: HashMap<IVec3, u32>,
+    bones: HashMap<IVec3, Vec3>,
+    touched: Vec<IVec3>,
+}
+
+impl Se1Grid {
+    fn qualifies(&self, block: &Block, edge: usize) -> bool {
+        let (a, p, q, sp, sq) = EDGES[edge];
+        let n = block.size.cells();
+        let (cp, cq) = edge_geometry(block, edge).corner;
+        let cell = |t: i32, c: i32| if t > 0 { c } else { c - 1 };
+        [(-sp, sq), (sp, -sq), (-sp, -sq)]
+            .into_iter()
+            .all(|(tp, tq)| {
+                (0..n).all(|i| {
+                    let mut c = IVec3::ZERO;
+                    c[a] = block.min[a] + i;
+                    c[p] = cell(tp, cp);
+                    c[q] = cell(tq, cq);
+                    self.cubes.contains_key(&c)
+                })
+            })
+    }
+
+    fn destroy(
+        &mut self,
+        block: &Block,
+        cfg: &SimulationConfiguration,
+        table: &CornerLookup,
+        rng: &mut EventRng,
+    ) {
+        let max = cfg.bone_deformation.max_bone_offset_m;
+        let amount = cfg.cube_grid_deformation.scale(block.size) * max;
+        let mark = self.touched.len();
+        for edge in 0..12 {
+            if !self.qualifies(block, edge) {
+                continue;
+            }
+            let g = edge_geometry(block, edge);
+            let (ou, ov) = g.position;
+            let t = table.0[ou as usize][ov as usize];
+            let (ip, iq) = if ou >= ov {
+                (t.closer_bone_intensity, t.further_bone_intensity)
+            } else {
+                (t.further_bone_intensity, t.closer_bone_intensity)
+            };
+            for plane in g.planes.0..=g.planes.1 {
+                let along = IVec3::AXES[EDGES[edge].0] * plane;
+                for (bone, i) in [
+                    (g.corner_bone, t.corner_bone_intensity),
+                    (g.p_bone, ip),
+                    (g.q_bone, iq),
+                ] {
+                    *self.bones.entry(bone + along).or_default() += g.direction * amount * i;
+                    self.touched.push(bone + along);
+                }
+            }
+        }
+        let (lo, hi) = bone_range_of_block(block);
+        let rd = &cfg.random_deformation;
+        for z in lo.z..=hi.z {
+            for y in lo.y..=hi.y {
+                for x in lo.x..=hi.x {
+                    let (dir, u) = rng.direction_and_unit();
+                    let d = dir
+                        * ((rd.min_intensity + (rd.max_intensity - rd.min_intensity) * u) * amount);
+                    let b = IVec3::new(x, y, z);
+                    *self.bones.entry(b).or_default() += d;
+                    self.touched.push(b);
+                }
+            }
+        }
+        for i in mark..self.touched.len() {
+            if let Some(v) = self.bones.get_mut(&self.touched[i])
+                && v.length_squared() > max * max
+            {
+                *v *= max / v.length();
+            }
+        }
+    }
+
+    fn radial(
+        &mut self,
+        centre: Vec3,
+        radius: f32,
+        amount: f32,
+        falloff: &Falloff,
+        max: f32,
+    ) -> u64 {
+        let lo = ((centre - Vec3::splat(radius)) / BONE_SPACING_M)
+            .ceil()
+            .as_ivec3();
+        let hi = ((centre + Vec3::splat(radius)) / BONE_SPACING_M)
+            .floor()
+            .as_ivec3();
+        let mut moved = 0;
+        for z in lo.z..=hi.z {
+            for y in lo.y..=hi.y {
+                for x in lo.x..=hi.x {
+                    let b = IVec3::new(x, y, z);
+                    let d = bone_rest_position_m(b) - centre;
+                    let d2 = d.length_squared();
+                    if d2 >= radius * radius || d2 == 0.0 {
+                        continue;
+                    }
+                    if let Some(v) = self.bones.get_mut(&b) {
+                        let len = d2.sqrt();
+                        *v += d * (amount * falloff.eval(len / radius, radius) / len);
+                        if v.length_squared() > max * max {
+                            *v *= max / v.length();
+                        }
+                        self.touched.push(b);
+                        moved += 1;
+                    }
+                }
+            }
+        }
+        moved
+    }
+}
+
+// ---------------------------------------------------------------- fixtures
+
+/// A solid cube of `count³` blocks of `size`, as dentlab storage and as the baseline.
+fn solid(count: i32, size: BlockSize) -> (BlockGrid, BoneStorage, Se1Grid, Vec<Block>) {
+    let mut grid = BlockGrid::new();
+    let mut bones = BoneStorage::new();
+    let mut se = Se1Grid {
+        cubes: HashMap::new(),
+        bones: HashMap::new(),
+        touched: Vec::new(),
+    };
+    let mut blocks = Vec::new();
+    let n = size.cells();
+    let mut id = 1;
+    for z in 0..count {
+        for y in 0..count {
+            for x in 0..count {
+                let b = Block {
+                    min: IVec3::new(x, y, z) * n,
+                    size,
+                    kind: BlockKindId(0),
+                };
+                grid.insert(Entity::from_raw_u32(id).unwrap(), b).unwrap();
+                bones.ensure_block(&b).unwrap();
+                for c in 0..n * n * n {
+                    se.cubes
+                        .insert(b.min + IVec3::new(c % n, (c / n) % n, c / (n * n)), id);
+                }
+                let (lo, hi) = bone_range_of_block(&b);
+                for bz in lo.z..=hi.z {
+                    for by in lo.y..=hi.y {
+                        for bx in lo.x..=hi.x {
+                            se.bones.insert(IVec3::new(bx, by, bz), Vec3::ZERO);
+                        }
+                    }
+                }
+                let interior = [x, y, z].iter().all(|&v| v > 0 && v < count - 1);
+                if interior {
+                    blocks.push(b);
+                }
+                id += 1;
+            }
+        }
+    }
+    (grid, bones, se, blocks)
+}
+
+fn main() {
+    let quick = std::env::args().any(|a| a == "--quick");
+    if std::env::args().any(|a| a == "--rng") {
+        rng_probe();
+        return;
+    }
+    let samples = if quick { 5 } else { 31 };
+    let mut cfg = SimulationConfiguration::standard();
+    if std::env::var_os("DENTLAB_BENCH_NO_RANDOM").is_some() {
+        cfg.random_deformation.max_intensity = 0.0;
+        cfg.random_deformation.min_intensity = 0.0;
+    }
+    let table = cfg.cube_grid_deformation.lookup();
+
+    println!("dentlab deformation benchmarks (one thread; median of {samples} samples)\n");
+    println!(
+        "{:<44} {:>14} {:>14} {:>8}  target",
+        "benchmark", "dentlab", "SE1-style", "ratio"
+    );
+
+    // 1. Destruction patterns of 2.5 m blocks, every interior block of an 8³ solid grid in turn
+    //    (all 12 edges qualify: the heaviest case), random pass on, clamp on.
+    //    Bones start at rest in each sample, as in a real grid: saturated bones would only
+    //    measure the clamp.
+    let (grid, bones, se, victims) = solid(10, BlockSize::TwoAndHalf);
+    let se_rest = se.bones.clone();
+    let bones = std::cell::RefCell::new(bones);
+    let mut scratch = PatternScratch::default();
+    let ours = time_per_op(
+        samples,
+        || bones.borrow_mut().reset(),
+        || {
+            let mut bones = bones.borrow_mut();
+            let mut n = 0;
+            for r in 0..1 {
+                for b in &victims {
+                    let mut rng = destruction_rng(1, r as u64, GridId(0), b);
+                    black_box(destroy_block_bones(
+                        &grid,
+                        &mut bones,
+                        b,
+                        &cfg,
+                        &table,
+                        &mut rng,
+                        &mut scratch,
+                    ));
+                    bones.clear_touched();
+                    n += 1;
+                }
+            }
+            n
+        },
+    );
+    let only_ours = std::env::args().any(|a| a == "--only-dentlab");
+    let se = std::cell::RefCell::new(se);
+    let base = if only_ours {
+        f64::NAN
+    } else {
+        time_per_op(
+            samples,
+            || se.borrow_mut().bones.clone_from(&se_rest),
+            || {
+                let mut se = se.borrow_mut();
+                let mut n = 0;
+                for r in 0..1 {
+                    for b in &victims {
+                        let mut rng = destruction_rng(1, r as u64, GridId(0), b);
+                        se.destroy(b, &cfg, &table, &mut rng);
+                        se.touched.clear();
+                        n += 1;
+                    }
+                }
+                n
+            },
+        )
+    };
+    let rate = 1.0 / ours;
+    println!(
+        "{:<44} {:>11.0} /s {:>11.0} /s {:>7.1}×  ≥ 500,000 /s: {}",
+        "destruction patterns, 2.5 m blocks",
+        rate,
+        1.0 / base,
+        base / ours,
+        if rate >= 500_000.0 { "met" } else { "MISSED" }
+    );
+
+    if std::env::args().any(|a| a == "--only-destruction") {
+        return;
+    }
+    // 2. Radial update: every bone within 10 m of a point pushed away from it, in a solid
+    //    40 m cube of 1 m blocks (41³ bones).
+    let (_, mut bones, mut se, _) = solid(40, BlockSize::One);
+    let centre = Vec3::new(20.3, 19.6, 20.1);
+    let falloff = Falloff::Linear;
+    let reps = if quick { 20 } else { 100 };
+    let ours = time_per_op(
+        samples,
+        || {},
+        || {
+            let mut n = 0u64;
+            for _ in 0..reps {
+                n += radial_push(&mut bones, centre, 10.0, 0.001, &falloff, 1.0, |_| true) as u64;
+                bones.clear_touched();
+            }
+            n
+        },
+    );
+    let base = time_per_op(
+        samples,
+        || {},
+        || {
+            let mut n = 0u64;
+            for _ in 0..reps {
+                n += se.radial(centre, 10.0, 0.001, &falloff, 1.0);
+                se.touched.clear();
+            }
+            n
+        },
+    );
+    println!(
+        "{:<44} {:>9.1} M/s {:>9.1} M/s {:>7.1}×  ≥ 10× baseline: {}",
+        "radial update, r = 10 m (bone updates)",
+        1e-6 / ours,
+        1e-6 / base,
+        base / ours,
+        if base / ours >= 10.0 { "met" } else { "MISSED" }
+    );
+    println!(
+        "\nmemory: {} bones in {:.1} MiB ({:.2} B/bone); the baseline's HashMap holds {} bones",
+        bones.stored_bones(),
+        bones.memory_bytes() as f64 / (1 << 20) as f64,
+        bones.memory_bytes() as f64 / bones.stored_bones() as f64,
+        se.bones.len()
+    );
+}
+
+#[allow(dead_code)]
+fn rng_probe() {
+    let t = Instant::now();
+    let mut acc = Vec3::ZERO;
+    for i in 0..100_000u64 {
+        let mut r = EventRng::new(
+            1,
+            dentlab_systems::rng::StreamKind::DestructionRandomPass,
+            &[i as i64],
+        );
+        for _ in 0..64 {
+            let (d, u) = r.direction_and_unit();
+            acc += d * u;
+        }
+    }
+    println!(
+        "rng: {:.1} ns per bone ({acc})",
+        t.elapsed().as_secs_f64() * 1e9 / 6.4e6
+    );
+}

@@ -43,7 +43,12 @@ fn events() -> Vec<(u64, IVec3, BlockAction)> {
     ]
 }
 
-fn run(seed: u64, reverse_spawn: bool, insertion: Option<&[usize]>, cfg: SimulationConfiguration) -> Vec<u64> {
+fn run(
+    seed: u64,
+    reverse_spawn: bool,
+    insertion: Option<&[usize]>,
+    cfg: SimulationConfiguration,
+) -> Vec<u64> {
     let mut sim = Simulation::new(cfg, seed);
     sim.schedule = build_schedule_with_insertion(insertion);
     // Spawn unrelated entities first in one variant, so entity ids differ too.
@@ -65,7 +70,11 @@ fn run(seed: u64, reverse_spawn: bool, insertion: Option<&[usize]>, cfg: Simulat
     for tick in 0..7u64 {
         for (t, cell, action) in &evs {
             if *t == tick {
-                sim.push_event(BlockEvent { grid: GridId(0), cell: *cell, action: action.clone() });
+                sim.push_event(BlockEvent {
+                    grid: GridId(0),
+                    cell: *cell,
+                    action: action.clone(),
+                });
             }
         }
         sim.step();
@@ -98,10 +107,16 @@ fn the_order_systems_are_added_to_the_schedule_does_not_change_the_hash() {
     let mut perm: Vec<usize> = (0..n).collect();
     let mut count = 0;
     loop {
-        assert_eq!(run(11, false, Some(&perm), cfg.clone()), base, "insertion {perm:?}");
+        assert_eq!(
+            run(11, false, Some(&perm), cfg.clone()),
+            base,
+            "insertion {perm:?}"
+        );
         count += 1;
         // Next lexicographic permutation.
-        let Some(i) = (0..n - 1).rev().find(|&i| perm[i] < perm[i + 1]) else { break };
+        let Some(i) = (0..n - 1).rev().find(|&i| perm[i] < perm[i + 1]) else {
+            break;
+        };
         let j = (i + 1..n).rev().find(|&j| perm[j] > perm[i]).unwrap();
         perm.swap(i, j);
         perm[i + 1..].reverse();
@@ -143,7 +158,12 @@ fn the_reference_run_hashes_to_its_golden_value() {
     if golden {
         println!("golden: {:#018x}", hashes.last().unwrap());
     }
-    assert_eq!(*hashes.last().unwrap(), GOLDEN_FINAL_HASH, "final hash {:#018x}", hashes.last().unwrap());
+    assert_eq!(
+        *hashes.last().unwrap(),
+        GOLDEN_FINAL_HASH,
+        "final hash {:#018x}",
+        hashes.last().unwrap()
+    );
 }
 
-const GOLDEN_FINAL_HASH: u64 = 0x7f3fe24bc6c98034;
+const GOLDEN_FINAL_HASH: u64 = 0x3eb0fe35867223ce;

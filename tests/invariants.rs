@@ -15,9 +15,14 @@ fn check(sim: &Simulation, g: bevy_ecs::entity::Entity, cfg: &SimulationConfigur
     let m = cfg.bone_deformation.max_bone_offset_m;
     for (b, v) in sim.bones(g).iter_nonzero() {
         assert!(v.is_finite(), "bone {b} is {v}");
-        assert!(v.length() <= m * (1.0 + 1e-5), "bone {b}: |{v}| = {} > {m}", v.length());
+        assert!(
+            v.length() <= m * (1.0 + 1e-5),
+            "bone {b}: |{v}| = {} > {m}",
+            v.length()
+        );
     }
-    if let Some((lo, hi, d)) = find_inverted_pair(sim.bones(g), cfg.bone_deformation.min_bone_gap_m) {
+    if let Some((lo, hi, d)) = find_inverted_pair(sim.bones(g), cfg.bone_deformation.min_bone_gap_m)
+    {
         panic!("bones {lo} and {hi} are {d} m apart along their axis");
     }
 }
@@ -49,7 +54,8 @@ fn no_inverted_cell_and_no_long_bone_after_thousands_of_random_destructions() {
                 (rng.next_u32() % 40) as i32 - 20,
                 (rng.next_u32() % 40) as i32 - 20,
                 (rng.next_u32() % 40) as i32 - 20,
-            ) / n * n;
+            ) / n
+                * n;
             let _ = sim.place(g, "light_armor", size, min);
         }
         for _ in 0..60 {
@@ -61,7 +67,11 @@ fn no_inverted_cell_and_no_long_bone_after_thousands_of_random_destructions() {
             if sim.grid(g).is_occupied(cell) {
                 destroyed += 1;
             }
-            sim.push_event(BlockEvent { grid: GridId(0), cell, action: BlockAction::DestroyByDamage });
+            sim.push_event(BlockEvent {
+                grid: GridId(0),
+                cell,
+                action: BlockAction::DestroyByDamage,
+            });
         }
         sim.step();
         fixes += sim.world.resource::<ConstraintStats>().gaps.pairs_fixed;
@@ -69,7 +79,10 @@ fn no_inverted_cell_and_no_long_bone_after_thousands_of_random_destructions() {
         let _ = round;
     }
     assert!(destroyed > 1000, "only {destroyed} destructions");
-    assert!(fixes > 0, "the harsh table must have needed the no-inversion guard");
+    assert!(
+        fixes > 0,
+        "the harsh table must have needed the no-inversion guard"
+    );
 }
 
 proptest! {

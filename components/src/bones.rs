@@ -15,7 +15,8 @@ pub const BONE_SPACING_M: f32 = CELLS_PER_BONE as f32 * CELL_SIZE_M;
 pub fn bone_range_of_block(block: &Block) -> (IVec3, IVec3) {
     let n = block.size.cells();
     let lo = block.min.div_euclid(IVec3::splat(CELLS_PER_BONE));
-    let hi = (block.min + IVec3::splat(n + CELLS_PER_BONE - 1)).div_euclid(IVec3::splat(CELLS_PER_BONE));
+    let hi =
+        (block.min + IVec3::splat(n + CELLS_PER_BONE - 1)).div_euclid(IVec3::splat(CELLS_PER_BONE));
     (lo, hi)
 }
 
@@ -44,7 +45,7 @@ impl BoneStorage {
     }
 
     /// Offset of bone `b` (zero if never written).
-    #[inline]
+    #[inline(always)]
     pub fn get(&self, b: IVec3) -> Vec3 {
         self.bones.get(b)
     }
@@ -65,6 +66,41 @@ impl BoneStorage {
         Ok(())
     }
 
+    /// Calls `f(bone, offset)` for every stored bone in the inclusive box `lo..=hi`; where it
+    /// returns `true` (it changed the offset) the bone is logged as touched. Walks chunk rows
+    /// directly: the fast path for explosions and other radial updates.
+    pub fn update_box(
+        &mut self,
+        lo: IVec3,
+        hi: IVec3,
+        mut f: impl FnMut(IVec3, &mut Vec3) -> bool,
+    ) {
+        let touched = &mut self.touched;
+        self.bones.for_each_in_box_mut(lo, hi, |b, v| {
+            if f(b, v) {
+                touched.push(b);
+            }
+        });
+    }
+
+    /// Calls `f(row_start, row, touched)` for every x-run of stored bones in the box
+    /// `lo..=hi`; `f` pushes the bones it changes onto `touched`. The fastest bone access.
+    pub fn update_rows(
+        &mut self,
+        lo: IVec3,
+        hi: IVec3,
+        mut f: impl FnMut(IVec3, &mut [Vec3], &mut Vec<IVec3>),
+    ) {
+        let touched = &mut self.touched;
+        self.bones
+            .for_each_row_mut(lo, hi, |start, row| f(start, row, touched));
+    }
+
+    /// Allocates storage for every bone in the inclusive box `lo..=hi`.
+    pub fn ensure_box(&mut self, lo: IVec3, hi: IVec3) -> Result<(), VolumeTooLarge> {
+        self.bones.ensure_box(lo, hi)
+    }
+
     /// Allocates storage for every bone of `block` (spec §1: storage keeps every bone a block
     /// touches).
     pub fn ensure_block(&mut self, block: &Block) -> Result<(), VolumeTooLarge> {
@@ -80,6 +116,11 @@ impl BoneStorage {
     /// Length of the touched log, to mark the start of an event.
     pub fn touched_len(&self) -> usize {
         self.touched.len()
+    }
+
+    /// Empties the touched log, keeping its allocation.
+    pub fn clear_touched(&mut self) {
+        self.touched.clear();
     }
 
     /// Empties the touched log, returning it.
@@ -104,7 +145,9 @@ impl BoneStorage {
 
     /// Every non-zero bone in canonical order (chunk by chunk, z then y then x).
     pub fn iter_nonzero(&self) -> impl Iterator<Item = (IVec3, Vec3)> + '_ {
-        self.bones.iter_canonical().filter(|(_, v)| *v != Vec3::ZERO)
+        self.bones
+            .iter_canonical()
+            .filter(|(_, v)| *v != Vec3::ZERO)
     }
 
     /// Every stored bone, zero or not, in canonical order.
@@ -152,7 +195,11 @@ mod tests {
     use crate::block::{BlockKindId, BlockSize};
 
     fn block(min: IVec3, size: BlockSize) -> Block {
-        Block { min, size, kind: BlockKindId(0) }
+        Block {
+            min,
+            size,
+            kind: BlockKindId(0),
+        }
     }
 
     #[test]
@@ -186,11 +233,16 @@ mod tests {
     #[test]
     fn sampling_interpolates_trilinearly_and_hits_bones_exactly() {
         let mut s = BoneStorage::new();
-        s.set(IVec3::new(1, 0, 0), Vec3::new(0.0, 0.4, 0.0)).unwrap();
-        s.set(IVec3::new(-1, -1, -1), Vec3::new(0.2, 0.0, 0.0)).unwrap();
+        s.set(IVec3::new(1, 0, 0), Vec3::new(0.0, 0.4, 0.0))
+            .unwrap();
+        s.set(IVec3::new(-1, -1, -1), Vec3::new(0.2, 0.0, 0.0))
+            .unwrap();
         assert_eq!(s.sample(Vec3::new(1.0, 0.0, 0.0)), Vec3::new(0.0, 0.4, 0.0));
         assert_eq!(s.sample(Vec3::new(0.5, 0.0, 0.0)), Vec3::new(0.0, 0.2, 0.0));
-        assert_eq!(s.sample(Vec3::new(0.75, 0.5, 0.0)), Vec3::new(0.0, 0.15, 0.0));
+        assert_eq!(
+            s.sample(Vec3::new(0.75, 0.5, 0.0)),
+            Vec3::new(0.0, 0.15, 0.0)
+        );
         assert_eq!(s.sample(Vec3::splat(-0.5)), Vec3::new(0.025, 0.0, 0.0));
         assert_eq!(s.sample(Vec3::new(3.0, 3.0, 3.0)), Vec3::ZERO);
     }
@@ -210,7 +262,8 @@ mod tests {
     fn storage_is_twelve_bytes_a_bone_plus_chunk_overhead() {
         let mut s = BoneStorage::new();
         // 40 × 40 × 40 m of bones: 41³ = 68,921 bones in 6³ chunks of 512.
-        s.ensure_block(&block(IVec3::ZERO, BlockSize::TwoAndHalf)).unwrap();
+        s.ensure_block(&block(IVec3::ZERO, BlockSize::TwoAndHalf))
+            .unwrap();
         for x in 0..=40 {
             for y in 0..=40 {
                 for z in 0..=40 {
@@ -222,6 +275,11 @@ mod tests {
         let data = s.stored_bones() * 12;
         assert_eq!(s.stored_bones(), 6 * 6 * 6 * 512);
         // The index and chunk table add well under 1 % on top of 12 bytes a bone.
-        assert!(s.memory_bytes() < data + data / 100, "{} vs {}", s.memory_bytes(), data);
+        assert!(
+            s.memory_bytes() < data + data / 100,
+            "{} vs {}",
+            s.memory_bytes(),
+            data
+        );
     }
 }

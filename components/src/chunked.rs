@@ -18,7 +18,9 @@ pub const MAX_INDEX_ENTRIES: usize = 1 << 24;
 
 /// A volume could not grow to hold a coordinate: its chunk index would be too large.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
-#[error("coordinate {coord} is too far from the rest of the volume (index would exceed {MAX_INDEX_ENTRIES} chunks)")]
+#[error(
+    "coordinate {coord} is too far from the rest of the volume (index would exceed {MAX_INDEX_ENTRIES} chunks)"
+)]
 pub struct VolumeTooLarge {
     /// The coordinate that could not be stored.
     pub coord: IVec3,
@@ -70,21 +72,19 @@ impl<T: Copy + Default, const LOG2: u32> ChunkedVolume<T, LOG2> {
         IVec3::new(p.x >> LOG2, p.y >> LOG2, p.z >> LOG2)
     }
 
-    #[inline]
+    #[inline(always)]
     fn local_index(p: IVec3) -> usize {
         let l = p & Self::MASK;
         ((((l.z << LOG2) | l.y) << LOG2) | l.x) as usize
     }
 
-    #[inline]
+    #[inline(always)]
     fn index_slot(&self, chunk: IVec3) -> Option<usize> {
         let r = chunk - self.index_min;
-        if r.x < 0
-            || r.y < 0
-            || r.z < 0
-            || r.x >= self.index_dims.x
-            || r.y >= self.index_dims.y
-            || r.z >= self.index_dims.z
+        // One unsigned comparison per axis also rejects negatives.
+        if r.x as u32 >= self.index_dims.x as u32
+            || r.y as u32 >= self.index_dims.y as u32
+            || r.z as u32 >= self.index_dims.z as u32
         {
             return None;
         }
@@ -92,7 +92,7 @@ impl<T: Copy + Default, const LOG2: u32> ChunkedVolume<T, LOG2> {
     }
 
     /// The chunk number holding `p`, if allocated.
-    #[inline]
+    #[inline(always)]
     fn chunk_number(&self, p: IVec3) -> Option<usize> {
         let slot = self.index_slot(Self::chunk_of(p))?;
         let n = self.index[slot];
@@ -142,6 +142,8 @@ impl<T: Copy + Default, const LOG2: u32> ChunkedVolume<T, LOG2> {
         Ok(())
     }
 
+    #[cold]
+    #[inline(never)]
     fn allocate(&mut self, p: IVec3) -> Result<usize, VolumeTooLarge> {
         let chunk = Self::chunk_of(p);
         self.grow_index(chunk, chunk, p)?;
@@ -158,10 +160,7 @@ impl<T: Copy + Default, const LOG2: u32> ChunkedVolume<T, LOG2> {
     /// one chunk at a time stays amortised O(1).
     fn grow_index(&mut self, lo: IVec3, hi: IVec3, coord: IVec3) -> Result<(), VolumeTooLarge> {
         let cur_max = self.index_min + self.index_dims - IVec3::ONE;
-        if !self.index.is_empty()
-            && lo.cmpge(self.index_min).all()
-            && hi.cmple(cur_max).all()
-        {
+        if !self.index.is_empty() && lo.cmpge(self.index_min).all() && hi.cmple(cur_max).all() {
             return Ok(());
         }
         let (mut new_min, mut new_max) = if self.index.is_empty() {
@@ -203,6 +202,53 @@ impl<T: Copy + Default, const LOG2: u32> ChunkedVolume<T, LOG2> {
         Ok(())
     }
 
+    /// Calls `f(row_start, row)` for every run of consecutive-x entries of the inclusive box
+    /// `lo..=hi` that lies in an allocated chunk (chunk by chunk in canonical order, rows by
+    /// (z, y)): `row[i]` is the entry at `row_start + (i, 0, 0)`.
+    pub fn for_each_row_mut(&mut self, lo: IVec3, hi: IVec3, mut f: impl FnMut(IVec3, &mut [T])) {
+        if lo.cmpgt(hi).any() {
+            return;
+        }
+        let (clo, chi) = (Self::chunk_of(lo), Self::chunk_of(hi));
+        for cz in clo.z..=chi.z {
+            for cy in clo.y..=chi.y {
+                for cx in clo.x..=chi.x {
+                    let c = IVec3::new(cx, cy, cz);
+                    let Some(n) = self
+                        .index_slot(c)
+                        .map(|s| self.index[s])
+                        .filter(|&n| n != NO_CHUNK)
+                    else {
+                        continue;
+                    };
+                    let base = c << LOG2;
+                    let l0 = (lo - base).max(IVec3::ZERO);
+                    let l1 = (hi - base).min(IVec3::splat(Self::MASK));
+                    let chunk = &mut self.data[n as usize];
+                    for z in l0.z..=l1.z {
+                        for y in l0.y..=l1.y {
+                            let row = (((z << LOG2) | y) << LOG2) as usize;
+                            let slice = &mut chunk[row + l0.x as usize..=row + l1.x as usize];
+                            f(base + IVec3::new(l0.x, y, z), slice);
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// Calls `f(coord, &mut value)` for every entry of the inclusive box `lo..=hi` that lies
+    /// in an allocated chunk, chunk by chunk in canonical order and (z, y, x) within a chunk.
+    /// Walks whole chunk rows, so it costs about one step per entry: the fast path for
+    /// radial updates.
+    pub fn for_each_in_box_mut(&mut self, lo: IVec3, hi: IVec3, mut f: impl FnMut(IVec3, &mut T)) {
+        self.for_each_row_mut(lo, hi, |start, row| {
+            for (i, v) in row.iter_mut().enumerate() {
+                f(start + IVec3::new(i as i32, 0, 0), v);
+            }
+        });
+    }
+
     /// Number of allocated chunks.
     pub fn chunk_count(&self) -> usize {
         self.chunk_coords.len()
@@ -218,13 +264,16 @@ impl<T: Copy + Default, const LOG2: u32> ChunkedVolume<T, LOG2> {
 
     /// Chunk coordinates of all allocated chunks in canonical (z, y, x) order.
     pub fn chunks_canonical(&self) -> impl Iterator<Item = IVec3> + '_ {
-        self.index.iter().enumerate().filter_map(move |(slot, &n)| {
-            (n != NO_CHUNK).then(|| {
+        let d = self.index_dims;
+        let min = self.index_min;
+        self.index
+            .iter()
+            .enumerate()
+            .filter(|(_, n)| **n != NO_CHUNK)
+            .map(move |(slot, _)| {
                 let s = slot as i32;
-                let d = self.index_dims;
-                self.index_min + IVec3::new(s % d.x, (s / d.x) % d.y, s / (d.x * d.y))
+                min + IVec3::new(s % d.x, (s / d.x) % d.y, s / (d.x * d.y))
             })
-        })
     }
 
     /// The entries of one allocated chunk, in local (z, y, x) order, with their coordinates.
@@ -238,11 +287,7 @@ impl<T: Copy + Default, const LOG2: u32> ChunkedVolume<T, LOG2> {
         data.into_iter().flat_map(move |d| {
             d.iter().enumerate().map(move |(i, &v)| {
                 let i = i as i32;
-                let l = IVec3::new(
-                    i & Self::MASK,
-                    (i >> LOG2) & Self::MASK,
-                    i >> (2 * LOG2),
-                );
+                let l = IVec3::new(i & Self::MASK, (i >> LOG2) & Self::MASK, i >> (2 * LOG2));
                 (base + l, v)
             })
         })
@@ -279,7 +324,11 @@ mod tests {
 
     #[test]
     fn iteration_is_canonical_whatever_the_allocation_order() {
-        let pts = [IVec3::new(9, 0, 0), IVec3::new(-5, 3, 1), IVec3::new(0, 0, -9)];
+        let pts = [
+            IVec3::new(9, 0, 0),
+            IVec3::new(-5, 3, 1),
+            IVec3::new(0, 0, -9),
+        ];
         let mut a: ChunkedVolume<u32, 2> = ChunkedVolume::new();
         let mut b: ChunkedVolume<u32, 2> = ChunkedVolume::new();
         for (i, p) in pts.iter().enumerate() {
@@ -297,10 +346,27 @@ mod tests {
     }
 
     #[test]
+    fn box_iteration_visits_exactly_the_allocated_entries_in_the_box() {
+        let mut v: ChunkedVolume<u32, 2> = ChunkedVolume::new();
+        v.ensure_box(IVec3::splat(-5), IVec3::splat(6)).unwrap();
+        let (lo, hi) = (IVec3::new(-3, -1, 0), IVec3::new(5, 2, 1));
+        let mut n = 0;
+        v.for_each_in_box_mut(lo, hi, |c, x| {
+            assert!(c.cmpge(lo).all() && c.cmple(hi).all());
+            *x += 1;
+            n += 1;
+        });
+        assert_eq!(n, 9 * 4 * 2);
+        assert_eq!(v.iter_canonical().map(|e| e.1).sum::<u32>(), 72);
+    }
+
+    #[test]
     fn far_apart_coordinates_are_refused_not_allocated() {
         let mut v: ChunkedVolume<u32, 2> = ChunkedVolume::new();
         *v.get_mut(IVec3::new(0, 0, 0)).unwrap() = 1;
-        let err = v.get_mut(IVec3::new(1 << 20, 1 << 20, 1 << 20)).unwrap_err();
+        let err = v
+            .get_mut(IVec3::new(1 << 20, 1 << 20, 1 << 20))
+            .unwrap_err();
         assert_eq!(err.coord, IVec3::new(1 << 20, 1 << 20, 1 << 20));
         assert_eq!(v.get(IVec3::ZERO), 1);
     }

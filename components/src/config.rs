@@ -3,7 +3,7 @@
 //! Loaded from RON; every section and field has a default, so a file names only what it
 //! changes. [`SimulationConfiguration::validate`] reports every bad value with its field path.
 
-use crate::block::{default_block_definitions, BlockDefinition, BlockKindId, BlockSize};
+use crate::block::{BlockDefinition, BlockKindId, BlockSize, default_block_definitions};
 use crate::falloff::Falloff;
 use bevy_ecs::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -116,7 +116,10 @@ impl Default for CubeGridDeformationConfiguration {
             corner_deformation_intensities: CORNER_TABLE_KEYS
                 .iter()
                 .zip(DEFAULT_CORNER_DEFORMATION_INTENSITIES)
-                .map(|(&offset, intensities)| CornerTableEntry { offset, intensities })
+                .map(|(&offset, intensities)| CornerTableEntry {
+                    offset,
+                    intensities,
+                })
                 .collect(),
             calibration_block_size_m: 2.5,
         }
@@ -170,7 +173,10 @@ pub struct BoneDeformationConfiguration {
 
 impl Default for BoneDeformationConfiguration {
     fn default() -> Self {
-        Self { max_bone_offset_m: 1.0, min_bone_gap_m: 0.1 }
+        Self {
+            max_bone_offset_m: 1.0,
+            min_bone_gap_m: 0.1,
+        }
     }
 }
 
@@ -187,7 +193,10 @@ pub struct RandomDeformationConfiguration {
 
 impl Default for RandomDeformationConfiguration {
     fn default() -> Self {
-        Self { min_intensity: 0.02, max_intensity: 0.08 }
+        Self {
+            min_intensity: 0.02,
+            max_intensity: 0.08,
+        }
     }
 }
 
@@ -332,7 +341,10 @@ impl Default for GridImpactDamageSettingsConfiguration {
 impl SimulationConfiguration {
     /// The shipped defaults, including light and heavy armour at four sizes.
     pub fn standard() -> Self {
-        Self { blocks: default_block_definitions(), ..Self::default() }
+        Self {
+            blocks: default_block_definitions(),
+            ..Self::default()
+        }
     }
 
     /// The block definitions list, falling back to the standard ones when empty.
@@ -374,13 +386,21 @@ impl SimulationConfiguration {
     pub fn validate(&self) -> Result<(), ValidationErrors> {
         let mut v = Validator::default();
         self.check(&mut v);
-        if v.errors.is_empty() { Ok(()) } else { Err(ValidationErrors(v.errors)) }
+        if v.errors.is_empty() {
+            Ok(())
+        } else {
+            Err(ValidationErrors(v.errors))
+        }
     }
 
     /// Things that are valid but probably not what a designer wants (the UI shows them).
     pub fn warnings(&self) -> Vec<FieldIssue> {
         let mut out = Vec::new();
-        for (i, e) in self.cube_grid_deformation.corner_deformation_intensities.iter().enumerate()
+        for (i, e) in self
+            .cube_grid_deformation
+            .corner_deformation_intensities
+            .iter()
+            .enumerate()
         {
             let c = e.intensities;
             if e.offset.0 == e.offset.1 && c.closer_bone_intensity != c.further_bone_intensity {
@@ -403,15 +423,27 @@ impl SimulationConfiguration {
             let p = format!("{table}[{i}]");
             let (a, b) = e.offset;
             if a > 3 || b > 3 {
-                v.err(format!("{p}.offset"), format!("{:?}: each coordinate must be 0..=3", e.offset));
+                v.err(
+                    format!("{p}.offset"),
+                    format!("{:?}: each coordinate must be 0..=3", e.offset),
+                );
             } else if a > b {
                 v.err(
                     format!("{p}.offset"),
-                    format!("{:?} is the mirror of ({b}, {a}): write the smaller first", e.offset),
+                    format!(
+                        "{:?} is the mirror of ({b}, {a}): write the smaller first",
+                        e.offset
+                    ),
                 );
             }
-            if cg.corner_deformation_intensities[..i].iter().any(|o| o.offset == e.offset) {
-                v.err(format!("{p}.offset"), format!("{:?} appears more than once", e.offset));
+            if cg.corner_deformation_intensities[..i]
+                .iter()
+                .any(|o| o.offset == e.offset)
+            {
+                v.err(
+                    format!("{p}.offset"),
+                    format!("{:?} appears more than once", e.offset),
+                );
             }
             let c = e.intensities;
             for (name, x) in [
@@ -424,10 +456,16 @@ impl SimulationConfiguration {
         }
         for key in CORNER_TABLE_KEYS {
             if cg.entry(key).is_none() {
-                v.err(table.to_string(), format!("no entry for offset {key:?} (the table needs all ten)"));
+                v.err(
+                    table.to_string(),
+                    format!("no entry for offset {key:?} (the table needs all ten)"),
+                );
             }
         }
-        v.positive("cube_grid_deformation.calibration_block_size_m", cg.calibration_block_size_m);
+        v.positive(
+            "cube_grid_deformation.calibration_block_size_m",
+            cg.calibration_block_size_m,
+        );
 
         let bd = &self.bone_deformation;
         v.positive("bone_deformation.max_bone_offset_m", bd.max_bone_offset_m);
@@ -444,24 +482,41 @@ impl SimulationConfiguration {
         if rd.min_intensity > rd.max_intensity {
             v.err(
                 "random_deformation".into(),
-                format!("min_intensity {} exceeds max_intensity {}", rd.min_intensity, rd.max_intensity),
+                format!(
+                    "min_intensity {} exceeds max_intensity {}",
+                    rd.min_intensity, rd.max_intensity
+                ),
             );
         }
 
         for (i, t) in self.explosion.types.iter().enumerate() {
             let p = format!("explosion.types[{i}]");
-            v.unique(&p, &t.name, self.explosion.types[..i].iter().map(|o| &o.name));
+            v.unique(
+                &p,
+                &t.name,
+                self.explosion.types[..i].iter().map(|o| &o.name),
+            );
             v.positive(&format!("{p}.radius_m"), t.radius_m);
             v.non_negative(&format!("{p}.damage"), t.damage);
-            v.unit(format!("{p}.deformation_intensity"), t.deformation_intensity);
+            v.unit(
+                format!("{p}.deformation_intensity"),
+                t.deformation_intensity,
+            );
             v.falloff(&format!("{p}.falloff"), &t.falloff);
         }
         for (i, d) in self.projectiles.definitions.iter().enumerate() {
             let p = format!("projectiles.definitions[{i}]");
-            v.unique(&p, &d.name, self.projectiles.definitions[..i].iter().map(|o| &o.name));
+            v.unique(
+                &p,
+                &d.name,
+                self.projectiles.definitions[..i].iter().map(|o| &o.name),
+            );
             v.non_negative(&format!("{p}.damage"), d.damage);
             v.positive(&format!("{p}.speed_mps"), d.speed_mps);
-            v.unit(format!("{p}.deformation_coefficient"), d.deformation_coefficient);
+            v.unit(
+                format!("{p}.deformation_coefficient"),
+                d.deformation_coefficient,
+            );
             v.positive(&format!("{p}.soft_radius_m"), d.soft_radius_m);
             v.positive(&format!("{p}.max_range_m"), d.max_range_m);
             v.falloff(&format!("{p}.falloff"), &d.falloff);
@@ -469,9 +524,18 @@ impl SimulationConfiguration {
 
         let gi = &self.grid_impact_damage_settings;
         let p = "grid_impact_damage_settings";
-        v.non_negative(&format!("{p}.min_cosmetic_deformation_impulse"), gi.min_cosmetic_deformation_impulse);
-        v.non_negative(&format!("{p}.max_cosmetic_deformation_impulse"), gi.max_cosmetic_deformation_impulse);
-        v.non_negative(&format!("{p}.damage_impulse_threshold"), gi.damage_impulse_threshold);
+        v.non_negative(
+            &format!("{p}.min_cosmetic_deformation_impulse"),
+            gi.min_cosmetic_deformation_impulse,
+        );
+        v.non_negative(
+            &format!("{p}.max_cosmetic_deformation_impulse"),
+            gi.max_cosmetic_deformation_impulse,
+        );
+        v.non_negative(
+            &format!("{p}.damage_impulse_threshold"),
+            gi.damage_impulse_threshold,
+        );
         if gi.min_cosmetic_deformation_impulse >= gi.max_cosmetic_deformation_impulse {
             v.err(
                 format!("{p}.max_cosmetic_deformation_impulse"),
@@ -497,12 +561,21 @@ impl SimulationConfiguration {
 
         for (i, b) in self.blocks.iter().enumerate() {
             let p = format!("blocks[{i}]");
-            if self.blocks[..i].iter().any(|o| o.name == b.name && o.size == b.size) {
-                v.err(format!("{p}"), format!("{} at {} is defined twice", b.name, b.size));
+            if self.blocks[..i]
+                .iter()
+                .any(|o| o.name == b.name && o.size == b.size)
+            {
+                v.err(
+                    p.to_string(),
+                    format!("{} at {} is defined twice", b.name, b.size),
+                );
             }
             v.positive(&format!("{p}.integrity"), b.integrity);
             v.non_negative(&format!("{p}.deformation_ratio"), b.deformation_ratio);
-            v.unit(format!("{p}.deformation_resistance"), b.deformation_resistance);
+            v.unit(
+                format!("{p}.deformation_resistance"),
+                b.deformation_resistance,
+            );
         }
     }
 }
@@ -591,10 +664,9 @@ mod tests {
 
     #[test]
     fn a_partial_file_takes_defaults_for_the_rest() {
-        let cfg = SimulationConfiguration::from_ron_str(
-            "(bone_deformation: (max_bone_offset_m: 0.5))",
-        )
-        .unwrap();
+        let cfg =
+            SimulationConfiguration::from_ron_str("(bone_deformation: (max_bone_offset_m: 0.5))")
+                .unwrap();
         assert_eq!(cfg.bone_deformation.max_bone_offset_m, 0.5);
         assert_eq!(cfg.bone_deformation.min_bone_gap_m, 0.1);
         assert_eq!(cfg.blocks, default_block_definitions());
@@ -603,7 +675,10 @@ mod tests {
     #[test]
     fn the_seed_entry_is_in_the_default_table() {
         let cfg = CubeGridDeformationConfiguration::default();
-        assert_eq!(cfg.entry((1, 2)), Some(CornerDeformationIntensities::new(0.8, 0.3, 0.375)));
+        assert_eq!(
+            cfg.entry((1, 2)),
+            Some(CornerDeformationIntensities::new(0.8, 0.3, 0.375))
+        );
         // (2, 1) is the mirror of (1, 2): the lookup gives both the same entry.
         let l = cfg.lookup();
         assert_eq!(l.0[1][2], l.0[2][1]);
@@ -615,7 +690,9 @@ mod tests {
         cfg.bone_deformation.max_bone_offset_m = f32::NAN;
         cfg.random_deformation.min_intensity = 0.5;
         cfg.random_deformation.max_intensity = 0.1;
-        cfg.cube_grid_deformation.corner_deformation_intensities[3].intensities.closer_bone_intensity = 1.5;
+        cfg.cube_grid_deformation.corner_deformation_intensities[3]
+            .intensities
+            .closer_bone_intensity = 1.5;
         cfg.cube_grid_deformation.corner_deformation_intensities[9].offset = (3, 2);
         cfg.grid_impact_damage_settings.damage_impulse_threshold = 10.0;
         cfg.blocks[2].integrity = -1.0;
@@ -636,8 +713,9 @@ mod tests {
 
     #[test]
     fn syntax_errors_carry_a_position() {
-        let err = SimulationConfiguration::from_ron_str("(bone_deformation: (max_bone_offset_m: ))")
-            .unwrap_err();
+        let err =
+            SimulationConfiguration::from_ron_str("(bone_deformation: (max_bone_offset_m: ))")
+                .unwrap_err();
         match err {
             ConfigError::Parse(e) => assert_eq!(e.span.start.line, 1),
             other => panic!("{other:?}"),
@@ -646,6 +724,8 @@ mod tests {
 
     #[test]
     fn unknown_fields_are_rejected() {
-        assert!(SimulationConfiguration::from_ron_str("(bone_deformation: (max_offset: 1.0))").is_err());
+        assert!(
+            SimulationConfiguration::from_ron_str("(bone_deformation: (max_offset: 1.0))").is_err()
+        );
     }
 }

@@ -25,6 +25,7 @@ pub enum Falloff {
 
 impl Falloff {
     /// `f(d / radius)`; `radius_m` only matters for [`Falloff::InverseSquare`].
+    #[inline]
     pub fn eval(&self, x: f32, radius_m: f32) -> f32 {
         if x.is_nan() || x >= 1.0 {
             return 0.0;
@@ -59,10 +60,12 @@ impl Falloff {
     pub fn problems(&self) -> Vec<String> {
         let mut out = Vec::new();
         match self {
-            Self::InverseSquare { min_radius_m } => {
-                if !(min_radius_m.is_finite() && *min_radius_m >= 0.0) {
-                    out.push(format!("min_radius_m must be finite and ≥ 0, got {min_radius_m}"));
-                }
+            Self::InverseSquare { min_radius_m }
+                if !(min_radius_m.is_finite() && *min_radius_m >= 0.0) =>
+            {
+                out.push(format!(
+                    "min_radius_m must be finite and ≥ 0, got {min_radius_m}"
+                ));
             }
             Self::Curve(points) => {
                 if points.len() < 2 {
@@ -79,7 +82,10 @@ impl Falloff {
                 }
                 for (i, w) in points.windows(2).enumerate() {
                     if w[1].0 <= w[0].0 {
-                        out.push(format!("points {i} and {}: x must strictly increase", i + 1));
+                        out.push(format!(
+                            "points {i} and {}: x must strictly increase",
+                            i + 1
+                        ));
                     }
                     if w[1].1 > w[0].1 {
                         out.push(format!("points {i} and {}: f must not increase", i + 1));

@@ -7,7 +7,18 @@ use glam::IVec3;
 
 /// Stable identity of a grid within a scenario (entity ids are not: they depend on spawn order).
 #[derive(
-    Component, Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Default, serde::Serialize, serde::Deserialize,
+    Component,
+    Clone,
+    Copy,
+    Debug,
+    PartialEq,
+    Eq,
+    PartialOrd,
+    Ord,
+    Hash,
+    Default,
+    serde::Serialize,
+    serde::Deserialize,
 )]
 #[serde(transparent)]
 pub struct GridId(pub u32);
@@ -55,10 +66,22 @@ impl BlockGrid {
         self.cells.get(c) != 0
     }
 
-    /// Whether every cell of the run `start, start + step, …` (`len` cells) is occupied.
+    /// Whether every cell of the run of `len` cells from `start` up along `axis` is occupied.
+    /// Jumps over each block it meets, so a run across big blocks costs one lookup per block.
     #[inline]
-    pub fn run_occupied(&self, start: IVec3, step: IVec3, len: i32) -> bool {
-        (0..len).all(|i| self.is_occupied(start + step * i))
+    pub fn run_occupied(&self, start: IVec3, axis: usize, len: i32) -> bool {
+        let end = start[axis] + len;
+        let mut c = start;
+        while c[axis] < end {
+            match self.cells.get(c) {
+                0 => return false,
+                s => match self.slots[(s - 1) as usize] {
+                    Some((_, b)) => c[axis] = b.min[axis] + b.size.cells(),
+                    None => return false,
+                },
+            }
+        }
+        true
     }
 
     /// The block covering cell `c`: its entity and data.
@@ -124,7 +147,11 @@ impl BlockGrid {
     /// Removes the block whose minimum cell is `min`; returns its entity and data.
     pub fn remove(&mut self, min: IVec3) -> Option<(Entity, Block)> {
         let s = self.cells.get(min);
-        let (entity, block) = self.slots.get(s.checked_sub(1)? as usize).copied().flatten()?;
+        let (entity, block) = self
+            .slots
+            .get(s.checked_sub(1)? as usize)
+            .copied()
+            .flatten()?;
         if block.min != min {
             return None;
         }
@@ -141,7 +168,10 @@ impl BlockGrid {
             for y in 0..n {
                 for x in 0..n {
                     let c = block.min + IVec3::new(x, y, z);
-                    *self.cells.get_existing_mut(c).expect("chunks allocated on insert") = value;
+                    *self
+                        .cells
+                        .get_existing_mut(c)
+                        .expect("chunks allocated on insert") = value;
                 }
             }
         }
@@ -166,21 +196,29 @@ mod tests {
     use crate::block::BlockKindId;
 
     fn block(min: IVec3, size: BlockSize) -> Block {
-        Block { min, size, kind: BlockKindId(0) }
+        Block {
+            min,
+            size,
+            kind: BlockKindId(0),
+        }
     }
 
     #[test]
     fn overlapping_placement_is_an_error_not_an_overwrite() {
         let mut g = BlockGrid::new();
         let e = Entity::from_raw_u32(1).unwrap();
-        g.insert(e, block(IVec3::ZERO, BlockSize::TwoAndHalf)).unwrap();
+        g.insert(e, block(IVec3::ZERO, BlockSize::TwoAndHalf))
+            .unwrap();
         let err = g
             .insert(e, block(IVec3::new(9, 9, 9), BlockSize::Quarter))
             .unwrap_err();
         assert!(matches!(err, PlaceError::Overlap { other_min, .. } if other_min == IVec3::ZERO));
         assert_eq!(g.len(), 1);
         assert!(!g.is_occupied(IVec3::new(10, 9, 9)));
-        assert!(g.insert(e, block(IVec3::new(10, 9, 9), BlockSize::Quarter)).is_ok());
+        assert!(
+            g.insert(e, block(IVec3::new(10, 9, 9), BlockSize::Quarter))
+                .is_ok()
+        );
     }
 
     #[test]

@@ -99,7 +99,9 @@ pub fn state_hash(world: &mut World) -> u64 {
             h.ivec3(b.min);
             h.i32(b.size.cells());
             match cfg {
-                Some(c) if (b.kind.0 as usize) < c.blocks.len() => h.bytes(c.block(b.kind).name.as_bytes()),
+                Some(c) if (b.kind.0 as usize) < c.blocks.len() => {
+                    h.bytes(c.block(b.kind).name.as_bytes())
+                }
                 _ => h.u32(b.kind.0 as u32),
             }
             h.f32(*integrity);

@@ -3,7 +3,9 @@
 use crate::block::{Block, BlockKindId, GridMember, Integrity};
 use crate::bones::BoneStorage;
 use crate::config::SimulationConfiguration;
-use crate::events::{DestructionLog, DestructionQueue, PendingEvents, ScenarioSeed, SimulationTick};
+use crate::events::{
+    DestructionLog, DestructionQueue, PendingEvents, ScenarioSeed, SimulationTick,
+};
 use crate::grid::{BlockGrid, GridId, PlaceError};
 use bevy_ecs::prelude::*;
 use glam::IVec3;
@@ -42,15 +44,27 @@ pub fn spawn_block(
     min: IVec3,
     kind: BlockKindId,
 ) -> Result<Entity, PlaceError> {
-    let def = world.resource::<SimulationConfiguration>().block(kind).clone();
-    let block = Block { min, size: def.size, kind };
+    let def = world
+        .resource::<SimulationConfiguration>()
+        .block(kind)
+        .clone();
+    let block = Block {
+        min,
+        size: def.size,
+        kind,
+    };
     world
         .get::<BlockGrid>(grid)
         .expect("grid entity has a BlockGrid")
         .check_free(&block)?;
-    let e = world.spawn((block, Integrity(def.integrity), GridMember(grid))).id();
+    let e = world
+        .spawn((block, Integrity(def.integrity), GridMember(grid)))
+        .id();
     let mut g = world.entity_mut(grid);
-    let placed = g.get_mut::<BoneStorage>().expect("grid has bones").ensure_block(&block);
+    let placed = g
+        .get_mut::<BoneStorage>()
+        .expect("grid has bones")
+        .ensure_block(&block);
     let placed = placed
         .map_err(PlaceError::from)
         .and_then(|_| g.get_mut::<BlockGrid>().expect("grid").insert(e, block));
@@ -63,8 +77,10 @@ pub fn spawn_block(
 
 /// Removes a block from its grid and the world. Bones are untouched.
 pub fn despawn_block(world: &mut World, block: Entity) {
-    let (Some(b), Some(g)) = (world.get::<Block>(block).copied(), world.get::<GridMember>(block).copied())
-    else {
+    let (Some(b), Some(g)) = (
+        world.get::<Block>(block).copied(),
+        world.get::<GridMember>(block).copied(),
+    ) else {
         return;
     };
     if let Some(mut grid) = world.get_mut::<BlockGrid>(g.0) {

@@ -21,7 +21,7 @@
 //! trying every active set. `docs/calibration.md` shows the result for all 16 positions.
 
 use dentlab_components::config::{
-    corner_table_key, CornerDeformationIntensities, CornerLookup, CORNER_TABLE_KEYS,
+    CORNER_TABLE_KEYS, CornerDeformationIntensities, CornerLookup, corner_table_key,
 };
 
 /// Weight of the corner point in the fit.
@@ -108,8 +108,9 @@ fn solve(mut a: Vec<Vec<f64>>, mut b: Vec<f64>) -> Option<Vec<f64>> {
         b.swap(c, piv);
         for r in c + 1..n {
             let f = a[r][c] / a[c][c];
-            for k in c..n {
-                a[r][k] -= f * a[c][k];
+            let pivot_row = a[c].clone();
+            for (x, p) in a[r][c..].iter_mut().zip(&pivot_row[c..]) {
+                *x -= f * p;
             }
             b[r] -= f * b[c];
         }
@@ -143,7 +144,14 @@ pub fn fit_entry(ou: u8, ov: u8, target: impl Fn(f64, f64) -> f64) -> CornerDefo
     let rows: Vec<(Vec<f64>, f64, f64)> = samples
         .iter()
         .map(|&(u, v, w)| {
-            (basis.iter().map(|&b| corner_field(ou, ov, b, u, v)).collect(), target(u, v), w)
+            (
+                basis
+                    .iter()
+                    .map(|&b| corner_field(ou, ov, b, u, v))
+                    .collect(),
+                target(u, v),
+                w,
+            )
         })
         .collect();
     let objective = |x: &[f64]| -> f64 {
@@ -158,7 +166,10 @@ pub fn fit_entry(ou: u8, ov: u8, target: impl Fn(f64, f64) -> f64) -> CornerDefo
     // Each unknown is free, at 0 or at 1: 3^n active sets.
     for code in 0..3usize.pow(n as u32) {
         let state: Vec<usize> = (0..n).map(|i| (code / 3usize.pow(i as u32)) % 3).collect();
-        let mut x: Vec<f64> = state.iter().map(|&s| if s == 2 { 1.0 } else { 0.0 }).collect();
+        let mut x: Vec<f64> = state
+            .iter()
+            .map(|&s| if s == 2 { 1.0 } else { 0.0 })
+            .collect();
         let free: Vec<usize> = (0..n).filter(|&i| state[i] == 0).collect();
         if !free.is_empty() {
             let mut ata = vec![vec![0.0; free.len()]; free.len()];
@@ -197,7 +208,11 @@ pub fn fit_entry(ou: u8, ov: u8, target: impl Fn(f64, f64) -> f64) -> CornerDefo
 /// The fitted table, with the seed's entry kept at (1,2); values rounded to 3 decimals.
 pub fn fit_table() -> [CornerDeformationIntensities; 10] {
     CORNER_TABLE_KEYS.map(|(a, b)| {
-        if (a, b) == (1, 2) { SEED_ENTRY } else { fit_entry(a, b, reference_field) }
+        if (a, b) == (1, 2) {
+            SEED_ENTRY
+        } else {
+            fit_entry(a, b, reference_field)
+        }
     })
 }
 
@@ -242,7 +257,9 @@ pub fn position_looks(table: &CornerLookup) -> Vec<PositionLook> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use dentlab_components::config::{CubeGridDeformationConfiguration, DEFAULT_CORNER_DEFORMATION_INTENSITIES};
+    use dentlab_components::config::{
+        CubeGridDeformationConfiguration, DEFAULT_CORNER_DEFORMATION_INTENSITIES,
+    };
 
     #[test]
     fn the_shipped_table_is_the_fit() {
@@ -271,7 +288,10 @@ mod tests {
         }
         // Mirrored positions look exactly alike (mirror images).
         for l in &looks {
-            let m = looks.iter().find(|o| o.position == (l.position.1, l.position.0)).unwrap();
+            let m = looks
+                .iter()
+                .find(|o| o.position == (l.position.1, l.position.0))
+                .unwrap();
             assert!((l.corner_displacement - m.corner_displacement).abs() < 1e-12);
         }
     }

@@ -89,24 +89,72 @@ pub fn edge_qualifies(grid: &BlockGrid, block: &Block, edge: usize) -> bool {
     let (cp, cq) = g.corner;
     // The cell next to the edge in quadrant (tp, tq) along p/q.
     let cell = |t: i32, c: i32| if t > 0 { c } else { c - 1 };
-    [(-sp, sq), (sp, -sq), (-sp, -sq)].into_iter().all(|(tp, tq)| {
-        let start = axis(a) * block.min[a] + axis(p) * cell(tp, cp) + axis(q) * cell(tq, cq);
-        grid.run_occupied(start, axis(a), n)
-    })
+    [(-sp, sq), (sp, -sq), (-sp, -sq)]
+        .into_iter()
+        .all(|(tp, tq)| {
+            let start = axis(a) * block.min[a] + axis(p) * cell(tp, cp) + axis(q) * cell(tq, cq);
+            grid.run_occupied(start, a, n)
+        })
 }
 
-/// Runs the corner/edge pattern of `block` (which may or may not still be in `grid`: only
-/// the other quadrants are looked at). `amount_m` is `s(n) · MaxBoneOffset`. Returns the
-/// qualified-edge mask and the number of bone writes.
-pub fn apply_corner_pattern(
+/// The pattern's contributions for one block, accumulated locally before they touch storage.
+///
+/// Every bone the pattern moves lies in the block's bone range widened by one bone (C inside
+/// it, P and Q one bone outwards), so a dense scratch box of at most 7³ offsets holds them all;
+/// the bones are then written in one row-wise pass together with the random pass and the clamp.
+#[derive(Clone, Debug, Default)]
+pub struct PatternScratch {
+    lo: IVec3,
+    dims: IVec3,
+    sums: Vec<Vec3>,
+}
+
+impl PatternScratch {
+    fn reset(&mut self, lo: IVec3, hi: IVec3) {
+        self.lo = lo;
+        self.dims = hi - lo + IVec3::ONE;
+        self.sums.clear();
+        self.sums.resize(
+            (self.dims.x * self.dims.y * self.dims.z) as usize,
+            Vec3::ZERO,
+        );
+    }
+
+    #[inline]
+    fn index(&self, b: IVec3) -> usize {
+        let r = b - self.lo;
+        ((r.z * self.dims.y + r.y) * self.dims.x + r.x) as usize
+    }
+
+    /// The summed pattern offset of bone `b` (zero outside the box).
+    pub fn get(&self, b: IVec3) -> Vec3 {
+        let r = b - self.lo;
+        if r.cmplt(IVec3::ZERO).any() || r.cmpge(self.dims).any() {
+            return Vec3::ZERO;
+        }
+        self.sums[self.index(b)]
+    }
+
+    /// The inclusive bone box the scratch covers.
+    pub fn bounds(&self) -> (IVec3, IVec3) {
+        (self.lo, self.lo + self.dims - IVec3::ONE)
+    }
+}
+
+/// Runs the corner/edge pattern of `block` into `scratch` (the grid is only read: `block`
+/// may or may not still be in it, only the other quadrants are looked at). `amount_m` is
+/// `s(n) · MaxBoneOffset`. Returns the qualified-edge mask and the number of bone pushes.
+pub fn corner_pattern(
     grid: &BlockGrid,
-    bones: &mut BoneStorage,
     block: &Block,
     table: &CornerLookup,
     amount_m: f32,
+    scratch: &mut PatternScratch,
 ) -> (u16, u32) {
+    let (lo, hi) = bone_range_of_block(block);
+    scratch.reset(lo - IVec3::ONE, hi + IVec3::ONE);
     let mut mask = 0u16;
-    let mut writes = 0u32;
+    let mut pushes = 0u32;
     for (edge, &(a, ..)) in EDGES.iter().enumerate() {
         if !edge_qualifies(grid, block, edge) {
             continue;
@@ -130,42 +178,35 @@ pub fn apply_corner_pattern(
                 (g.q_bone, iq),
             ] {
                 if i != 0.0 {
-                    // Storage can only be refused for grids far past any placeable size;
-                    // the bones of a placed block always exist.
-                    let _ = bones.add(bone + along, push * i);
-                    writes += 1;
+                    let k = scratch.index(bone + along);
+                    scratch.sums[k] += push * i;
+                    pushes += 1;
                 }
             }
         }
     }
-    (mask, writes)
+    (mask, pushes)
 }
 
-/// The seeded random pass (spec §4): every bone of `block`, in (z, y, x) order, moves by
-/// `r̂ · U(lo, hi) · amount_m`. Returns the number of bone writes.
-pub fn apply_random_pass(
+/// Runs the corner/edge pattern of `block` and adds it to `bones` as it is, with no random
+/// pass and no clamp (for tools and tests that want the raw pattern).
+pub fn apply_corner_pattern(
+    grid: &BlockGrid,
     bones: &mut BoneStorage,
     block: &Block,
-    rng: &mut EventRng,
-    range: (f32, f32),
+    table: &CornerLookup,
     amount_m: f32,
-) -> u32 {
-    if range.1 <= 0.0 {
-        return 0;
-    }
-    let (lo, hi) = bone_range_of_block(block);
-    let mut writes = 0;
-    for z in lo.z..=hi.z {
-        for y in lo.y..=hi.y {
-            for x in lo.x..=hi.x {
-                let dir = rng.unit_vector();
-                let len = rng.range(range.0, range.1) * amount_m;
-                let _ = bones.add(IVec3::new(x, y, z), dir * len);
-                writes += 1;
-            }
-        }
-    }
-    writes
+) -> (u16, u32) {
+    let mut scratch = PatternScratch::default();
+    let result = corner_pattern(grid, block, table, amount_m, &mut scratch);
+    let (lo, hi) = scratch.bounds();
+    let _ = bones.ensure_box(lo, hi);
+    bones.update_box(lo, hi, |b, v| {
+        let s = scratch.get(b);
+        *v += s;
+        s != Vec3::ZERO
+    });
+    result
 }
 
 /// The random stream of one destruction: scenario seed plus (tick, grid, position, size).
@@ -184,10 +225,11 @@ pub fn destruction_rng(seed: u64, tick: u64, grid: GridId, block: &Block) -> Eve
     )
 }
 
-/// Everything one destruction does to the bones: pattern, random pass, then the
-/// `MaxBoneOffset` clamp of every bone it touched. Blocks of a type with
-/// `uses_deformation = false` move nothing.
-#[allow(clippy::too_many_arguments)]
+/// Everything one destruction does to the bones (spec §3–§4), in one pass over storage:
+/// each bone gets its summed pattern offset, then (if it belongs to the block) its random
+/// offset `r̂ · U(lo, hi) · s(n) · M`, then the `MaxBoneOffset` clamp. Random draws follow
+/// the storage's canonical bone order. Blocks of a type with `uses_deformation = false` move
+/// nothing. Returns (qualified edges, pattern pushes, random writes).
 pub fn destroy_block_bones(
     grid: &BlockGrid,
     bones: &mut BoneStorage,
@@ -195,18 +237,49 @@ pub fn destroy_block_bones(
     config: &SimulationConfiguration,
     table: &CornerLookup,
     rng: &mut EventRng,
+    scratch: &mut PatternScratch,
 ) -> (u16, u32, u32) {
     if !config.block(block.kind).uses_deformation {
         return (0, 0, 0);
     }
     let max = config.bone_deformation.max_bone_offset_m;
+    let max2 = max * max;
     let amount = config.cube_grid_deformation.scale(block.size) * max;
-    let mark = bones.touched_len();
-    let (mask, pattern) = apply_corner_pattern(grid, bones, block, table, amount);
+    let (mask, pushes) = corner_pattern(grid, block, table, amount, scratch);
     let rd = &config.random_deformation;
-    let random = apply_random_pass(bones, block, rng, (rd.min_intensity, rd.max_intensity), amount);
-    bones.clamp_touched_since(mark, max);
-    (mask, pattern, random)
+    let random_on = rd.max_intensity > 0.0;
+    let (lo, hi) = bone_range_of_block(block);
+    let (slo, shi) = scratch.bounds();
+    // Storage can only be refused for grids far past any placeable size.
+    let _ = bones.ensure_box(slo, shi);
+    let mut random = 0u32;
+    let sx = scratch.dims.x as usize;
+    bones.update_rows(slo, shi, |start, row, touched| {
+        let in_yz = (lo.y..=hi.y).contains(&start.y) && (lo.z..=hi.z).contains(&start.z);
+        let base = scratch.index(start);
+        let sums = &scratch.sums[base..base + row.len().min(sx)];
+        for (i, (v, s)) in row.iter_mut().zip(sums).enumerate() {
+            let x = start.x + i as i32;
+            let own = in_yz && (lo.x..=hi.x).contains(&x);
+            if !(own && random_on) && *s == Vec3::ZERO {
+                continue;
+            }
+            let mut nv = *v + *s;
+            if own && random_on {
+                let (dir, u) = rng.direction_and_unit();
+                nv +=
+                    dir * ((rd.min_intensity + (rd.max_intensity - rd.min_intensity) * u) * amount);
+                random += 1;
+            }
+            let l2 = nv.length_squared();
+            if l2 > max2 {
+                nv *= max / l2.sqrt();
+            }
+            *v = nv;
+            touched.push(IVec3::new(x, start.y, start.z));
+        }
+    });
+    (mask, pushes, random)
 }
 
 /// The destruction system: takes every block destroyed by damage this tick, removes all of
@@ -220,6 +293,7 @@ pub fn destruction_system(
     tick: Res<SimulationTick>,
     blocks: Query<(&Block, &GridMember)>,
     mut grids: Query<(&GridId, &mut BlockGrid, &mut BoneStorage)>,
+    mut scratch: Local<PatternScratch>,
     mut commands: Commands,
 ) {
     if queue.0.is_empty() {
@@ -251,8 +325,15 @@ pub fn destruction_system(
     for (id, g, e, b) in doomed {
         let (_, grid, mut bones) = grids.get_mut(g).expect("grid exists");
         let mut rng = destruction_rng(seed.0, tick.0, id, &b);
-        let (mask, pattern, random) =
-            destroy_block_bones(&grid, &mut bones, &b, &config, &table, &mut rng);
+        let (mask, pattern, random) = destroy_block_bones(
+            &grid,
+            &mut bones,
+            &b,
+            &config,
+            &table,
+            &mut rng,
+            &mut scratch,
+        );
         log.0.push(DestructionRecord {
             tick: tick.0,
             grid: id,

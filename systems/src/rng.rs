@@ -6,10 +6,13 @@
 //! `next_u32` is used and converted by hand, so the numbers do not change if `rand`'s
 //! distribution code does.
 
-use dentlab_components::StateHasher;
 use glam::Vec3;
 use rand_core::Rng;
-use rand_pcg::Pcg32;
+use rand_pcg::Pcg64Mcg;
+use xxhash_rust::xxh3::xxh3_128_with_seed;
+
+/// The most identity words a stream takes (more are ignored).
+pub const MAX_IDENTITY_WORDS: usize = 8;
 
 /// The kinds of event that draw random numbers; part of every stream's identity.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -20,22 +23,22 @@ pub enum StreamKind {
 }
 
 /// A random stream for one event.
-pub struct EventRng(Pcg32);
+pub struct EventRng(Pcg64Mcg);
 
 impl EventRng {
-    /// The stream of event `identity` (any words that name the event uniquely) of `kind`.
+    /// The stream of event `identity` (any words that name the event uniquely) of `kind`:
+    /// PCG-64 (MCG variant) whose 128-bit state is the xxh3-128 hash of (seed, kind,
+    /// identity) in little-endian bytes: each event has its own stream.
     pub fn new(seed: u64, kind: StreamKind, identity: &[i64]) -> Self {
-        let word = |salt: u32| {
-            let mut h = StateHasher::new();
-            h.u32(salt);
-            h.u64(seed);
-            h.u32(kind as u32);
-            for &w in identity {
-                h.u64(w as u64);
-            }
-            h.finish()
-        };
-        Self(Pcg32::new(word(0x5eed), word(0x57e4)))
+        let mut bytes = [0u8; 12 + 8 * MAX_IDENTITY_WORDS];
+        bytes[..8].copy_from_slice(&seed.to_le_bytes());
+        bytes[8..12].copy_from_slice(&(kind as u32).to_le_bytes());
+        let words = identity.len().min(MAX_IDENTITY_WORDS);
+        for (i, w) in identity[..words].iter().enumerate() {
+            bytes[12 + 8 * i..20 + 8 * i].copy_from_slice(&w.to_le_bytes());
+        }
+        let used = &bytes[..12 + 8 * words];
+        Self(Pcg64Mcg::new(xxh3_128_with_seed(used, 0x5eed)))
     }
 
     /// Uniform in `[0, 1)` with 24 bits of resolution.
@@ -50,20 +53,28 @@ impl EventRng {
         lo + (hi - lo) * self.unit()
     }
 
-    /// A direction uniform on the unit sphere, by rejection from the cube (only `+ − × ÷ sqrt`).
+    /// A direction uniform on the unit sphere (Marsaglia 1972: only `+ − × sqrt`) and a
+    /// uniform `u` in `[0, 1)` with 16 bits of resolution, from about 1.27 64-bit draws.
     #[inline]
-    pub fn unit_vector(&mut self) -> Vec3 {
+    pub fn direction_and_unit(&mut self) -> (Vec3, f32) {
+        const STEP: f32 = 2.0 / (1u32 << 24) as f32;
+        let coord = |bits: u64| (bits as u32 & 0xff_ffff) as f32 * STEP + (0.5 * STEP - 1.0);
         loop {
-            let v = Vec3::new(
-                self.unit() * 2.0 - 1.0,
-                self.unit() * 2.0 - 1.0,
-                self.unit() * 2.0 - 1.0,
-            );
-            let l2 = v.length_squared();
-            if l2 > 1e-6 && l2 <= 1.0 {
-                return v / l2.sqrt();
+            let r = self.0.next_u64();
+            let (a, b) = (coord(r), coord(r >> 24));
+            let s = a * a + b * b;
+            if s < 1.0 {
+                let k = 2.0 * (1.0 - s).sqrt();
+                let u = (r >> 48) as u32 as f32 * (1.0 / 65_536.0);
+                return (Vec3::new(a * k, b * k, 1.0 - 2.0 * s), u);
             }
         }
+    }
+
+    /// A direction uniform on the unit sphere.
+    #[inline]
+    pub fn unit_vector(&mut self) -> Vec3 {
+        self.direction_and_unit().0
     }
 }
 
@@ -82,7 +93,7 @@ mod tests {
         assert_ne!(draw(7, &[1, 2, 3]), draw(8, &[1, 2, 3]));
     }
 
-    const GOLDEN: [u32; 3] = [0x3d08_2d90, 0x3e0b_1128, 0x3edb_0ef4];
+    const GOLDEN: [u32; 3] = [0x3f5d_4899, 0x3f5a_8249, 0x3f4a_ba16];
 
     #[test]
     fn the_stream_of_an_event_is_pinned() {

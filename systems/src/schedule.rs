@@ -1,7 +1,7 @@
 //! The fixed-step tick: one single-threaded schedule, systems in the order of spec §8.
 
-use crate::block_events::{block_event_system, EventStats};
-use crate::constraints::{bone_constraint_system, ConstraintStats};
+use crate::block_events::{EventStats, block_event_system};
+use crate::constraints::{ConstraintStats, bone_constraint_system};
 use crate::destruction::destruction_system;
 use bevy_ecs::prelude::*;
 use bevy_ecs::schedule::{
@@ -59,7 +59,10 @@ fn phase_systems() -> Vec<(TickSystems, ScheduleConfigs<ScheduleSystem>)> {
     vec![
         (TickSystems::Events, block_event_system.into_configs()),
         (TickSystems::Destruction, destruction_system.into_configs()),
-        (TickSystems::Constraints, bone_constraint_system.into_configs()),
+        (
+            TickSystems::Constraints,
+            bone_constraint_system.into_configs(),
+        ),
         (TickSystems::Advance, advance_tick_system.into_configs()),
     ]
 }
@@ -140,7 +143,10 @@ impl Simulation {
     pub fn new(config: SimulationConfiguration, seed: u64) -> Self {
         let mut world = new_world(config, seed);
         init_system_resources(&mut world);
-        Self { world, schedule: build_schedule() }
+        Self {
+            world,
+            schedule: build_schedule(),
+        }
     }
 
     /// Adds an empty grid.

@@ -13,7 +13,10 @@ pub fn pattern_only() -> SimulationConfiguration {
 }
 
 /// A simulation with one grid (id 0); returns it and the grid entity.
-pub fn sim_with_grid(cfg: SimulationConfiguration, seed: u64) -> (Simulation, bevy_ecs::entity::Entity) {
+pub fn sim_with_grid(
+    cfg: SimulationConfiguration,
+    seed: u64,
+) -> (Simulation, bevy_ecs::entity::Entity) {
     let mut sim = Simulation::new(cfg, seed);
     let g = sim.spawn_grid(GridId(0));
     (sim, g)
@@ -21,7 +24,11 @@ pub fn sim_with_grid(cfg: SimulationConfiguration, seed: u64) -> (Simulation, be
 
 /// Queues `action` on the block at `cell` of grid 0 and runs one tick.
 pub fn act(sim: &mut Simulation, cell: IVec3, action: BlockAction) {
-    sim.push_event(BlockEvent { grid: GridId(0), cell, action });
+    sim.push_event(BlockEvent {
+        grid: GridId(0),
+        cell,
+        action,
+    });
     sim.step();
 }
 
@@ -33,12 +40,19 @@ pub fn moved(sim: &Simulation, grid: bevy_ecs::entity::Entity) -> Vec<(IVec3, Ve
 }
 
 /// Fills the box `[lo, lo + n·count)` with blocks of `size`.
-pub fn fill(sim: &mut Simulation, grid: bevy_ecs::entity::Entity, lo: IVec3, count: IVec3, size: BlockSize) {
+pub fn fill(
+    sim: &mut Simulation,
+    grid: bevy_ecs::entity::Entity,
+    lo: IVec3,
+    count: IVec3,
+    size: BlockSize,
+) {
     let n = size.cells();
     for z in 0..count.z {
         for y in 0..count.y {
             for x in 0..count.x {
-                sim.place(grid, "light_armor", size, lo + IVec3::new(x, y, z) * n).unwrap();
+                sim.place(grid, "light_armor", size, lo + IVec3::new(x, y, z) * n)
+                    .unwrap();
             }
         }
     }

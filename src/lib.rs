@@ -1,0 +1,6 @@
+//! dentlab, the application: the headless demo, the calibration report and (later) the
+//! scenario runner, renderer and sandbox. The rules live in `dentlab_systems`, the data in
+//! `dentlab_components`; nothing here feeds back into them except through events.
+
+pub mod calibrate;
+pub mod demo;
