@@ -7,7 +7,7 @@
 
 use bevy_ecs::entity::Entity;
 use dentlab_systems::destruction::{
-    EDGES, PatternScratch, destroy_block_bones, destruction_rng, edge_geometry,
+    EDGES, PatternScratch, bone_intensities, destroy_block_bones, destruction_rng, edge_geometry,
 };
 use dentlab_systems::prelude::*;
 use dentlab_systems::radial::radial_push;
@@ -76,19 +76,10 @@ impl Se1Grid {
             }
             let g = edge_geometry(block, edge);
             let (ou, ov) = g.position;
-            let t = table.0[ou as usize][ov as usize];
-            let (ip, iq) = if ou >= ov {
-                (t.closer_bone_intensity, t.further_bone_intensity)
-            } else {
-                (t.further_bone_intensity, t.closer_bone_intensity)
-            };
+            let [ic, ip, iq] = bone_intensities(table.0[ou as usize][ov as usize], g.position);
             for plane in g.planes.0..=g.planes.1 {
                 let along = IVec3::AXES[EDGES[edge].0] * plane;
-                for (bone, i) in [
-                    (g.corner_bone, t.corner_bone_intensity),
-                    (g.p_bone, ip),
-                    (g.q_bone, iq),
-                ] {
+                for (bone, i) in [(g.corner_bone, ic), (g.p_bone, ip), (g.q_bone, iq)] {
                     *self.bones.entry(bone + along).or_default() += g.direction * amount * i;
                     self.touched.push(bone + along);
                 }

@@ -3,7 +3,7 @@
 mod common;
 
 use common::*;
-use dentlab_systems::destruction::{EDGES, edge_geometry};
+use dentlab_systems::destruction::{EDGES, bone_intensities, edge_geometry};
 use dentlab_systems::prelude::*;
 use glam::{IVec3, Vec3};
 
@@ -30,22 +30,13 @@ fn surround_edge(sim: &mut Simulation, grid: bevy_ecs::entity::Entity, b: IVec3,
 fn expected_push(b: &Block, edge: usize, cfg: &SimulationConfiguration) -> Vec<(IVec3, Vec3)> {
     let g = edge_geometry(b, edge);
     let t = cfg.cube_grid_deformation.lookup().0[g.position.0 as usize][g.position.1 as usize];
-    let (ou, ov) = g.position;
-    let (ip, iq) = if ou >= ov {
-        (t.closer_bone_intensity, t.further_bone_intensity)
-    } else {
-        (t.further_bone_intensity, t.closer_bone_intensity)
-    };
+    let [ic, ip, iq] = bone_intensities(t, g.position);
     let amount = cfg.cube_grid_deformation.scale(b.size) * cfg.bone_deformation.max_bone_offset_m;
     let a = EDGES[edge].0;
     let mut out = Vec::new();
     for plane in g.planes.0..=g.planes.1 {
         let along = IVec3::AXES[a] * plane;
-        for (bone, i) in [
-            (g.corner_bone, t.corner_bone_intensity),
-            (g.p_bone, ip),
-            (g.q_bone, iq),
-        ] {
+        for (bone, i) in [(g.corner_bone, ic), (g.p_bone, ip), (g.q_bone, iq)] {
             out.push((bone + along, g.direction * amount * i));
         }
     }

@@ -35,15 +35,11 @@ pub const SEED_ENTRY: CornerDeformationIntensities =
 /// `D(u, v)` for corner position `(ou, ov)` and table entry `t`: bilinear interpolation of the
 /// corner bone `C = (ou, ov)`, `P = (ou − 4, ov)` and `Q = (ou, ov − 4)` (spec §3.4).
 pub fn corner_field(ou: u8, ov: u8, t: CornerDeformationIntensities, u: f64, v: f64) -> f64 {
+    let [ic, ip, iq] = crate::destruction::bone_intensities(t, (ou, ov));
     let (ou, ov) = (ou as f64, ov as f64);
-    let (ip, iq) = if ou >= ov {
-        (t.closer_bone_intensity, t.further_bone_intensity)
-    } else {
-        (t.further_bone_intensity, t.closer_bone_intensity)
-    };
     let bone = |bu: f64, bv: f64| -> f64 {
         if bu == ou && bv == ov {
-            t.corner_bone_intensity as f64
+            ic as f64
         } else if bu == ou - 4.0 && bv == ov {
             ip as f64
         } else if bu == ou && bv == ov - 4.0 {

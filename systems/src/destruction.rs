@@ -80,6 +80,18 @@ pub fn edge_geometry(block: &Block, edge: usize) -> EdgeGeometry {
     }
 }
 
+/// Intensities `[C, P, Q]` of an edge at corner position `(ou, ov)` (spec §3.4): P is the
+/// closer bone when `ou > ov`, Q when `ou < ov`; on the diagonal P takes `closer`.
+#[inline]
+pub fn bone_intensities(t: CornerDeformationIntensities, (ou, ov): (u8, u8)) -> [f32; 3] {
+    let (closer, further) = (t.closer_bone_intensity, t.further_bone_intensity);
+    if ou >= ov {
+        [t.corner_bone_intensity, closer, further]
+    } else {
+        [t.corner_bone_intensity, further, closer]
+    }
+}
+
 /// The corner test (spec §3.2): the three quadrants around the edge other than the block's
 /// own are occupied along the edge's whole length.
 pub fn edge_qualifies(grid: &BlockGrid, block: &Block, edge: usize) -> bool {
@@ -162,21 +174,11 @@ pub fn corner_pattern(
         mask |= 1 << edge;
         let g = edge_geometry(block, edge);
         let (ou, ov) = g.position;
-        let t = table.0[ou as usize][ov as usize];
-        // P is the closer bone when ou > ov, Q when ou < ov; on the diagonal P takes closer.
-        let (ip, iq) = if ou >= ov {
-            (t.closer_bone_intensity, t.further_bone_intensity)
-        } else {
-            (t.further_bone_intensity, t.closer_bone_intensity)
-        };
+        let [ic, ip, iq] = bone_intensities(table.0[ou as usize][ov as usize], g.position);
         let push = g.direction * amount_m;
         for plane in g.planes.0..=g.planes.1 {
             let along = axis(a) * plane;
-            for (bone, i) in [
-                (g.corner_bone, t.corner_bone_intensity),
-                (g.p_bone, ip),
-                (g.q_bone, iq),
-            ] {
+            for (bone, i) in [(g.corner_bone, ic), (g.p_bone, ip), (g.q_bone, iq)] {
                 if i != 0.0 {
                     let k = scratch.index(bone + along);
                     scratch.sums[k] += push * i;

@@ -15,7 +15,34 @@ pub fn radial_push(
     amount_m: f32,
     falloff: &Falloff,
     max_len: f32,
+    accept: impl FnMut(IVec3) -> bool,
+) -> u32 {
+    // One monomorphised loop per common curve, so the falloff is inlined in the hot loop.
+    match falloff {
+        Falloff::Linear => {
+            radial_push_with(bones, centre_m, radius_m, amount_m, max_len, accept, |x| {
+                1.0 - x
+            })
+        }
+        Falloff::Quadratic => {
+            radial_push_with(bones, centre_m, radius_m, amount_m, max_len, accept, |x| {
+                1.0 - x * x
+            })
+        }
+        other => radial_push_with(bones, centre_m, radius_m, amount_m, max_len, accept, |x| {
+            other.eval(x, radius_m)
+        }),
+    }
+}
+
+fn radial_push_with(
+    bones: &mut BoneStorage,
+    centre_m: Vec3,
+    radius_m: f32,
+    amount_m: f32,
+    max_len: f32,
     mut accept: impl FnMut(IVec3) -> bool,
+    f: impl Fn(f32) -> f32,
 ) -> u32 {
     let lo = ((centre_m - Vec3::splat(radius_m)) / BONE_SPACING_M)
         .ceil()
@@ -34,17 +61,29 @@ pub fn radial_push(
         if dyz2 >= r2 {
             return;
         }
+        // Only the bones of this row inside the sphere: |dx| < sqrt(r² − dy² − dz²).
+        let half = (r2 - dyz2).sqrt() / BONE_SPACING_M;
+        let cx = centre_m.x / BONE_SPACING_M;
+        let first = ((cx - half).floor() as i32 + 1 - start.x).max(0) as usize;
+        let last = (((cx + half).ceil() as i32 - start.x) as usize).min(row.len());
+        if first >= last {
+            return;
+        }
         let x0 = rest.x - centre_m.x;
-        for (i, v) in row.iter_mut().enumerate() {
+        for (i, v) in row[first..last].iter_mut().enumerate() {
+            let i = i + first;
             let dx = x0 + i as f32 * BONE_SPACING_M;
             let d2 = dx * dx + dyz2;
+            if d2 >= r2 || d2 == 0.0 {
+                continue;
+            }
             let b = start + IVec3::new(i as i32, 0, 0);
-            if d2 >= r2 || d2 == 0.0 || !accept(b) {
+            if !accept(b) {
                 continue;
             }
             let len = d2.sqrt();
-            let push = amount_m * falloff.eval(len * inv_r, radius_m);
-            if push == 0.0 {
+            let push = amount_m * f(len * inv_r);
+            if push <= 0.0 {
                 continue;
             }
             *v += Vec3::new(dx, dy, dz) * (push / len);
