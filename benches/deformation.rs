@@ -150,53 +150,143 @@ impl Se1Grid {
 
 // ---------------------------------------------------------------- fixtures
 
-/// A solid cube of `count³` blocks of `size`, as dentlab storage and as the baseline.
-fn solid(count: i32, size: BlockSize) -> (BlockGrid, BoneStorage, Se1Grid, Vec<Block>) {
+/// A solid cube of `count³` blocks of `size` as dentlab storage, and its interior blocks.
+fn solid(count: i32, size: BlockSize) -> (BlockGrid, BoneStorage, Vec<Block>) {
     let mut grid = BlockGrid::new();
     let mut bones = BoneStorage::new();
+    let mut interior = Vec::new();
+    for (id, b) in solid_blocks(count, size).into_iter().enumerate() {
+        grid.insert(Entity::from_raw_u32(id as u32 + 1).unwrap(), b)
+            .unwrap();
+        bones.ensure_block(&b).unwrap();
+        let k = b.min / size.cells();
+        if [k.x, k.y, k.z].iter().all(|&v| v > 0 && v < count - 1) {
+            interior.push(b);
+        }
+    }
+    (grid, bones, interior)
+}
+
+/// The same solid cube in the SE1-style store: every cell and every bone a hash entry.
+fn se1_solid(count: i32, size: BlockSize) -> Se1Grid {
     let mut se = Se1Grid {
         cubes: HashMap::new(),
         bones: HashMap::new(),
         touched: Vec::new(),
     };
-    let mut blocks = Vec::new();
     let n = size.cells();
-    let mut id = 1;
-    for z in 0..count {
-        for y in 0..count {
-            for x in 0..count {
-                let b = Block {
-                    min: IVec3::new(x, y, z) * n,
-                    size,
-                    kind: BlockKindId(0),
-                };
-                grid.insert(Entity::from_raw_u32(id).unwrap(), b).unwrap();
-                bones.ensure_block(&b).unwrap();
-                for c in 0..n * n * n {
-                    se.cubes
-                        .insert(b.min + IVec3::new(c % n, (c / n) % n, c / (n * n)), id);
+    for (id, b) in solid_blocks(count, size).into_iter().enumerate() {
+        for c in 0..n * n * n {
+            se.cubes.insert(
+                b.min + IVec3::new(c % n, (c / n) % n, c / (n * n)),
+                id as u32 + 1,
+            );
+        }
+        let (lo, hi) = bone_range_of_block(&b);
+        for bz in lo.z..=hi.z {
+            for by in lo.y..=hi.y {
+                for bx in lo.x..=hi.x {
+                    se.bones.insert(IVec3::new(bx, by, bz), Vec3::ZERO);
                 }
-                let (lo, hi) = bone_range_of_block(&b);
-                for bz in lo.z..=hi.z {
-                    for by in lo.y..=hi.y {
-                        for bx in lo.x..=hi.x {
-                            se.bones.insert(IVec3::new(bx, by, bz), Vec3::ZERO);
-                        }
-                    }
-                }
-                let interior = [x, y, z].iter().all(|&v| v > 0 && v < count - 1);
-                if interior {
-                    blocks.push(b);
-                }
-                id += 1;
             }
         }
     }
-    (grid, bones, se, blocks)
+    se
+}
+
+fn solid_blocks(count: i32, size: BlockSize) -> Vec<Block> {
+    let n = size.cells();
+    let mut v = Vec::new();
+    for z in 0..count {
+        for y in 0..count {
+            for x in 0..count {
+                v.push(Block {
+                    min: IVec3::new(x, y, z) * n,
+                    size,
+                    kind: BlockKindId(0),
+                });
+            }
+        }
+    }
+    v
+}
+
+/// Seconds per destruction pattern for dentlab and the baseline (see main).
+fn bench_destruction(
+    count: i32,
+    spaced: bool,
+    samples: usize,
+    only_ours: bool,
+    cfg: &SimulationConfiguration,
+    table: &CornerLookup,
+) -> (f64, f64) {
+    let size = BlockSize::TwoAndHalf;
+    let (grid, bones, interior) = solid(count, size);
+    let victims: Vec<Block> = interior
+        .into_iter()
+        .filter(|b| !spaced || (b.min / size.cells()).to_array().iter().all(|k| k % 2 == 1))
+        .collect();
+    let bones = std::cell::RefCell::new(bones);
+    let mut scratch = PatternScratch::default();
+    let ours = time_per_op(
+        samples,
+        || bones.borrow_mut().reset(),
+        || {
+            let mut bones = bones.borrow_mut();
+            for b in &victims {
+                let mut rng = destruction_rng(1, 0, GridId(0), b);
+                black_box(destroy_block_bones(
+                    &grid,
+                    &mut bones,
+                    b,
+                    cfg,
+                    table,
+                    &mut rng,
+                    &mut scratch,
+                ));
+                bones.clear_touched();
+            }
+            victims.len() as u64
+        },
+    );
+    if only_ours {
+        return (ours, f64::NAN);
+    }
+    let se = std::cell::RefCell::new(se1_solid(count, size));
+    let rest = se.borrow().bones.clone();
+    let base = time_per_op(
+        samples,
+        || se.borrow_mut().bones.clone_from(&rest),
+        || {
+            let mut se = se.borrow_mut();
+            for b in &victims {
+                let mut rng = destruction_rng(1, 0, GridId(0), b);
+                se.destroy(b, cfg, table, &mut rng);
+                se.touched.clear();
+            }
+            victims.len() as u64
+        },
+    );
+    (ours, base)
 }
 
 fn main() {
     let quick = std::env::args().any(|a| a == "--quick");
+    if std::env::args().any(|a| a == "--probe-radial") {
+        let (_, mut bones, _) = solid(40, BlockSize::One);
+        let t = Instant::now();
+        let mut n = 0u64;
+        for _ in 0..200 {
+            n += radial_push(&mut bones, Vec3::new(20.3, 19.6, 20.1), 10.0, 0.001, &Falloff::Linear, 1.0, |_| true) as u64;
+            bones.clear_touched();
+        }
+        println!("radial: {:.2} ns per bone ({n} bones)", t.elapsed().as_secs_f64() * 1e9 / n as f64);
+        return;
+    }
+    if std::env::args().any(|a| a == "--probe" || a == "--probe-destroy") {
+        pattern_probe();
+        return;
+    }
     if std::env::args().any(|a| a == "--rng") {
         rng_probe();
         return;
@@ -215,78 +305,44 @@ fn main() {
         "benchmark", "dentlab", "SE1-style", "ratio"
     );
 
-    // 1. Destruction patterns of 2.5 m blocks, every interior block of an 8³ solid grid in turn
-    //    (all 12 edges qualify: the heaviest case), random pass on, clamp on.
-    //    Bones start at rest in each sample, as in a real grid: saturated bones would only
-    //    measure the clamp.
-    let (grid, bones, se, victims) = solid(10, BlockSize::TwoAndHalf);
-    let se_rest = se.bones.clone();
-    let bones = std::cell::RefCell::new(bones);
-    let mut scratch = PatternScratch::default();
-    let ours = time_per_op(
-        samples,
-        || bones.borrow_mut().reset(),
-        || {
-            let mut bones = bones.borrow_mut();
-            let mut n = 0;
-            for r in 0..1 {
-                for b in &victims {
-                    let mut rng = destruction_rng(1, r as u64, GridId(0), b);
-                    black_box(destroy_block_bones(
-                        &grid,
-                        &mut bones,
-                        b,
-                        &cfg,
-                        &table,
-                        &mut rng,
-                        &mut scratch,
-                    ));
-                    bones.clear_touched();
-                    n += 1;
-                }
-            }
-            n
-        },
-    );
+    // 1. Destruction patterns of 2.5 m blocks, all 12 edges qualifying (the heaviest case),
+    //    random pass and clamp on, bones at rest at the start of each sample:
+    //    - separate: every other interior block of a 14³ solid grid, so each destruction
+    //      meets bones no other destruction of the sample moved (what a game sees);
+    //    - crowded: every interior block of a 10³ grid in turn, so each bone collects up to
+    //      eight patterns and most writes hit the clamp (worst case).
     let only_ours = std::env::args().any(|a| a == "--only-dentlab");
-    let se = std::cell::RefCell::new(se);
-    let base = if only_ours {
-        f64::NAN
-    } else {
-        time_per_op(
-            samples,
-            || se.borrow_mut().bones.clone_from(&se_rest),
-            || {
-                let mut se = se.borrow_mut();
-                let mut n = 0;
-                for r in 0..1 {
-                    for b in &victims {
-                        let mut rng = destruction_rng(1, r as u64, GridId(0), b);
-                        se.destroy(b, &cfg, &table, &mut rng);
-                        se.touched.clear();
-                        n += 1;
-                    }
-                }
-                n
-            },
-        )
-    };
-    let rate = 1.0 / ours;
-    println!(
-        "{:<44} {:>11.0} /s {:>11.0} /s {:>7.1}×  ≥ 500,000 /s: {}",
-        "destruction patterns, 2.5 m blocks",
-        rate,
-        1.0 / base,
-        base / ours,
-        if rate >= 500_000.0 { "met" } else { "MISSED" }
-    );
+    for (label, count, spaced) in [
+        ("destruction patterns, 2.5 m, separate", 14, true),
+        ("destruction patterns, 2.5 m, crowded", 10, false),
+    ] {
+        let (ours, base) = bench_destruction(count, spaced, samples, only_ours, &cfg, &table);
+        let rate = 1.0 / ours;
+        println!(
+            "{:<44} {:>11.0} /s {:>11.0} /s {:>7.1}×  ≥ 500,000 /s: {}",
+            label,
+            rate,
+            1.0 / base,
+            base / ours,
+            if rate >= 500_000.0 { "met" } else { "MISSED" }
+        );
+    }
 
     if std::env::args().any(|a| a == "--only-destruction") {
         return;
     }
     // 2. Radial update: every bone within 10 m of a point pushed away from it, in a solid
     //    40 m cube of 1 m blocks (41³ bones).
-    let (_, mut bones, mut se, _) = solid(40, BlockSize::One);
+    let (_, mut bones, _) = solid(40, BlockSize::One);
+    let mut se = if only_ours {
+        Se1Grid {
+            cubes: HashMap::new(),
+            bones: HashMap::new(),
+            touched: Vec::new(),
+        }
+    } else {
+        se1_solid(40, BlockSize::One)
+    };
     let centre = Vec3::new(20.3, 19.6, 20.1);
     let falloff = Falloff::Linear;
     let reps = if quick { 20 } else { 100 };
@@ -350,4 +406,82 @@ fn rng_probe() {
         "rng: {:.1} ns per bone ({acc})",
         t.elapsed().as_secs_f64() * 1e9 / 6.4e6
     );
+}
+
+#[allow(dead_code)]
+fn pattern_probe() {
+    let cfg = SimulationConfiguration::standard();
+    let table = cfg.cube_grid_deformation.lookup();
+    let (grid, _, victims) = solid(10, BlockSize::TwoAndHalf);
+    let mut scratch = PatternScratch::default();
+    let reps = if std::env::args().any(|a| a == "--probe-destroy") { 0 } else { 2000 };
+    let t = Instant::now();
+    let mut acc = 0u32;
+    for _ in 0..reps {
+        for b in &victims {
+            for e in 0..12 {
+                acc += dentlab_systems::destruction::edge_qualifies(&grid, b, e) as u32;
+            }
+        }
+    }
+    let n = (reps * victims.len()) as f64;
+    println!(
+        "corner tests: {:.0} ns per block ({acc})",
+        t.elapsed().as_secs_f64() * 1e9 / n
+    );
+    let t = Instant::now();
+    for _ in 0..reps {
+        for b in &victims {
+            acc +=
+                dentlab_systems::destruction::corner_pattern(&grid, b, &table, 1.0, &mut scratch).1;
+        }
+    }
+    println!(
+        "corner pattern into scratch: {:.0} ns per block ({acc})",
+        t.elapsed().as_secs_f64() * 1e9 / n
+    );
+    let t = Instant::now();
+    let mut v = Vec3::ZERO;
+    for _ in 0..reps {
+        for b in &victims {
+            let mut rng = destruction_rng(1, 0, GridId(0), b);
+            for _ in 0..64 {
+                let (d, u) = rng.direction_and_unit();
+                v += d * u;
+            }
+        }
+    }
+    println!(
+        "64 random offsets + stream: {:.0} ns per block ({v})",
+        t.elapsed().as_secs_f64() * 1e9 / n
+    );
+    let mut off = cfg.clone();
+    off.random_deformation.max_intensity = 0.0;
+    off.random_deformation.min_intensity = 0.0;
+    let (grid, mut bones, victims) = solid(14, BlockSize::TwoAndHalf);
+    let victims: Vec<Block> =
+        victims.into_iter().filter(|b| (b.min / 10).to_array().iter().all(|k| k % 2 == 1)).collect();
+    for (name, c) in [("random off", &off), ("random on", &cfg)] {
+        let mut total = 0.0;
+        let rounds = std::env::var("DENTLAB_PROBE_ROUNDS").ok().and_then(|v| v.parse().ok()).unwrap_or(if reps == 0 { 2000 } else { 200 });
+        for _ in 0..rounds {
+            bones.reset();
+            let t = Instant::now();
+            for b in &victims {
+                let mut rng = destruction_rng(1, 0, GridId(0), b);
+                black_box(destroy_block_bones(&grid, &mut bones, b, c, &table, &mut rng, &mut scratch));
+                bones.clear_touched();
+            }
+            total += t.elapsed().as_secs_f64();
+        }
+        println!("destroy_block_bones, {name}: {:.0} ns per block", total * 1e9 / (rounds * victims.len()) as f64);
+    }
+    let t = Instant::now();
+    for _ in 0..2000 {
+        for b in &victims {
+            let (lo, hi) = bone_range_of_block(b);
+            bones.ensure_box(lo - IVec3::ONE, hi + IVec3::ONE).unwrap();
+        }
+    }
+    println!("ensure_box: {:.0} ns per block", t.elapsed().as_secs_f64() * 1e9 / (2000 * victims.len()) as f64);
 }

@@ -166,4 +166,4 @@ fn the_reference_run_hashes_to_its_golden_value() {
     );
 }
 
-const GOLDEN_FINAL_HASH: u64 = 0x3eb0fe35867223ce;
+const GOLDEN_FINAL_HASH: u64 = 0x967cfbd1cb814aae;

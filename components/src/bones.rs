@@ -30,12 +30,12 @@ pub fn bone_rest_position_m(b: IVec3) -> Vec3 {
 ///
 /// Dense 8×8×8 chunks of `Vec3` (12 bytes a bone) are allocated when a block touching them
 /// is placed or a bone in them is written; a dense chunk index finds them without hashing.
-/// Every write is logged in a touched list so the event clamp and the tick's no-inversion pass
-/// visit only the bones that moved.
+/// Every write marks a box of bones as touched, so the tick's no-inversion pass visits only
+/// the regions that moved.
 #[derive(Component, Clone, Debug, Default)]
 pub struct BoneStorage {
     bones: ChunkedVolume<Vec3, 3>,
-    touched: Vec<IVec3>,
+    touched: Vec<(IVec3, IVec3)>,
 }
 
 impl BoneStorage {
@@ -50,50 +50,58 @@ impl BoneStorage {
         self.bones.get(b)
     }
 
-    /// Adds `delta` to bone `b` and logs it as touched.
+    /// Adds `delta` to bone `b` and marks it touched.
     #[inline]
     pub fn add(&mut self, b: IVec3, delta: Vec3) -> Result<(), VolumeTooLarge> {
         *self.bones.get_mut(b)? += delta;
-        self.touched.push(b);
+        self.touched.push((b, b));
         Ok(())
     }
 
-    /// Sets bone `b` and logs it as touched.
+    /// Sets bone `b` and marks it touched.
     #[inline]
     pub fn set(&mut self, b: IVec3, value: Vec3) -> Result<(), VolumeTooLarge> {
         *self.bones.get_mut(b)? = value;
-        self.touched.push(b);
+        self.touched.push((b, b));
         Ok(())
     }
 
-    /// Calls `f(bone, offset)` for every stored bone in the inclusive box `lo..=hi`; where it
-    /// returns `true` (it changed the offset) the bone is logged as touched. Walks chunk rows
-    /// directly: the fast path for explosions and other radial updates.
-    pub fn update_box(
-        &mut self,
-        lo: IVec3,
-        hi: IVec3,
-        mut f: impl FnMut(IVec3, &mut Vec3) -> bool,
-    ) {
-        let touched = &mut self.touched;
-        self.bones.for_each_in_box_mut(lo, hi, |b, v| {
-            if f(b, v) {
-                touched.push(b);
-            }
-        });
+    /// Calls `f(bone, offset)` for every stored bone in the inclusive box `lo..=hi` and marks
+    /// the box touched.
+    pub fn update_box(&mut self, lo: IVec3, hi: IVec3, mut f: impl FnMut(IVec3, &mut Vec3)) {
+        self.bones.for_each_in_box_mut(lo, hi, |b, v| f(b, v));
+        self.touched.push((lo, hi));
     }
 
-    /// Calls `f(row_start, row, touched)` for every x-run of stored bones in the box
-    /// `lo..=hi`; `f` pushes the bones it changes onto `touched`. The fastest bone access.
-    pub fn update_rows(
+    /// Calls `f(row_start, row)` for every x-run of stored bones in the box `lo..=hi`
+    /// (`row[i]` is bone `row_start + (i, 0, 0)`) and marks the box touched. The fastest
+    /// bone access: explosions and destruction patterns write through it.
+    pub fn update_rows(&mut self, lo: IVec3, hi: IVec3, f: impl FnMut(IVec3, &mut [Vec3])) {
+        self.bones.for_each_row_mut(lo, hi, f);
+        self.touched.push((lo, hi));
+    }
+
+    /// Calls `f(chunk_base, l0, l1, chunk)` for every stored chunk intersecting the box
+    /// `lo..=hi` (see [`ChunkedVolume::for_each_chunk_in_box_mut`]; a chunk is 8³ bones in
+    /// (z, y, x) order) and marks the box touched.
+    pub fn update_chunks(
         &mut self,
         lo: IVec3,
         hi: IVec3,
-        mut f: impl FnMut(IVec3, &mut [Vec3], &mut Vec<IVec3>),
+        f: impl FnMut(IVec3, IVec3, IVec3, &mut [Vec3]),
     ) {
-        let touched = &mut self.touched;
-        self.bones
-            .for_each_row_mut(lo, hi, |start, row| f(start, row, touched));
+        self.bones.for_each_chunk_in_box_mut(lo, hi, f);
+        self.touched.push((lo, hi));
+    }
+
+    /// Edge of a bone chunk.
+    pub const CHUNK_EDGE: i32 = 8;
+
+    /// Calls `f(&mut offset, &src[i])` for every stored bone of the box `lo..=hi`, `src` being
+    /// a dense (z, y, x) array over the box, and marks the box touched.
+    pub fn zip_box<S>(&mut self, lo: IVec3, hi: IVec3, src: &[S], f: impl FnMut(&mut Vec3, &S)) {
+        self.bones.zip_box_mut(lo, hi, src, f);
+        self.touched.push((lo, hi));
     }
 
     /// Allocates storage for every bone in the inclusive box `lo..=hi`.
@@ -108,14 +116,9 @@ impl BoneStorage {
         self.bones.ensure_box(lo, hi)
     }
 
-    /// The bones written since the log was last drained, in write order, with repeats.
-    pub fn touched(&self) -> &[IVec3] {
+    /// The boxes of bones written since the log was last drained (inclusive, may overlap).
+    pub fn touched(&self) -> &[(IVec3, IVec3)] {
         &self.touched
-    }
-
-    /// Length of the touched log, to mark the start of an event.
-    pub fn touched_len(&self) -> usize {
-        self.touched.len()
     }
 
     /// Empties the touched log, keeping its allocation.
@@ -124,23 +127,8 @@ impl BoneStorage {
     }
 
     /// Empties the touched log, returning it.
-    pub fn take_touched(&mut self) -> Vec<IVec3> {
+    pub fn take_touched(&mut self) -> Vec<(IVec3, IVec3)> {
         std::mem::take(&mut self.touched)
-    }
-
-    /// Clamps the length of every bone touched since `mark` to `max_len`, keeping its direction
-    /// (spec §2: after every event).
-    pub fn clamp_touched_since(&mut self, mark: usize, max_len: f32) {
-        let max2 = max_len * max_len;
-        for i in mark..self.touched.len() {
-            let b = self.touched[i];
-            if let Some(v) = self.bones.get_existing_mut(b) {
-                let l2 = v.length_squared();
-                if l2 > max2 {
-                    *v *= max_len / l2.sqrt();
-                }
-            }
-        }
     }
 
     /// Every non-zero bone in canonical order (chunk by chunk, z then y then x).
@@ -245,17 +233,6 @@ mod tests {
         );
         assert_eq!(s.sample(Vec3::splat(-0.5)), Vec3::new(0.025, 0.0, 0.0));
         assert_eq!(s.sample(Vec3::new(3.0, 3.0, 3.0)), Vec3::ZERO);
-    }
-
-    #[test]
-    fn clamp_keeps_direction_and_limits_length() {
-        let mut s = BoneStorage::new();
-        let mark = s.touched_len();
-        s.add(IVec3::ONE, Vec3::new(3.0, 4.0, 0.0)).unwrap();
-        s.add(IVec3::ZERO, Vec3::new(0.1, 0.0, 0.0)).unwrap();
-        s.clamp_touched_since(mark, 1.0);
-        assert!((s.get(IVec3::ONE) - Vec3::new(0.6, 0.8, 0.0)).length() < 1e-6);
-        assert_eq!(s.get(IVec3::ZERO), Vec3::new(0.1, 0.0, 0.0));
     }
 
     #[test]

@@ -100,12 +100,26 @@ impl<T: Copy + Default, const LOG2: u32> ChunkedVolume<T, LOG2> {
     }
 
     /// The value at `p` (default where nothing was written).
-    #[inline]
+    #[inline(always)]
     pub fn get(&self, p: IVec3) -> T {
         match self.chunk_number(p) {
             Some(n) => self.data[n][Self::local_index(p)],
             None => T::default(),
         }
+    }
+
+    /// The entries of chunk `chunk` (local (z, y, x) order), if allocated.
+    #[inline(always)]
+    pub fn chunk_slice(&self, chunk: IVec3) -> Option<&[T]> {
+        let slot = self.index_slot(chunk)?;
+        let n = self.index[slot];
+        (n != NO_CHUNK).then(|| &self.data[n as usize][..])
+    }
+
+    /// Index of `p` within its chunk's slice.
+    #[inline(always)]
+    pub fn local(p: IVec3) -> usize {
+        Self::local_index(p)
     }
 
     /// Mutable access to `p`, allocating its chunk if needed.
@@ -202,6 +216,38 @@ impl<T: Copy + Default, const LOG2: u32> ChunkedVolume<T, LOG2> {
         Ok(())
     }
 
+    /// Calls `f(chunk_base, l0, l1, entries)` for every allocated chunk that intersects the
+    /// inclusive box `lo..=hi` (canonical order): `entries` is the chunk's whole (z, y, x)
+    /// array, and `l0..=l1` the part of the box inside it, in chunk-local coordinates. For
+    /// hot loops that walk rows themselves.
+    #[inline]
+    pub fn for_each_chunk_in_box_mut(
+        &mut self,
+        lo: IVec3,
+        hi: IVec3,
+        mut f: impl FnMut(IVec3, IVec3, IVec3, &mut [T]),
+    ) {
+        if lo.cmpgt(hi).any() {
+            return;
+        }
+        let (clo, chi) = (Self::chunk_of(lo), Self::chunk_of(hi));
+        for cz in clo.z..=chi.z {
+            for cy in clo.y..=chi.y {
+                for cx in clo.x..=chi.x {
+                    let c = IVec3::new(cx, cy, cz);
+                    let Some(n) = self.index_slot(c).map(|s| self.index[s]).filter(|&n| n != NO_CHUNK)
+                    else {
+                        continue;
+                    };
+                    let base = c << LOG2;
+                    let l0 = (lo - base).max(IVec3::ZERO);
+                    let l1 = (hi - base).min(IVec3::splat(Self::MASK));
+                    f(base, l0, l1, &mut self.data[n as usize]);
+                }
+            }
+        }
+    }
+
     /// Calls `f(row_start, row)` for every run of consecutive-x entries of the inclusive box
     /// `lo..=hi` that lies in an allocated chunk (chunk by chunk in canonical order, rows by
     /// (z, y)): `row[i]` is the entry at `row_start + (i, 0, 0)`.
@@ -230,6 +276,44 @@ impl<T: Copy + Default, const LOG2: u32> ChunkedVolume<T, LOG2> {
                             let row = (((z << LOG2) | y) << LOG2) as usize;
                             let slice = &mut chunk[row + l0.x as usize..=row + l1.x as usize];
                             f(base + IVec3::new(l0.x, y, z), slice);
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// Calls `f(&mut entry, &src[i])` for every entry of the inclusive box `lo..=hi` in an
+    /// allocated chunk, where `src` is a dense (z, y, x) array over the box and `i` the entry's
+    /// index in it. The bulk write path: one pass, no per-entry coordinate arithmetic.
+    #[inline]
+    pub fn zip_box_mut<S>(&mut self, lo: IVec3, hi: IVec3, src: &[S], mut f: impl FnMut(&mut T, &S)) {
+        let dims = hi - lo + IVec3::ONE;
+        if dims.cmple(IVec3::ZERO).any() || src.len() < (dims.x * dims.y * dims.z) as usize {
+            return;
+        }
+        let (clo, chi) = (Self::chunk_of(lo), Self::chunk_of(hi));
+        for cz in clo.z..=chi.z {
+            for cy in clo.y..=chi.y {
+                for cx in clo.x..=chi.x {
+                    let c = IVec3::new(cx, cy, cz);
+                    let Some(n) = self.index_slot(c).map(|s| self.index[s]).filter(|&n| n != NO_CHUNK)
+                    else {
+                        continue;
+                    };
+                    let base = c << LOG2;
+                    let l0 = (lo - base).max(IVec3::ZERO);
+                    let l1 = (hi - base).min(IVec3::splat(Self::MASK));
+                    let width = (l1.x - l0.x + 1) as usize;
+                    let chunk = &mut self.data[n as usize];
+                    for z in l0.z..=l1.z {
+                        let src_z = (base.z + z - lo.z) * dims.y;
+                        for y in l0.y..=l1.y {
+                            let d0 = ((((z << LOG2) | y) << LOG2) | l0.x) as usize;
+                            let s0 = ((src_z + base.y + y - lo.y) * dims.x + base.x + l0.x - lo.x) as usize;
+                            for (d, s) in chunk[d0..d0 + width].iter_mut().zip(&src[s0..s0 + width]) {
+                                f(d, s);
+                            }
                         }
                     }
                 }

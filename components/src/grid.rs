@@ -70,18 +70,13 @@ impl BlockGrid {
     /// Jumps over each block it meets, so a run across big blocks costs one lookup per block.
     #[inline]
     pub fn run_occupied(&self, start: IVec3, axis: usize, len: i32) -> bool {
-        let end = start[axis] + len;
-        let mut c = start;
-        while c[axis] < end {
-            match self.cells.get(c) {
-                0 => return false,
-                s => match self.slots[(s - 1) as usize] {
-                    Some((_, b)) => c[axis] = b.min[axis] + b.size.cells(),
-                    None => return false,
-                },
-            }
-        }
-        true
+        self.cursor().run_occupied(start, axis, len)
+    }
+
+    /// A cursor for many nearby lookups: it remembers the last chunk it read.
+    #[inline]
+    pub fn cursor(&self) -> OccupancyCursor<'_> {
+        OccupancyCursor { grid: self, chunks: [IVec3::MAX; 2], cells: [&[], &[]] }
     }
 
     /// The block covering cell `c`: its entity and data.
@@ -187,6 +182,52 @@ impl BlockGrid {
     /// Bytes held by the occupancy.
     pub fn memory_bytes(&self) -> usize {
         self.cells.memory_bytes() + self.slots.capacity() * size_of::<Option<(Entity, Block)>>()
+    }
+}
+
+/// Reads occupancy around one place quickly: lookups in either of the last two chunks it
+/// read skip the chunk index. Made by [`BlockGrid::cursor`].
+pub struct OccupancyCursor<'a> {
+    grid: &'a BlockGrid,
+    chunks: [IVec3; 2],
+    cells: [&'a [u32]; 2],
+}
+
+impl OccupancyCursor<'_> {
+    #[inline(always)]
+    fn slot(&mut self, c: IVec3) -> u32 {
+        let chunk = ChunkedVolume::<u32, 4>::chunk_of(c);
+        let local = ChunkedVolume::<u32, 4>::local(c);
+        if chunk != self.chunks[0] {
+            if chunk == self.chunks[1] {
+                self.chunks.swap(0, 1);
+                self.cells.swap(0, 1);
+            } else {
+                self.chunks = [chunk, self.chunks[0]];
+                self.cells = [self.grid.cells.chunk_slice(chunk).unwrap_or(&[]), self.cells[0]];
+            }
+        }
+        self.cells[0].get(local).copied().unwrap_or(0)
+    }
+
+    /// Same as [`BlockGrid::run_occupied`].
+    #[inline]
+    pub fn run_occupied(&mut self, start: IVec3, axis: usize, len: i32) -> bool {
+        let mut c = start.to_array();
+        let end = c[axis] + len;
+        loop {
+            let s = self.slot(IVec3::from_array(c));
+            let Some(Some((_, b))) = s.checked_sub(1).and_then(|i| self.grid.slots.get(i as usize))
+            else {
+                return false;
+            };
+            // Jump to the first cell past this block along the axis.
+            let next = b.min.to_array()[axis] + b.size.cells();
+            if next >= end {
+                return true;
+            }
+            c[axis] = next;
+        }
     }
 }
 

@@ -112,9 +112,18 @@ pub fn bone_constraint_system(
         if bones.touched().is_empty() {
             continue;
         }
-        let touched = bones.take_touched();
-        stats.bones_checked += touched.len() as u64;
-        let r = enforce_min_gap(&mut bones, &touched, gap);
+        let mut seeds = Vec::new();
+        for (lo, hi) in bones.take_touched() {
+            for z in lo.z..=hi.z {
+                for y in lo.y..=hi.y {
+                    for x in lo.x..=hi.x {
+                        seeds.push(IVec3::new(x, y, z));
+                    }
+                }
+            }
+        }
+        stats.bones_checked += seeds.len() as u64;
+        let r = enforce_min_gap(&mut bones, &seeds, gap);
         stats.gaps.pairs_fixed += r.pairs_fixed;
         stats.gaps.pairs_zeroed += r.pairs_zeroed;
         bones.take_touched();

@@ -75,8 +75,7 @@ pub fn edge_geometry(block: &Block, edge: usize) -> EdgeGeometry {
             m[a].div_euclid(CELLS_PER_BONE),
             (m[a] + n + CELLS_PER_BONE - 1).div_euclid(CELLS_PER_BONE),
         ),
-        direction: (axis(p).as_vec3() * sp as f32 + axis(q).as_vec3() * sq as f32)
-            * core::f32::consts::FRAC_1_SQRT_2,
+        direction: edge_direction(p, q, sp, sq),
     }
 }
 
@@ -95,10 +94,18 @@ pub fn bone_intensities(t: CornerDeformationIntensities, (ou, ov): (u8, u8)) -> 
 /// The corner test (spec §3.2): the three quadrants around the edge other than the block's
 /// own are occupied along the edge's whole length.
 pub fn edge_qualifies(grid: &BlockGrid, block: &Block, edge: usize) -> bool {
+    edge_qualifies_at(&mut grid.cursor(), block, edge, edge_geometry(block, edge).corner)
+}
+
+#[inline]
+fn edge_qualifies_at(
+    grid: &mut OccupancyCursor<'_>,
+    block: &Block,
+    edge: usize,
+    (cp, cq): (i32, i32),
+) -> bool {
     let (a, p, q, sp, sq) = EDGES[edge];
     let n = block.size.cells();
-    let g = edge_geometry(block, edge);
-    let (cp, cq) = g.corner;
     // The cell next to the edge in quadrant (tp, tq) along p/q.
     let cell = |t: i32, c: i32| if t > 0 { c } else { c - 1 };
     [(-sp, sq), (sp, -sq), (-sp, -sq)]
@@ -112,30 +119,36 @@ pub fn edge_qualifies(grid: &BlockGrid, block: &Block, edge: usize) -> bool {
 /// The pattern's contributions for one block, accumulated locally before they touch storage.
 ///
 /// Every bone the pattern moves lies in the block's bone range widened by one bone (C inside
-/// it, P and Q one bone outwards), so a dense scratch box of at most 7³ offsets holds them all;
-/// the bones are then written in one row-wise pass together with the random pass and the clamp.
+/// it, P and Q one bone outwards), so a dense scratch box of at most 7³ offsets holds them all.
+/// Bones outside the block's own range that were pushed are listed, so writing them back costs
+/// one access each.
 #[derive(Clone, Debug, Default)]
 pub struct PatternScratch {
     lo: IVec3,
     dims: IVec3,
+    own: (IVec3, IVec3),
     sums: Vec<Vec3>,
 }
 
 impl PatternScratch {
-    fn reset(&mut self, lo: IVec3, hi: IVec3) {
-        self.lo = lo;
-        self.dims = hi - lo + IVec3::ONE;
+    fn reset(&mut self, own: (IVec3, IVec3)) {
+        self.own = own;
+        self.lo = own.0 - IVec3::ONE;
+        self.dims = own.1 - own.0 + IVec3::splat(3);
+        let len = (self.dims.x * self.dims.y * self.dims.z) as usize;
         self.sums.clear();
-        self.sums.resize(
-            (self.dims.x * self.dims.y * self.dims.z) as usize,
-            Vec3::ZERO,
-        );
+        self.sums.resize(len, Vec3::ZERO);
     }
 
-    #[inline]
+    /// Index strides of the three axes.
+    #[inline(always)]
+    fn strides(&self) -> IVec3 {
+        IVec3::new(1, self.dims.x, self.dims.x * self.dims.y)
+    }
+
+    #[inline(always)]
     fn index(&self, b: IVec3) -> usize {
-        let r = b - self.lo;
-        ((r.z * self.dims.y + r.y) * self.dims.x + r.x) as usize
+        (b - self.lo).dot(self.strides()) as usize
     }
 
     /// The summed pattern offset of bone `b` (zero outside the box).
@@ -163,31 +176,99 @@ pub fn corner_pattern(
     amount_m: f32,
     scratch: &mut PatternScratch,
 ) -> (u16, u32) {
-    let (lo, hi) = bone_range_of_block(block);
-    scratch.reset(lo - IVec3::ONE, hi + IVec3::ONE);
+    scratch.reset(bone_range_of_block(block));
+    let sides = AxisSides::of(block);
+    let strides = scratch.strides().to_array();
+    let slo = scratch.lo.to_array();
+    let m = block.min.to_array();
+    let n = block.size.cells();
+    let planes = scratch.dims.to_array().map(|d| d - 2);
+    let mut cursor = grid.cursor();
     let mut mask = 0u16;
     let mut pushes = 0u32;
-    for (edge, &(a, ..)) in EDGES.iter().enumerate() {
-        if !edge_qualifies(grid, block, edge) {
+    for (edge, &(a, p, q, sp, sq)) in EDGES.iter().enumerate() {
+        let (sp_i, sq_i) = ((sp < 0) as usize, (sq < 0) as usize);
+        // Corner test (spec §3.2): the three other quadrants, each a run of n cells along a.
+        let run = |cursor: &mut OccupancyCursor<'_>, cp: i32, cq: i32| {
+            let mut c = [0; 3];
+            c[a] = m[a];
+            c[p] = cp;
+            c[q] = cq;
+            cursor.run_occupied(IVec3::from_array(c), a, n)
+        };
+        let (inp, outp) = (sides.in_cell[p][sp_i], sides.out_cell[p][sp_i]);
+        let (inq, outq) = (sides.in_cell[q][sq_i], sides.out_cell[q][sq_i]);
+        if !(run(&mut cursor, outp, inq) && run(&mut cursor, inp, outq) && run(&mut cursor, outp, outq))
+        {
             continue;
         }
         mask |= 1 << edge;
-        let g = edge_geometry(block, edge);
-        let (ou, ov) = g.position;
-        let [ic, ip, iq] = bone_intensities(table.0[ou as usize][ov as usize], g.position);
-        let push = g.direction * amount_m;
-        for plane in g.planes.0..=g.planes.1 {
-            let along = axis(a) * plane;
-            for (bone, i) in [(g.corner_bone, ic), (g.p_bone, ip), (g.q_bone, iq)] {
-                if i != 0.0 {
-                    let k = scratch.index(bone + along);
-                    scratch.sums[k] += push * i;
-                    pushes += 1;
-                }
-            }
+        let position = (sides.offset[p][sp_i], sides.offset[q][sq_i]);
+        let [ic, ip, iq] =
+            bone_intensities(table.0[position.0 as usize][position.1 as usize], position);
+        let push = edge_direction(p, q, sp, sq) * amount_m;
+        let (dc, dp, dq) = (push * ic, push * ip, push * iq);
+        // Scratch index of C on the first plane; one stride along a per plane; P and Q one
+        // stride outwards along p and q.
+        let mut kc = ((sides.bone[p][sp_i] - slo[p]) * strides[p]
+            + (sides.bone[q][sq_i] - slo[q]) * strides[q]
+            + strides[a]) as isize;
+        let (dkp, dkq) = ((strides[p] * sp) as isize, (strides[q] * sq) as isize);
+        for _ in 0..planes[a] {
+            scratch.sums[kc as usize] += dc;
+            scratch.sums[(kc - dkp) as usize] += dp;
+            scratch.sums[(kc - dkq) as usize] += dq;
+            kc += strides[a] as isize;
         }
+        pushes += 3 * planes[a] as u32;
     }
     (mask, pushes)
+}
+
+/// Per axis and side of a block (0: the block lies on the + side of its minimum corner plane,
+/// 1: on the − side of its maximum), everything the edges on that side need.
+struct AxisSides {
+    /// `ou`: cells from the corner plane, into the block, to the first lattice plane.
+    offset: [[u8; 2]; 3],
+    /// Bone index of that lattice plane (the corner bone's coordinate).
+    bone: [[i32; 2]; 3],
+    /// The cell just inside the block next to the corner plane.
+    in_cell: [[i32; 2]; 3],
+    /// The cell just outside it.
+    out_cell: [[i32; 2]; 3],
+}
+
+impl AxisSides {
+    #[inline]
+    fn of(block: &Block) -> Self {
+        let n = block.size.cells();
+        let m = block.min.to_array();
+        let mut s = AxisSides {
+            offset: [[0; 2]; 3],
+            bone: [[0; 2]; 3],
+            in_cell: [[0; 2]; 3],
+            out_cell: [[0; 2]; 3],
+        };
+        for i in 0..3 {
+            let (lo, hi) = (m[i], m[i] + n);
+            // Euclidean mod 4 and exact floor division by 4, negatives included.
+            let (o_lo, o_hi) = ((-lo) & 3, hi & 3);
+            s.offset[i] = [o_lo as u8, o_hi as u8];
+            s.bone[i] = [(lo + o_lo) >> 2, (hi - o_hi) >> 2];
+            s.in_cell[i] = [lo, hi - 1];
+            s.out_cell[i] = [lo - 1, hi];
+        }
+        s
+    }
+}
+
+/// `(sp·ê_p + sq·ê_q)/√2`: from the edge towards the block's centre.
+#[inline]
+fn edge_direction(p: usize, q: usize, sp: i32, sq: i32) -> Vec3 {
+    let mut d = [0.0f32; 3];
+    d[p] = sp as f32 * core::f32::consts::FRAC_1_SQRT_2;
+    d[q] = sq as f32 * core::f32::consts::FRAC_1_SQRT_2;
+    Vec3::from_array(d)
 }
 
 /// Runs the corner/edge pattern of `block` and adds it to `bones` as it is, with no random
@@ -203,11 +284,7 @@ pub fn apply_corner_pattern(
     let result = corner_pattern(grid, block, table, amount_m, &mut scratch);
     let (lo, hi) = scratch.bounds();
     let _ = bones.ensure_box(lo, hi);
-    bones.update_box(lo, hi, |b, v| {
-        let s = scratch.get(b);
-        *v += s;
-        s != Vec3::ZERO
-    });
+    bones.update_box(lo, hi, |b, v| *v += scratch.get(b));
     result
 }
 
@@ -228,9 +305,9 @@ pub fn destruction_rng(seed: u64, tick: u64, grid: GridId, block: &Block) -> Eve
 }
 
 /// Everything one destruction does to the bones (spec §3–§4), in one pass over storage:
-/// each bone gets its summed pattern offset, then (if it belongs to the block) its random
-/// offset `r̂ · U(lo, hi) · s(n) · M`, then the `MaxBoneOffset` clamp. Random draws follow
-/// the storage's canonical bone order. Blocks of a type with `uses_deformation = false` move
+/// the pattern's pushes and the random pass (`r̂ · U(lo, hi) · s(n) · M` for every bone of the
+/// block, drawn in (z, y, x) order) are summed per bone, added, and each touched bone is
+/// clamped to `MaxBoneOffset`. Blocks of a type with `uses_deformation = false` move
 /// nothing. Returns (qualified edges, pattern pushes, random writes).
 pub fn destroy_block_bones(
     grid: &BlockGrid,
@@ -248,38 +325,35 @@ pub fn destroy_block_bones(
     let max2 = max * max;
     let amount = config.cube_grid_deformation.scale(block.size) * max;
     let (mask, pushes) = corner_pattern(grid, block, table, amount, scratch);
+    // The random pass, drawn in (z, y, x) order over the block's bones, summed into the
+    // scratch beside the pattern.
     let rd = &config.random_deformation;
-    let random_on = rd.max_intensity > 0.0;
-    let (lo, hi) = bone_range_of_block(block);
+    let mut random = 0u32;
+    if rd.max_intensity > 0.0 {
+        let (lo, hi) = scratch.own;
+        let (u_lo, u_span) = (rd.min_intensity, rd.max_intensity - rd.min_intensity);
+        for z in lo.z..=hi.z {
+            for y in lo.y..=hi.y {
+                let k0 = scratch.index(IVec3::new(lo.x, y, z));
+                for s in &mut scratch.sums[k0..=k0 + (hi.x - lo.x) as usize] {
+                    let (dir, u) = rng.direction_and_unit();
+                    *s += dir * ((u_lo + u_span * u) * amount);
+                }
+                random += (hi.x - lo.x + 1) as u32;
+            }
+        }
+    }
+    // One row-wise pass writes every non-zero sum into storage and clamps it.
     let (slo, shi) = scratch.bounds();
     // Storage can only be refused for grids far past any placeable size.
     let _ = bones.ensure_box(slo, shi);
-    let mut random = 0u32;
-    let sx = scratch.dims.x as usize;
-    bones.update_rows(slo, shi, |start, row, touched| {
-        let in_yz = (lo.y..=hi.y).contains(&start.y) && (lo.z..=hi.z).contains(&start.z);
-        let base = scratch.index(start);
-        let sums = &scratch.sums[base..base + row.len().min(sx)];
-        for (i, (v, s)) in row.iter_mut().zip(sums).enumerate() {
-            let x = start.x + i as i32;
-            let own = in_yz && (lo.x..=hi.x).contains(&x);
-            if !(own && random_on) && *s == Vec3::ZERO {
-                continue;
-            }
-            let mut nv = *v + *s;
-            if own && random_on {
-                let (dir, u) = rng.direction_and_unit();
-                nv +=
-                    dir * ((rd.min_intensity + (rd.max_intensity - rd.min_intensity) * u) * amount);
-                random += 1;
-            }
-            let l2 = nv.length_squared();
-            if l2 > max2 {
-                nv *= max / l2.sqrt();
-            }
-            *v = nv;
-            touched.push(IVec3::new(x, start.y, start.z));
+    bones.zip_box(slo, shi, &scratch.sums, |v, s| {
+        let mut nv = *v + *s;
+        let l2 = nv.length_squared();
+        if l2 > max2 {
+            nv *= max / l2.sqrt();
         }
+        *v = nv;
     });
     (mask, pushes, random)
 }

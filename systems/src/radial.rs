@@ -4,6 +4,10 @@
 use dentlab_components::prelude::*;
 use glam::{IVec3, Vec3};
 
+/// Bones along a chunk row.
+const EDGE: usize = BoneStorage::CHUNK_EDGE as usize;
+
+
 /// Pushes every stored bone within `radius_m` of `centre_m` (grid metres) by
 /// `normalize(bone − centre) · amount_m · f(d / R)`, away from the centre, then clamps the
 /// touched bones to `max_len`. `accept` can veto bones (e.g. those of no surviving block).
@@ -50,52 +54,82 @@ fn radial_push_with(
     let hi = ((centre_m + Vec3::splat(radius_m)) / BONE_SPACING_M)
         .floor()
         .as_ivec3();
+    if lo.cmpgt(hi).any() {
+        return 0;
+    }
     let r2 = radius_m * radius_m;
     let inv_r = 1.0 / radius_m;
     let max2 = max_len * max_len;
+    // Per (y, z) row of the box, once: its offsets from the centre and the x-range of bones
+    // strictly inside the sphere (|dx| < sqrt(r² − dy² − dz²)).
+    let dims = hi - lo + IVec3::ONE;
+    let cx = centre_m.x / BONE_SPACING_M;
+    let mut rows = Vec::with_capacity((dims.y * dims.z) as usize);
+    for z in lo.z..=hi.z {
+        for y in lo.y..=hi.y {
+            let dy = y as f32 * BONE_SPACING_M - centre_m.y;
+            let dz = z as f32 * BONE_SPACING_M - centre_m.z;
+            let dyz2 = dy * dy + dz * dz;
+            let (first, last) = if dyz2 < r2 {
+                let half = (r2 - dyz2).sqrt() / BONE_SPACING_M;
+                ((cx - half).floor() as i32 + 1, (cx + half).ceil() as i32)
+            } else {
+                (0, 0)
+            };
+            rows.push(RowSpan { dy, dz, dyz2, first, last });
+        }
+    }
     let mut moved = 0;
-    bones.update_rows(lo, hi, |start, row, touched| {
-        let rest = bone_rest_position_m(start);
-        let (dy, dz) = (rest.y - centre_m.y, rest.z - centre_m.z);
-        let dyz2 = dy * dy + dz * dz;
-        if dyz2 >= r2 {
-            return;
-        }
-        // Only the bones of this row inside the sphere: |dx| < sqrt(r² − dy² − dz²).
-        let half = (r2 - dyz2).sqrt() / BONE_SPACING_M;
-        let cx = centre_m.x / BONE_SPACING_M;
-        let first = ((cx - half).floor() as i32 + 1 - start.x).max(0) as usize;
-        let last = (((cx + half).ceil() as i32 - start.x) as usize).min(row.len());
-        if first >= last {
-            return;
-        }
-        let x0 = rest.x - centre_m.x;
-        for (i, v) in row[first..last].iter_mut().enumerate() {
-            let i = i + first;
-            let dx = x0 + i as f32 * BONE_SPACING_M;
-            let d2 = dx * dx + dyz2;
-            if d2 >= r2 || d2 == 0.0 {
-                continue;
+    let edge = BoneStorage::CHUNK_EDGE;
+    bones.update_chunks(lo, hi, |base, l0, l1, chunk| {
+        for z in l0.z..=l1.z {
+            for y in l0.y..=l1.y {
+                let r = &rows[((base.z + z - lo.z) * dims.y + (base.y + y - lo.y)) as usize];
+                let first = (r.first - base.x).max(l0.x);
+                let last = (r.last - base.x).min(l1.x + 1);
+                if first >= last {
+                    continue;
+                }
+                let row0 = ((z * edge + y) * edge) as usize;
+                let (dy, dz, dyz2) = (r.dy, r.dz, r.dyz2);
+                // The push factor of all eight bones of the chunk row at once: fixed width
+                // and branch-free, so it compiles to SIMD (sqrt and ÷ round exactly there
+                // too); bones outside the run or the sphere get 0.
+                let x0 = base.x as f32 * BONE_SPACING_M - centre_m.x;
+                let mut factor = [0.0f32; EDGE];
+                for (i, fac) in factor.iter_mut().enumerate() {
+                    let dx = x0 + i as f32 * BONE_SPACING_M;
+                    let d2 = dx * dx + dyz2;
+                    let len = d2.sqrt();
+                    let k = amount_m * f(len * inv_r) / len;
+                    let inside = d2 < r2 && d2 > 0.0 && k > 0.0;
+                    *fac = if inside { k } else { 0.0 };
+                }
+                let run = &mut chunk[row0 + first as usize..row0 + last as usize];
+                for (i, (v, &k)) in run.iter_mut().zip(&factor[first as usize..]).enumerate() {
+                    let x = first + i as i32;
+                    if k == 0.0 || !accept(base + IVec3::new(x, y, z)) {
+                        continue;
+                    }
+                    let dx = x0 + x as f32 * BONE_SPACING_M;
+                    let nv = *v + Vec3::new(dx, dy, dz) * k;
+                    let l2 = nv.length_squared();
+                    *v = if l2 > max2 { nv * (max_len / l2.sqrt()) } else { nv };
+                    moved += 1;
+                }
             }
-            let b = start + IVec3::new(i as i32, 0, 0);
-            if !accept(b) {
-                continue;
-            }
-            let len = d2.sqrt();
-            let push = amount_m * f(len * inv_r);
-            if push <= 0.0 {
-                continue;
-            }
-            *v += Vec3::new(dx, dy, dz) * (push / len);
-            let l2 = v.length_squared();
-            if l2 > max2 {
-                *v *= max_len / l2.sqrt();
-            }
-            moved += 1;
-            touched.push(b);
         }
     });
     moved
+}
+
+/// One (y, z) row of a radial update's box.
+struct RowSpan {
+    dy: f32,
+    dz: f32,
+    dyz2: f32,
+    first: i32,
+    last: i32,
 }
 
 #[cfg(test)]
@@ -144,6 +178,7 @@ mod tests {
             }
         }
         assert_eq!(n, count);
-        assert_eq!(s.touched().len() as u32, count);
+        // The pushed box is marked touched for the no-inversion pass.
+        assert_eq!(s.touched().last(), Some(&(IVec3::splat(-3), IVec3::splat(3))));
     }
 }
