@@ -28,17 +28,48 @@ pub fn bone_rest_position_m(b: IVec3) -> Vec3 {
 
 /// Offsets of every bone of a grid's lattice, zero at rest, in metres.
 ///
-/// Dense 8×8×8 chunks of `Vec3` (12 bytes a bone) are allocated when a block touching them
-/// is placed or a bone in them is written; a dense chunk index finds them without hashing.
-/// Every write marks a box of bones as touched, so the tick's no-inversion pass visits only
-/// the regions that moved.
+/// Dense 8×8×8 chunks are allocated when a block touching them is placed or a bone in them is
+/// written; a dense chunk index finds them without hashing. A chunk stores its 512 offsets as
+/// three planes of `f32` (all x, then all y, then all z: 12 bytes a bone), so rows of bones
+/// load and store as vectors. Every write marks a box of bones as touched, so the tick's
+/// no-inversion pass visits only the regions that moved.
 #[derive(Component, Clone, Debug, Default)]
 pub struct BoneStorage {
-    bones: ChunkedVolume<Vec3, 3>,
+    bones: ChunkedVolume<f32, 3, 3>,
     touched: Vec<(IVec3, IVec3)>,
 }
 
+/// One chunk of bones, mutably, as three planes of 512 values in (z, y, x) order.
+pub struct BoneChunkMut<'a> {
+    /// x components.
+    pub x: &'a mut [f32],
+    /// y components.
+    pub y: &'a mut [f32],
+    /// z components.
+    pub z: &'a mut [f32],
+}
+
+impl BoneChunkMut<'_> {
+    /// The offset at local index `i`.
+    #[inline(always)]
+    pub fn get(&self, i: usize) -> Vec3 {
+        Vec3::new(self.x[i], self.y[i], self.z[i])
+    }
+
+    /// Sets the offset at local index `i`.
+    #[inline(always)]
+    pub fn set(&mut self, i: usize, v: Vec3) {
+        self.x[i] = v.x;
+        self.y[i] = v.y;
+        self.z[i] = v.z;
+    }
+}
+
 impl BoneStorage {
+    /// Edge of a bone chunk.
+    pub const CHUNK_EDGE: i32 = 8;
+    const CHUNK_LEN: usize = 512;
+
     /// Empty storage: every bone at rest.
     pub fn new() -> Self {
         Self::default()
@@ -47,61 +78,84 @@ impl BoneStorage {
     /// Offset of bone `b` (zero if never written).
     #[inline(always)]
     pub fn get(&self, b: IVec3) -> Vec3 {
-        self.bones.get(b)
+        Vec3::from_array(self.bones.get_lanes(b))
     }
 
     /// Adds `delta` to bone `b` and marks it touched.
     #[inline]
     pub fn add(&mut self, b: IVec3, delta: Vec3) -> Result<(), VolumeTooLarge> {
-        *self.bones.get_mut(b)? += delta;
-        self.touched.push((b, b));
-        Ok(())
+        let v = self.get(b) + delta;
+        self.set(b, v)
     }
 
     /// Sets bone `b` and marks it touched.
     #[inline]
     pub fn set(&mut self, b: IVec3, value: Vec3) -> Result<(), VolumeTooLarge> {
-        *self.bones.get_mut(b)? = value;
+        self.bones.set_lanes(b, value.to_array())?;
         self.touched.push((b, b));
         Ok(())
     }
 
-    /// Calls `f(bone, offset)` for every stored bone in the inclusive box `lo..=hi` and marks
-    /// the box touched.
-    pub fn update_box(&mut self, lo: IVec3, hi: IVec3, mut f: impl FnMut(IVec3, &mut Vec3)) {
-        self.bones.for_each_in_box_mut(lo, hi, |b, v| f(b, v));
-        self.touched.push((lo, hi));
-    }
-
-    /// Calls `f(row_start, row)` for every x-run of stored bones in the box `lo..=hi`
-    /// (`row[i]` is bone `row_start + (i, 0, 0)`) and marks the box touched. The fastest
-    /// bone access: explosions and destruction patterns write through it.
-    pub fn update_rows(&mut self, lo: IVec3, hi: IVec3, f: impl FnMut(IVec3, &mut [Vec3])) {
-        self.bones.for_each_row_mut(lo, hi, f);
-        self.touched.push((lo, hi));
-    }
-
-    /// Calls `f(chunk_base, l0, l1, chunk)` for every stored chunk intersecting the box
-    /// `lo..=hi` (see [`ChunkedVolume::for_each_chunk_in_box_mut`]; a chunk is 8³ bones in
-    /// (z, y, x) order) and marks the box touched.
+    /// Calls `f(base, l0, l1, chunk)` for every stored chunk intersecting the box `lo..=hi`:
+    /// `base` is the chunk's first bone, `l0..=l1` the part of the box inside it in local
+    /// coordinates, local index `(z·8 + y)·8 + x`. Marks the box touched. The bulk write path:
+    /// explosions and destruction patterns go through it.
+    #[inline]
     pub fn update_chunks(
         &mut self,
         lo: IVec3,
         hi: IVec3,
-        f: impl FnMut(IVec3, IVec3, IVec3, &mut [Vec3]),
+        mut f: impl FnMut(IVec3, IVec3, IVec3, &mut BoneChunkMut<'_>),
     ) {
-        self.bones.for_each_chunk_in_box_mut(lo, hi, f);
+        self.bones.for_each_chunk_in_box_mut(lo, hi, |base, l0, l1, d| {
+            let (x, rest) = d.split_at_mut(Self::CHUNK_LEN);
+            let (y, z) = rest.split_at_mut(Self::CHUNK_LEN);
+            f(base, l0, l1, &mut BoneChunkMut { x, y, z });
+        });
         self.touched.push((lo, hi));
     }
 
-    /// Edge of a bone chunk.
-    pub const CHUNK_EDGE: i32 = 8;
+    /// Calls `f(bone, &mut offset)` for every stored bone in the box `lo..=hi` and marks the
+    /// box touched.
+    pub fn update_box(&mut self, lo: IVec3, hi: IVec3, mut f: impl FnMut(IVec3, &mut Vec3)) {
+        self.update_chunks(lo, hi, |base, l0, l1, c| {
+            for z in l0.z..=l1.z {
+                for y in l0.y..=l1.y {
+                    for x in l0.x..=l1.x {
+                        let i = ((z * 8 + y) * 8 + x) as usize;
+                        let mut v = c.get(i);
+                        f(base + IVec3::new(x, y, z), &mut v);
+                        c.set(i, v);
+                    }
+                }
+            }
+        });
+    }
 
-    /// Calls `f(&mut offset, &src[i])` for every stored bone of the box `lo..=hi`, `src` being
-    /// a dense (z, y, x) array over the box, and marks the box touched.
-    pub fn zip_box<S>(&mut self, lo: IVec3, hi: IVec3, src: &[S], f: impl FnMut(&mut Vec3, &S)) {
-        self.bones.zip_box_mut(lo, hi, src, f);
-        self.touched.push((lo, hi));
+    /// Calls `f(&mut offset, &src[i])` for every stored bone of the box `lo..=hi`, `src`
+    /// being a dense (z, y, x) array over the box, and marks the box touched.
+    #[inline]
+    pub fn zip_box<S>(&mut self, lo: IVec3, hi: IVec3, src: &[S], mut f: impl FnMut(&mut Vec3, &S)) {
+        let dims = hi - lo + IVec3::ONE;
+        if dims.cmple(IVec3::ZERO).any() || src.len() < (dims.x * dims.y * dims.z) as usize {
+            return;
+        }
+        self.update_chunks(lo, hi, |base, l0, l1, c| {
+            for z in l0.z..=l1.z {
+                for y in l0.y..=l1.y {
+                    let d0 = ((z * 8 + y) * 8) as usize;
+                    // Index in `src` of local x = 0 on this row (may be negative: x ≥ l0.x).
+                    let s0 = ((base.z + z - lo.z) * dims.y + base.y + y - lo.y) * dims.x + base.x
+                        - lo.x;
+                    for x in l0.x..=l1.x {
+                        let i = d0 + x as usize;
+                        let mut v = c.get(i);
+                        f(&mut v, &src[(s0 + x) as usize]);
+                        c.set(i, v);
+                    }
+                }
+            }
+        });
     }
 
     /// Allocates storage for every bone in the inclusive box `lo..=hi`.
@@ -133,19 +187,17 @@ impl BoneStorage {
 
     /// Every non-zero bone in canonical order (chunk by chunk, z then y then x).
     pub fn iter_nonzero(&self) -> impl Iterator<Item = (IVec3, Vec3)> + '_ {
-        self.bones
-            .iter_canonical()
-            .filter(|(_, v)| *v != Vec3::ZERO)
+        self.iter_stored().filter(|(_, v)| *v != Vec3::ZERO)
     }
 
     /// Every stored bone, zero or not, in canonical order.
     pub fn iter_stored(&self) -> impl Iterator<Item = (IVec3, Vec3)> + '_ {
-        self.bones.iter_canonical()
+        self.bones.iter_canonical().map(|(b, v)| (b, Vec3::from_array(v)))
     }
 
     /// Number of bones with storage.
     pub fn stored_bones(&self) -> usize {
-        self.bones.chunk_count() * ChunkedVolume::<Vec3, 3>::CHUNK_LEN
+        self.bones.chunk_count() * Self::CHUNK_LEN
     }
 
     /// Bytes held by the bone data and its index.

@@ -26,9 +26,13 @@ pub struct VolumeTooLarge {
     pub coord: IVec3,
 }
 
-/// Dense chunked storage of `T` over `IVec3` coordinates; absent entries read as `T::default()`.
+/// Dense chunked storage over `IVec3` coordinates; absent entries read as `T::default()`.
+///
+/// Each entry holds `LANES` values of `T`, stored lane by lane within a chunk (structure of
+/// arrays: lane `l` of local entry `i` is at `l · CHUNK_LEN + i`), so a row of one lane is
+/// contiguous and hot loops vectorise.
 #[derive(Clone, Debug)]
-pub struct ChunkedVolume<T: Copy + Default, const LOG2: u32> {
+pub struct ChunkedVolume<T: Copy + Default, const LOG2: u32, const LANES: usize = 1> {
     /// Chunk coordinate of the index box's minimum corner.
     index_min: IVec3,
     /// Size of the index box in chunks.
@@ -42,7 +46,9 @@ pub struct ChunkedVolume<T: Copy + Default, const LOG2: u32> {
     data: Vec<Box<[T]>>,
 }
 
-impl<T: Copy + Default, const LOG2: u32> Default for ChunkedVolume<T, LOG2> {
+impl<T: Copy + Default, const LOG2: u32, const LANES: usize> Default
+    for ChunkedVolume<T, LOG2, LANES>
+{
     fn default() -> Self {
         Self {
             index_min: IVec3::ZERO,
@@ -54,10 +60,10 @@ impl<T: Copy + Default, const LOG2: u32> Default for ChunkedVolume<T, LOG2> {
     }
 }
 
-impl<T: Copy + Default, const LOG2: u32> ChunkedVolume<T, LOG2> {
+impl<T: Copy + Default, const LOG2: u32, const LANES: usize> ChunkedVolume<T, LOG2, LANES> {
     /// Edge of a chunk in entries.
     pub const EDGE: i32 = 1 << LOG2;
-    /// Entries per chunk.
+    /// Entries per chunk (values per lane).
     pub const CHUNK_LEN: usize = 1 << (3 * LOG2);
     const MASK: i32 = (1 << LOG2) - 1;
 
@@ -99,44 +105,36 @@ impl<T: Copy + Default, const LOG2: u32> ChunkedVolume<T, LOG2> {
         (n != NO_CHUNK).then_some(n as usize)
     }
 
-    /// The value at `p` (default where nothing was written).
+    /// The `LANES` values at `p` (defaults where nothing was written).
     #[inline(always)]
-    pub fn get(&self, p: IVec3) -> T {
+    pub fn get_lanes(&self, p: IVec3) -> [T; LANES] {
         match self.chunk_number(p) {
-            Some(n) => self.data[n][Self::local_index(p)],
-            None => T::default(),
+            Some(n) => {
+                let (d, i) = (&self.data[n], Self::local_index(p));
+                core::array::from_fn(|l| d[l * Self::CHUNK_LEN + i])
+            }
+            None => [T::default(); LANES],
         }
     }
 
-    /// The entries of chunk `chunk` (local (z, y, x) order), if allocated.
-    #[inline(always)]
-    pub fn chunk_slice(&self, chunk: IVec3) -> Option<&[T]> {
-        let slot = self.index_slot(chunk)?;
-        let n = self.index[slot];
-        (n != NO_CHUNK).then(|| &self.data[n as usize][..])
-    }
-
-    /// Index of `p` within its chunk's slice.
-    #[inline(always)]
-    pub fn local(p: IVec3) -> usize {
-        Self::local_index(p)
-    }
-
-    /// Mutable access to `p`, allocating its chunk if needed.
+    /// Sets the `LANES` values at `p`, allocating its chunk if needed.
     #[inline]
-    pub fn get_mut(&mut self, p: IVec3) -> Result<&mut T, VolumeTooLarge> {
+    pub fn set_lanes(&mut self, p: IVec3, v: [T; LANES]) -> Result<(), VolumeTooLarge> {
         let n = match self.chunk_number(p) {
             Some(n) => n,
             None => self.allocate(p)?,
         };
-        Ok(&mut self.data[n][Self::local_index(p)])
+        let (d, i) = (&mut self.data[n], Self::local_index(p));
+        for (l, x) in v.into_iter().enumerate() {
+            d[l * Self::CHUNK_LEN + i] = x;
+        }
+        Ok(())
     }
 
-    /// Mutable access to `p` only if its chunk exists (never allocates).
-    #[inline]
-    pub fn get_existing_mut(&mut self, p: IVec3) -> Option<&mut T> {
-        let n = self.chunk_number(p)?;
-        Some(&mut self.data[n][Self::local_index(p)])
+    /// Index of `p` within its chunk (within each lane).
+    #[inline(always)]
+    pub fn local(p: IVec3) -> usize {
+        Self::local_index(p)
     }
 
     /// Allocates (zeroed) every chunk that intersects the inclusive box `lo..=hi`.
@@ -166,7 +164,7 @@ impl<T: Copy + Default, const LOG2: u32> ChunkedVolume<T, LOG2> {
         self.index[slot] = n as u32;
         self.chunk_coords.push(chunk);
         self.data
-            .push(vec![T::default(); Self::CHUNK_LEN].into_boxed_slice());
+            .push(vec![T::default(); Self::CHUNK_LEN * LANES].into_boxed_slice());
         Ok(n)
     }
 
@@ -217,9 +215,9 @@ impl<T: Copy + Default, const LOG2: u32> ChunkedVolume<T, LOG2> {
     }
 
     /// Calls `f(chunk_base, l0, l1, entries)` for every allocated chunk that intersects the
-    /// inclusive box `lo..=hi` (canonical order): `entries` is the chunk's whole (z, y, x)
-    /// array, and `l0..=l1` the part of the box inside it, in chunk-local coordinates. For
-    /// hot loops that walk rows themselves.
+    /// inclusive box `lo..=hi` (canonical order): `entries` is the chunk's whole array (lane by
+    /// lane, each in (z, y, x) order), and `l0..=l1` the part of the box inside it, in
+    /// chunk-local coordinates. For hot loops that walk rows themselves.
     #[inline]
     pub fn for_each_chunk_in_box_mut(
         &mut self,
@@ -248,91 +246,6 @@ impl<T: Copy + Default, const LOG2: u32> ChunkedVolume<T, LOG2> {
         }
     }
 
-    /// Calls `f(row_start, row)` for every run of consecutive-x entries of the inclusive box
-    /// `lo..=hi` that lies in an allocated chunk (chunk by chunk in canonical order, rows by
-    /// (z, y)): `row[i]` is the entry at `row_start + (i, 0, 0)`.
-    pub fn for_each_row_mut(&mut self, lo: IVec3, hi: IVec3, mut f: impl FnMut(IVec3, &mut [T])) {
-        if lo.cmpgt(hi).any() {
-            return;
-        }
-        let (clo, chi) = (Self::chunk_of(lo), Self::chunk_of(hi));
-        for cz in clo.z..=chi.z {
-            for cy in clo.y..=chi.y {
-                for cx in clo.x..=chi.x {
-                    let c = IVec3::new(cx, cy, cz);
-                    let Some(n) = self
-                        .index_slot(c)
-                        .map(|s| self.index[s])
-                        .filter(|&n| n != NO_CHUNK)
-                    else {
-                        continue;
-                    };
-                    let base = c << LOG2;
-                    let l0 = (lo - base).max(IVec3::ZERO);
-                    let l1 = (hi - base).min(IVec3::splat(Self::MASK));
-                    let chunk = &mut self.data[n as usize];
-                    for z in l0.z..=l1.z {
-                        for y in l0.y..=l1.y {
-                            let row = (((z << LOG2) | y) << LOG2) as usize;
-                            let slice = &mut chunk[row + l0.x as usize..=row + l1.x as usize];
-                            f(base + IVec3::new(l0.x, y, z), slice);
-                        }
-                    }
-                }
-            }
-        }
-    }
-
-    /// Calls `f(&mut entry, &src[i])` for every entry of the inclusive box `lo..=hi` in an
-    /// allocated chunk, where `src` is a dense (z, y, x) array over the box and `i` the entry's
-    /// index in it. The bulk write path: one pass, no per-entry coordinate arithmetic.
-    #[inline]
-    pub fn zip_box_mut<S>(&mut self, lo: IVec3, hi: IVec3, src: &[S], mut f: impl FnMut(&mut T, &S)) {
-        let dims = hi - lo + IVec3::ONE;
-        if dims.cmple(IVec3::ZERO).any() || src.len() < (dims.x * dims.y * dims.z) as usize {
-            return;
-        }
-        let (clo, chi) = (Self::chunk_of(lo), Self::chunk_of(hi));
-        for cz in clo.z..=chi.z {
-            for cy in clo.y..=chi.y {
-                for cx in clo.x..=chi.x {
-                    let c = IVec3::new(cx, cy, cz);
-                    let Some(n) = self.index_slot(c).map(|s| self.index[s]).filter(|&n| n != NO_CHUNK)
-                    else {
-                        continue;
-                    };
-                    let base = c << LOG2;
-                    let l0 = (lo - base).max(IVec3::ZERO);
-                    let l1 = (hi - base).min(IVec3::splat(Self::MASK));
-                    let width = (l1.x - l0.x + 1) as usize;
-                    let chunk = &mut self.data[n as usize];
-                    for z in l0.z..=l1.z {
-                        let src_z = (base.z + z - lo.z) * dims.y;
-                        for y in l0.y..=l1.y {
-                            let d0 = ((((z << LOG2) | y) << LOG2) | l0.x) as usize;
-                            let s0 = ((src_z + base.y + y - lo.y) * dims.x + base.x + l0.x - lo.x) as usize;
-                            for (d, s) in chunk[d0..d0 + width].iter_mut().zip(&src[s0..s0 + width]) {
-                                f(d, s);
-                            }
-                        }
-                    }
-                }
-            }
-        }
-    }
-
-    /// Calls `f(coord, &mut value)` for every entry of the inclusive box `lo..=hi` that lies
-    /// in an allocated chunk, chunk by chunk in canonical order and (z, y, x) within a chunk.
-    /// Walks whole chunk rows, so it costs about one step per entry: the fast path for
-    /// radial updates.
-    pub fn for_each_in_box_mut(&mut self, lo: IVec3, hi: IVec3, mut f: impl FnMut(IVec3, &mut T)) {
-        self.for_each_row_mut(lo, hi, |start, row| {
-            for (i, v) in row.iter_mut().enumerate() {
-                f(start + IVec3::new(i as i32, 0, 0), v);
-            }
-        });
-    }
-
     /// Number of allocated chunks.
     pub fn chunk_count(&self) -> usize {
         self.chunk_coords.len()
@@ -340,7 +253,7 @@ impl<T: Copy + Default, const LOG2: u32> ChunkedVolume<T, LOG2> {
 
     /// Bytes held: chunk data plus the index and chunk table.
     pub fn memory_bytes(&self) -> usize {
-        self.data.len() * Self::CHUNK_LEN * size_of::<T>()
+        self.data.len() * Self::CHUNK_LEN * LANES * size_of::<T>()
             + self.data.capacity() * size_of::<Box<[T]>>()
             + self.index.capacity() * size_of::<u32>()
             + self.chunk_coords.capacity() * size_of::<IVec3>()
@@ -361,7 +274,7 @@ impl<T: Copy + Default, const LOG2: u32> ChunkedVolume<T, LOG2> {
     }
 
     /// The entries of one allocated chunk, in local (z, y, x) order, with their coordinates.
-    pub fn chunk_entries(&self, chunk: IVec3) -> impl Iterator<Item = (IVec3, T)> + '_ {
+    pub fn chunk_entries(&self, chunk: IVec3) -> impl Iterator<Item = (IVec3, [T; LANES])> + '_ {
         let n = self
             .index_slot(chunk)
             .map(|s| self.index[s])
@@ -369,16 +282,16 @@ impl<T: Copy + Default, const LOG2: u32> ChunkedVolume<T, LOG2> {
         let base = chunk << LOG2;
         let data = n.map(|n| &self.data[n as usize][..]);
         data.into_iter().flat_map(move |d| {
-            d.iter().enumerate().map(move |(i, &v)| {
-                let i = i as i32;
-                let l = IVec3::new(i & Self::MASK, (i >> LOG2) & Self::MASK, i >> (2 * LOG2));
-                (base + l, v)
+            (0..Self::CHUNK_LEN).map(move |i| {
+                let k = i as i32;
+                let l = IVec3::new(k & Self::MASK, (k >> LOG2) & Self::MASK, k >> (2 * LOG2));
+                (base + l, core::array::from_fn(|lane| d[lane * Self::CHUNK_LEN + i]))
             })
         })
     }
 
     /// Every stored entry in canonical order: chunks by coordinate, entries by (z, y, x).
-    pub fn iter_canonical(&self) -> impl Iterator<Item = (IVec3, T)> + '_ {
+    pub fn iter_canonical(&self) -> impl Iterator<Item = (IVec3, [T; LANES])> + '_ {
         self.chunks_canonical()
             .flat_map(move |c| self.chunk_entries(c))
     }
@@ -389,6 +302,44 @@ impl<T: Copy + Default, const LOG2: u32> ChunkedVolume<T, LOG2> {
             chunk.fill(T::default());
         }
     }
+}
+
+/// Single-lane access by reference.
+impl<T: Copy + Default, const LOG2: u32> ChunkedVolume<T, LOG2, 1> {
+    /// The value at `p` (default where nothing was written).
+    #[inline(always)]
+    pub fn get(&self, p: IVec3) -> T {
+        match self.chunk_number(p) {
+            Some(n) => self.data[n][Self::local_index(p)],
+            None => T::default(),
+        }
+    }
+
+    /// The entries of chunk `chunk` (local (z, y, x) order), if allocated.
+    #[inline(always)]
+    pub fn chunk_slice(&self, chunk: IVec3) -> Option<&[T]> {
+        let slot = self.index_slot(chunk)?;
+        let n = self.index[slot];
+        (n != NO_CHUNK).then(|| &self.data[n as usize][..])
+    }
+
+    /// Mutable access to `p`, allocating its chunk if needed.
+    #[inline]
+    pub fn get_mut(&mut self, p: IVec3) -> Result<&mut T, VolumeTooLarge> {
+        let n = match self.chunk_number(p) {
+            Some(n) => n,
+            None => self.allocate(p)?,
+        };
+        Ok(&mut self.data[n][Self::local_index(p)])
+    }
+
+    /// Mutable access to `p` only if its chunk exists (never allocates).
+    #[inline]
+    pub fn get_existing_mut(&mut self, p: IVec3) -> Option<&mut T> {
+        let n = self.chunk_number(p)?;
+        Some(&mut self.data[n][Self::local_index(p)])
+    }
+
 }
 
 #[cfg(test)]
@@ -425,23 +376,36 @@ mod tests {
         let eb: Vec<_> = b.iter_canonical().collect();
         assert_eq!(ea, eb);
         // Ordered by z, then y, then x.
-        let nz: Vec<_> = ea.iter().filter(|e| e.1 != 0).map(|e| e.0).collect();
+        let nz: Vec<_> = ea.iter().filter(|e| e.1[0] != 0).map(|e| e.0).collect();
         assert_eq!(nz, vec![pts[2], pts[1], pts[0]]);
     }
 
     #[test]
     fn box_iteration_visits_exactly_the_allocated_entries_in_the_box() {
-        let mut v: ChunkedVolume<u32, 2> = ChunkedVolume::new();
+        let mut v: ChunkedVolume<u32, 2, 2> = ChunkedVolume::new();
         v.ensure_box(IVec3::splat(-5), IVec3::splat(6)).unwrap();
         let (lo, hi) = (IVec3::new(-3, -1, 0), IVec3::new(5, 2, 1));
         let mut n = 0;
-        v.for_each_in_box_mut(lo, hi, |c, x| {
-            assert!(c.cmpge(lo).all() && c.cmple(hi).all());
-            *x += 1;
-            n += 1;
+        v.for_each_chunk_in_box_mut(lo, hi, |base, l0, l1, d| {
+            for z in l0.z..=l1.z {
+                for y in l0.y..=l1.y {
+                    for x in l0.x..=l1.x {
+                        let c = base + IVec3::new(x, y, z);
+                        assert!(c.cmpge(lo).all() && c.cmple(hi).all());
+                        let i = ((z * 4 + y) * 4 + x) as usize;
+                        d[i] += 1; // lane 0
+                        d[64 + i] += 2; // lane 1
+                        n += 1;
+                    }
+                }
+            }
         });
         assert_eq!(n, 9 * 4 * 2);
-        assert_eq!(v.iter_canonical().map(|e| e.1).sum::<u32>(), 72);
+        let sums = v.iter_canonical().fold([0, 0], |acc, e| [acc[0] + e.1[0], acc[1] + e.1[1]]);
+        assert_eq!(sums, [72, 144]);
+        assert_eq!(v.get_lanes(IVec3::new(5, 2, 1)), [1, 2]);
+        v.set_lanes(IVec3::new(-9, 0, 0), [7, 8]).unwrap();
+        assert_eq!(v.get_lanes(IVec3::new(-9, 0, 0)), [7, 8]);
     }
 
     #[test]

@@ -102,20 +102,31 @@ fn radial_push_with(
                     let d2 = dx * dx + dyz2;
                     let len = d2.sqrt();
                     let k = amount_m * f(len * inv_r) / len;
-                    let inside = d2 < r2 && d2 > 0.0 && k > 0.0;
+                    let in_run = (i as i32) >= first && (i as i32) < last;
+                    let inside = in_run && d2 < r2 && d2 > 0.0 && k > 0.0;
                     *fac = if inside { k } else { 0.0 };
                 }
-                let run = &mut chunk[row0 + first as usize..row0 + last as usize];
-                for (i, (v, &k)) in run.iter_mut().zip(&factor[first as usize..]).enumerate() {
-                    let x = first + i as i32;
-                    if k == 0.0 || !accept(base + IVec3::new(x, y, z)) {
-                        continue;
+                for x in first..last {
+                    let k = &mut factor[x as usize];
+                    if *k != 0.0 && !accept(base + IVec3::new(x, y, z)) {
+                        *k = 0.0;
                     }
-                    let dx = x0 + x as f32 * BONE_SPACING_M;
-                    let nv = *v + Vec3::new(dx, dy, dz) * k;
-                    let l2 = nv.length_squared();
-                    *v = if l2 > max2 { nv * (max_len / l2.sqrt()) } else { nv };
-                    moved += 1;
+                }
+                moved += factor.iter().map(|k| (*k != 0.0) as u32).sum::<u32>();
+                // Then the writes: all eight lanes, branch-free, on the three planes. A lane
+                // with factor 0 is written back unchanged (its length is already clamped).
+                let xs = &mut chunk.x[row0..row0 + EDGE];
+                let ys = &mut chunk.y[row0..row0 + EDGE];
+                let zs = &mut chunk.z[row0..row0 + EDGE];
+                for i in 0..EDGE {
+                    let k = factor[i];
+                    let dx = x0 + i as f32 * BONE_SPACING_M;
+                    let (nx, ny, nz) = (xs[i] + dx * k, ys[i] + dy * k, zs[i] + dz * k);
+                    let l2 = nx * nx + ny * ny + nz * nz;
+                    let scale = if l2 > max2 { max_len / l2.sqrt() } else { 1.0 };
+                    xs[i] = nx * scale;
+                    ys[i] = ny * scale;
+                    zs[i] = nz * scale;
                 }
             }
         }
