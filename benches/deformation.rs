@@ -277,10 +277,21 @@ fn main() {
         let t = Instant::now();
         let mut n = 0u64;
         for _ in 0..200 {
-            n += radial_push(&mut bones, Vec3::new(20.3, 19.6, 20.1), 10.0, 0.001, &Falloff::Linear, 1.0, |_| true) as u64;
+            n += radial_push(
+                &mut bones,
+                Vec3::new(20.3, 19.6, 20.1),
+                10.0,
+                0.001,
+                &Falloff::Linear,
+                1.0,
+                |_| true,
+            ) as u64;
             bones.clear_touched();
         }
-        println!("radial: {:.2} ns per bone ({n} bones)", t.elapsed().as_secs_f64() * 1e9 / n as f64);
+        println!(
+            "radial: {:.2} ns per bone ({n} bones)",
+            t.elapsed().as_secs_f64() * 1e9 / n as f64
+        );
         return;
     }
     if std::env::args().any(|a| a == "--probe" || a == "--probe-destroy") {
@@ -414,7 +425,11 @@ fn pattern_probe() {
     let table = cfg.cube_grid_deformation.lookup();
     let (grid, _, victims) = solid(10, BlockSize::TwoAndHalf);
     let mut scratch = PatternScratch::default();
-    let reps = if std::env::args().any(|a| a == "--probe-destroy") { 0 } else { 2000 };
+    let reps = if std::env::args().any(|a| a == "--probe-destroy") {
+        0
+    } else {
+        2000
+    };
     let t = Instant::now();
     let mut acc = 0u32;
     for _ in 0..reps {
@@ -459,22 +474,38 @@ fn pattern_probe() {
     off.random_deformation.max_intensity = 0.0;
     off.random_deformation.min_intensity = 0.0;
     let (grid, mut bones, victims) = solid(14, BlockSize::TwoAndHalf);
-    let victims: Vec<Block> =
-        victims.into_iter().filter(|b| (b.min / 10).to_array().iter().all(|k| k % 2 == 1)).collect();
+    let victims: Vec<Block> = victims
+        .into_iter()
+        .filter(|b| (b.min / 10).to_array().iter().all(|k| k % 2 == 1))
+        .collect();
     for (name, c) in [("random off", &off), ("random on", &cfg)] {
         let mut total = 0.0;
-        let rounds = std::env::var("DENTLAB_PROBE_ROUNDS").ok().and_then(|v| v.parse().ok()).unwrap_or(if reps == 0 { 2000 } else { 200 });
+        let rounds = std::env::var("DENTLAB_PROBE_ROUNDS")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(if reps == 0 { 2000 } else { 200 });
         for _ in 0..rounds {
             bones.reset();
             let t = Instant::now();
             for b in &victims {
                 let mut rng = destruction_rng(1, 0, GridId(0), b);
-                black_box(destroy_block_bones(&grid, &mut bones, b, c, &table, &mut rng, &mut scratch));
+                black_box(destroy_block_bones(
+                    &grid,
+                    &mut bones,
+                    b,
+                    c,
+                    &table,
+                    &mut rng,
+                    &mut scratch,
+                ));
                 bones.clear_touched();
             }
             total += t.elapsed().as_secs_f64();
         }
-        println!("destroy_block_bones, {name}: {:.0} ns per block", total * 1e9 / (rounds * victims.len()) as f64);
+        println!(
+            "destroy_block_bones, {name}: {:.0} ns per block",
+            total * 1e9 / (rounds * victims.len()) as f64
+        );
     }
     let t = Instant::now();
     for _ in 0..2000 {
@@ -483,5 +514,8 @@ fn pattern_probe() {
             bones.ensure_box(lo - IVec3::ONE, hi + IVec3::ONE).unwrap();
         }
     }
-    println!("ensure_box: {:.0} ns per block", t.elapsed().as_secs_f64() * 1e9 / (2000 * victims.len()) as f64);
+    println!(
+        "ensure_box: {:.0} ns per block",
+        t.elapsed().as_secs_f64() * 1e9 / (2000 * victims.len()) as f64
+    );
 }

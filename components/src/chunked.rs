@@ -233,7 +233,10 @@ impl<T: Copy + Default, const LOG2: u32, const LANES: usize> ChunkedVolume<T, LO
             for cy in clo.y..=chi.y {
                 for cx in clo.x..=chi.x {
                     let c = IVec3::new(cx, cy, cz);
-                    let Some(n) = self.index_slot(c).map(|s| self.index[s]).filter(|&n| n != NO_CHUNK)
+                    let Some(n) = self
+                        .index_slot(c)
+                        .map(|s| self.index[s])
+                        .filter(|&n| n != NO_CHUNK)
                     else {
                         continue;
                     };
@@ -285,7 +288,10 @@ impl<T: Copy + Default, const LOG2: u32, const LANES: usize> ChunkedVolume<T, LO
             (0..Self::CHUNK_LEN).map(move |i| {
                 let k = i as i32;
                 let l = IVec3::new(k & Self::MASK, (k >> LOG2) & Self::MASK, k >> (2 * LOG2));
-                (base + l, core::array::from_fn(|lane| d[lane * Self::CHUNK_LEN + i]))
+                (
+                    base + l,
+                    core::array::from_fn(|lane| d[lane * Self::CHUNK_LEN + i]),
+                )
             })
         })
     }
@@ -339,7 +345,6 @@ impl<T: Copy + Default, const LOG2: u32> ChunkedVolume<T, LOG2, 1> {
         let n = self.chunk_number(p)?;
         Some(&mut self.data[n][Self::local_index(p)])
     }
-
 }
 
 #[cfg(test)]
@@ -401,7 +406,9 @@ mod tests {
             }
         });
         assert_eq!(n, 9 * 4 * 2);
-        let sums = v.iter_canonical().fold([0, 0], |acc, e| [acc[0] + e.1[0], acc[1] + e.1[1]]);
+        let sums = v
+            .iter_canonical()
+            .fold([0, 0], |acc, e| [acc[0] + e.1[0], acc[1] + e.1[1]]);
         assert_eq!(sums, [72, 144]);
         assert_eq!(v.get_lanes(IVec3::new(5, 2, 1)), [1, 2]);
         v.set_lanes(IVec3::new(-9, 0, 0), [7, 8]).unwrap();

@@ -76,7 +76,11 @@ impl BlockGrid {
     /// A cursor for many nearby lookups: it remembers the last chunk it read.
     #[inline]
     pub fn cursor(&self) -> OccupancyCursor<'_> {
-        OccupancyCursor { grid: self, chunks: [IVec3::MAX; 2], cells: [&[], &[]] }
+        OccupancyCursor {
+            grid: self,
+            chunks: [IVec3::MAX; 2],
+            cells: [&[], &[]],
+        }
     }
 
     /// The block covering cell `c`: its entity and data.
@@ -204,7 +208,10 @@ impl OccupancyCursor<'_> {
                 self.cells.swap(0, 1);
             } else {
                 self.chunks = [chunk, self.chunks[0]];
-                self.cells = [self.grid.cells.chunk_slice(chunk).unwrap_or(&[]), self.cells[0]];
+                self.cells = [
+                    self.grid.cells.chunk_slice(chunk).unwrap_or(&[]),
+                    self.cells[0],
+                ];
             }
         }
         self.cells[0].get(local).copied().unwrap_or(0)
@@ -217,7 +224,9 @@ impl OccupancyCursor<'_> {
         let end = c[axis] + len;
         loop {
             let s = self.slot(IVec3::from_array(c));
-            let Some(Some((_, b))) = s.checked_sub(1).and_then(|i| self.grid.slots.get(i as usize))
+            let Some(Some((_, b))) = s
+                .checked_sub(1)
+                .and_then(|i| self.grid.slots.get(i as usize))
             else {
                 return false;
             };

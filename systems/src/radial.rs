@@ -7,7 +7,6 @@ use glam::{IVec3, Vec3};
 /// Bones along a chunk row.
 const EDGE: usize = BoneStorage::CHUNK_EDGE as usize;
 
-
 /// Pushes every stored bone within `radius_m` of `centre_m` (grid metres) by
 /// `normalize(bone − centre) · amount_m · f(d / R)`, away from the centre, then clamps the
 /// touched bones to `max_len`. `accept` can veto bones (e.g. those of no surviving block).
@@ -76,7 +75,13 @@ fn radial_push_with(
             } else {
                 (0, 0)
             };
-            rows.push(RowSpan { dy, dz, dyz2, first, last });
+            rows.push(RowSpan {
+                dy,
+                dz,
+                dyz2,
+                first,
+                last,
+            });
         }
     }
     let mut moved = 0;
@@ -190,6 +195,9 @@ mod tests {
         }
         assert_eq!(n, count);
         // The pushed box is marked touched for the no-inversion pass.
-        assert_eq!(s.touched().last(), Some(&(IVec3::splat(-3), IVec3::splat(3))));
+        assert_eq!(
+            s.touched().last(),
+            Some(&(IVec3::splat(-3), IVec3::splat(3)))
+        );
     }
 }
