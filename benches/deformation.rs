@@ -13,24 +13,39 @@ use dentlab_systems::prelude::*;
 use dentlab_systems::radial::radial_push;
 use dentlab_systems::rng::EventRng;
 use glam::{IVec3, Vec3};
+use std::cell::RefCell;
 use std::collections::HashMap;
 use std::hint::black_box;
 use std::time::Instant;
 
-/// Median seconds per operation over `samples` samples; `setup` runs untimed before each.
-fn time_per_op(samples: usize, mut setup: impl FnMut(), mut f: impl FnMut() -> u64) -> f64 {
-    setup();
-    f(); // warm up
-    let mut t: Vec<f64> = (0..samples)
-        .map(|_| {
-            setup();
-            let start = Instant::now();
-            let done = f();
-            start.elapsed().as_secs_f64() / done.max(1) as f64
-        })
-        .collect();
-    t.sort_by(f64::total_cmp);
-    t[t.len() / 2]
+/// Median seconds per operation of `a` and of `b`, their samples interleaved (a, b, a, b, …)
+/// so that a machine whose speed drifts during the run slows both alike. `setup_*` runs
+/// untimed before each sample; each run returns how many operations it did.
+fn time_pair(
+    samples: usize,
+    mut setup_a: impl FnMut(),
+    mut a: impl FnMut() -> u64,
+    mut setup_b: impl FnMut(),
+    mut b: impl FnMut() -> u64,
+) -> (f64, f64) {
+    let time = |setup: &mut dyn FnMut(), run: &mut dyn FnMut() -> u64| {
+        setup();
+        let start = Instant::now();
+        let done = run();
+        start.elapsed().as_secs_f64() / done.max(1) as f64
+    };
+    time(&mut setup_a, &mut a); // warm up
+    time(&mut setup_b, &mut b);
+    let (mut ta, mut tb) = (Vec::new(), Vec::new());
+    for _ in 0..samples {
+        ta.push(time(&mut setup_a, &mut a));
+        tb.push(time(&mut setup_b, &mut b));
+    }
+    let median = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    (median(ta), median(tb))
 }
 
 // ---------------------------------------------------------------- SE1-style baseline store
@@ -211,12 +226,11 @@ fn solid_blocks(count: i32, size: BlockSize) -> Vec<Block> {
     v
 }
 
-/// Seconds per destruction pattern for dentlab and the baseline (see main).
+/// Seconds per destruction pattern for dentlab and the baseline (see `main`).
 fn bench_destruction(
     count: i32,
     spaced: bool,
     samples: usize,
-    only_ours: bool,
     cfg: &SimulationConfiguration,
     table: &CornerLookup,
 ) -> (f64, f64) {
@@ -226,9 +240,11 @@ fn bench_destruction(
         .into_iter()
         .filter(|b| !spaced || (b.min / size.cells()).to_array().iter().all(|k| k % 2 == 1))
         .collect();
-    let bones = std::cell::RefCell::new(bones);
+    let bones = RefCell::new(bones);
+    let se = RefCell::new(se1_solid(count, size));
+    let se_rest = se.borrow().bones.clone();
     let mut scratch = PatternScratch::default();
-    let ours = time_per_op(
+    time_pair(
         samples,
         || bones.borrow_mut().reset(),
         || {
@@ -248,15 +264,7 @@ fn bench_destruction(
             }
             victims.len() as u64
         },
-    );
-    if only_ours {
-        return (ours, f64::NAN);
-    }
-    let se = std::cell::RefCell::new(se1_solid(count, size));
-    let rest = se.borrow().bones.clone();
-    let base = time_per_op(
-        samples,
-        || se.borrow_mut().bones.clone_from(&rest),
+        || se.borrow_mut().bones.clone_from(&se_rest),
         || {
             let mut se = se.borrow_mut();
             for b in &victims {
@@ -266,51 +274,18 @@ fn bench_destruction(
             }
             victims.len() as u64
         },
-    );
-    (ours, base)
+    )
 }
 
 fn main() {
     let quick = std::env::args().any(|a| a == "--quick");
-    if std::env::args().any(|a| a == "--probe-radial") {
-        let (_, mut bones, _) = solid(40, BlockSize::One);
-        let t = Instant::now();
-        let mut n = 0u64;
-        for _ in 0..200 {
-            n += radial_push(
-                &mut bones,
-                Vec3::new(20.3, 19.6, 20.1),
-                10.0,
-                0.001,
-                &Falloff::Linear,
-                1.0,
-                |_| true,
-            ) as u64;
-            bones.clear_touched();
-        }
-        println!(
-            "radial: {:.2} ns per bone ({n} bones)",
-            t.elapsed().as_secs_f64() * 1e9 / n as f64
-        );
-        return;
-    }
-    if std::env::args().any(|a| a == "--probe" || a == "--probe-destroy") {
-        pattern_probe();
-        return;
-    }
-    if std::env::args().any(|a| a == "--rng") {
-        rng_probe();
-        return;
-    }
     let samples = if quick { 5 } else { 31 };
-    let mut cfg = SimulationConfiguration::standard();
-    if std::env::var_os("DENTLAB_BENCH_NO_RANDOM").is_some() {
-        cfg.random_deformation.max_intensity = 0.0;
-        cfg.random_deformation.min_intensity = 0.0;
-    }
+    let cfg = SimulationConfiguration::standard();
     let table = cfg.cube_grid_deformation.lookup();
 
-    println!("dentlab deformation benchmarks (one thread; median of {samples} samples)\n");
+    println!(
+        "dentlab deformation benchmarks (one thread; median of {samples} interleaved samples)\n"
+    );
     println!(
         "{:<44} {:>14} {:>14} {:>8}  target",
         "benchmark", "dentlab", "SE1-style", "ratio"
@@ -322,45 +297,40 @@ fn main() {
     //      meets bones no other destruction of the sample moved (what a game sees);
     //    - crowded: every interior block of a 10³ grid in turn, so each bone collects up to
     //      eight patterns and most writes hit the clamp (worst case).
-    let only_ours = std::env::args().any(|a| a == "--only-dentlab");
     for (label, count, spaced) in [
         ("destruction patterns, 2.5 m, separate", 14, true),
         ("destruction patterns, 2.5 m, crowded", 10, false),
     ] {
-        let (ours, base) = bench_destruction(count, spaced, samples, only_ours, &cfg, &table);
-        let rate = 1.0 / ours;
+        let (ours, base) = bench_destruction(count, spaced, samples, &cfg, &table);
         println!(
             "{:<44} {:>11.0} /s {:>11.0} /s {:>7.1}×  ≥ 500,000 /s: {}",
             label,
-            rate,
+            1.0 / ours,
             1.0 / base,
             base / ours,
-            if rate >= 500_000.0 { "met" } else { "MISSED" }
+            if 1.0 / ours >= 500_000.0 {
+                "met"
+            } else {
+                "MISSED"
+            }
         );
     }
 
-    if std::env::args().any(|a| a == "--only-destruction") {
-        return;
-    }
     // 2. Radial update: every bone within 10 m of a point pushed away from it, in a solid
     //    40 m cube of 1 m blocks (41³ bones).
-    let (_, mut bones, _) = solid(40, BlockSize::One);
-    let mut se = if only_ours {
-        Se1Grid {
-            cubes: HashMap::new(),
-            bones: HashMap::new(),
-            touched: Vec::new(),
-        }
-    } else {
-        se1_solid(40, BlockSize::One)
-    };
+    let (_, bones, _) = solid(40, BlockSize::One);
+    let (bones, se) = (
+        RefCell::new(bones),
+        RefCell::new(se1_solid(40, BlockSize::One)),
+    );
     let centre = Vec3::new(20.3, 19.6, 20.1);
     let falloff = Falloff::Linear;
     let reps = if quick { 20 } else { 100 };
-    let ours = time_per_op(
+    let (ours, base) = time_pair(
         samples,
         || {},
         || {
+            let mut bones = bones.borrow_mut();
             let mut n = 0u64;
             for _ in 0..reps {
                 n += radial_push(&mut bones, centre, 10.0, 0.001, &falloff, 1.0, |_| true) as u64;
@@ -368,11 +338,9 @@ fn main() {
             }
             n
         },
-    );
-    let base = time_per_op(
-        samples,
         || {},
         || {
+            let mut se = se.borrow_mut();
             let mut n = 0u64;
             for _ in 0..reps {
                 n += se.radial(centre, 10.0, 0.001, &falloff, 1.0);
@@ -389,133 +357,12 @@ fn main() {
         base / ours,
         if base / ours >= 10.0 { "met" } else { "MISSED" }
     );
+    let bones = bones.borrow();
     println!(
         "\nmemory: {} bones in {:.1} MiB ({:.2} B/bone); the baseline's HashMap holds {} bones",
         bones.stored_bones(),
         bones.memory_bytes() as f64 / (1 << 20) as f64,
         bones.memory_bytes() as f64 / bones.stored_bones() as f64,
-        se.bones.len()
-    );
-}
-
-#[allow(dead_code)]
-fn rng_probe() {
-    let t = Instant::now();
-    let mut acc = Vec3::ZERO;
-    for i in 0..100_000u64 {
-        let mut r = EventRng::new(
-            1,
-            dentlab_systems::rng::StreamKind::DestructionRandomPass,
-            &[i as i64],
-        );
-        for _ in 0..64 {
-            let (d, u) = r.direction_and_unit();
-            acc += d * u;
-        }
-    }
-    println!(
-        "rng: {:.1} ns per bone ({acc})",
-        t.elapsed().as_secs_f64() * 1e9 / 6.4e6
-    );
-}
-
-#[allow(dead_code)]
-fn pattern_probe() {
-    let cfg = SimulationConfiguration::standard();
-    let table = cfg.cube_grid_deformation.lookup();
-    let (grid, _, victims) = solid(10, BlockSize::TwoAndHalf);
-    let mut scratch = PatternScratch::default();
-    let reps = if std::env::args().any(|a| a == "--probe-destroy") {
-        0
-    } else {
-        2000
-    };
-    let t = Instant::now();
-    let mut acc = 0u32;
-    for _ in 0..reps {
-        for b in &victims {
-            for e in 0..12 {
-                acc += dentlab_systems::destruction::edge_qualifies(&grid, b, e) as u32;
-            }
-        }
-    }
-    let n = (reps * victims.len()) as f64;
-    println!(
-        "corner tests: {:.0} ns per block ({acc})",
-        t.elapsed().as_secs_f64() * 1e9 / n
-    );
-    let t = Instant::now();
-    for _ in 0..reps {
-        for b in &victims {
-            acc +=
-                dentlab_systems::destruction::corner_pattern(&grid, b, &table, 1.0, &mut scratch).1;
-        }
-    }
-    println!(
-        "corner pattern into scratch: {:.0} ns per block ({acc})",
-        t.elapsed().as_secs_f64() * 1e9 / n
-    );
-    let t = Instant::now();
-    let mut v = Vec3::ZERO;
-    for _ in 0..reps {
-        for b in &victims {
-            let mut rng = destruction_rng(1, 0, GridId(0), b);
-            for _ in 0..64 {
-                let (d, u) = rng.direction_and_unit();
-                v += d * u;
-            }
-        }
-    }
-    println!(
-        "64 random offsets + stream: {:.0} ns per block ({v})",
-        t.elapsed().as_secs_f64() * 1e9 / n
-    );
-    let mut off = cfg.clone();
-    off.random_deformation.max_intensity = 0.0;
-    off.random_deformation.min_intensity = 0.0;
-    let (grid, mut bones, victims) = solid(14, BlockSize::TwoAndHalf);
-    let victims: Vec<Block> = victims
-        .into_iter()
-        .filter(|b| (b.min / 10).to_array().iter().all(|k| k % 2 == 1))
-        .collect();
-    for (name, c) in [("random off", &off), ("random on", &cfg)] {
-        let mut total = 0.0;
-        let rounds = std::env::var("DENTLAB_PROBE_ROUNDS")
-            .ok()
-            .and_then(|v| v.parse().ok())
-            .unwrap_or(if reps == 0 { 2000 } else { 200 });
-        for _ in 0..rounds {
-            bones.reset();
-            let t = Instant::now();
-            for b in &victims {
-                let mut rng = destruction_rng(1, 0, GridId(0), b);
-                black_box(destroy_block_bones(
-                    &grid,
-                    &mut bones,
-                    b,
-                    c,
-                    &table,
-                    &mut rng,
-                    &mut scratch,
-                ));
-                bones.clear_touched();
-            }
-            total += t.elapsed().as_secs_f64();
-        }
-        println!(
-            "destroy_block_bones, {name}: {:.0} ns per block",
-            total * 1e9 / (rounds * victims.len()) as f64
-        );
-    }
-    let t = Instant::now();
-    for _ in 0..2000 {
-        for b in &victims {
-            let (lo, hi) = bone_range_of_block(b);
-            bones.ensure_box(lo - IVec3::ONE, hi + IVec3::ONE).unwrap();
-        }
-    }
-    println!(
-        "ensure_box: {:.0} ns per block",
-        t.elapsed().as_secs_f64() * 1e9 / (2000 * victims.len()) as f64
+        se.borrow().bones.len()
     );
 }

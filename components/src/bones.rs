@@ -107,11 +107,12 @@ impl BoneStorage {
         hi: IVec3,
         mut f: impl FnMut(IVec3, IVec3, IVec3, &mut BoneChunkMut<'_>),
     ) {
-        self.bones.for_each_chunk_in_box_mut(lo, hi, |base, l0, l1, d| {
-            let (x, rest) = d.split_at_mut(Self::CHUNK_LEN);
-            let (y, z) = rest.split_at_mut(Self::CHUNK_LEN);
-            f(base, l0, l1, &mut BoneChunkMut { x, y, z });
-        });
+        self.bones
+            .for_each_chunk_in_box_mut(lo, hi, |base, l0, l1, d| {
+                let (x, rest) = d.split_at_mut(Self::CHUNK_LEN);
+                let (y, z) = rest.split_at_mut(Self::CHUNK_LEN);
+                f(base, l0, l1, &mut BoneChunkMut { x, y, z });
+            });
         self.touched.push((lo, hi));
     }
 
@@ -135,23 +136,37 @@ impl BoneStorage {
     /// Calls `f(&mut offset, &src[i])` for every stored bone of the box `lo..=hi`, `src`
     /// being a dense (z, y, x) array over the box, and marks the box touched.
     #[inline]
-    pub fn zip_box<S>(&mut self, lo: IVec3, hi: IVec3, src: &[S], mut f: impl FnMut(&mut Vec3, &S)) {
+    pub fn zip_box<S>(
+        &mut self,
+        lo: IVec3,
+        hi: IVec3,
+        src: &[S],
+        mut f: impl FnMut(&mut Vec3, &S),
+    ) {
         let dims = hi - lo + IVec3::ONE;
         if dims.cmple(IVec3::ZERO).any() || src.len() < (dims.x * dims.y * dims.z) as usize {
             return;
         }
         self.update_chunks(lo, hi, |base, l0, l1, c| {
+            let w = (l1.x - l0.x + 1) as usize;
             for z in l0.z..=l1.z {
                 for y in l0.y..=l1.y {
-                    let d0 = ((z * 8 + y) * 8) as usize;
-                    // Index in `src` of local x = 0 on this row (may be negative: x ≥ l0.x).
-                    let s0 = ((base.z + z - lo.z) * dims.y + base.y + y - lo.y) * dims.x + base.x
-                        - lo.x;
-                    for x in l0.x..=l1.x {
-                        let i = d0 + x as usize;
-                        let mut v = c.get(i);
-                        f(&mut v, &src[(s0 + x) as usize]);
-                        c.set(i, v);
+                    let d0 = ((z * 8 + y) * 8 + l0.x) as usize;
+                    let s0 = (((base.z + z - lo.z) * dims.y + base.y + y - lo.y) * dims.x
+                        + base.x
+                        + l0.x
+                        - lo.x) as usize;
+                    // Slice each row once: the loop below then has no bounds checks.
+                    let xs = &mut c.x[d0..d0 + w];
+                    let ys = &mut c.y[d0..d0 + w];
+                    let zs = &mut c.z[d0..d0 + w];
+                    let src = &src[s0..s0 + w];
+                    for i in 0..w {
+                        let mut v = Vec3::new(xs[i], ys[i], zs[i]);
+                        f(&mut v, &src[i]);
+                        xs[i] = v.x;
+                        ys[i] = v.y;
+                        zs[i] = v.z;
                     }
                 }
             }
@@ -192,7 +207,9 @@ impl BoneStorage {
 
     /// Every stored bone, zero or not, in canonical order.
     pub fn iter_stored(&self) -> impl Iterator<Item = (IVec3, Vec3)> + '_ {
-        self.bones.iter_canonical().map(|(b, v)| (b, Vec3::from_array(v)))
+        self.bones
+            .iter_canonical()
+            .map(|(b, v)| (b, Vec3::from_array(v)))
     }
 
     /// Number of bones with storage.

@@ -94,7 +94,12 @@ pub fn bone_intensities(t: CornerDeformationIntensities, (ou, ov): (u8, u8)) -> 
 /// The corner test (spec §3.2): the three quadrants around the edge other than the block's
 /// own are occupied along the edge's whole length.
 pub fn edge_qualifies(grid: &BlockGrid, block: &Block, edge: usize) -> bool {
-    edge_qualifies_at(&mut grid.cursor(), block, edge, edge_geometry(block, edge).corner)
+    edge_qualifies_at(
+        &mut grid.cursor(),
+        block,
+        edge,
+        edge_geometry(block, edge).corner,
+    )
 }
 
 #[inline]
@@ -198,7 +203,9 @@ pub fn corner_pattern(
         };
         let (inp, outp) = (sides.in_cell[p][sp_i], sides.out_cell[p][sp_i]);
         let (inq, outq) = (sides.in_cell[q][sq_i], sides.out_cell[q][sq_i]);
-        if !(run(&mut cursor, outp, inq) && run(&mut cursor, inp, outq) && run(&mut cursor, outp, outq))
+        if !(run(&mut cursor, outp, inq)
+            && run(&mut cursor, inp, outq)
+            && run(&mut cursor, outp, outq))
         {
             continue;
         }
@@ -249,8 +256,8 @@ impl AxisSides {
             in_cell: [[0; 2]; 3],
             out_cell: [[0; 2]; 3],
         };
-        for i in 0..3 {
-            let (lo, hi) = (m[i], m[i] + n);
+        for (i, &lo) in m.iter().enumerate() {
+            let hi = lo + n;
             // Euclidean mod 4 and exact floor division by 4, negatives included.
             let (o_lo, o_hi) = ((-lo) & 3, hi & 3);
             s.offset[i] = [o_lo as u8, o_hi as u8];
@@ -325,24 +332,7 @@ pub fn destroy_block_bones(
     let max2 = max * max;
     let amount = config.cube_grid_deformation.scale(block.size) * max;
     let (mask, pushes) = corner_pattern(grid, block, table, amount, scratch);
-    // The random pass, drawn in (z, y, x) order over the block's bones, summed into the
-    // scratch beside the pattern.
-    let rd = &config.random_deformation;
-    let mut random = 0u32;
-    if rd.max_intensity > 0.0 {
-        let (lo, hi) = scratch.own;
-        let (u_lo, u_span) = (rd.min_intensity, rd.max_intensity - rd.min_intensity);
-        for z in lo.z..=hi.z {
-            for y in lo.y..=hi.y {
-                let k0 = scratch.index(IVec3::new(lo.x, y, z));
-                for s in &mut scratch.sums[k0..=k0 + (hi.x - lo.x) as usize] {
-                    let (dir, u) = rng.direction_and_unit();
-                    *s += dir * ((u_lo + u_span * u) * amount);
-                }
-                random += (hi.x - lo.x + 1) as u32;
-            }
-        }
-    }
+    let random = random_pass(&config.random_deformation, amount, rng, scratch);
     // One row-wise pass writes every non-zero sum into storage and clamps it.
     let (slo, shi) = scratch.bounds();
     // Storage can only be refused for grids far past any placeable size.
@@ -356,6 +346,34 @@ pub fn destroy_block_bones(
         *v = nv;
     });
     (mask, pushes, random)
+}
+
+/// The random pass (spec §4), drawn in (z, y, x) order over the block's bones and summed into
+/// the scratch beside the pattern. Returns the number of bones it moved.
+#[inline(never)]
+fn random_pass(
+    rd: &RandomDeformationConfiguration,
+    amount: f32,
+    rng: &mut EventRng,
+    scratch: &mut PatternScratch,
+) -> u32 {
+    if rd.max_intensity <= 0.0 {
+        return 0;
+    }
+    let (lo, hi) = scratch.own;
+    let (u_lo, u_span) = (rd.min_intensity, rd.max_intensity - rd.min_intensity);
+    let mut random = 0;
+    for z in lo.z..=hi.z {
+        for y in lo.y..=hi.y {
+            let k0 = scratch.index(IVec3::new(lo.x, y, z));
+            for s in &mut scratch.sums[k0..=k0 + (hi.x - lo.x) as usize] {
+                let (dir, u) = rng.direction_and_unit();
+                *s += dir * ((u_lo + u_span * u) * amount);
+            }
+            random += (hi.x - lo.x + 1) as u32;
+        }
+    }
+    random
 }
 
 /// The destruction system: takes every block destroyed by damage this tick, removes all of
