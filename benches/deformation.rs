@@ -10,7 +10,7 @@ use dentlab_systems::destruction::{
     EDGES, PatternScratch, bone_intensities, destroy_block_bones, destruction_rng, edge_geometry,
 };
 use dentlab_systems::prelude::*;
-use dentlab_systems::radial::radial_push;
+use dentlab_systems::radial::{RadialPush, radial_push};
 use dentlab_systems::rng::EventRng;
 use glam::{IVec3, Vec3};
 use std::cell::RefCell;
@@ -333,7 +333,15 @@ fn main() {
             let mut bones = bones.borrow_mut();
             let mut n = 0u64;
             for _ in 0..reps {
-                n += radial_push(&mut bones, centre, 10.0, 0.001, &falloff, 1.0, |_| true) as u64;
+                let push = RadialPush {
+                    centre_m: centre,
+                    radius_m: 10.0,
+                    amount_m: 0.001,
+                    falloff: &falloff,
+                    max_len: 1.0,
+                    trigger: Trigger::Explosion,
+                };
+                n += radial_push(&mut bones, &push, |_| true) as u64;
                 bones.clear_touched();
             }
             n

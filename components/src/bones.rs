@@ -36,10 +36,66 @@ pub fn bone_rest_position_m(b: IVec3) -> Vec3 {
 #[derive(Component, Clone, Debug, Default)]
 pub struct BoneStorage {
     bones: ChunkedVolume<f32, 3, 3>,
+    /// Cause attribution, chunk for chunk beside the bones: per trigger kind the accumulated
+    /// length of the pushes asked of each bone, and the code of the last trigger.
+    causes: ChunkedVolume<f32, 3, CAUSE_LANES>,
     touched: Vec<(IVec3, IVec3)>,
 }
 
-/// One chunk of bones, mutably, as three planes of 512 values in (z, y, x) order.
+/// What moved a bone (spec's four triggers, and repair).
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, serde::Serialize, serde::Deserialize,
+)]
+pub enum Trigger {
+    /// Trigger 1: a destroyed block's corner/edge pattern and random pass.
+    Destruction,
+    /// Trigger 2: an explosion's radial push.
+    Explosion,
+    /// Trigger 3: a projectile's dent.
+    Projectile,
+    /// Trigger 4: a light impact's cosmetic dent.
+    Impact,
+    /// A repair moving bones back toward rest.
+    Repair,
+}
+
+impl Trigger {
+    /// All kinds, in attribution order.
+    pub const ALL: [Trigger; 5] = [
+        Self::Destruction,
+        Self::Explosion,
+        Self::Projectile,
+        Self::Impact,
+        Self::Repair,
+    ];
+
+    /// Lane of this kind in the attribution planes.
+    pub const fn lane(self) -> usize {
+        self as usize
+    }
+
+    /// The code stored as "last trigger" (0 = never moved).
+    pub const fn code(self) -> f32 {
+        (self as usize + 1) as f32
+    }
+}
+
+/// Attribution lanes: one accumulator per trigger kind, then the last trigger's code.
+const CAUSE_LANES: usize = Trigger::ALL.len() + 1;
+const LAST_LANE: usize = Trigger::ALL.len();
+
+/// Which triggers moved a bone and by how much.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct BoneCause {
+    /// The trigger that moved it last (`None`: never moved).
+    pub last: Option<Trigger>,
+    /// Per trigger kind (in [`Trigger::ALL`] order), the summed length in metres of the pushes
+    /// it asked of this bone (before the `MaxBoneOffset` clamp).
+    pub moved_m: [f32; 5],
+}
+
+/// One chunk of bones, mutably, as three planes of 512 values in (z, y, x) order, with the
+/// attribution planes of the trigger doing the writing.
 pub struct BoneChunkMut<'a> {
     /// x components.
     pub x: &'a mut [f32],
@@ -47,6 +103,12 @@ pub struct BoneChunkMut<'a> {
     pub y: &'a mut [f32],
     /// z components.
     pub z: &'a mut [f32],
+    /// The writing trigger's accumulated push length per bone: add what you push.
+    pub moved: &'a mut [f32],
+    /// Last-trigger codes: set to `code` where you push.
+    pub last: &'a mut [f32],
+    /// The writing trigger's code.
+    pub code: f32,
 }
 
 impl BoneChunkMut<'_> {
@@ -62,6 +124,13 @@ impl BoneChunkMut<'_> {
         self.x[i] = v.x;
         self.y[i] = v.y;
         self.z[i] = v.z;
+    }
+
+    /// Records that the writing trigger pushed bone `i` by `len` metres.
+    #[inline(always)]
+    pub fn attribute(&mut self, i: usize, len: f32) {
+        self.moved[i] += len;
+        self.last[i] = self.code;
     }
 }
 
@@ -88,12 +157,48 @@ impl BoneStorage {
         self.set(b, v)
     }
 
-    /// Sets bone `b` and marks it touched.
+    /// Sets bone `b` and marks it touched (no attribution: see [`Self::push`]).
     #[inline]
     pub fn set(&mut self, b: IVec3, value: Vec3) -> Result<(), VolumeTooLarge> {
         self.bones.set_lanes(b, value.to_array())?;
         self.touched.push((b, b));
         Ok(())
+    }
+
+    /// Adds `delta` to bone `b` on behalf of `trigger`, clamps the result to `max_len` and
+    /// records the push for attribution.
+    #[inline]
+    pub fn push(
+        &mut self,
+        b: IVec3,
+        delta: Vec3,
+        max_len: f32,
+        trigger: Trigger,
+    ) -> Result<(), VolumeTooLarge> {
+        let v = self.get(b) + delta;
+        let l2 = v.length_squared();
+        let v = if l2 > max_len * max_len {
+            v * (max_len / l2.sqrt())
+        } else {
+            v
+        };
+        self.set(b, v)?;
+        let mut c = self.causes.get_lanes(b);
+        c[trigger.lane()] += delta.length();
+        c[LAST_LANE] = trigger.code();
+        self.causes.set_lanes(b, c)
+    }
+
+    /// Which triggers moved bone `b`, and by how much.
+    pub fn cause(&self, b: IVec3) -> BoneCause {
+        let c = self.causes.get_lanes(b);
+        let code = c[LAST_LANE] as usize;
+        BoneCause {
+            last: code
+                .checked_sub(1)
+                .and_then(|i| Trigger::ALL.get(i).copied()),
+            moved_m: core::array::from_fn(|i| c[i]),
+        }
     }
 
     /// Calls `f(base, l0, l1, chunk)` for every stored chunk intersecting the box `lo..=hi`:
@@ -105,27 +210,62 @@ impl BoneStorage {
         &mut self,
         lo: IVec3,
         hi: IVec3,
+        trigger: Trigger,
         mut f: impl FnMut(IVec3, IVec3, IVec3, &mut BoneChunkMut<'_>),
     ) {
+        let causes = &mut self.causes;
         self.bones
             .for_each_chunk_in_box_mut(lo, hi, |base, l0, l1, d| {
                 let (x, rest) = d.split_at_mut(Self::CHUNK_LEN);
                 let (y, z) = rest.split_at_mut(Self::CHUNK_LEN);
-                f(base, l0, l1, &mut BoneChunkMut { x, y, z });
+                // Attribution chunks are allocated with the bone chunks.
+                let chunk = base / Self::CHUNK_EDGE;
+                if causes.chunk_mut(chunk).is_none() {
+                    let _ = causes.ensure_box(base, base);
+                }
+                let Some(c) = causes.chunk_mut(chunk) else {
+                    return;
+                };
+                let (moved, last) = c.split_at_mut(LAST_LANE * Self::CHUNK_LEN);
+                let moved = &mut moved[trigger.lane() * Self::CHUNK_LEN..][..Self::CHUNK_LEN];
+                let code = trigger.code();
+                f(
+                    base,
+                    l0,
+                    l1,
+                    &mut BoneChunkMut {
+                        x,
+                        y,
+                        z,
+                        moved,
+                        last,
+                        code,
+                    },
+                );
             });
         self.touched.push((lo, hi));
     }
 
     /// Calls `f(bone, &mut offset)` for every stored bone in the box `lo..=hi` and marks the
     /// box touched.
-    pub fn update_box(&mut self, lo: IVec3, hi: IVec3, mut f: impl FnMut(IVec3, &mut Vec3)) {
-        self.update_chunks(lo, hi, |base, l0, l1, c| {
+    pub fn update_box(
+        &mut self,
+        lo: IVec3,
+        hi: IVec3,
+        trigger: Trigger,
+        mut f: impl FnMut(IVec3, &mut Vec3),
+    ) {
+        self.update_chunks(lo, hi, trigger, |base, l0, l1, c| {
             for z in l0.z..=l1.z {
                 for y in l0.y..=l1.y {
                     for x in l0.x..=l1.x {
                         let i = ((z * 8 + y) * 8 + x) as usize;
-                        let mut v = c.get(i);
+                        let before = c.get(i);
+                        let mut v = before;
                         f(base + IVec3::new(x, y, z), &mut v);
+                        if v != before {
+                            c.attribute(i, (v - before).length());
+                        }
                         c.set(i, v);
                     }
                 }
@@ -134,20 +274,22 @@ impl BoneStorage {
     }
 
     /// Calls `f(&mut offset, &src[i])` for every stored bone of the box `lo..=hi`, `src`
-    /// being a dense (z, y, x) array over the box, and marks the box touched.
+    /// being a dense (z, y, x) array over the box, and marks the box touched. `f` returns the
+    /// length it pushed the bone by (0: untouched), which is attributed to `trigger`.
     #[inline]
     pub fn zip_box<S>(
         &mut self,
         lo: IVec3,
         hi: IVec3,
         src: &[S],
-        mut f: impl FnMut(&mut Vec3, &S),
+        trigger: Trigger,
+        mut f: impl FnMut(&mut Vec3, &S) -> f32,
     ) {
         let dims = hi - lo + IVec3::ONE;
         if dims.cmple(IVec3::ZERO).any() || src.len() < (dims.x * dims.y * dims.z) as usize {
             return;
         }
-        self.update_chunks(lo, hi, |base, l0, l1, c| {
+        self.update_chunks(lo, hi, trigger, |base, l0, l1, c| {
             let w = (l1.x - l0.x + 1) as usize;
             for z in l0.z..=l1.z {
                 for y in l0.y..=l1.y {
@@ -160,13 +302,19 @@ impl BoneStorage {
                     let xs = &mut c.x[d0..d0 + w];
                     let ys = &mut c.y[d0..d0 + w];
                     let zs = &mut c.z[d0..d0 + w];
+                    let moved = &mut c.moved[d0..d0 + w];
+                    let last = &mut c.last[d0..d0 + w];
                     let src = &src[s0..s0 + w];
                     for i in 0..w {
                         let mut v = Vec3::new(xs[i], ys[i], zs[i]);
-                        f(&mut v, &src[i]);
+                        let pushed = f(&mut v, &src[i]);
                         xs[i] = v.x;
                         ys[i] = v.y;
                         zs[i] = v.z;
+                        if pushed > 0.0 {
+                            moved[i] += pushed;
+                            last[i] = c.code;
+                        }
                     }
                 }
             }
@@ -175,14 +323,15 @@ impl BoneStorage {
 
     /// Allocates storage for every bone in the inclusive box `lo..=hi`.
     pub fn ensure_box(&mut self, lo: IVec3, hi: IVec3) -> Result<(), VolumeTooLarge> {
-        self.bones.ensure_box(lo, hi)
+        self.bones.ensure_box(lo, hi)?;
+        self.causes.ensure_box(lo, hi)
     }
 
     /// Allocates storage for every bone of `block` (spec §1: storage keeps every bone a block
     /// touches).
     pub fn ensure_block(&mut self, block: &Block) -> Result<(), VolumeTooLarge> {
         let (lo, hi) = bone_range_of_block(block);
-        self.bones.ensure_box(lo, hi)
+        self.ensure_box(lo, hi)
     }
 
     /// The boxes of bones written since the log was last drained (inclusive, may overlap).
@@ -217,14 +366,20 @@ impl BoneStorage {
         self.bones.chunk_count() * Self::CHUNK_LEN
     }
 
-    /// Bytes held by the bone data and its index.
+    /// Bytes held by the bone data and its index (12 bytes a bone plus overhead).
     pub fn memory_bytes(&self) -> usize {
         self.bones.memory_bytes()
     }
 
-    /// Puts every bone back to rest.
+    /// Bytes held by cause attribution (24 bytes a bone plus overhead).
+    pub fn attribution_bytes(&self) -> usize {
+        self.causes.memory_bytes()
+    }
+
+    /// Puts every bone back to rest and forgets what moved them.
     pub fn reset(&mut self) {
         self.bones.clear_values();
+        self.causes.clear_values();
         self.touched.clear();
     }
 

@@ -49,6 +49,9 @@ pub enum PlaceError {
 #[derive(Component, Clone, Debug, Default)]
 pub struct BlockGrid {
     cells: ChunkedVolume<u32, 4>,
+    /// How many blocks each bone belongs to (spec §1's widened box), so "bones of surviving
+    /// blocks" is one lookup.
+    owners: ChunkedVolume<u16, 3>,
     slots: Vec<Option<(Entity, Block)>>,
     free: Vec<u32>,
     count: usize,
@@ -139,6 +142,7 @@ impl BlockGrid {
             }
         };
         self.fill(block, slot + 1);
+        self.count_owners(&block, 1);
         self.count += 1;
         Ok(())
     }
@@ -155,10 +159,33 @@ impl BlockGrid {
             return None;
         }
         self.fill(block, 0);
+        self.count_owners(&block, -1);
         self.slots[(s - 1) as usize] = None;
         self.free.push(s - 1);
         self.count -= 1;
         Some((entity, block))
+    }
+
+    fn count_owners(&mut self, block: &Block, delta: i32) {
+        let (lo, hi) = crate::bones::bone_range_of_block(block);
+        let _ = self.owners.ensure_box(lo, hi);
+        self.owners
+            .for_each_chunk_in_box_mut(lo, hi, |_, l0, l1, d| {
+                for z in l0.z..=l1.z {
+                    for y in l0.y..=l1.y {
+                        for x in l0.x..=l1.x {
+                            let c = &mut d[((z * 8 + y) * 8 + x) as usize];
+                            *c = (*c as i32 + delta) as u16;
+                        }
+                    }
+                }
+            });
+    }
+
+    /// How many blocks bone `b` belongs to.
+    #[inline]
+    pub fn bone_owners(&self, b: IVec3) -> u16 {
+        self.owners.get(b)
     }
 
     fn fill(&mut self, block: Block, value: u32) {
@@ -185,7 +212,9 @@ impl BlockGrid {
 
     /// Bytes held by the occupancy.
     pub fn memory_bytes(&self) -> usize {
-        self.cells.memory_bytes() + self.slots.capacity() * size_of::<Option<(Entity, Block)>>()
+        self.cells.memory_bytes()
+            + self.owners.memory_bytes()
+            + self.slots.capacity() * size_of::<Option<(Entity, Block)>>()
     }
 }
 
@@ -285,8 +314,14 @@ mod tests {
             }
         }
         assert!(g.block_at(IVec3::new(1, -1, 2)).is_none());
+        // The bones of its widened box count it as an owner.
+        let (blo, bhi) = crate::bones::bone_range_of_block(&b);
+        assert_eq!(g.bone_owners(blo), 1);
+        assert_eq!(g.bone_owners(bhi), 1);
+        assert_eq!(g.bone_owners(bhi + IVec3::X), 0);
         assert_eq!(g.remove(b.min), Some((e, b)));
         assert!(!g.is_occupied(b.min));
         assert!(g.is_empty());
+        assert_eq!(g.bone_owners(blo), 0);
     }
 }

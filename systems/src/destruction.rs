@@ -132,7 +132,17 @@ pub struct PatternScratch {
     lo: IVec3,
     dims: IVec3,
     own: (IVec3, IVec3),
-    sums: Vec<Vec3>,
+    sums: Vec<Push>,
+}
+
+/// A bone's summed push in the scratch: the offset, and the summed lengths of its parts (for
+/// attribution, without a square root).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Push {
+    /// Summed offset.
+    pub v: Vec3,
+    /// Summed lengths of the contributions.
+    pub len: f32,
 }
 
 impl PatternScratch {
@@ -142,7 +152,7 @@ impl PatternScratch {
         self.dims = own.1 - own.0 + IVec3::splat(3);
         let len = (self.dims.x * self.dims.y * self.dims.z) as usize;
         self.sums.clear();
-        self.sums.resize(len, Vec3::ZERO);
+        self.sums.resize(len, Push::default());
     }
 
     /// Index strides of the three axes.
@@ -162,7 +172,7 @@ impl PatternScratch {
         if r.cmplt(IVec3::ZERO).any() || r.cmpge(self.dims).any() {
             return Vec3::ZERO;
         }
-        self.sums[self.index(b)]
+        self.sums[self.index(b)].v
     }
 
     /// The inclusive bone box the scratch covers.
@@ -215,6 +225,7 @@ pub fn corner_pattern(
             bone_intensities(table.0[position.0 as usize][position.1 as usize], position);
         let push = edge_direction(p, q, sp, sq) * amount_m;
         let (dc, dp, dq) = (push * ic, push * ip, push * iq);
+        let (lc, lp, lq) = (amount_m * ic, amount_m * ip, amount_m * iq);
         // Scratch index of C on the first plane; one stride along a per plane; P and Q one
         // stride outwards along p and q.
         let mut kc = ((sides.bone[p][sp_i] - slo[p]) * strides[p]
@@ -222,9 +233,11 @@ pub fn corner_pattern(
             + strides[a]) as isize;
         let (dkp, dkq) = ((strides[p] * sp) as isize, (strides[q] * sq) as isize);
         for _ in 0..planes[a] {
-            scratch.sums[kc as usize] += dc;
-            scratch.sums[(kc - dkp) as usize] += dp;
-            scratch.sums[(kc - dkq) as usize] += dq;
+            for (k, d, l) in [(kc, dc, lc), (kc - dkp, dp, lp), (kc - dkq, dq, lq)] {
+                let s = &mut scratch.sums[k as usize];
+                s.v += d;
+                s.len += l;
+            }
             kc += strides[a] as isize;
         }
         pushes += 3 * planes[a] as u32;
@@ -291,7 +304,7 @@ pub fn apply_corner_pattern(
     let result = corner_pattern(grid, block, table, amount_m, &mut scratch);
     let (lo, hi) = scratch.bounds();
     let _ = bones.ensure_box(lo, hi);
-    bones.update_box(lo, hi, |b, v| *v += scratch.get(b));
+    bones.update_box(lo, hi, Trigger::Destruction, |b, v| *v += scratch.get(b));
     result
 }
 
@@ -337,13 +350,14 @@ pub fn destroy_block_bones(
     let (slo, shi) = scratch.bounds();
     // Storage can only be refused for grids far past any placeable size.
     let _ = bones.ensure_box(slo, shi);
-    bones.zip_box(slo, shi, &scratch.sums, |v, s| {
-        let mut nv = *v + *s;
+    bones.zip_box(slo, shi, &scratch.sums, Trigger::Destruction, |v, s| {
+        let mut nv = *v + s.v;
         let l2 = nv.length_squared();
         if l2 > max2 {
             nv *= max / l2.sqrt();
         }
         *v = nv;
+        s.len
     });
     (mask, pushes, random)
 }
@@ -368,7 +382,9 @@ fn random_pass(
             let k0 = scratch.index(IVec3::new(lo.x, y, z));
             for s in &mut scratch.sums[k0..=k0 + (hi.x - lo.x) as usize] {
                 let (dir, u) = rng.direction_and_unit();
-                *s += dir * ((u_lo + u_span * u) * amount);
+                let len = (u_lo + u_span * u) * amount;
+                s.v += dir * len;
+                s.len += len;
             }
             random += (hi.x - lo.x + 1) as u32;
         }

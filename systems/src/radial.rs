@@ -7,43 +7,83 @@ use glam::{IVec3, Vec3};
 /// Bones along a chunk row.
 const EDGE: usize = BoneStorage::CHUNK_EDGE as usize;
 
-/// Pushes every stored bone within `radius_m` of `centre_m` (grid metres) by
-/// `normalize(bone − centre) · amount_m · f(d / R)`, away from the centre, then clamps the
-/// touched bones to `max_len`. `accept` can veto bones (e.g. those of no surviving block).
-/// Returns the number of bones moved.
+/// A radial push: every bone within `radius_m` of `centre_m` (grid metres) moves by
+/// `normalize(bone − centre) · amount_m · f(d / R)`, away from the centre; touched bones are
+/// clamped to `max_len`, and the push is attributed to `trigger`.
+#[derive(Clone, Copy, Debug)]
+pub struct RadialPush<'a> {
+    /// Centre in grid metres.
+    pub centre_m: Vec3,
+    /// Radius `R` in metres.
+    pub radius_m: f32,
+    /// Push at the centre, in metres.
+    pub amount_m: f32,
+    /// The decay `f(d / R)`.
+    pub falloff: &'a Falloff,
+    /// `MaxBoneOffset`.
+    pub max_len: f32,
+    /// Who pushes.
+    pub trigger: Trigger,
+}
+
+/// Applies `push` to every stored bone for which `accept` holds (e.g. bones of surviving
+/// blocks). Returns the number of bones moved.
 pub fn radial_push(
     bones: &mut BoneStorage,
-    centre_m: Vec3,
-    radius_m: f32,
-    amount_m: f32,
-    falloff: &Falloff,
-    max_len: f32,
+    push: &RadialPush<'_>,
     accept: impl FnMut(IVec3) -> bool,
 ) -> u32 {
+    let RadialPush {
+        centre_m,
+        radius_m,
+        amount_m,
+        falloff,
+        max_len,
+        trigger,
+    } = *push;
     // One monomorphised loop per common curve, so the falloff is inlined in the hot loop.
     match falloff {
-        Falloff::Linear => {
-            radial_push_with(bones, centre_m, radius_m, amount_m, max_len, accept, |x| {
-                1.0 - x
-            })
-        }
-        Falloff::Quadratic => {
-            radial_push_with(bones, centre_m, radius_m, amount_m, max_len, accept, |x| {
-                1.0 - x * x
-            })
-        }
-        other => radial_push_with(bones, centre_m, radius_m, amount_m, max_len, accept, |x| {
-            other.eval(x, radius_m)
-        }),
+        Falloff::Linear => radial_push_with(
+            bones,
+            centre_m,
+            radius_m,
+            amount_m,
+            max_len,
+            trigger,
+            accept,
+            |x| 1.0 - x,
+        ),
+        Falloff::Quadratic => radial_push_with(
+            bones,
+            centre_m,
+            radius_m,
+            amount_m,
+            max_len,
+            trigger,
+            accept,
+            |x| 1.0 - x * x,
+        ),
+        other => radial_push_with(
+            bones,
+            centre_m,
+            radius_m,
+            amount_m,
+            max_len,
+            trigger,
+            accept,
+            |x| other.eval(x, radius_m),
+        ),
     }
 }
 
+#[allow(clippy::too_many_arguments)]
 fn radial_push_with(
     bones: &mut BoneStorage,
     centre_m: Vec3,
     radius_m: f32,
     amount_m: f32,
     max_len: f32,
+    trigger: Trigger,
     mut accept: impl FnMut(IVec3) -> bool,
     f: impl Fn(f32) -> f32,
 ) -> u32 {
@@ -86,7 +126,7 @@ fn radial_push_with(
     }
     let mut moved = 0;
     let edge = BoneStorage::CHUNK_EDGE;
-    bones.update_chunks(lo, hi, |base, l0, l1, chunk| {
+    bones.update_chunks(lo, hi, trigger, |base, l0, l1, chunk| {
         for z in l0.z..=l1.z {
             for y in l0.y..=l1.y {
                 let r = &rows[((base.z + z - lo.z) * dims.y + (base.y + y - lo.y)) as usize];
@@ -102,11 +142,14 @@ fn radial_push_with(
                 // too); bones outside the run or the sphere get 0.
                 let x0 = base.x as f32 * BONE_SPACING_M - centre_m.x;
                 let mut factor = [0.0f32; EDGE];
+                let mut plen = [0.0f32; EDGE];
                 for (i, fac) in factor.iter_mut().enumerate() {
                     let dx = x0 + i as f32 * BONE_SPACING_M;
                     let d2 = dx * dx + dyz2;
                     let len = d2.sqrt();
-                    let k = amount_m * f(len * inv_r) / len;
+                    let pushed = amount_m * f(len * inv_r);
+                    let k = pushed / len;
+                    plen[i] = pushed;
                     let in_run = (i as i32) >= first && (i as i32) < last;
                     let inside = in_run && d2 < r2 && d2 > 0.0 && k > 0.0;
                     *fac = if inside { k } else { 0.0 };
@@ -120,6 +163,7 @@ fn radial_push_with(
                 moved += factor.iter().map(|k| (*k != 0.0) as u32).sum::<u32>();
                 // Then the writes: all eight lanes, branch-free, on the three planes. A lane
                 // with factor 0 is written back unchanged (its length is already clamped).
+                let code = chunk.code;
                 let xs = &mut chunk.x[row0..row0 + EDGE];
                 let ys = &mut chunk.y[row0..row0 + EDGE];
                 let zs = &mut chunk.z[row0..row0 + EDGE];
@@ -132,6 +176,13 @@ fn radial_push_with(
                     xs[i] = nx * scale;
                     ys[i] = ny * scale;
                     zs[i] = nz * scale;
+                }
+                let moved_row = &mut chunk.moved[row0..row0 + EDGE];
+                let last_row = &mut chunk.last[row0..row0 + EDGE];
+                for i in 0..EDGE {
+                    let hit = factor[i] != 0.0;
+                    moved_row[i] += if hit { plen[i] } else { 0.0 };
+                    last_row[i] = if hit { code } else { last_row[i] };
                 }
             }
         }
@@ -175,9 +226,15 @@ mod tests {
             }
         }
         s.take_touched();
-        let n = radial_push(&mut s, Vec3::ZERO, 3.0, 0.3, &Falloff::Linear, 1.0, |_| {
-            true
-        });
+        let push = RadialPush {
+            centre_m: Vec3::ZERO,
+            radius_m: 3.0,
+            amount_m: 0.3,
+            falloff: &Falloff::Linear,
+            max_len: 1.0,
+            trigger: Trigger::Explosion,
+        };
+        let n = radial_push(&mut s, &push, |_| true);
         // Bones at distance 1: 6 axis neighbours, pushed 0.3 · (1 − 1/3) = 0.2 outwards.
         assert!((s.get(IVec3::X) - Vec3::new(0.2, 0.0, 0.0)).length() < 1e-6);
         assert!((s.get(IVec3::NEG_Z) - Vec3::new(0.0, 0.0, -0.2)).length() < 1e-6);
@@ -194,6 +251,11 @@ mod tests {
             }
         }
         assert_eq!(n, count);
+        // Attribution: the explosion moved it, by the length it pushed.
+        let c = s.cause(IVec3::X);
+        assert_eq!(c.last, Some(Trigger::Explosion));
+        assert!((c.moved_m[Trigger::Explosion.lane()] - 0.2).abs() < 1e-6);
+        assert_eq!(s.cause(IVec3::new(3, 0, 0)).last, None);
         // The pushed box is marked touched for the no-inversion pass.
         assert_eq!(
             s.touched().last(),
