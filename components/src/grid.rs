@@ -203,6 +203,22 @@ impl BlockGrid {
         }
     }
 
+    /// All blocks, in slot order (not canonical: sort before anything order-sensitive).
+    pub fn blocks(&self) -> impl Iterator<Item = (Entity, Block)> + '_ {
+        self.slots.iter().flatten().copied()
+    }
+
+    /// The inclusive cell box of all blocks (None when empty).
+    pub fn cell_bounds(&self) -> Option<(IVec3, IVec3)> {
+        self.blocks().fold(None, |acc, (_, b)| {
+            let hi = b.max_exclusive() - IVec3::ONE;
+            Some(match acc {
+                None => (b.min, hi),
+                Some((lo, h)) => (lo.min(b.min), h.max(hi)),
+            })
+        })
+    }
+
     /// All blocks, sorted by minimum cell (canonical order, independent of placement order).
     pub fn blocks_sorted(&self) -> Vec<(Entity, Block)> {
         let mut v: Vec<_> = self.slots.iter().flatten().copied().collect();

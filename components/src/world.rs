@@ -4,7 +4,8 @@ use crate::block::{Block, BlockKindId, GridMember, Integrity};
 use crate::bones::BoneStorage;
 use crate::config::SimulationConfiguration;
 use crate::events::{
-    DestructionLog, DestructionQueue, PendingEvents, ScenarioSeed, SimulationTick,
+    DestructionLog, DestructionQueue, ExplosionQueue, FixedStep, ImpactQueue, PendingEvents,
+    ScenarioSeed, SimulationTick, SpawnCounter,
 };
 use crate::grid::{BlockGrid, GridId, PlaceError};
 use bevy_ecs::prelude::*;
@@ -19,6 +20,10 @@ pub fn new_world(config: SimulationConfiguration, seed: u64) -> World {
     world.insert_resource(PendingEvents::default());
     world.insert_resource(DestructionQueue::default());
     world.insert_resource(DestructionLog::default());
+    world.insert_resource(ExplosionQueue::default());
+    world.insert_resource(ImpactQueue::default());
+    world.insert_resource(FixedStep::default());
+    world.insert_resource(SpawnCounter::default());
     world
 }
 

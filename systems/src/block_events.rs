@@ -1,72 +1,130 @@
 //! Scripted and user events, applied first in every tick in the order given.
 
+use crate::damage::apply_damage;
+use crate::repair::repair_block;
 use bevy_ecs::prelude::*;
 use dentlab_components::prelude::*;
 
 /// Counters of what this tick's events did, for summaries.
 #[derive(Resource, Default, Debug, Clone, Copy, PartialEq, Eq)]
 pub struct EventStats {
-    /// Events that found their block.
+    /// Events that found their target.
     pub applied: u64,
-    /// Events whose cell held no block (ignored).
+    /// Events whose cell held no block, or that named an unknown grid or projectile type.
     pub missed: u64,
     /// Blocks removed or ground away (no bone moves).
     pub removed: u64,
+    /// Bones moved by repairs.
+    pub repaired_bones: u64,
 }
 
-/// Applies [`PendingEvents`]: damage lowers integrity and queues blocks that reach zero for
-/// the destruction system; remove and grind take blocks out at once and move no bone.
+/// Applies [`PendingEvents`]: block events act at once (damage may destroy, remove and grind
+/// take blocks out and move no bone, repair moves bones toward rest); explosions and impacts
+/// are queued for their phases; projectiles and impactors are spawned and fly this tick.
 pub fn block_event_system(
     mut pending: ResMut<PendingEvents>,
     mut queue: ResMut<DestructionQueue>,
+    mut explosions: ResMut<ExplosionQueue>,
+    mut impacts: ResMut<ImpactQueue>,
     mut log: ResMut<DestructionLog>,
     mut stats: ResMut<EventStats>,
-    mut grids: Query<(&GridId, &mut BlockGrid)>,
+    mut spawns: ResMut<SpawnCounter>,
+    config: Res<SimulationConfiguration>,
+    mut grids: Query<(&GridId, &mut BlockGrid, &mut BoneStorage)>,
     mut integrity: Query<&mut Integrity>,
     mut commands: Commands,
 ) {
     log.0.clear();
     *stats = EventStats::default();
     for ev in pending.0.drain(..) {
-        let Some((_, mut grid)) = grids.iter_mut().find(|(id, _)| **id == ev.grid) else {
-            stats.missed += 1;
-            continue;
-        };
-        let Some((entity, block)) = grid.block_at(ev.cell) else {
-            stats.missed += 1;
-            continue;
-        };
-        let Ok(mut hp) = integrity.get_mut(entity) else {
-            stats.missed += 1;
-            continue;
-        };
-        stats.applied += 1;
-        let damage = match ev.action {
-            BlockAction::DestroyByDamage => f32::INFINITY,
-            BlockAction::Damage(d) => d,
-            BlockAction::Remove | BlockAction::Grind(_) => 0.0,
-        };
-        match ev.action {
-            BlockAction::DestroyByDamage | BlockAction::Damage(_) => {
-                if hp.0 > 0.0 {
-                    hp.0 = (hp.0 - damage).max(0.0);
-                    if hp.0 == 0.0 {
-                        queue.0.push(entity);
+        match ev {
+            SimEvent::Block(ev) => {
+                let Some((_, mut grid, mut bones)) =
+                    grids.iter_mut().find(|(id, ..)| **id == ev.grid)
+                else {
+                    stats.missed += 1;
+                    continue;
+                };
+                let Some((entity, block)) = grid.block_at(ev.cell) else {
+                    stats.missed += 1;
+                    continue;
+                };
+                let Ok(mut hp) = integrity.get_mut(entity) else {
+                    stats.missed += 1;
+                    continue;
+                };
+                stats.applied += 1;
+                match ev.action {
+                    BlockAction::DestroyByDamage => {
+                        let all = hp.0;
+                        apply_damage(&mut grid, entity, &block, &mut hp, all, &mut queue);
+                    }
+                    BlockAction::Damage(d) => {
+                        apply_damage(&mut grid, entity, &block, &mut hp, d, &mut queue);
+                    }
+                    BlockAction::Remove => {
+                        grid.remove(block.min);
+                        commands.entity(entity).despawn();
+                        stats.removed += 1;
+                    }
+                    BlockAction::Grind(amount) => {
+                        hp.0 = (hp.0 - amount).max(0.0);
+                        if hp.0 == 0.0 {
+                            grid.remove(block.min);
+                            commands.entity(entity).despawn();
+                            stats.removed += 1;
+                        }
+                    }
+                    BlockAction::Repair(fraction) => {
+                        stats.repaired_bones += repair_block(&mut bones, &block, fraction) as u64;
                     }
                 }
             }
-            BlockAction::Remove => {
-                grid.remove(block.min);
-                commands.entity(entity).despawn();
-                stats.removed += 1;
-            }
-            BlockAction::Grind(amount) => {
-                hp.0 = (hp.0 - amount).max(0.0);
-                if hp.0 == 0.0 {
-                    grid.remove(block.min);
-                    commands.entity(entity).despawn();
-                    stats.removed += 1;
+            SimEvent::Explosion(e) => explosions.0.push(e),
+            SimEvent::Impact(i) => impacts.0.push(i),
+            SimEvent::FireProjectile(f) => {
+                let Some(def) = config
+                    .projectiles
+                    .definitions
+                    .iter()
+                    .find(|d| d.name == f.kind)
+                else {
+                    stats.missed += 1;
+                    continue;
+                };
+                let dir = f.direction.normalize_or_zero();
+                if dir == glam::Vec3::ZERO {
+                    stats.missed += 1;
+                    continue;
                 }
+                stats.applied += 1;
+                spawns.0 += 1;
+                commands.spawn(Projectile {
+                    id: spawns.0,
+                    grid: f.grid,
+                    position_m: f.origin_m,
+                    velocity_mps: dir * f.speed_mps.unwrap_or(def.speed_mps),
+                    damage: def.damage,
+                    deformation_coefficient: def.deformation_coefficient,
+                    soft_radius_m: def.soft_radius_m,
+                    falloff: def.falloff.clone(),
+                    travelled_m: 0.0,
+                    max_range_m: def.max_range_m,
+                });
+            }
+            SimEvent::ThrowImpactor(t) => {
+                stats.applied += 1;
+                spawns.0 += 1;
+                commands.spawn(Impactor {
+                    id: spawns.0,
+                    grid: t.grid,
+                    position_m: t.origin_m,
+                    velocity_mps: t.velocity_mps,
+                    mass_kg: t.mass_kg,
+                    radius_m: t.radius_m,
+                    restitution: t.restitution.clamp(0.0, 1.0),
+                    age_ticks: 0,
+                });
             }
         }
     }

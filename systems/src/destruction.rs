@@ -392,9 +392,10 @@ fn random_pass(
     random
 }
 
-/// The destruction system: takes every block destroyed by damage this tick, removes all of
-/// them from their grids first (blocks destroyed in the same tick count as gone for each
-/// other's corner tests), then runs their patterns in (grid, z, y, x) order and despawns them.
+/// The destruction system: takes every block destroyed by damage this tick (already out of
+/// its grid, see [`crate::damage::apply_damage`]: blocks destroyed in the same tick count as
+/// gone for each other's corner tests), runs their patterns in (grid, z, y, x) order and
+/// despawns them. A block removed or ground away after its destruction is gone and runs none.
 pub fn destruction_system(
     mut queue: ResMut<DestructionQueue>,
     mut log: ResMut<DestructionLog>,
@@ -420,17 +421,14 @@ pub fn destruction_system(
         .collect();
     doomed.sort_by_key(|(id, _, e, b)| (*id, b.min.z, b.min.y, b.min.x, *e));
     doomed.dedup_by_key(|d| d.2);
-    // Remove every doomed block from its grid before any pattern runs.
-    doomed.retain(|(_, g, e, b)| {
+    // Damage takes destroyed blocks out of their grids when it destroys them; make sure of it
+    // before any pattern runs (blocks destroyed in the same tick count as gone).
+    for (_, g, e, b) in &doomed {
         let (_, mut grid, _) = grids.get_mut(*g).expect("grid exists");
-        match grid.block_at(b.min) {
-            Some((owner, _)) if owner == *e => {
-                grid.remove(b.min);
-                true
-            }
-            _ => false,
+        if grid.block_at(b.min).is_some_and(|(owner, _)| owner == *e) {
+            grid.remove(b.min);
         }
-    });
+    }
     let table = config.cube_grid_deformation.lookup();
     for (id, g, e, b) in doomed {
         let (_, grid, mut bones) = grids.get_mut(g).expect("grid exists");

@@ -3,6 +3,9 @@
 use crate::block_events::{EventStats, block_event_system};
 use crate::constraints::{ConstraintStats, bone_constraint_system};
 use crate::destruction::destruction_system;
+use crate::explosion::{ExplosionStats, explosion_system};
+use crate::impact::{ImpactStats, impact_system};
+use crate::projectile::{ProjectileStats, projectile_system};
 use bevy_ecs::prelude::*;
 use bevy_ecs::schedule::{
     LogLevel, ScheduleBuildSettings, ScheduleConfigs, ScheduleLabel, SingleThreadedExecutor,
@@ -58,6 +61,9 @@ fn advance_tick_system(mut tick: ResMut<SimulationTick>) {
 fn phase_systems() -> Vec<(TickSystems, ScheduleConfigs<ScheduleSystem>)> {
     vec![
         (TickSystems::Events, block_event_system.into_configs()),
+        (TickSystems::Projectiles, projectile_system.into_configs()),
+        (TickSystems::Explosions, explosion_system.into_configs()),
+        (TickSystems::Impacts, impact_system.into_configs()),
         (TickSystems::Destruction, destruction_system.into_configs()),
         (
             TickSystems::Constraints,
@@ -117,6 +123,9 @@ pub fn build_schedule() -> Schedule {
 pub fn init_system_resources(world: &mut World) {
     world.init_resource::<EventStats>();
     world.init_resource::<ConstraintStats>();
+    world.init_resource::<ExplosionStats>();
+    world.init_resource::<ProjectileStats>();
+    world.init_resource::<ImpactStats>();
 }
 
 /// Errors building a simulation's grid.
@@ -181,8 +190,11 @@ impl Simulation {
     }
 
     /// Queues an event for the next tick.
-    pub fn push_event(&mut self, event: BlockEvent) {
-        self.world.resource_mut::<PendingEvents>().0.push(event);
+    pub fn push_event(&mut self, event: impl Into<SimEvent>) {
+        self.world
+            .resource_mut::<PendingEvents>()
+            .0
+            .push(event.into());
     }
 
     /// Runs one tick.

@@ -1,0 +1,170 @@
+//! Trigger 3: projectiles (spec §6). Each tick a projectile flies one fixed step; the cells
+//! on that segment are traversed exactly, in order; the first block hit takes the damage. If
+//! that destroys it the projectile penetrates with what was left over; otherwise it stops.
+//! Every hit dents the hit block's bones along the flight direction.
+
+use crate::damage::apply_damage;
+use crate::traverse::for_each_cell;
+use bevy_ecs::prelude::*;
+use dentlab_components::prelude::*;
+use glam::Vec3;
+
+/// Distance from the grid origin beyond which projectiles and impactors are out of bounds.
+pub const WORLD_LIMIT_M: f32 = 10_000.0;
+
+/// Counters of this tick's projectiles.
+#[derive(Resource, Default, Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ProjectileStats {
+    /// Projectiles that flew this tick.
+    pub in_flight: u64,
+    /// Blocks hit.
+    pub hits: u64,
+    /// Blocks destroyed by hits.
+    pub blocks_destroyed: u64,
+    /// Bones dented.
+    pub bones_moved: u64,
+    /// Projectiles despawned (stopped, out of range or out of bounds).
+    pub despawned: u64,
+}
+
+/// The dent of one hit: bones of `block` within `soft_radius_m` of `point_m` move by
+/// `v̂ · k · (1 − r) · f(d / soft_radius) · MaxBoneOffset`, then are clamped.
+pub fn projectile_dent(
+    bones: &mut BoneStorage,
+    block: &Block,
+    point_m: Vec3,
+    direction: Vec3,
+    amount_m: f32,
+    soft_radius_m: f32,
+    falloff: &Falloff,
+    max_len: f32,
+) -> u32 {
+    dent_block(
+        bones,
+        block,
+        point_m,
+        direction * amount_m,
+        soft_radius_m,
+        falloff,
+        max_len,
+        Trigger::Projectile,
+    )
+}
+
+/// Moves the bones of `block` within `radius_m` of `point_m` by `push · f(d / radius)`,
+/// clamping each to `max_len`; shared by projectiles and impacts.
+#[allow(clippy::too_many_arguments)]
+pub fn dent_block(
+    bones: &mut BoneStorage,
+    block: &Block,
+    point_m: Vec3,
+    push: Vec3,
+    radius_m: f32,
+    falloff: &Falloff,
+    max_len: f32,
+    trigger: Trigger,
+) -> u32 {
+    if !(radius_m > 0.0) || push == Vec3::ZERO {
+        return 0;
+    }
+    let (lo, hi) = bone_range_of_block(block);
+    let near_lo = ((point_m - Vec3::splat(radius_m)) / BONE_SPACING_M)
+        .ceil()
+        .as_ivec3();
+    let near_hi = ((point_m + Vec3::splat(radius_m)) / BONE_SPACING_M)
+        .floor()
+        .as_ivec3();
+    let (lo, hi) = (lo.max(near_lo), hi.min(near_hi));
+    let max2 = max_len * max_len;
+    let mut moved = 0;
+    bones.update_box(lo, hi, trigger, |b, v| {
+        let d = (bone_rest_position_m(b) - point_m).length();
+        let f = falloff.eval(d / radius_m, radius_m);
+        if d >= radius_m || f <= 0.0 {
+            return;
+        }
+        let mut nv = *v + push * f;
+        let l2 = nv.length_squared();
+        if l2 > max2 {
+            nv *= max_len / l2.sqrt();
+        }
+        *v = nv;
+        moved += 1;
+    });
+    moved
+}
+
+/// The projectile phase: every projectile in spawn order flies one step.
+pub fn projectile_system(
+    step: Res<FixedStep>,
+    config: Res<SimulationConfiguration>,
+    mut queue: ResMut<DestructionQueue>,
+    mut stats: ResMut<ProjectileStats>,
+    mut projectiles: Query<(Entity, &mut Projectile)>,
+    mut grids: Query<(&GridId, &mut BlockGrid, &mut BoneStorage)>,
+    mut integrity: Query<&mut Integrity>,
+    mut commands: Commands,
+) {
+    *stats = ProjectileStats::default();
+    let mut order: Vec<(u64, Entity)> = projectiles.iter().map(|(e, p)| (p.id, e)).collect();
+    order.sort_unstable();
+    let max = config.bone_deformation.max_bone_offset_m;
+    for (_, entity) in order {
+        let Ok((_, mut p)) = projectiles.get_mut(entity) else {
+            continue;
+        };
+        stats.in_flight += 1;
+        let from = p.position_m;
+        let to = from + p.velocity_mps * step.0;
+        let dir = p.velocity_mps.normalize_or_zero();
+        let mut stopped = false;
+        if let Some((_, mut grid, mut bones)) = grids.iter_mut().find(|(id, ..)| **id == p.grid) {
+            let mut damage = p.damage;
+            for_each_cell(from, to, |c| {
+                let Some((block_entity, block)) = grid.block_at(c.cell) else {
+                    return true;
+                };
+                let Ok(mut hp) = integrity.get_mut(block_entity) else {
+                    return true;
+                };
+                if hp.0 <= 0.0 {
+                    return true;
+                }
+                stats.hits += 1;
+                let point = from + (to - from) * c.t;
+                let r = config.block(block.kind).deformation_resistance;
+                if config.block(block.kind).uses_deformation {
+                    let amount = p.deformation_coefficient * (1.0 - r) * max;
+                    stats.bones_moved += projectile_dent(
+                        &mut bones,
+                        &block,
+                        point,
+                        dir,
+                        amount,
+                        p.soft_radius_m,
+                        &p.falloff,
+                        max,
+                    ) as u64;
+                }
+                let outcome =
+                    apply_damage(&mut grid, block_entity, &block, &mut hp, damage, &mut queue);
+                if outcome.destroyed {
+                    stats.blocks_destroyed += 1;
+                    damage = outcome.left_over;
+                    if damage > 0.0 {
+                        return true; // penetrates
+                    }
+                }
+                stopped = true;
+                false
+            });
+            p.damage = damage;
+        }
+        p.position_m = to;
+        p.travelled_m += (to - from).length();
+        if stopped || p.travelled_m >= p.max_range_m || to.length() > WORLD_LIMIT_M {
+            stats.despawned += 1;
+            commands.entity(entity).despawn();
+        }
+    }
+}
