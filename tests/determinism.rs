@@ -168,4 +168,4 @@ fn the_reference_run_hashes_to_its_golden_value() {
     );
 }
 
-const GOLDEN_FINAL_HASH: u64 = 0x967cfbd1cb814aae;
+const GOLDEN_FINAL_HASH: u64 = 0x6d2b9844a19a9523;

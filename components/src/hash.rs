@@ -4,6 +4,7 @@
 use crate::block::{Block, GridMember, Integrity};
 use crate::bones::BoneStorage;
 use crate::config::SimulationConfiguration;
+use crate::events::{Impactor, Projectile};
 use crate::grid::GridId;
 use bevy_ecs::prelude::*;
 use glam::{IVec3, Vec3};
@@ -109,6 +110,28 @@ pub fn state_hash(world: &mut World) -> u64 {
         if let Some(bones) = world.get::<BoneStorage>(grid) {
             hash_bones(&mut h, bones);
         }
+    }
+    // Bodies in flight, by spawn number.
+    let mut projectiles: Vec<Projectile> = world.query::<&Projectile>().iter(world).cloned().collect();
+    projectiles.sort_by_key(|p| p.id);
+    h.u64(projectiles.len() as u64);
+    for p in &projectiles {
+        h.u64(p.id);
+        h.u32(p.grid.0);
+        h.vec3(p.position_m);
+        h.vec3(p.velocity_mps);
+        h.f32(p.damage);
+        h.f32(p.travelled_m);
+    }
+    let mut impactors: Vec<Impactor> = world.query::<&Impactor>().iter(world).cloned().collect();
+    impactors.sort_by_key(|i| i.id);
+    h.u64(impactors.len() as u64);
+    for i in &impactors {
+        h.u64(i.id);
+        h.u32(i.grid.0);
+        h.vec3(i.position_m);
+        h.vec3(i.velocity_mps);
+        h.u32(i.age_ticks);
     }
     h.finish()
 }
