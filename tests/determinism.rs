@@ -120,7 +120,11 @@ fn the_order_systems_are_added_to_the_schedule_does_not_change_the_hash() {
     }
     let mut count = 0;
     for perm in &orders {
-        assert_eq!(run(11, false, Some(perm), cfg.clone()), base, "insertion {perm:?}");
+        assert_eq!(
+            run(11, false, Some(perm), cfg.clone()),
+            base,
+            "insertion {perm:?}"
+        );
         count += 1;
     }
     assert!(count >= 24);

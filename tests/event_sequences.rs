@@ -41,7 +41,8 @@ fn op() -> impl Strategy<Value = Op> {
         (point(), 0.5f32..8.0, 0.0f32..3000.0, 0.0f32..1.0, 0u8..5)
             .prop_map(|(p, r, d, s, f)| Op::Explode(p, r, d, s, f)),
         (point(), 0u8..6, 0.0f32..12000.0).prop_map(|(p, n, j)| Op::Impact(p, n, j)),
-        (point(), point(), any::<bool>(), 5.0f32..3000.0).prop_map(|(a, b, l, v)| Op::Fire(a, b, l, v)),
+        (point(), point(), any::<bool>(), 5.0f32..3000.0)
+            .prop_map(|(a, b, l, v)| Op::Fire(a, b, l, v)),
         (point(), point(), 1.0f32..2000.0, 0.05f32..1.0, 0.0f32..1.0)
             .prop_map(|(p, v, m, r, e)| Op::Throw(p, v * 10.0, m, r, e)),
         Just(Op::Wait),
@@ -60,11 +61,29 @@ fn falloff(i: u8) -> Falloff {
 
 fn run(ops: &[Op], seed: u64) -> (Simulation, bevy_ecs::entity::Entity) {
     let (mut sim, g) = sim_with_grid(SimulationConfiguration::standard(), seed);
-    fill(&mut sim, g, IVec3::ZERO, IVec3::new(6, 6, 2), BlockSize::One);
-    fill(&mut sim, g, IVec3::new(0, 0, 8), IVec3::new(12, 12, 1), BlockSize::Half);
+    fill(
+        &mut sim,
+        g,
+        IVec3::ZERO,
+        IVec3::new(6, 6, 2),
+        BlockSize::One,
+    );
+    fill(
+        &mut sim,
+        g,
+        IVec3::new(0, 0, 8),
+        IVec3::new(12, 12, 1),
+        BlockSize::Half,
+    );
     let g0 = GridId(0);
     for op in ops {
-        let block = |cell, action| SimEvent::Block(BlockEvent { grid: g0, cell, action });
+        let block = |cell, action| {
+            SimEvent::Block(BlockEvent {
+                grid: g0,
+                cell,
+                action,
+            })
+        };
         let ev = match op.clone() {
             Op::Destroy(c) => Some(block(c, BlockAction::DestroyByDamage)),
             Op::Damage(c, d) => Some(block(c, BlockAction::Damage(d))),
@@ -82,14 +101,26 @@ fn run(ops: &[Op], seed: u64) -> (Simulation, bevy_ecs::entity::Entity) {
             Op::Impact(p, n, j) => Some(SimEvent::Impact(Impact {
                 grid: g0,
                 point_m: p,
-                normal: [Vec3::X, Vec3::NEG_X, Vec3::Y, Vec3::NEG_Y, Vec3::Z, Vec3::NEG_Z][n as usize],
+                normal: [
+                    Vec3::X,
+                    Vec3::NEG_X,
+                    Vec3::Y,
+                    Vec3::NEG_Y,
+                    Vec3::Z,
+                    Vec3::NEG_Z,
+                ][n as usize],
                 impulse: j,
             })),
             Op::Fire(a, b, large, v) => Some(SimEvent::FireProjectile(FireProjectile {
                 grid: g0,
                 origin_m: a,
                 direction: b - a,
-                kind: if large { "large_caliber" } else { "small_caliber" }.into(),
+                kind: if large {
+                    "large_caliber"
+                } else {
+                    "small_caliber"
+                }
+                .into(),
                 speed_mps: Some(v),
             })),
             Op::Throw(p, v, m, r, e) => Some(SimEvent::ThrowImpactor(ThrowImpactor {

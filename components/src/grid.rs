@@ -182,6 +182,13 @@ impl BlockGrid {
             });
     }
 
+    /// The owner counts of bone chunk `chunk` (8³ bones, local (z, y, x) order), if any block
+    /// touches it.
+    #[inline]
+    pub fn owner_chunk(&self, chunk: IVec3) -> Option<&[u16]> {
+        self.owners.chunk_slice(chunk)
+    }
+
     /// How many blocks bone `b` belongs to.
     #[inline]
     pub fn bone_owners(&self, b: IVec3) -> u16 {

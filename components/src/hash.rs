@@ -112,7 +112,8 @@ pub fn state_hash(world: &mut World) -> u64 {
         }
     }
     // Bodies in flight, by spawn number.
-    let mut projectiles: Vec<Projectile> = world.query::<&Projectile>().iter(world).cloned().collect();
+    let mut projectiles: Vec<Projectile> =
+        world.query::<&Projectile>().iter(world).cloned().collect();
     projectiles.sort_by_key(|p| p.id);
     h.u64(projectiles.len() as u64);
     for p in &projectiles {

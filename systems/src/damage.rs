@@ -24,7 +24,7 @@ pub fn apply_damage(
     amount: f32,
     queue: &mut DestructionQueue,
 ) -> DamageOutcome {
-    if hp.0 <= 0.0 || !(amount > 0.0) {
+    if hp.0 <= 0.0 || amount.is_nan() || amount <= 0.0 {
         return DamageOutcome {
             destroyed: false,
             left_over: 0.0,

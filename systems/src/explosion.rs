@@ -35,7 +35,7 @@ pub fn explode(
 ) {
     stats.explosions += 1;
     let r = e.radius_m;
-    if !(r > 0.0) {
+    if r.is_nan() || r <= 0.0 {
         return;
     }
     let hits: Vec<(Entity, Block, f32)> = grid
@@ -64,7 +64,7 @@ pub fn explode(
         max_len: max,
         trigger: Trigger::Explosion,
     };
-    stats.bones_moved += radial_push(bones, &push, |b| grid.bone_owners(b) > 0) as u64;
+    stats.bones_moved += radial_push(bones, &push, Some(grid)) as u64;
 }
 
 /// The explosion phase: every queued explosion, in order.

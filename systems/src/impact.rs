@@ -41,7 +41,7 @@ pub enum ImpactResponse {
 
 /// The impulse → response curve of spec §7.
 pub fn impact_response(s: &GridImpactDamageSettingsConfiguration, j: f32) -> ImpactResponse {
-    if !(j >= s.min_cosmetic_deformation_impulse) {
+    if j.is_nan() || j < s.min_cosmetic_deformation_impulse {
         ImpactResponse::Ignored
     } else if j >= s.damage_impulse_threshold {
         ImpactResponse::Damage(j * s.damage_per_impulse)

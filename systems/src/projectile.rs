@@ -64,7 +64,7 @@ pub fn dent_block(
     max_len: f32,
     trigger: Trigger,
 ) -> u32 {
-    if !(radius_m > 0.0) || push == Vec3::ZERO {
+    if radius_m.is_nan() || radius_m <= 0.0 || push == Vec3::ZERO {
         return 0;
     }
     let (lo, hi) = bone_range_of_block(block);

@@ -26,12 +26,12 @@ pub struct RadialPush<'a> {
     pub trigger: Trigger,
 }
 
-/// Applies `push` to every stored bone for which `accept` holds (e.g. bones of surviving
-/// blocks). Returns the number of bones moved.
+/// Applies `push` to every stored bone, or with `owners` only to the bones that belong to
+/// one of its blocks (spec §5: bones of surviving blocks). Returns the number of bones moved.
 pub fn radial_push(
     bones: &mut BoneStorage,
     push: &RadialPush<'_>,
-    accept: impl FnMut(IVec3) -> bool,
+    owners: Option<&BlockGrid>,
 ) -> u32 {
     let RadialPush {
         centre_m,
@@ -50,7 +50,7 @@ pub fn radial_push(
             amount_m,
             max_len,
             trigger,
-            accept,
+            owners,
             |x| 1.0 - x,
         ),
         Falloff::Quadratic => radial_push_with(
@@ -60,7 +60,7 @@ pub fn radial_push(
             amount_m,
             max_len,
             trigger,
-            accept,
+            owners,
             |x| 1.0 - x * x,
         ),
         other => radial_push_with(
@@ -70,7 +70,7 @@ pub fn radial_push(
             amount_m,
             max_len,
             trigger,
-            accept,
+            owners,
             |x| other.eval(x, radius_m),
         ),
     }
@@ -84,7 +84,7 @@ fn radial_push_with(
     amount_m: f32,
     max_len: f32,
     trigger: Trigger,
-    mut accept: impl FnMut(IVec3) -> bool,
+    owners: Option<&BlockGrid>,
     f: impl Fn(f32) -> f32,
 ) -> u32 {
     let lo = ((centre_m - Vec3::splat(radius_m)) / BONE_SPACING_M)
@@ -127,6 +127,15 @@ fn radial_push_with(
     let mut moved = 0;
     let edge = BoneStorage::CHUNK_EDGE;
     bones.update_chunks(lo, hi, trigger, |base, l0, l1, chunk| {
+        // Owner counts of this chunk (all owned when no grid is given; none when the grid has
+        // no block there).
+        let own: Option<&[u16]> = match owners {
+            None => None,
+            Some(g) => match g.owner_chunk(base / BoneStorage::CHUNK_EDGE) {
+                Some(c) => Some(c),
+                None => return,
+            },
+        };
         for z in l0.z..=l1.z {
             for y in l0.y..=l1.y {
                 let r = &rows[((base.z + z - lo.z) * dims.y + (base.y + y - lo.y)) as usize];
@@ -154,10 +163,9 @@ fn radial_push_with(
                     let inside = in_run && d2 < r2 && d2 > 0.0 && k > 0.0;
                     *fac = if inside { k } else { 0.0 };
                 }
-                for x in first..last {
-                    let k = &mut factor[x as usize];
-                    if *k != 0.0 && !accept(base + IVec3::new(x, y, z)) {
-                        *k = 0.0;
+                if let Some(own) = own {
+                    for (k, &o) in factor.iter_mut().zip(&own[row0..row0 + EDGE]) {
+                        *k = if o > 0 { *k } else { 0.0 };
                     }
                 }
                 moved += factor.iter().map(|k| (*k != 0.0) as u32).sum::<u32>();
@@ -234,7 +242,7 @@ mod tests {
             max_len: 1.0,
             trigger: Trigger::Explosion,
         };
-        let n = radial_push(&mut s, &push, |_| true);
+        let n = radial_push(&mut s, &push, None);
         // Bones at distance 1: 6 axis neighbours, pushed 0.3 · (1 − 1/3) = 0.2 outwards.
         assert!((s.get(IVec3::X) - Vec3::new(0.2, 0.0, 0.0)).length() < 1e-6);
         assert!((s.get(IVec3::NEG_Z) - Vec3::new(0.0, 0.0, -0.2)).length() < 1e-6);
