@@ -62,17 +62,15 @@ impl Se1Grid {
         let n = block.size.cells();
         let (cp, cq) = edge_geometry(block, edge).corner;
         let cell = |t: i32, c: i32| if t > 0 { c } else { c - 1 };
-        [(-sp, sq), (sp, -sq), (-sp, -sq)]
-            .into_iter()
-            .all(|(tp, tq)| {
-                (0..n).all(|i| {
-                    let mut c = IVec3::ZERO;
-                    c[a] = block.min[a] + i;
-                    c[p] = cell(tp, cp);
-                    c[q] = cell(tq, cq);
-                    self.cubes.contains_key(&c)
-                })
+        [(-sp, sq), (sp, -sq), (-sp, -sq)].into_iter().all(|(tp, tq)| {
+            (0..n).all(|i| {
+                let mut c = IVec3::ZERO;
+                c[a] = block.min[a] + i;
+                c[p] = cell(tp, cp);
+                c[q] = cell(tq, cq);
+                self.cubes.contains_key(&c)
             })
+        })
     }
 
     fn destroy(
@@ -131,12 +129,8 @@ impl Se1Grid {
         falloff: &Falloff,
         max: f32,
     ) -> u64 {
-        let lo = ((centre - Vec3::splat(radius)) / BONE_SPACING_M)
-            .ceil()
-            .as_ivec3();
-        let hi = ((centre + Vec3::splat(radius)) / BONE_SPACING_M)
-            .floor()
-            .as_ivec3();
+        let lo = ((centre - Vec3::splat(radius)) / BONE_SPACING_M).ceil().as_ivec3();
+        let hi = ((centre + Vec3::splat(radius)) / BONE_SPACING_M).floor().as_ivec3();
         let mut moved = 0;
         for z in lo.z..=hi.z {
             for y in lo.y..=hi.y {
@@ -171,8 +165,7 @@ fn solid(count: i32, size: BlockSize) -> (BlockGrid, BoneStorage, Vec<Block>) {
     let mut bones = BoneStorage::new();
     let mut interior = Vec::new();
     for (id, b) in solid_blocks(count, size).into_iter().enumerate() {
-        grid.insert(Entity::from_raw_u32(id as u32 + 1).unwrap(), b)
-            .unwrap();
+        grid.insert(Entity::from_raw_u32(id as u32 + 1).unwrap(), b).unwrap();
         bones.ensure_block(&b).unwrap();
         let k = b.min / size.cells();
         if [k.x, k.y, k.z].iter().all(|&v| v > 0 && v < count - 1) {
@@ -184,18 +177,11 @@ fn solid(count: i32, size: BlockSize) -> (BlockGrid, BoneStorage, Vec<Block>) {
 
 /// The same solid cube in the SE1-style store: every cell and every bone a hash entry.
 fn se1_solid(count: i32, size: BlockSize) -> Se1Grid {
-    let mut se = Se1Grid {
-        cubes: HashMap::new(),
-        bones: HashMap::new(),
-        touched: Vec::new(),
-    };
+    let mut se = Se1Grid { cubes: HashMap::new(), bones: HashMap::new(), touched: Vec::new() };
     let n = size.cells();
     for (id, b) in solid_blocks(count, size).into_iter().enumerate() {
         for c in 0..n * n * n {
-            se.cubes.insert(
-                b.min + IVec3::new(c % n, (c / n) % n, c / (n * n)),
-                id as u32 + 1,
-            );
+            se.cubes.insert(b.min + IVec3::new(c % n, (c / n) % n, c / (n * n)), id as u32 + 1);
         }
         let (lo, hi) = bone_range_of_block(&b);
         for bz in lo.z..=hi.z {
@@ -215,11 +201,7 @@ fn solid_blocks(count: i32, size: BlockSize) -> Vec<Block> {
     for z in 0..count {
         for y in 0..count {
             for x in 0..count {
-                v.push(Block {
-                    min: IVec3::new(x, y, z) * n,
-                    size,
-                    kind: BlockKindId(0),
-                });
+                v.push(Block { min: IVec3::new(x, y, z) * n, size, kind: BlockKindId(0) });
             }
         }
     }
@@ -286,10 +268,7 @@ fn main() {
     println!(
         "dentlab deformation benchmarks (one thread; median of {samples} interleaved samples)\n"
     );
-    println!(
-        "{:<44} {:>14} {:>14} {:>8}  target",
-        "benchmark", "dentlab", "SE1-style", "ratio"
-    );
+    println!("{:<44} {:>14} {:>14} {:>8}  target", "benchmark", "dentlab", "SE1-style", "ratio");
 
     // 1. Destruction patterns of 2.5 m blocks, all 12 edges qualifying (the heaviest case),
     //    random pass and clamp on, bones at rest at the start of each sample:
@@ -308,21 +287,14 @@ fn main() {
             1.0 / ours,
             1.0 / base,
             base / ours,
-            if 1.0 / ours >= 500_000.0 {
-                "met"
-            } else {
-                "MISSED"
-            }
+            if 1.0 / ours >= 500_000.0 { "met" } else { "MISSED" }
         );
     }
 
     // 2. Radial update: every bone within 10 m of a point pushed away from it, in a solid
     //    40 m cube of 1 m blocks (41³ bones).
     let (_, bones, _) = solid(40, BlockSize::One);
-    let (bones, se) = (
-        RefCell::new(bones),
-        RefCell::new(se1_solid(40, BlockSize::One)),
-    );
+    let (bones, se) = (RefCell::new(bones), RefCell::new(se1_solid(40, BlockSize::One)));
     let centre = Vec3::new(20.3, 19.6, 20.1);
     let falloff = Falloff::Linear;
     let reps = if quick { 20 } else { 100 };
@@ -406,11 +378,7 @@ fn main() {
         1e-6 / ours,
         1e-6 / base,
         base / ours,
-        if base / ours >= 10.0 && 1e-6 / ours >= 200.0 {
-            "met"
-        } else {
-            "MISSED"
-        }
+        if base / ours >= 10.0 && 1e-6 / ours >= 200.0 { "met" } else { "MISSED" }
     );
 
     // 4. 10,000 projectiles in flight against a 40 × 40 m wall of heavy 1 m blocks, through the
@@ -423,13 +391,7 @@ fn main() {
         let g = sim.spawn_grid(GridId(0));
         for y in 0..40 {
             for z in 0..40 {
-                sim.place(
-                    g,
-                    "heavy_armor",
-                    BlockSize::One,
-                    IVec3::new(400, 4 * y, 4 * z),
-                )
-                .unwrap();
+                sim.place(g, "heavy_armor", BlockSize::One, IVec3::new(400, 4 * y, 4 * z)).unwrap();
             }
         }
         for i in 0..count {
@@ -447,12 +409,7 @@ fn main() {
     let sim = RefCell::new(make());
     let cells: HashMap<IVec3, u32> = {
         let s = sim.borrow();
-        let g = s
-            .world
-            .iter_entities()
-            .find(|e| e.contains::<BlockGrid>())
-            .unwrap()
-            .id();
+        let g = s.world.iter_entities().find(|e| e.contains::<BlockGrid>()).unwrap().id();
         s.grid(g)
             .blocks()
             .flat_map(|(_, b)| {

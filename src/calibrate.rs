@@ -16,10 +16,7 @@ pub fn calibration_report(cfg: &CubeGridDeformationConfiguration) -> String {
             t.corner_bone_intensity, t.closer_bone_intensity, t.further_bone_intensity
         )
     };
-    let _ = writeln!(
-        out,
-        "| key | table (corner / closer / further) | fit |\n|---|---|---|"
-    );
+    let _ = writeln!(out, "| key | table (corner / closer / further) | fit |\n|---|---|---|");
     for (i, key) in CORNER_TABLE_KEYS.iter().enumerate() {
         let t = cfg.entry(*key).map(fmt).unwrap_or_else(|| "missing".into());
         let _ = writeln!(out, "| ({}, {}) | {t} | {} |", key.0, key.1, fmt(fit[i]));

@@ -22,8 +22,7 @@ fn surround_edge(sim: &mut Simulation, grid: bevy_ecs::entity::Entity, b: IVec3,
         if tq != sq {
             min[q] += -sq * TEN;
         }
-        sim.place(grid, "light_armor", BlockSize::TwoAndHalf, min)
-            .unwrap();
+        sim.place(grid, "light_armor", BlockSize::TwoAndHalf, min).unwrap();
     }
 }
 
@@ -58,9 +57,7 @@ fn each_of_the_12_edges_pulls_its_three_bones_per_plane_towards_the_centre() {
     for edge in 0..EDGES.len() {
         let (mut sim, g) = sim_with_grid(pattern_only(), 1);
         let b = IVec3::new(20, 20, 20);
-        let target = sim
-            .place(g, "light_armor", BlockSize::TwoAndHalf, b)
-            .unwrap();
+        let target = sim.place(g, "light_armor", BlockSize::TwoAndHalf, b).unwrap();
         let block = *sim.world.get::<Block>(target).unwrap();
         surround_edge(&mut sim, g, b, edge);
         act(&mut sim, b, BlockAction::DestroyByDamage);
@@ -77,10 +74,7 @@ fn each_of_the_12_edges_pulls_its_three_bones_per_plane_towards_the_centre() {
             e[q] = geom.corner.1 as f32 * CELL_SIZE_M;
             e
         };
-        assert!(
-            geom.direction.dot(block.centre_m() - edge_point) > 0.0,
-            "edge {edge}"
-        );
+        assert!(geom.direction.dot(block.centre_m() - edge_point) > 0.0, "edge {edge}");
     }
 }
 
@@ -88,19 +82,13 @@ fn each_of_the_12_edges_pulls_its_three_bones_per_plane_towards_the_centre() {
 fn the_corner_test_needs_all_three_neighbours() {
     // Edge 0 runs along x with the block on +y, +z: neighbours at -y, -z and -y-z.
     let b = IVec3::new(0, 10, 10);
-    let quads = [
-        IVec3::new(0, 0, 10),
-        IVec3::new(0, 10, 0),
-        IVec3::new(0, 0, 0),
-    ];
+    let quads = [IVec3::new(0, 0, 10), IVec3::new(0, 10, 0), IVec3::new(0, 0, 0)];
     for mask in 0..8u32 {
         let (mut sim, g) = sim_with_grid(pattern_only(), 1);
-        sim.place(g, "light_armor", BlockSize::TwoAndHalf, b)
-            .unwrap();
+        sim.place(g, "light_armor", BlockSize::TwoAndHalf, b).unwrap();
         for (i, q) in quads.iter().enumerate() {
             if mask & (1 << i) != 0 {
-                sim.place(g, "light_armor", BlockSize::TwoAndHalf, *q)
-                    .unwrap();
+                sim.place(g, "light_armor", BlockSize::TwoAndHalf, *q).unwrap();
             }
         }
         act(&mut sim, b, BlockAction::DestroyByDamage);
@@ -110,10 +98,7 @@ fn the_corner_test_needs_all_three_neighbours() {
             assert_eq!(qualified, 1, "3 neighbours form a corner");
             assert!(!moved(&sim, g).is_empty());
         } else {
-            assert_eq!(
-                qualified, 0,
-                "{neighbours} neighbours (mask {mask:b}) form no corner"
-            );
+            assert_eq!(qualified, 0, "{neighbours} neighbours (mask {mask:b}) form no corner");
             assert!(moved(&sim, g).is_empty(), "mask {mask:b}");
         }
     }
@@ -123,43 +108,21 @@ fn the_corner_test_needs_all_three_neighbours() {
 fn a_neighbour_covering_part_of_the_edge_does_not_qualify_until_the_gap_is_filled() {
     let (mut sim, g) = sim_with_grid(pattern_only(), 1);
     let b = IVec3::new(0, 10, 10);
-    sim.place(g, "light_armor", BlockSize::TwoAndHalf, b)
-        .unwrap();
-    sim.place(
-        g,
-        "light_armor",
-        BlockSize::TwoAndHalf,
-        IVec3::new(0, 10, 0),
-    )
-    .unwrap();
-    sim.place(g, "light_armor", BlockSize::TwoAndHalf, IVec3::new(0, 0, 0))
-        .unwrap();
+    sim.place(g, "light_armor", BlockSize::TwoAndHalf, b).unwrap();
+    sim.place(g, "light_armor", BlockSize::TwoAndHalf, IVec3::new(0, 10, 0)).unwrap();
+    sim.place(g, "light_armor", BlockSize::TwoAndHalf, IVec3::new(0, 0, 0)).unwrap();
     // The -y quadrant holds 1 m blocks covering 8 of the 10 cells along x.
-    sim.place(g, "light_armor", BlockSize::One, IVec3::new(0, 6, 10))
-        .unwrap();
-    sim.place(g, "light_armor", BlockSize::One, IVec3::new(4, 6, 10))
-        .unwrap();
+    sim.place(g, "light_armor", BlockSize::One, IVec3::new(0, 6, 10)).unwrap();
+    sim.place(g, "light_armor", BlockSize::One, IVec3::new(4, 6, 10)).unwrap();
     let mut probe = sim.grid(g).clone();
-    let block = Block {
-        min: b,
-        size: BlockSize::TwoAndHalf,
-        kind: BlockKindId(0),
-    };
-    assert!(!dentlab_systems::destruction::edge_qualifies(
-        &probe, &block, 0
-    ));
+    let block = Block { min: b, size: BlockSize::TwoAndHalf, kind: BlockKindId(0) };
+    assert!(!dentlab_systems::destruction::edge_qualifies(&probe, &block, 0));
     // Two 0.25 m... a 0.5 m block fills cells 8..10: now every cell along the edge is covered.
-    sim.place(g, "light_armor", BlockSize::Half, IVec3::new(8, 8, 10))
-        .unwrap();
+    sim.place(g, "light_armor", BlockSize::Half, IVec3::new(8, 8, 10)).unwrap();
     probe = sim.grid(g).clone();
-    assert!(dentlab_systems::destruction::edge_qualifies(
-        &probe, &block, 0
-    ));
+    assert!(dentlab_systems::destruction::edge_qualifies(&probe, &block, 0));
     act(&mut sim, b, BlockAction::DestroyByDamage);
-    assert_eq!(
-        sim.world.resource::<DestructionLog>().0[0].qualified_edges,
-        1
-    );
+    assert_eq!(sim.world.resource::<DestructionLog>().0[0].qualified_edges, 1);
 }
 
 #[test]
@@ -168,19 +131,14 @@ fn the_seed_padding_example_uses_key_1_2_with_the_seed_intensities() {
     // cell (3, 2), position (1, 2) in the bone storage.
     let (mut sim, g) = sim_with_grid(pattern_only(), 1);
     let b = IVec3::new(3, 2, 0);
-    let block_e = sim
-        .place(g, "light_armor", BlockSize::TwoAndHalf, b)
-        .unwrap();
+    let block_e = sim.place(g, "light_armor", BlockSize::TwoAndHalf, b).unwrap();
     let block = *sim.world.get::<Block>(block_e).unwrap();
     // Edge along z with the block on +x, +y (edge index 8: a = z, sp = sq = +1).
     assert_eq!(EDGES[8], (2, 0, 1, 1, 1));
     let geom = edge_geometry(&block, 8);
     assert_eq!(geom.corner, (3, 2));
     assert_eq!(geom.position, (1, 2));
-    let t = SimulationConfiguration::standard()
-        .cube_grid_deformation
-        .entry((1, 2))
-        .unwrap();
+    let t = SimulationConfiguration::standard().cube_grid_deformation.entry((1, 2)).unwrap();
     assert_eq!(t, CornerDeformationIntensities::new(0.8, 0.3, 0.375));
     surround_edge(&mut sim, g, b, 8);
     act(&mut sim, b, BlockAction::DestroyByDamage);
@@ -198,18 +156,15 @@ fn the_seed_padding_example_uses_key_1_2_with_the_seed_intensities() {
 fn mirrored_positions_1_2_and_2_1_give_mirrored_dents() {
     let run = |min: IVec3| {
         let (mut sim, g) = sim_with_grid(pattern_only(), 1);
-        sim.place(g, "light_armor", BlockSize::TwoAndHalf, min)
-            .unwrap();
+        sim.place(g, "light_armor", BlockSize::TwoAndHalf, min).unwrap();
         surround_edge(&mut sim, g, min, 8);
         act(&mut sim, min, BlockAction::DestroyByDamage);
         moved(&sim, g)
     };
     let a = run(IVec3::new(3, 2, 0)); // position (1, 2)
     let b = run(IVec3::new(2, 3, 0)); // position (2, 1)
-    let mut mirrored: Vec<(IVec3, Vec3)> = a
-        .iter()
-        .map(|(i, v)| (IVec3::new(i.y, i.x, i.z), Vec3::new(v.y, v.x, v.z)))
-        .collect();
+    let mut mirrored: Vec<(IVec3, Vec3)> =
+        a.iter().map(|(i, v)| (IVec3::new(i.y, i.x, i.z), Vec3::new(v.y, v.x, v.z))).collect();
     mirrored.sort_by_key(|(b, _)| (b.z, b.y, b.x));
     assert_bones(&b, &mirrored);
 }
@@ -225,13 +180,7 @@ fn calibration_scales_2_5_1_0_5_0_25_m_blocks_by_1_0_4_0_2_0_1() {
         let (mut sim, g) = sim_with_grid(pattern_only(), 1);
         let n = size.cells();
         let b = IVec3::new(0, 8 * n, 8 * n);
-        fill(
-            &mut sim,
-            g,
-            IVec3::new(0, 7 * n, 7 * n),
-            IVec3::new(1, 2, 2),
-            size,
-        );
+        fill(&mut sim, g, IVec3::new(0, 7 * n, 7 * n), IVec3::new(1, 2, 2), size);
         act(&mut sim, b, BlockAction::DestroyByDamage);
         // Aligned corner: position (0, 0), corner bone moves I · s(n) · M.
         let c = sim.bones(g).get(IVec3::new(0, 2 * n, 2 * n));
@@ -240,22 +189,13 @@ fn calibration_scales_2_5_1_0_5_0_25_m_blocks_by_1_0_4_0_2_0_1() {
             .entry((0, 0))
             .unwrap()
             .corner_bone_intensity;
-        assert!(
-            (c.length() - i * want).abs() < 1e-6,
-            "{size}: {} vs {}",
-            c.length(),
-            i * want
-        );
+        assert!((c.length() - i * want).abs() < 1e-6, "{size}: {} vs {}", c.length(), i * want);
     }
 }
 
 #[test]
 fn remove_and_grind_move_no_bone() {
-    for action in [
-        BlockAction::Remove,
-        BlockAction::Grind(1e9),
-        BlockAction::Grind(10.0),
-    ] {
+    for action in [BlockAction::Remove, BlockAction::Grind(1e9), BlockAction::Grind(10.0)] {
         let (mut sim, g) = sim_with_grid(SimulationConfiguration::standard(), 1);
         fill(&mut sim, g, IVec3::ZERO, IVec3::splat(3), BlockSize::One);
         act(&mut sim, IVec3::splat(5), action.clone());
@@ -275,9 +215,7 @@ fn damage_destroys_only_when_integrity_reaches_zero() {
     fill(&mut sim, g, IVec3::ZERO, IVec3::splat(3), BlockSize::One);
     let hp = SimulationConfiguration::standard()
         .block(
-            SimulationConfiguration::standard()
-                .block_kind("light_armor", BlockSize::One)
-                .unwrap(),
+            SimulationConfiguration::standard().block_kind("light_armor", BlockSize::One).unwrap(),
         )
         .integrity;
     act(&mut sim, IVec3::splat(5), BlockAction::Damage(hp * 0.5));
@@ -286,10 +224,7 @@ fn damage_destroys_only_when_integrity_reaches_zero() {
     act(&mut sim, IVec3::splat(5), BlockAction::Damage(hp * 0.5));
     assert!(!sim.grid(g).is_occupied(IVec3::splat(5)));
     // Fully surrounded: all 12 edges qualify.
-    assert_eq!(
-        sim.world.resource::<DestructionLog>().0[0].qualified_edges,
-        0xfff
-    );
+    assert_eq!(sim.world.resource::<DestructionLog>().0[0].qualified_edges, 0xfff);
     assert!(!moved(&sim, g).is_empty());
 }
 
@@ -301,13 +236,7 @@ fn every_touched_bone_is_clamped_to_max_bone_offset_keeping_direction() {
         e.intensities = CornerDeformationIntensities::new(1.0, 1.0, 1.0);
     }
     let (mut sim, g) = sim_with_grid(cfg.clone(), 3);
-    fill(
-        &mut sim,
-        g,
-        IVec3::ZERO,
-        IVec3::splat(3),
-        BlockSize::TwoAndHalf,
-    );
+    fill(&mut sim, g, IVec3::ZERO, IVec3::splat(3), BlockSize::TwoAndHalf);
     let victim = IVec3::splat(10);
     // The raw pattern sums, computed beside the simulation without any clamp.
     let mut raw = BoneStorage::new();
@@ -323,11 +252,7 @@ fn every_touched_bone_is_clamped_to_max_bone_offset_keeping_direction() {
     let mut clamped = 0;
     for (b, r) in raw.iter_nonzero() {
         let got = sim.bones(g).get(b);
-        let want = if r.length() > 0.05 {
-            r * (0.05 / r.length())
-        } else {
-            r
-        };
+        let want = if r.length() > 0.05 { r * (0.05 / r.length()) } else { r };
         clamped += (r.length() > 0.05) as u32;
         assert!((got - want).length() < 1e-6, "{b}: {got} vs {want}");
         assert!(got.length() <= 0.05 + 1e-6);
@@ -343,23 +268,9 @@ fn negative_coordinates_behave_exactly_like_positive_ones() {
     let run = |origin: IVec3| {
         let (mut sim, g) = sim_with_grid(SimulationConfiguration::standard(), 9);
         fill(&mut sim, g, origin, IVec3::splat(3), BlockSize::One);
-        fill(
-            &mut sim,
-            g,
-            origin + IVec3::new(0, 0, 12),
-            IVec3::new(3, 3, 1),
-            BlockSize::Half,
-        );
-        act(
-            &mut sim,
-            origin + IVec3::splat(5),
-            BlockAction::DestroyByDamage,
-        );
-        act(
-            &mut sim,
-            origin + IVec3::new(4, 4, 12),
-            BlockAction::DestroyByDamage,
-        );
+        fill(&mut sim, g, origin + IVec3::new(0, 0, 12), IVec3::new(3, 3, 1), BlockSize::Half);
+        act(&mut sim, origin + IVec3::splat(5), BlockAction::DestroyByDamage);
+        act(&mut sim, origin + IVec3::new(4, 4, 12), BlockAction::DestroyByDamage);
         moved(&sim, g)
     };
     let pos = run(IVec3::new(40, 4, 8));
@@ -371,16 +282,9 @@ fn negative_coordinates_behave_exactly_like_positive_ones() {
     let pat = |origin: IVec3| {
         let (mut sim, g) = sim_with_grid(pattern_only(), 9);
         fill(&mut sim, g, origin, IVec3::splat(3), BlockSize::One);
-        act(
-            &mut sim,
-            origin + IVec3::splat(5),
-            BlockAction::DestroyByDamage,
-        );
+        act(&mut sim, origin + IVec3::splat(5), BlockAction::DestroyByDamage);
         moved(&sim, g)
     };
     let (p, n) = (pat(IVec3::new(40, 4, 8)), pat(IVec3::new(-40, -44, -28)));
-    assert_bones(
-        &n,
-        &p.iter().map(|(b, v)| (*b + shift, *v)).collect::<Vec<_>>(),
-    );
+    assert_bones(&n, &p.iter().map(|(b, v)| (*b + shift, *v)).collect::<Vec<_>>());
 }

@@ -72,11 +72,7 @@ fn run(
     for tick in 0..7u64 {
         for (t, cell, action) in &evs {
             if *t == tick {
-                sim.push_event(BlockEvent {
-                    grid: GridId(0),
-                    cell: *cell,
-                    action: action.clone(),
-                });
+                sim.push_event(BlockEvent { grid: GridId(0), cell: *cell, action: action.clone() });
             }
         }
         sim.step();
@@ -120,11 +116,7 @@ fn the_order_systems_are_added_to_the_schedule_does_not_change_the_hash() {
     }
     let mut count = 0;
     for perm in &orders {
-        assert_eq!(
-            run(11, false, Some(perm), cfg.clone()),
-            base,
-            "insertion {perm:?}"
-        );
+        assert_eq!(run(11, false, Some(perm), cfg.clone()), base, "insertion {perm:?}");
         count += 1;
     }
     assert!(count >= 24);

@@ -61,29 +61,11 @@ fn falloff(i: u8) -> Falloff {
 
 fn run(ops: &[Op], seed: u64) -> (Simulation, bevy_ecs::entity::Entity) {
     let (mut sim, g) = sim_with_grid(SimulationConfiguration::standard(), seed);
-    fill(
-        &mut sim,
-        g,
-        IVec3::ZERO,
-        IVec3::new(6, 6, 2),
-        BlockSize::One,
-    );
-    fill(
-        &mut sim,
-        g,
-        IVec3::new(0, 0, 8),
-        IVec3::new(12, 12, 1),
-        BlockSize::Half,
-    );
+    fill(&mut sim, g, IVec3::ZERO, IVec3::new(6, 6, 2), BlockSize::One);
+    fill(&mut sim, g, IVec3::new(0, 0, 8), IVec3::new(12, 12, 1), BlockSize::Half);
     let g0 = GridId(0);
     for op in ops {
-        let block = |cell, action| {
-            SimEvent::Block(BlockEvent {
-                grid: g0,
-                cell,
-                action,
-            })
-        };
+        let block = |cell, action| SimEvent::Block(BlockEvent { grid: g0, cell, action });
         let ev = match op.clone() {
             Op::Destroy(c) => Some(block(c, BlockAction::DestroyByDamage)),
             Op::Damage(c, d) => Some(block(c, BlockAction::Damage(d))),
@@ -101,26 +83,15 @@ fn run(ops: &[Op], seed: u64) -> (Simulation, bevy_ecs::entity::Entity) {
             Op::Impact(p, n, j) => Some(SimEvent::Impact(Impact {
                 grid: g0,
                 point_m: p,
-                normal: [
-                    Vec3::X,
-                    Vec3::NEG_X,
-                    Vec3::Y,
-                    Vec3::NEG_Y,
-                    Vec3::Z,
-                    Vec3::NEG_Z,
-                ][n as usize],
+                normal: [Vec3::X, Vec3::NEG_X, Vec3::Y, Vec3::NEG_Y, Vec3::Z, Vec3::NEG_Z]
+                    [n as usize],
                 impulse: j,
             })),
             Op::Fire(a, b, large, v) => Some(SimEvent::FireProjectile(FireProjectile {
                 grid: g0,
                 origin_m: a,
                 direction: b - a,
-                kind: if large {
-                    "large_caliber"
-                } else {
-                    "small_caliber"
-                }
-                .into(),
+                kind: if large { "large_caliber" } else { "small_caliber" }.into(),
                 speed_mps: Some(v),
             })),
             Op::Throw(p, v, m, r, e) => Some(SimEvent::ThrowImpactor(ThrowImpactor {

@@ -15,11 +15,7 @@ fn check(sim: &Simulation, g: bevy_ecs::entity::Entity, cfg: &SimulationConfigur
     let m = cfg.bone_deformation.max_bone_offset_m;
     for (b, v) in sim.bones(g).iter_nonzero() {
         assert!(v.is_finite(), "bone {b} is {v}");
-        assert!(
-            v.length() <= m * (1.0 + 1e-5),
-            "bone {b}: |{v}| = {} > {m}",
-            v.length()
-        );
+        assert!(v.length() <= m * (1.0 + 1e-5), "bone {b}: |{v}| = {} > {m}", v.length());
     }
     if let Some((lo, hi, d)) = find_inverted_pair(sim.bones(g), cfg.bone_deformation.min_bone_gap_m)
     {
@@ -79,10 +75,7 @@ fn no_inverted_cell_and_no_long_bone_after_thousands_of_random_destructions() {
         let _ = round;
     }
     assert!(destroyed > 1000, "only {destroyed} destructions");
-    assert!(
-        fixes > 0,
-        "the harsh table must have needed the no-inversion guard"
-    );
+    assert!(fixes > 0, "the harsh table must have needed the no-inversion guard");
 }
 
 proptest! {

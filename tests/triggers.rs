@@ -47,13 +47,7 @@ fn a_symmetric_explosion_gives_symmetric_bones() {
 #[test]
 fn explosion_damage_decays_with_distance_and_destroyed_blocks_run_their_pattern() {
     let (mut sim, g) = sim_with_grid(no_random(), 1);
-    fill(
-        &mut sim,
-        g,
-        IVec3::ZERO,
-        IVec3::new(12, 1, 1),
-        BlockSize::One,
-    );
+    fill(&mut sim, g, IVec3::ZERO, IVec3::new(12, 1, 1), BlockSize::One);
     let hp = |sim: &mut Simulation, x: i32| {
         sim.grid(g)
             .block_at(IVec3::new(4 * x, 0, 0))
@@ -62,13 +56,7 @@ fn explosion_damage_decays_with_distance_and_destroyed_blocks_run_their_pattern(
     let full = hp(&mut sim, 5).unwrap();
     // 170 damage at the centre of block 0 (light 1 m armour has 160): block 0 is destroyed,
     // block 1 (1 m away) takes 148.75 and survives, blocks from 8 m on are untouched.
-    sim.push_event(explosion(
-        Vec3::new(0.5, 0.5, 0.5),
-        8.0,
-        170.0,
-        0.1,
-        Falloff::Linear,
-    ));
+    sim.push_event(explosion(Vec3::new(0.5, 0.5, 0.5), 8.0, 170.0, 0.1, Falloff::Linear));
     sim.step();
     assert!(hp(&mut sim, 0).is_none(), "block at the centre destroyed");
     let mut last = 0.0;
@@ -85,17 +73,9 @@ fn explosion_damage_decays_with_distance_and_destroyed_blocks_run_their_pattern(
 fn only_bones_of_surviving_blocks_move() {
     let (mut sim, g) = sim_with_grid(no_random(), 1);
     // One lonely 1 m block far from another: the explosion destroys the first.
-    sim.place(g, "light_armor", BlockSize::One, IVec3::ZERO)
-        .unwrap();
-    sim.place(g, "light_armor", BlockSize::One, IVec3::new(12, 0, 0))
-        .unwrap();
-    sim.push_event(explosion(
-        Vec3::new(0.5, 0.5, 0.5),
-        6.0,
-        1e6,
-        0.2,
-        Falloff::Linear,
-    ));
+    sim.place(g, "light_armor", BlockSize::One, IVec3::ZERO).unwrap();
+    sim.place(g, "light_armor", BlockSize::One, IVec3::new(12, 0, 0)).unwrap();
+    sim.push_event(explosion(Vec3::new(0.5, 0.5, 0.5), 6.0, 1e6, 0.2, Falloff::Linear));
     sim.step();
     let bones = sim.bones(g);
     // The destroyed block's bones (0..=1) belong to nothing now and stay at rest.
@@ -104,49 +84,23 @@ fn only_bones_of_surviving_blocks_move() {
     // The survivor is 3 m away, well inside the 6 m radius (damage 1e6 · f kills it too:
     // so use a second run with less damage to see it move).
     let (mut sim, g) = sim_with_grid(no_random(), 1);
-    sim.place(g, "light_armor", BlockSize::One, IVec3::ZERO)
-        .unwrap();
-    sim.place(g, "light_armor", BlockSize::One, IVec3::new(12, 0, 0))
-        .unwrap();
-    sim.push_event(explosion(
-        Vec3::new(0.5, 0.5, 0.5),
-        6.0,
-        300.0,
-        0.2,
-        Falloff::Linear,
-    ));
+    sim.place(g, "light_armor", BlockSize::One, IVec3::ZERO).unwrap();
+    sim.place(g, "light_armor", BlockSize::One, IVec3::new(12, 0, 0)).unwrap();
+    sim.push_event(explosion(Vec3::new(0.5, 0.5, 0.5), 6.0, 300.0, 0.2, Falloff::Linear));
     sim.step();
     let bones = sim.bones(g);
-    assert!(
-        !sim.grid(g).is_occupied(IVec3::ZERO),
-        "near block destroyed"
-    );
-    assert!(
-        sim.grid(g).is_occupied(IVec3::new(12, 0, 0)),
-        "far block survives"
-    );
+    assert!(!sim.grid(g).is_occupied(IVec3::ZERO), "near block destroyed");
+    assert!(sim.grid(g).is_occupied(IVec3::new(12, 0, 0)), "far block survives");
     assert_eq!(bones.get(IVec3::ZERO), Vec3::ZERO);
-    assert!(
-        bones.get(IVec3::new(3, 0, 0)).x > 0.0,
-        "the survivor's bones are pushed away"
-    );
-    assert_eq!(
-        bones.cause(IVec3::new(3, 0, 0)).last,
-        Some(Trigger::Explosion)
-    );
+    assert!(bones.get(IVec3::new(3, 0, 0)).x > 0.0, "the survivor's bones are pushed away");
+    assert_eq!(bones.cause(IVec3::new(3, 0, 0)).last, Some(Trigger::Explosion));
 }
 
 fn wall(sim: &mut Simulation, g: bevy_ecs::entity::Entity, layers: i32, kind: &str) {
     for x in 0..layers {
         for y in -2..2 {
             for z in -2..2 {
-                sim.place(
-                    g,
-                    kind,
-                    BlockSize::One,
-                    IVec3::new(40 + 4 * x, 4 * y, 4 * z),
-                )
-                .unwrap();
+                sim.place(g, kind, BlockSize::One, IVec3::new(40 + 4 * x, 4 * y, 4 * z)).unwrap();
             }
         }
     }
@@ -181,17 +135,10 @@ fn penetration_depth_grows_with_damage() {
         cfg.projectiles.definitions[1].damage = damage;
         let (mut sim, g) = sim_with_grid(cfg, 1);
         wall(&mut sim, g, 10, "light_armor");
-        fire(
-            &mut sim,
-            Vec3::new(0.0, 0.3, 0.3),
-            Vec3::X,
-            "large_caliber",
-            None,
-        );
+        fire(&mut sim, Vec3::new(0.0, 0.3, 0.3), Vec3::X, "large_caliber", None);
         run_until_quiet(&mut sim, 200);
-        let gone = (0..10)
-            .filter(|x| !sim.grid(g).is_occupied(IVec3::new(40 + 4 * x, 1, 1)))
-            .count();
+        let gone =
+            (0..10).filter(|x| !sim.grid(g).is_occupied(IVec3::new(40 + 4 * x, 1, 1))).count();
         depth.push(gone);
     }
     // Light 1 m armour has 160 hit points: 100 dents, 300 goes through one, 700 four, 1500 nine.
@@ -201,13 +148,7 @@ fn penetration_depth_grows_with_damage() {
 fn dent_at_entry(cfg: SimulationConfiguration, kind: &str) -> f32 {
     let (mut sim, g) = sim_with_grid(cfg, 1);
     wall(&mut sim, g, 1, kind);
-    fire(
-        &mut sim,
-        Vec3::new(0.0, 0.1, 0.1),
-        Vec3::X,
-        "small_caliber",
-        None,
-    );
+    fire(&mut sim, Vec3::new(0.0, 0.1, 0.1), Vec3::X, "small_caliber", None);
     run_until_quiet(&mut sim, 200);
     sim.bones(g).get(IVec3::new(10, 0, 0)).x
 }
@@ -231,20 +172,14 @@ fn a_projectile_at_any_speed_stops_at_the_first_block_on_its_path() {
     // From 5 km/s down to 5 m/s, at angles: the block hit is the nearest one the ray meets.
     let mut rng = 12345u64;
     let mut next = || {
-        rng = rng
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
+        rng = rng.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
         ((rng >> 40) as f32) / (1u64 << 24) as f32
     };
     for case in 0..60 {
         let (mut sim, g) = sim_with_grid(no_random(), 1);
         wall(&mut sim, g, 3, "heavy_armor");
         let speed = 5.0 * 1000f32.powf(next());
-        let origin = Vec3::new(
-            -5.0 - 30.0 * next(),
-            10.0 * next() - 5.0,
-            10.0 * next() - 5.0,
-        );
+        let origin = Vec3::new(-5.0 - 30.0 * next(), 10.0 * next() - 5.0, 10.0 * next() - 5.0);
         let target = Vec3::new(10.5 + 3.0 * next(), 3.8 * next() - 1.9, 3.8 * next() - 1.9);
         let dir = (target - origin).normalize();
         // Brute force: the block whose box the ray enters first (slab test on every block).
@@ -274,21 +209,12 @@ fn a_projectile_at_any_speed_stops_at_the_first_block_on_its_path() {
             .filter(|(_, i)| i.0 < 640.0)
             .map(|(b, _)| b.min)
             .collect();
-        assert_eq!(
-            damaged,
-            vec![expected],
-            "case {case}: speed {speed}, from {origin} dir {dir}"
-        );
+        assert_eq!(damaged, vec![expected], "case {case}: speed {speed}, from {origin} dir {dir}");
     }
 }
 
 fn impact(sim: &mut Simulation, point: Vec3, normal: Vec3, j: f32) {
-    sim.push_event(Impact {
-        grid: GridId(0),
-        point_m: point,
-        normal,
-        impulse: j,
-    });
+    sim.push_event(Impact { grid: GridId(0), point_m: point, normal, impulse: j });
     sim.step();
 }
 
@@ -299,31 +225,18 @@ fn light_impacts_follow_the_min_max_band_and_dent_against_the_normal() {
         let mut cfg = no_random();
         cfg.grid_impact_damage_settings.damage_per_impulse = 0.01; // damages, does not destroy
         let (mut sim, g) = sim_with_grid(cfg, 1);
-        fill(
-            &mut sim,
-            g,
-            IVec3::ZERO,
-            IVec3::new(3, 3, 1),
-            BlockSize::One,
-        );
+        fill(&mut sim, g, IVec3::ZERO, IVec3::new(3, 3, 1), BlockSize::One);
         // The top face (z = 1 m) of the middle block, at a bone.
         impact(&mut sim, Vec3::new(1.0, 1.0, 1.0), Vec3::Z, j);
         let hp = sim
             .grid(g)
             .block_at(IVec3::new(5, 5, 2))
             .map(|(e, _)| sim.world.get::<Integrity>(e).unwrap().0);
-        (
-            sim.bones(g).get(IVec3::new(1, 1, 1)),
-            hp,
-            sim.bones(g).cause(IVec3::new(1, 1, 1)),
-        )
+        (sim.bones(g).get(IVec3::new(1, 1, 1)), hp, sim.bones(g).cause(IVec3::new(1, 1, 1)))
     };
     let full_hp = probe(0.0).1;
     // Below the minimum: nothing.
-    assert_eq!(
-        probe(s.min_cosmetic_deformation_impulse * 0.99).0,
-        Vec3::ZERO
-    );
+    assert_eq!(probe(s.min_cosmetic_deformation_impulse * 0.99).0, Vec3::ZERO);
     // At the maximum: the full dent, straight into the block (against the normal).
     let (v, hp, cause) = probe(s.max_cosmetic_deformation_impulse);
     let full = s.cosmetic_max * 1.0 * 1.0; // t · deformation_ratio · cosmetic_max · M, f(0) = 1
@@ -342,13 +255,7 @@ fn light_impacts_follow_the_min_max_band_and_dent_against_the_normal() {
 #[test]
 fn a_thrown_body_makes_an_impact_from_its_normal_velocity() {
     let (mut sim, g) = sim_with_grid(no_random(), 1);
-    fill(
-        &mut sim,
-        g,
-        IVec3::ZERO,
-        IVec3::new(3, 3, 1),
-        BlockSize::One,
-    );
+    fill(&mut sim, g, IVec3::ZERO, IVec3::new(3, 3, 1), BlockSize::One);
     // 300 kg at 10 m/s straight down: J = m·v = 3000 N·s, inside the cosmetic band.
     sim.push_event(ThrowImpactor {
         grid: GridId(0),
@@ -360,15 +267,8 @@ fn a_thrown_body_makes_an_impact_from_its_normal_velocity() {
     });
     run_until_quiet(&mut sim, 120);
     let v = sim.bones(g).get(IVec3::new(1, 1, 1));
-    assert!(
-        v.z < 0.0 && v.x.abs() < 1e-6 && v.y.abs() < 1e-6,
-        "dented straight in: {v}"
-    );
-    assert_eq!(
-        sim.world.query::<&Impactor>().iter(&sim.world).count(),
-        0,
-        "stopped"
-    );
+    assert!(v.z < 0.0 && v.x.abs() < 1e-6 && v.y.abs() < 1e-6, "dented straight in: {v}");
+    assert_eq!(sim.world.query::<&Impactor>().iter(&sim.world).count(), 0, "stopped");
 }
 
 #[test]

@@ -57,10 +57,7 @@ impl TryFrom<f32> for BlockSize {
     type Error = BadBlockSize;
     fn try_from(m: f32) -> Result<Self, BadBlockSize> {
         // Exact comparisons: the four sizes are exact binary fractions.
-        Self::ALL
-            .into_iter()
-            .find(|s| s.metres() == m)
-            .ok_or(BadBlockSize(m))
+        Self::ALL.into_iter().find(|s| s.metres() == m).ok_or(BadBlockSize(m))
     }
 }
 
@@ -141,10 +138,9 @@ pub struct GridMember(pub Entity);
 /// integrity, deforms 0.4 as much from impacts (SE1's ratio) and resists projectiles more.
 pub fn default_block_definitions() -> Vec<BlockDefinition> {
     let mut defs = Vec::new();
-    for (name, integrity_2_5, ratio, resistance) in [
-        ("light_armor", 1000.0, 1.0, 0.2),
-        ("heavy_armor", 4000.0, 0.4, 0.6),
-    ] {
+    for (name, integrity_2_5, ratio, resistance) in
+        [("light_armor", 1000.0, 1.0, 0.2), ("heavy_armor", 4000.0, 0.4, 0.6)]
+    {
         for size in BlockSize::ALL {
             let area = size.metres() / 2.5;
             defs.push(BlockDefinition {
@@ -178,10 +174,7 @@ mod tests {
         let defs = default_block_definitions();
         for name in ["light_armor", "heavy_armor"] {
             for s in BlockSize::ALL {
-                assert!(
-                    defs.iter().any(|d| d.name == name && d.size == s),
-                    "{name} {s}"
-                );
+                assert!(defs.iter().any(|d| d.name == name && d.size == s), "{name} {s}");
             }
         }
     }

@@ -61,13 +61,8 @@ pub enum Trigger {
 
 impl Trigger {
     /// All kinds, in attribution order.
-    pub const ALL: [Trigger; 5] = [
-        Self::Destruction,
-        Self::Explosion,
-        Self::Projectile,
-        Self::Impact,
-        Self::Repair,
-    ];
+    pub const ALL: [Trigger; 5] =
+        [Self::Destruction, Self::Explosion, Self::Projectile, Self::Impact, Self::Repair];
 
     /// Lane of this kind in the attribution planes.
     pub const fn lane(self) -> usize {
@@ -177,11 +172,7 @@ impl BoneStorage {
     ) -> Result<(), VolumeTooLarge> {
         let v = self.get(b) + delta;
         let l2 = v.length_squared();
-        let v = if l2 > max_len * max_len {
-            v * (max_len / l2.sqrt())
-        } else {
-            v
-        };
+        let v = if l2 > max_len * max_len { v * (max_len / l2.sqrt()) } else { v };
         self.set(b, v)?;
         let mut c = self.causes.get_lanes(b);
         c[trigger.lane()] += delta.length();
@@ -194,9 +185,7 @@ impl BoneStorage {
         let c = self.causes.get_lanes(b);
         let code = c[LAST_LANE] as usize;
         BoneCause {
-            last: code
-                .checked_sub(1)
-                .and_then(|i| Trigger::ALL.get(i).copied()),
+            last: code.checked_sub(1).and_then(|i| Trigger::ALL.get(i).copied()),
             moved_m: core::array::from_fn(|i| c[i]),
         }
     }
@@ -214,35 +203,22 @@ impl BoneStorage {
         mut f: impl FnMut(IVec3, IVec3, IVec3, &mut BoneChunkMut<'_>),
     ) {
         let causes = &mut self.causes;
-        self.bones
-            .for_each_chunk_in_box_mut(lo, hi, |base, l0, l1, d| {
-                let (x, rest) = d.split_at_mut(Self::CHUNK_LEN);
-                let (y, z) = rest.split_at_mut(Self::CHUNK_LEN);
-                // Attribution chunks are allocated with the bone chunks.
-                let chunk = base / Self::CHUNK_EDGE;
-                if causes.chunk_mut(chunk).is_none() {
-                    let _ = causes.ensure_box(base, base);
-                }
-                let Some(c) = causes.chunk_mut(chunk) else {
-                    return;
-                };
-                let (moved, last) = c.split_at_mut(LAST_LANE * Self::CHUNK_LEN);
-                let moved = &mut moved[trigger.lane() * Self::CHUNK_LEN..][..Self::CHUNK_LEN];
-                let code = trigger.code();
-                f(
-                    base,
-                    l0,
-                    l1,
-                    &mut BoneChunkMut {
-                        x,
-                        y,
-                        z,
-                        moved,
-                        last,
-                        code,
-                    },
-                );
-            });
+        self.bones.for_each_chunk_in_box_mut(lo, hi, |base, l0, l1, d| {
+            let (x, rest) = d.split_at_mut(Self::CHUNK_LEN);
+            let (y, z) = rest.split_at_mut(Self::CHUNK_LEN);
+            // Attribution chunks are allocated with the bone chunks.
+            let chunk = base / Self::CHUNK_EDGE;
+            if causes.chunk_mut(chunk).is_none() {
+                let _ = causes.ensure_box(base, base);
+            }
+            let Some(c) = causes.chunk_mut(chunk) else {
+                return;
+            };
+            let (moved, last) = c.split_at_mut(LAST_LANE * Self::CHUNK_LEN);
+            let moved = &mut moved[trigger.lane() * Self::CHUNK_LEN..][..Self::CHUNK_LEN];
+            let code = trigger.code();
+            f(base, l0, l1, &mut BoneChunkMut { x, y, z, moved, last, code });
+        });
         self.touched.push((lo, hi));
     }
 
@@ -356,9 +332,7 @@ impl BoneStorage {
 
     /// Every stored bone, zero or not, in canonical order.
     pub fn iter_stored(&self) -> impl Iterator<Item = (IVec3, Vec3)> + '_ {
-        self.bones
-            .iter_canonical()
-            .map(|(b, v)| (b, Vec3::from_array(v)))
+        self.bones.iter_canonical().map(|(b, v)| (b, Vec3::from_array(v)))
     }
 
     /// Number of bones with storage.
@@ -407,11 +381,7 @@ mod tests {
     use crate::block::{BlockKindId, BlockSize};
 
     fn block(min: IVec3, size: BlockSize) -> Block {
-        Block {
-            min,
-            size,
-            kind: BlockKindId(0),
-        }
+        Block { min, size, kind: BlockKindId(0) }
     }
 
     #[test]
@@ -445,16 +415,11 @@ mod tests {
     #[test]
     fn sampling_interpolates_trilinearly_and_hits_bones_exactly() {
         let mut s = BoneStorage::new();
-        s.set(IVec3::new(1, 0, 0), Vec3::new(0.0, 0.4, 0.0))
-            .unwrap();
-        s.set(IVec3::new(-1, -1, -1), Vec3::new(0.2, 0.0, 0.0))
-            .unwrap();
+        s.set(IVec3::new(1, 0, 0), Vec3::new(0.0, 0.4, 0.0)).unwrap();
+        s.set(IVec3::new(-1, -1, -1), Vec3::new(0.2, 0.0, 0.0)).unwrap();
         assert_eq!(s.sample(Vec3::new(1.0, 0.0, 0.0)), Vec3::new(0.0, 0.4, 0.0));
         assert_eq!(s.sample(Vec3::new(0.5, 0.0, 0.0)), Vec3::new(0.0, 0.2, 0.0));
-        assert_eq!(
-            s.sample(Vec3::new(0.75, 0.5, 0.0)),
-            Vec3::new(0.0, 0.15, 0.0)
-        );
+        assert_eq!(s.sample(Vec3::new(0.75, 0.5, 0.0)), Vec3::new(0.0, 0.15, 0.0));
         assert_eq!(s.sample(Vec3::splat(-0.5)), Vec3::new(0.025, 0.0, 0.0));
         assert_eq!(s.sample(Vec3::new(3.0, 3.0, 3.0)), Vec3::ZERO);
     }
@@ -463,8 +428,7 @@ mod tests {
     fn storage_is_twelve_bytes_a_bone_plus_chunk_overhead() {
         let mut s = BoneStorage::new();
         // 40 × 40 × 40 m of bones: 41³ = 68,921 bones in 6³ chunks of 512.
-        s.ensure_block(&block(IVec3::ZERO, BlockSize::TwoAndHalf))
-            .unwrap();
+        s.ensure_block(&block(IVec3::ZERO, BlockSize::TwoAndHalf)).unwrap();
         for x in 0..=40 {
             for y in 0..=40 {
                 for z in 0..=40 {
@@ -476,11 +440,6 @@ mod tests {
         let data = s.stored_bones() * 12;
         assert_eq!(s.stored_bones(), 6 * 6 * 6 * 512);
         // The index and chunk table add well under 1 % on top of 12 bytes a bone.
-        assert!(
-            s.memory_bytes() < data + data / 100,
-            "{} vs {}",
-            s.memory_bytes(),
-            data
-        );
+        assert!(s.memory_bytes() < data + data / 100, "{} vs {}", s.memory_bytes(), data);
     }
 }

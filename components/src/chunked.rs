@@ -171,8 +171,7 @@ impl<T: Copy + Default, const LOG2: u32, const LANES: usize> ChunkedVolume<T, LO
         let n = self.chunk_coords.len();
         self.index[slot] = n as u32;
         self.chunk_coords.push(chunk);
-        self.data
-            .push(vec![T::default(); Self::CHUNK_LEN * LANES].into_boxed_slice());
+        self.data.push(vec![T::default(); Self::CHUNK_LEN * LANES].into_boxed_slice());
         Ok(n)
     }
 
@@ -241,10 +240,8 @@ impl<T: Copy + Default, const LOG2: u32, const LANES: usize> ChunkedVolume<T, LO
             for cy in clo.y..=chi.y {
                 for cx in clo.x..=chi.x {
                     let c = IVec3::new(cx, cy, cz);
-                    let Some(n) = self
-                        .index_slot(c)
-                        .map(|s| self.index[s])
-                        .filter(|&n| n != NO_CHUNK)
+                    let Some(n) =
+                        self.index_slot(c).map(|s| self.index[s]).filter(|&n| n != NO_CHUNK)
                     else {
                         continue;
                     };
@@ -274,40 +271,29 @@ impl<T: Copy + Default, const LOG2: u32, const LANES: usize> ChunkedVolume<T, LO
     pub fn chunks_canonical(&self) -> impl Iterator<Item = IVec3> + '_ {
         let d = self.index_dims;
         let min = self.index_min;
-        self.index
-            .iter()
-            .enumerate()
-            .filter(|(_, n)| **n != NO_CHUNK)
-            .map(move |(slot, _)| {
-                let s = slot as i32;
-                min + IVec3::new(s % d.x, (s / d.x) % d.y, s / (d.x * d.y))
-            })
+        self.index.iter().enumerate().filter(|(_, n)| **n != NO_CHUNK).map(move |(slot, _)| {
+            let s = slot as i32;
+            min + IVec3::new(s % d.x, (s / d.x) % d.y, s / (d.x * d.y))
+        })
     }
 
     /// The entries of one allocated chunk, in local (z, y, x) order, with their coordinates.
     pub fn chunk_entries(&self, chunk: IVec3) -> impl Iterator<Item = (IVec3, [T; LANES])> + '_ {
-        let n = self
-            .index_slot(chunk)
-            .map(|s| self.index[s])
-            .filter(|&n| n != NO_CHUNK);
+        let n = self.index_slot(chunk).map(|s| self.index[s]).filter(|&n| n != NO_CHUNK);
         let base = chunk << LOG2;
         let data = n.map(|n| &self.data[n as usize][..]);
         data.into_iter().flat_map(move |d| {
             (0..Self::CHUNK_LEN).map(move |i| {
                 let k = i as i32;
                 let l = IVec3::new(k & Self::MASK, (k >> LOG2) & Self::MASK, k >> (2 * LOG2));
-                (
-                    base + l,
-                    core::array::from_fn(|lane| d[lane * Self::CHUNK_LEN + i]),
-                )
+                (base + l, core::array::from_fn(|lane| d[lane * Self::CHUNK_LEN + i]))
             })
         })
     }
 
     /// Every stored entry in canonical order: chunks by coordinate, entries by (z, y, x).
     pub fn iter_canonical(&self) -> impl Iterator<Item = (IVec3, [T; LANES])> + '_ {
-        self.chunks_canonical()
-            .flat_map(move |c| self.chunk_entries(c))
+        self.chunks_canonical().flat_map(move |c| self.chunk_entries(c))
     }
 
     /// Sets every stored entry back to `T::default()`, keeping the chunks.
@@ -372,11 +358,7 @@ mod tests {
 
     #[test]
     fn iteration_is_canonical_whatever_the_allocation_order() {
-        let pts = [
-            IVec3::new(9, 0, 0),
-            IVec3::new(-5, 3, 1),
-            IVec3::new(0, 0, -9),
-        ];
+        let pts = [IVec3::new(9, 0, 0), IVec3::new(-5, 3, 1), IVec3::new(0, 0, -9)];
         let mut a: ChunkedVolume<u32, 2> = ChunkedVolume::new();
         let mut b: ChunkedVolume<u32, 2> = ChunkedVolume::new();
         for (i, p) in pts.iter().enumerate() {
@@ -414,9 +396,7 @@ mod tests {
             }
         });
         assert_eq!(n, 9 * 4 * 2);
-        let sums = v
-            .iter_canonical()
-            .fold([0, 0], |acc, e| [acc[0] + e.1[0], acc[1] + e.1[1]]);
+        let sums = v.iter_canonical().fold([0, 0], |acc, e| [acc[0] + e.1[0], acc[1] + e.1[1]]);
         assert_eq!(sums, [72, 144]);
         assert_eq!(v.get_lanes(IVec3::new(5, 2, 1)), [1, 2]);
         v.set_lanes(IVec3::new(-9, 0, 0), [7, 8]).unwrap();
@@ -427,9 +407,7 @@ mod tests {
     fn far_apart_coordinates_are_refused_not_allocated() {
         let mut v: ChunkedVolume<u32, 2> = ChunkedVolume::new();
         *v.get_mut(IVec3::new(0, 0, 0)).unwrap() = 1;
-        let err = v
-            .get_mut(IVec3::new(1 << 20, 1 << 20, 1 << 20))
-            .unwrap_err();
+        let err = v.get_mut(IVec3::new(1 << 20, 1 << 20, 1 << 20)).unwrap_err();
         assert_eq!(err.coord, IVec3::new(1 << 20, 1 << 20, 1 << 20));
         assert_eq!(v.get(IVec3::ZERO), 1);
     }

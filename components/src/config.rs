@@ -65,18 +65,8 @@ pub struct CornerTableEntry {
 }
 
 /// The ten table keys, in the order the table is shown and stored.
-pub const CORNER_TABLE_KEYS: [(u8, u8); 10] = [
-    (0, 0),
-    (0, 1),
-    (0, 2),
-    (0, 3),
-    (1, 1),
-    (1, 2),
-    (1, 3),
-    (2, 2),
-    (2, 3),
-    (3, 3),
-];
+pub const CORNER_TABLE_KEYS: [(u8, u8); 10] =
+    [(0, 0), (0, 1), (0, 2), (0, 3), (1, 1), (1, 2), (1, 3), (2, 2), (2, 3), (3, 3)];
 
 /// The table key of a corner position `(ou, ov)`: mirrored positions share an entry.
 pub const fn corner_table_key(ou: u8, ov: u8) -> (u8, u8) {
@@ -116,10 +106,7 @@ impl Default for CubeGridDeformationConfiguration {
             corner_deformation_intensities: CORNER_TABLE_KEYS
                 .iter()
                 .zip(DEFAULT_CORNER_DEFORMATION_INTENSITIES)
-                .map(|(&offset, intensities)| CornerTableEntry {
-                    offset,
-                    intensities,
-                })
+                .map(|(&offset, intensities)| CornerTableEntry { offset, intensities })
                 .collect(),
             calibration_block_size_m: 2.5,
         }
@@ -129,10 +116,7 @@ impl Default for CubeGridDeformationConfiguration {
 impl CubeGridDeformationConfiguration {
     /// The entry for key `(a, b)` (`a ≤ b`), if the table has it.
     pub fn entry(&self, key: (u8, u8)) -> Option<CornerDeformationIntensities> {
-        self.corner_deformation_intensities
-            .iter()
-            .find(|e| e.offset == key)
-            .map(|e| e.intensities)
+        self.corner_deformation_intensities.iter().find(|e| e.offset == key).map(|e| e.intensities)
     }
 
     /// A 4×4 lookup by corner position `(ou, ov)`, with mirrored positions sharing entries;
@@ -173,10 +157,7 @@ pub struct BoneDeformationConfiguration {
 
 impl Default for BoneDeformationConfiguration {
     fn default() -> Self {
-        Self {
-            max_bone_offset_m: 1.0,
-            min_bone_gap_m: 0.1,
-        }
+        Self { max_bone_offset_m: 1.0, min_bone_gap_m: 0.1 }
     }
 }
 
@@ -193,10 +174,7 @@ pub struct RandomDeformationConfiguration {
 
 impl Default for RandomDeformationConfiguration {
     fn default() -> Self {
-        Self {
-            min_intensity: 0.02,
-            max_intensity: 0.08,
-        }
+        Self { min_intensity: 0.02, max_intensity: 0.08 }
     }
 }
 
@@ -341,10 +319,7 @@ impl Default for GridImpactDamageSettingsConfiguration {
 impl SimulationConfiguration {
     /// The shipped defaults, including light and heavy armour at four sizes.
     pub fn standard() -> Self {
-        Self {
-            blocks: default_block_definitions(),
-            ..Self::default()
-        }
+        Self { blocks: default_block_definitions(), ..Self::default() }
     }
 
     /// The block definitions list, falling back to the standard ones when empty.
@@ -386,22 +361,13 @@ impl SimulationConfiguration {
     pub fn validate(&self) -> Result<(), ValidationErrors> {
         let mut v = Validator::default();
         self.check(&mut v);
-        if v.errors.is_empty() {
-            Ok(())
-        } else {
-            Err(ValidationErrors(v.errors))
-        }
+        if v.errors.is_empty() { Ok(()) } else { Err(ValidationErrors(v.errors)) }
     }
 
     /// Things that are valid but probably not what a designer wants (the UI shows them).
     pub fn warnings(&self) -> Vec<FieldIssue> {
         let mut out = Vec::new();
-        for (i, e) in self
-            .cube_grid_deformation
-            .corner_deformation_intensities
-            .iter()
-            .enumerate()
-        {
+        for (i, e) in self.cube_grid_deformation.corner_deformation_intensities.iter().enumerate() {
             let c = e.intensities;
             if e.offset.0 == e.offset.1 && c.closer_bone_intensity != c.further_bone_intensity {
                 out.push(FieldIssue {
@@ -430,20 +396,11 @@ impl SimulationConfiguration {
             } else if a > b {
                 v.err(
                     format!("{p}.offset"),
-                    format!(
-                        "{:?} is the mirror of ({b}, {a}): write the smaller first",
-                        e.offset
-                    ),
+                    format!("{:?} is the mirror of ({b}, {a}): write the smaller first", e.offset),
                 );
             }
-            if cg.corner_deformation_intensities[..i]
-                .iter()
-                .any(|o| o.offset == e.offset)
-            {
-                v.err(
-                    format!("{p}.offset"),
-                    format!("{:?} appears more than once", e.offset),
-                );
+            if cg.corner_deformation_intensities[..i].iter().any(|o| o.offset == e.offset) {
+                v.err(format!("{p}.offset"), format!("{:?} appears more than once", e.offset));
             }
             let c = e.intensities;
             for (name, x) in [
@@ -462,10 +419,7 @@ impl SimulationConfiguration {
                 );
             }
         }
-        v.positive(
-            "cube_grid_deformation.calibration_block_size_m",
-            cg.calibration_block_size_m,
-        );
+        v.positive("cube_grid_deformation.calibration_block_size_m", cg.calibration_block_size_m);
 
         let bd = &self.bone_deformation;
         v.positive("bone_deformation.max_bone_offset_m", bd.max_bone_offset_m);
@@ -491,32 +445,18 @@ impl SimulationConfiguration {
 
         for (i, t) in self.explosion.types.iter().enumerate() {
             let p = format!("explosion.types[{i}]");
-            v.unique(
-                &p,
-                &t.name,
-                self.explosion.types[..i].iter().map(|o| &o.name),
-            );
+            v.unique(&p, &t.name, self.explosion.types[..i].iter().map(|o| &o.name));
             v.positive(&format!("{p}.radius_m"), t.radius_m);
             v.non_negative(&format!("{p}.damage"), t.damage);
-            v.unit(
-                format!("{p}.deformation_intensity"),
-                t.deformation_intensity,
-            );
+            v.unit(format!("{p}.deformation_intensity"), t.deformation_intensity);
             v.falloff(&format!("{p}.falloff"), &t.falloff);
         }
         for (i, d) in self.projectiles.definitions.iter().enumerate() {
             let p = format!("projectiles.definitions[{i}]");
-            v.unique(
-                &p,
-                &d.name,
-                self.projectiles.definitions[..i].iter().map(|o| &o.name),
-            );
+            v.unique(&p, &d.name, self.projectiles.definitions[..i].iter().map(|o| &o.name));
             v.non_negative(&format!("{p}.damage"), d.damage);
             v.positive(&format!("{p}.speed_mps"), d.speed_mps);
-            v.unit(
-                format!("{p}.deformation_coefficient"),
-                d.deformation_coefficient,
-            );
+            v.unit(format!("{p}.deformation_coefficient"), d.deformation_coefficient);
             v.positive(&format!("{p}.soft_radius_m"), d.soft_radius_m);
             v.positive(&format!("{p}.max_range_m"), d.max_range_m);
             v.falloff(&format!("{p}.falloff"), &d.falloff);
@@ -532,10 +472,7 @@ impl SimulationConfiguration {
             &format!("{p}.max_cosmetic_deformation_impulse"),
             gi.max_cosmetic_deformation_impulse,
         );
-        v.non_negative(
-            &format!("{p}.damage_impulse_threshold"),
-            gi.damage_impulse_threshold,
-        );
+        v.non_negative(&format!("{p}.damage_impulse_threshold"), gi.damage_impulse_threshold);
         if gi.min_cosmetic_deformation_impulse >= gi.max_cosmetic_deformation_impulse {
             v.err(
                 format!("{p}.max_cosmetic_deformation_impulse"),
@@ -561,21 +498,12 @@ impl SimulationConfiguration {
 
         for (i, b) in self.blocks.iter().enumerate() {
             let p = format!("blocks[{i}]");
-            if self.blocks[..i]
-                .iter()
-                .any(|o| o.name == b.name && o.size == b.size)
-            {
-                v.err(
-                    p.to_string(),
-                    format!("{} at {} is defined twice", b.name, b.size),
-                );
+            if self.blocks[..i].iter().any(|o| o.name == b.name && o.size == b.size) {
+                v.err(p.to_string(), format!("{} at {} is defined twice", b.name, b.size));
             }
             v.positive(&format!("{p}.integrity"), b.integrity);
             v.non_negative(&format!("{p}.deformation_ratio"), b.deformation_ratio);
-            v.unit(
-                format!("{p}.deformation_resistance"),
-                b.deformation_resistance,
-            );
+            v.unit(format!("{p}.deformation_resistance"), b.deformation_resistance);
         }
     }
 }
@@ -675,10 +603,7 @@ mod tests {
     #[test]
     fn the_seed_entry_is_in_the_default_table() {
         let cfg = CubeGridDeformationConfiguration::default();
-        assert_eq!(
-            cfg.entry((1, 2)),
-            Some(CornerDeformationIntensities::new(0.8, 0.3, 0.375))
-        );
+        assert_eq!(cfg.entry((1, 2)), Some(CornerDeformationIntensities::new(0.8, 0.3, 0.375)));
         // (2, 1) is the mirror of (1, 2): the lookup gives both the same entry.
         let l = cfg.lookup();
         assert_eq!(l.0[1][2], l.0[2][1]);

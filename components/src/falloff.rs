@@ -63,9 +63,7 @@ impl Falloff {
             Self::InverseSquare { min_radius_m }
                 if !(min_radius_m.is_finite() && *min_radius_m >= 0.0) =>
             {
-                out.push(format!(
-                    "min_radius_m must be finite and ≥ 0, got {min_radius_m}"
-                ));
+                out.push(format!("min_radius_m must be finite and ≥ 0, got {min_radius_m}"));
             }
             Self::Curve(points) => {
                 if points.len() < 2 {
@@ -82,10 +80,7 @@ impl Falloff {
                 }
                 for (i, w) in points.windows(2).enumerate() {
                     if w[1].0 <= w[0].0 {
-                        out.push(format!(
-                            "points {i} and {}: x must strictly increase",
-                            i + 1
-                        ));
+                        out.push(format!("points {i} and {}: x must strictly increase", i + 1));
                     }
                     if w[1].1 > w[0].1 {
                         out.push(format!("points {i} and {}: f must not increase", i + 1));

@@ -79,11 +79,7 @@ impl BlockGrid {
     /// A cursor for many nearby lookups: it remembers the last chunk it read.
     #[inline]
     pub fn cursor(&self) -> OccupancyCursor<'_> {
-        OccupancyCursor {
-            grid: self,
-            chunks: [IVec3::MAX; 2],
-            cells: [&[], &[]],
-        }
+        OccupancyCursor { grid: self, chunks: [IVec3::MAX; 2], cells: [&[], &[]] }
     }
 
     /// The block covering cell `c`: its entity and data.
@@ -150,11 +146,7 @@ impl BlockGrid {
     /// Removes the block whose minimum cell is `min`; returns its entity and data.
     pub fn remove(&mut self, min: IVec3) -> Option<(Entity, Block)> {
         let s = self.cells.get(min);
-        let (entity, block) = self
-            .slots
-            .get(s.checked_sub(1)? as usize)
-            .copied()
-            .flatten()?;
+        let (entity, block) = self.slots.get(s.checked_sub(1)? as usize).copied().flatten()?;
         if block.min != min {
             return None;
         }
@@ -169,17 +161,16 @@ impl BlockGrid {
     fn count_owners(&mut self, block: &Block, delta: i32) {
         let (lo, hi) = crate::bones::bone_range_of_block(block);
         let _ = self.owners.ensure_box(lo, hi);
-        self.owners
-            .for_each_chunk_in_box_mut(lo, hi, |_, l0, l1, d| {
-                for z in l0.z..=l1.z {
-                    for y in l0.y..=l1.y {
-                        for x in l0.x..=l1.x {
-                            let c = &mut d[((z * 8 + y) * 8 + x) as usize];
-                            *c = (*c as i32 + delta) as u16;
-                        }
+        self.owners.for_each_chunk_in_box_mut(lo, hi, |_, l0, l1, d| {
+            for z in l0.z..=l1.z {
+                for y in l0.y..=l1.y {
+                    for x in l0.x..=l1.x {
+                        let c = &mut d[((z * 8 + y) * 8 + x) as usize];
+                        *c = (*c as i32 + delta) as u16;
                     }
                 }
-            });
+            }
+        });
     }
 
     /// The owner counts of bone chunk `chunk` (8³ bones, local (z, y, x) order), if any block
@@ -201,10 +192,7 @@ impl BlockGrid {
             for y in 0..n {
                 for x in 0..n {
                     let c = block.min + IVec3::new(x, y, z);
-                    *self
-                        .cells
-                        .get_existing_mut(c)
-                        .expect("chunks allocated on insert") = value;
+                    *self.cells.get_existing_mut(c).expect("chunks allocated on insert") = value;
                 }
             }
         }
@@ -260,10 +248,7 @@ impl OccupancyCursor<'_> {
                 self.cells.swap(0, 1);
             } else {
                 self.chunks = [chunk, self.chunks[0]];
-                self.cells = [
-                    self.grid.cells.chunk_slice(chunk).unwrap_or(&[]),
-                    self.cells[0],
-                ];
+                self.cells = [self.grid.cells.chunk_slice(chunk).unwrap_or(&[]), self.cells[0]];
             }
         }
         self.cells[0].get(local).copied().unwrap_or(0)
@@ -276,9 +261,7 @@ impl OccupancyCursor<'_> {
         let end = c[axis] + len;
         loop {
             let s = self.slot(IVec3::from_array(c));
-            let Some(Some((_, b))) = s
-                .checked_sub(1)
-                .and_then(|i| self.grid.slots.get(i as usize))
+            let Some(Some((_, b))) = s.checked_sub(1).and_then(|i| self.grid.slots.get(i as usize))
             else {
                 return false;
             };
@@ -298,29 +281,19 @@ mod tests {
     use crate::block::BlockKindId;
 
     fn block(min: IVec3, size: BlockSize) -> Block {
-        Block {
-            min,
-            size,
-            kind: BlockKindId(0),
-        }
+        Block { min, size, kind: BlockKindId(0) }
     }
 
     #[test]
     fn overlapping_placement_is_an_error_not_an_overwrite() {
         let mut g = BlockGrid::new();
         let e = Entity::from_raw_u32(1).unwrap();
-        g.insert(e, block(IVec3::ZERO, BlockSize::TwoAndHalf))
-            .unwrap();
-        let err = g
-            .insert(e, block(IVec3::new(9, 9, 9), BlockSize::Quarter))
-            .unwrap_err();
+        g.insert(e, block(IVec3::ZERO, BlockSize::TwoAndHalf)).unwrap();
+        let err = g.insert(e, block(IVec3::new(9, 9, 9), BlockSize::Quarter)).unwrap_err();
         assert!(matches!(err, PlaceError::Overlap { other_min, .. } if other_min == IVec3::ZERO));
         assert_eq!(g.len(), 1);
         assert!(!g.is_occupied(IVec3::new(10, 9, 9)));
-        assert!(
-            g.insert(e, block(IVec3::new(10, 9, 9), BlockSize::Quarter))
-                .is_ok()
-        );
+        assert!(g.insert(e, block(IVec3::new(10, 9, 9), BlockSize::Quarter)).is_ok());
     }
 
     #[test]

@@ -78,11 +78,8 @@ pub fn hash_bones(h: &mut StateHasher, bones: &BoneStorage) {
 /// The state hash of a world: for every grid in [`GridId`] order, its blocks sorted by
 /// position (position, size, type name, integrity) and its non-zero bones.
 pub fn state_hash(world: &mut World) -> u64 {
-    let mut grids: Vec<(GridId, Entity)> = world
-        .query::<(Entity, &GridId)>()
-        .iter(world)
-        .map(|(e, id)| (*id, e))
-        .collect();
+    let mut grids: Vec<(GridId, Entity)> =
+        world.query::<(Entity, &GridId)>().iter(world).map(|(e, id)| (*id, e)).collect();
     grids.sort();
     let mut blocks: Vec<(Entity, Block, f32)> = world
         .query::<(&GridMember, &Block, &Integrity)>()

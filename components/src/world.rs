@@ -34,11 +34,7 @@ pub fn spawn_grid(world: &mut World, id: GridId) -> Entity {
 
 /// The entity of the grid with this id.
 pub fn find_grid(world: &mut World, id: GridId) -> Option<Entity> {
-    world
-        .query::<(Entity, &GridId)>()
-        .iter(world)
-        .find(|(_, g)| **g == id)
-        .map(|(e, _)| e)
+    world.query::<(Entity, &GridId)>().iter(world).find(|(_, g)| **g == id).map(|(e, _)| e)
 }
 
 /// Spawns a block of kind `kind` (its size and integrity from the configuration) at `min`.
@@ -49,27 +45,12 @@ pub fn spawn_block(
     min: IVec3,
     kind: BlockKindId,
 ) -> Result<Entity, PlaceError> {
-    let def = world
-        .resource::<SimulationConfiguration>()
-        .block(kind)
-        .clone();
-    let block = Block {
-        min,
-        size: def.size,
-        kind,
-    };
-    world
-        .get::<BlockGrid>(grid)
-        .expect("grid entity has a BlockGrid")
-        .check_free(&block)?;
-    let e = world
-        .spawn((block, Integrity(def.integrity), GridMember(grid)))
-        .id();
+    let def = world.resource::<SimulationConfiguration>().block(kind).clone();
+    let block = Block { min, size: def.size, kind };
+    world.get::<BlockGrid>(grid).expect("grid entity has a BlockGrid").check_free(&block)?;
+    let e = world.spawn((block, Integrity(def.integrity), GridMember(grid))).id();
     let mut g = world.entity_mut(grid);
-    let placed = g
-        .get_mut::<BoneStorage>()
-        .expect("grid has bones")
-        .ensure_block(&block);
+    let placed = g.get_mut::<BoneStorage>().expect("grid has bones").ensure_block(&block);
     let placed = placed
         .map_err(PlaceError::from)
         .and_then(|_| g.get_mut::<BlockGrid>().expect("grid").insert(e, block));
@@ -82,10 +63,9 @@ pub fn spawn_block(
 
 /// Removes a block from its grid and the world. Bones are untouched.
 pub fn despawn_block(world: &mut World, block: Entity) {
-    let (Some(b), Some(g)) = (
-        world.get::<Block>(block).copied(),
-        world.get::<GridMember>(block).copied(),
-    ) else {
+    let (Some(b), Some(g)) =
+        (world.get::<Block>(block).copied(), world.get::<GridMember>(block).copied())
+    else {
         return;
     };
     if let Some(mut grid) = world.get_mut::<BlockGrid>(g.0) {

@@ -83,11 +83,7 @@ pub fn block_event_system(
             SimEvent::Explosion(e) => explosions.0.push(e),
             SimEvent::Impact(i) => impacts.0.push(i),
             SimEvent::FireProjectile(f) => {
-                let Some(def) = config
-                    .projectiles
-                    .definitions
-                    .iter()
-                    .find(|d| d.name == f.kind)
+                let Some(def) = config.projectiles.definitions.iter().find(|d| d.name == f.kind)
                 else {
                     stats.missed += 1;
                     continue;

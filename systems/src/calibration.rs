@@ -140,14 +140,7 @@ pub fn fit_entry(ou: u8, ov: u8, target: impl Fn(f64, f64) -> f64) -> CornerDefo
     let rows: Vec<(Vec<f64>, f64, f64)> = samples
         .iter()
         .map(|&(u, v, w)| {
-            (
-                basis
-                    .iter()
-                    .map(|&b| corner_field(ou, ov, b, u, v))
-                    .collect(),
-                target(u, v),
-                w,
-            )
+            (basis.iter().map(|&b| corner_field(ou, ov, b, u, v)).collect(), target(u, v), w)
         })
         .collect();
     let objective = |x: &[f64]| -> f64 {
@@ -162,10 +155,7 @@ pub fn fit_entry(ou: u8, ov: u8, target: impl Fn(f64, f64) -> f64) -> CornerDefo
     // Each unknown is free, at 0 or at 1: 3^n active sets.
     for code in 0..3usize.pow(n as u32) {
         let state: Vec<usize> = (0..n).map(|i| (code / 3usize.pow(i as u32)) % 3).collect();
-        let mut x: Vec<f64> = state
-            .iter()
-            .map(|&s| if s == 2 { 1.0 } else { 0.0 })
-            .collect();
+        let mut x: Vec<f64> = state.iter().map(|&s| if s == 2 { 1.0 } else { 0.0 }).collect();
         let free: Vec<usize> = (0..n).filter(|&i| state[i] == 0).collect();
         if !free.is_empty() {
             let mut ata = vec![vec![0.0; free.len()]; free.len()];
@@ -203,13 +193,8 @@ pub fn fit_entry(ou: u8, ov: u8, target: impl Fn(f64, f64) -> f64) -> CornerDefo
 
 /// The fitted table, with the seed's entry kept at (1,2); values rounded to 3 decimals.
 pub fn fit_table() -> [CornerDeformationIntensities; 10] {
-    CORNER_TABLE_KEYS.map(|(a, b)| {
-        if (a, b) == (1, 2) {
-            SEED_ENTRY
-        } else {
-            fit_entry(a, b, reference_field)
-        }
-    })
+    CORNER_TABLE_KEYS
+        .map(|(a, b)| if (a, b) == (1, 2) { SEED_ENTRY } else { fit_entry(a, b, reference_field) })
 }
 
 /// How one corner position looks under a table.
@@ -284,10 +269,7 @@ mod tests {
         }
         // Mirrored positions look exactly alike (mirror images).
         for l in &looks {
-            let m = looks
-                .iter()
-                .find(|o| o.position == (l.position.1, l.position.0))
-                .unwrap();
+            let m = looks.iter().find(|o| o.position == (l.position.1, l.position.0)).unwrap();
             assert!((l.corner_displacement - m.corner_displacement).abs() < 1e-12);
         }
     }

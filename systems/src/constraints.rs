@@ -163,12 +163,9 @@ mod tests {
         let mut s = BoneStorage::new();
         for x in 0..6 {
             let sign = if x % 2 == 0 { 1.0 } else { -1.0 };
-            s.set(IVec3::new(x, 0, 0), Vec3::new(0.9 * sign, 0.1, 0.0))
-                .unwrap();
+            s.set(IVec3::new(x, 0, 0), Vec3::new(0.9 * sign, 0.1, 0.0)).unwrap();
         }
-        let before: Vec<f32> = (0..6)
-            .map(|x| s.get(IVec3::new(x, 0, 0)).length())
-            .collect();
+        let before: Vec<f32> = (0..6).map(|x| s.get(IVec3::new(x, 0, 0)).length()).collect();
         let seeds: Vec<IVec3> = (0..6).map(|x| IVec3::new(x, 0, 0)).collect();
         enforce_min_gap(&mut s, &seeds, 0.1);
         for x in 0..6 {

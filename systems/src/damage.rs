@@ -25,17 +25,11 @@ pub fn apply_damage(
     queue: &mut DestructionQueue,
 ) -> DamageOutcome {
     if hp.0 <= 0.0 || amount.is_nan() || amount <= 0.0 {
-        return DamageOutcome {
-            destroyed: false,
-            left_over: 0.0,
-        };
+        return DamageOutcome { destroyed: false, left_over: 0.0 };
     }
     if amount < hp.0 {
         hp.0 -= amount;
-        return DamageOutcome {
-            destroyed: false,
-            left_over: 0.0,
-        };
+        return DamageOutcome { destroyed: false, left_over: 0.0 };
     }
     let left_over = amount - hp.0;
     hp.0 = 0.0;
@@ -43,8 +37,5 @@ pub fn apply_damage(
         grid.remove(block.min);
     }
     queue.0.push(entity);
-    DamageOutcome {
-        destroyed: true,
-        left_over,
-    }
+    DamageOutcome { destroyed: true, left_over }
 }

@@ -94,12 +94,7 @@ pub fn bone_intensities(t: CornerDeformationIntensities, (ou, ov): (u8, u8)) -> 
 /// The corner test (spec §3.2): the three quadrants around the edge other than the block's
 /// own are occupied along the edge's whole length.
 pub fn edge_qualifies(grid: &BlockGrid, block: &Block, edge: usize) -> bool {
-    edge_qualifies_at(
-        &mut grid.cursor(),
-        block,
-        edge,
-        edge_geometry(block, edge).corner,
-    )
+    edge_qualifies_at(&mut grid.cursor(), block, edge, edge_geometry(block, edge).corner)
 }
 
 #[inline]
@@ -113,12 +108,10 @@ fn edge_qualifies_at(
     let n = block.size.cells();
     // The cell next to the edge in quadrant (tp, tq) along p/q.
     let cell = |t: i32, c: i32| if t > 0 { c } else { c - 1 };
-    [(-sp, sq), (sp, -sq), (-sp, -sq)]
-        .into_iter()
-        .all(|(tp, tq)| {
-            let start = axis(a) * block.min[a] + axis(p) * cell(tp, cp) + axis(q) * cell(tq, cq);
-            grid.run_occupied(start, a, n)
-        })
+    [(-sp, sq), (sp, -sq), (-sp, -sq)].into_iter().all(|(tp, tq)| {
+        let start = axis(a) * block.min[a] + axis(p) * cell(tp, cp) + axis(q) * cell(tq, cq);
+        grid.run_occupied(start, a, n)
+    })
 }
 
 /// The pattern's contributions for one block, accumulated locally before they touch storage.
@@ -433,15 +426,8 @@ pub fn destruction_system(
     for (id, g, e, b) in doomed {
         let (_, grid, mut bones) = grids.get_mut(g).expect("grid exists");
         let mut rng = destruction_rng(seed.0, tick.0, id, &b);
-        let (mask, pattern, random) = destroy_block_bones(
-            &grid,
-            &mut bones,
-            &b,
-            &config,
-            &table,
-            &mut rng,
-            &mut scratch,
-        );
+        let (mask, pattern, random) =
+            destroy_block_bones(&grid, &mut bones, &b, &config, &table, &mut rng, &mut scratch);
         log.0.push(DestructionRecord {
             tick: tick.0,
             grid: id,

@@ -79,15 +79,7 @@ pub fn explosion_system(
     *stats = ExplosionStats::default();
     for e in explosions.0.drain(..) {
         if let Some((_, mut grid, mut bones)) = grids.iter_mut().find(|(id, ..)| **id == e.grid) {
-            explode(
-                &e,
-                &mut grid,
-                &mut bones,
-                &mut integrity,
-                &mut queue,
-                &config,
-                &mut stats,
-            );
+            explode(&e, &mut grid, &mut bones, &mut integrity, &mut queue, &config, &mut stats);
         }
     }
 }

@@ -103,12 +103,8 @@ pub fn apply_impact(
 /// Where a sphere touches the grid: the closest point of the nearest occupied cell within
 /// `radius` of `centre`, and the outward normal there.
 fn contact(grid: &BlockGrid, centre: Vec3, radius: f32) -> Option<(Vec3, Vec3)> {
-    let lo = ((centre - Vec3::splat(radius)) / CELL_SIZE_M)
-        .floor()
-        .as_ivec3();
-    let hi = ((centre + Vec3::splat(radius)) / CELL_SIZE_M)
-        .floor()
-        .as_ivec3();
+    let lo = ((centre - Vec3::splat(radius)) / CELL_SIZE_M).floor().as_ivec3();
+    let hi = ((centre + Vec3::splat(radius)) / CELL_SIZE_M).floor().as_ivec3();
     let mut best: Option<(f32, Vec3)> = None;
     for z in lo.z..=hi.z {
         for y in lo.y..=hi.y {
@@ -127,11 +123,7 @@ fn contact(grid: &BlockGrid, centre: Vec3, radius: f32) -> Option<(Vec3, Vec3)> 
         }
     }
     let (d2, point) = best?;
-    let n = if d2 > 0.0 {
-        (centre - point) / d2.sqrt()
-    } else {
-        Vec3::ZERO
-    };
+    let n = if d2 > 0.0 { (centre - point) / d2.sqrt() } else { Vec3::ZERO };
     Some((point, n))
 }
 
@@ -170,22 +162,14 @@ pub fn impact_system(
             let Some((point, normal)) = contact(grid, body.position_m, body.radius_m) else {
                 continue;
             };
-            let normal = if normal == Vec3::ZERO {
-                -body.velocity_mps.normalize_or_zero()
-            } else {
-                normal
-            };
+            let normal =
+                if normal == Vec3::ZERO { -body.velocity_mps.normalize_or_zero() } else { normal };
             let vn = body.velocity_mps.dot(normal);
             if vn >= 0.0 {
                 continue; // separating
             }
             let impulse = (1.0 + body.restitution) * body.mass_kg * -vn;
-            impacts.0.push(Impact {
-                grid: body.grid,
-                point_m: point,
-                normal,
-                impulse,
-            });
+            impacts.0.push(Impact { grid: body.grid, point_m: point, normal, impulse });
             stats.contacts += 1;
             let bounce = normal * ((1.0 + body.restitution) * vn);
             body.velocity_mps -= bounce;

@@ -68,12 +68,8 @@ pub fn dent_block(
         return 0;
     }
     let (lo, hi) = bone_range_of_block(block);
-    let near_lo = ((point_m - Vec3::splat(radius_m)) / BONE_SPACING_M)
-        .ceil()
-        .as_ivec3();
-    let near_hi = ((point_m + Vec3::splat(radius_m)) / BONE_SPACING_M)
-        .floor()
-        .as_ivec3();
+    let near_lo = ((point_m - Vec3::splat(radius_m)) / BONE_SPACING_M).ceil().as_ivec3();
+    let near_hi = ((point_m + Vec3::splat(radius_m)) / BONE_SPACING_M).floor().as_ivec3();
     let (lo, hi) = (lo.max(near_lo), hi.min(near_hi));
     let max2 = max_len * max_len;
     let mut moved = 0;

@@ -33,46 +33,24 @@ pub fn radial_push(
     push: &RadialPush<'_>,
     owners: Option<&BlockGrid>,
 ) -> u32 {
-    let RadialPush {
-        centre_m,
-        radius_m,
-        amount_m,
-        falloff,
-        max_len,
-        trigger,
-    } = *push;
+    let RadialPush { centre_m, radius_m, amount_m, falloff, max_len, trigger } = *push;
     // One monomorphised loop per common curve, so the falloff is inlined in the hot loop.
     match falloff {
-        Falloff::Linear => radial_push_with(
-            bones,
-            centre_m,
-            radius_m,
-            amount_m,
-            max_len,
-            trigger,
-            owners,
-            |x| 1.0 - x,
-        ),
-        Falloff::Quadratic => radial_push_with(
-            bones,
-            centre_m,
-            radius_m,
-            amount_m,
-            max_len,
-            trigger,
-            owners,
-            |x| 1.0 - x * x,
-        ),
-        other => radial_push_with(
-            bones,
-            centre_m,
-            radius_m,
-            amount_m,
-            max_len,
-            trigger,
-            owners,
-            |x| other.eval(x, radius_m),
-        ),
+        Falloff::Linear => {
+            radial_push_with(bones, centre_m, radius_m, amount_m, max_len, trigger, owners, |x| {
+                1.0 - x
+            })
+        }
+        Falloff::Quadratic => {
+            radial_push_with(bones, centre_m, radius_m, amount_m, max_len, trigger, owners, |x| {
+                1.0 - x * x
+            })
+        }
+        other => {
+            radial_push_with(bones, centre_m, radius_m, amount_m, max_len, trigger, owners, |x| {
+                other.eval(x, radius_m)
+            })
+        }
     }
 }
 
@@ -87,12 +65,8 @@ fn radial_push_with(
     owners: Option<&BlockGrid>,
     f: impl Fn(f32) -> f32,
 ) -> u32 {
-    let lo = ((centre_m - Vec3::splat(radius_m)) / BONE_SPACING_M)
-        .ceil()
-        .as_ivec3();
-    let hi = ((centre_m + Vec3::splat(radius_m)) / BONE_SPACING_M)
-        .floor()
-        .as_ivec3();
+    let lo = ((centre_m - Vec3::splat(radius_m)) / BONE_SPACING_M).ceil().as_ivec3();
+    let hi = ((centre_m + Vec3::splat(radius_m)) / BONE_SPACING_M).floor().as_ivec3();
     if lo.cmpgt(hi).any() {
         return 0;
     }
@@ -115,13 +89,7 @@ fn radial_push_with(
             } else {
                 (0, 0)
             };
-            rows.push(RowSpan {
-                dy,
-                dz,
-                dyz2,
-                first,
-                last,
-            });
+            rows.push(RowSpan { dy, dz, dyz2, first, last });
         }
     }
     let mut moved = 0;
@@ -215,17 +183,9 @@ mod tests {
     fn bones_inside_the_radius_move_away_from_the_centre_by_the_falloff() {
         let mut s = BoneStorage::new();
         // Storage for a 1 m block covering bones -4..=4.
-        let b = Block {
-            min: IVec3::splat(-16),
-            size: BlockSize::One,
-            kind: BlockKindId(0),
-        };
+        let b = Block { min: IVec3::splat(-16), size: BlockSize::One, kind: BlockKindId(0) };
         s.ensure_block(&b).unwrap();
-        s.ensure_block(&Block {
-            min: IVec3::splat(12),
-            ..b
-        })
-        .unwrap();
+        s.ensure_block(&Block { min: IVec3::splat(12), ..b }).unwrap();
         for x in -4..=4 {
             for y in -4..=4 {
                 for z in -4..=4 {
@@ -265,9 +225,6 @@ mod tests {
         assert!((c.moved_m[Trigger::Explosion.lane()] - 0.2).abs() < 1e-6);
         assert_eq!(s.cause(IVec3::new(3, 0, 0)).last, None);
         // The pushed box is marked touched for the no-inversion pass.
-        assert_eq!(
-            s.touched().last(),
-            Some(&(IVec3::splat(-3), IVec3::splat(3)))
-        );
+        assert_eq!(s.touched().last(), Some(&(IVec3::splat(-3), IVec3::splat(3))));
     }
 }

@@ -65,10 +65,7 @@ fn phase_systems() -> Vec<(TickSystems, ScheduleConfigs<ScheduleSystem>)> {
         (TickSystems::Explosions, explosion_system.into_configs()),
         (TickSystems::Impacts, impact_system.into_configs()),
         (TickSystems::Destruction, destruction_system.into_configs()),
-        (
-            TickSystems::Constraints,
-            bone_constraint_system.into_configs(),
-        ),
+        (TickSystems::Constraints, bone_constraint_system.into_configs()),
         (TickSystems::Advance, advance_tick_system.into_configs()),
     ]
 }
@@ -152,10 +149,7 @@ impl Simulation {
     pub fn new(config: SimulationConfiguration, seed: u64) -> Self {
         let mut world = new_world(config, seed);
         init_system_resources(&mut world);
-        Self {
-            world,
-            schedule: build_schedule(),
-        }
+        Self { world, schedule: build_schedule() }
     }
 
     /// Adds an empty grid.
@@ -191,10 +185,7 @@ impl Simulation {
 
     /// Queues an event for the next tick.
     pub fn push_event(&mut self, event: impl Into<SimEvent>) {
-        self.world
-            .resource_mut::<PendingEvents>()
-            .0
-            .push(event.into());
+        self.world.resource_mut::<PendingEvents>().0.push(event.into());
     }
 
     /// Runs one tick.

@@ -30,11 +30,7 @@ pub fn for_each_cell(from: Vec3, to: Vec3, mut visit: impl FnMut(CellCrossing) -
             t_delta[a] = CELL_SIZE_M / d[a].abs();
         }
     }
-    let mut crossing = CellCrossing {
-        cell,
-        t: 0.0,
-        normal: Vec3::ZERO,
-    };
+    let mut crossing = CellCrossing { cell, t: 0.0, normal: Vec3::ZERO };
     loop {
         if !visit(crossing) {
             return;
@@ -52,11 +48,7 @@ pub fn for_each_cell(from: Vec3, to: Vec3, mut visit: impl FnMut(CellCrossing) -
         cell[a] += step[a];
         let mut normal = Vec3::ZERO;
         normal[a] = -step[a] as f32;
-        crossing = CellCrossing {
-            cell,
-            t: t_max[a],
-            normal,
-        };
+        crossing = CellCrossing { cell, t: t_max[a], normal };
         t_max[a] += t_delta[a];
     }
 }

@@ -24,11 +24,7 @@ pub fn sim_with_grid(
 
 /// Queues `action` on the block at `cell` of grid 0 and runs one tick.
 pub fn act(sim: &mut Simulation, cell: IVec3, action: BlockAction) {
-    sim.push_event(BlockEvent {
-        grid: GridId(0),
-        cell,
-        action,
-    });
+    sim.push_event(BlockEvent { grid: GridId(0), cell, action });
     sim.step();
 }
 
@@ -51,8 +47,7 @@ pub fn fill(
     for z in 0..count.z {
         for y in 0..count.y {
             for x in 0..count.x {
-                sim.place(grid, "light_armor", size, lo + IVec3::new(x, y, z) * n)
-                    .unwrap();
+                sim.place(grid, "light_armor", size, lo + IVec3::new(x, y, z) * n).unwrap();
             }
         }
     }
