@@ -292,7 +292,7 @@ pub struct GridImpactDamageSettingsConfiguration {
     pub max_cosmetic_deformation_impulse: f32,
     /// N·s at and above which an impact is damage, not cosmetic (≥ the maximum).
     pub damage_impulse_threshold: f32,
-    /// Damage dealt per N·s of impulse above the threshold.
+    /// At or above the threshold an impact deals `J · damage_per_impulse` damage.
     pub damage_per_impulse: f32,
     /// Radius in metres around the impact point whose bones are dented.
     pub cosmetic_radius_m: f32,
