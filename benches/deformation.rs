@@ -260,7 +260,11 @@ fn bench_destruction(
 }
 
 fn main() {
-    let quick = std::env::args().any(|a| a == "--quick");
+    let args: Vec<String> = std::env::args().collect();
+    let quick = args.iter().any(|a| a == "--quick");
+    // `--only WORD`: run only the benchmarks whose label contains WORD.
+    let only = args.iter().position(|a| a == "--only").and_then(|i| args.get(i + 1)).cloned();
+    let want = |label: &str| only.as_ref().is_none_or(|w| label.contains(w.as_str()));
     let samples = if quick { 5 } else { 31 };
     let cfg = SimulationConfiguration::standard();
     let table = cfg.cube_grid_deformation.lookup();
@@ -280,6 +284,9 @@ fn main() {
         ("destruction patterns, 2.5 m, separate", 14, true),
         ("destruction patterns, 2.5 m, crowded", 10, false),
     ] {
+        if !want(label) {
+            continue;
+        }
         let (ours, base) = bench_destruction(count, spaced, samples, &cfg, &table);
         println!(
             "{:<44} {:>11.0} /s {:>11.0} /s {:>7.1}×  ≥ 500,000 /s: {}",
@@ -298,168 +305,175 @@ fn main() {
     let centre = Vec3::new(20.3, 19.6, 20.1);
     let falloff = Falloff::Linear;
     let reps = if quick { 20 } else { 100 };
-    let (ours, base) = time_pair(
-        samples,
-        || {},
-        || {
-            let mut bones = bones.borrow_mut();
-            let mut n = 0u64;
-            for _ in 0..reps {
-                let push = RadialPush {
-                    centre_m: centre,
-                    radius_m: 10.0,
-                    amount_m: 0.001,
-                    falloff: &falloff,
-                    max_len: 1.0,
-                    trigger: Trigger::Explosion,
-                };
-                n += radial_push(&mut bones, &push, None) as u64;
-                bones.clear_touched();
-            }
-            n
-        },
-        || {},
-        || {
-            let mut se = se.borrow_mut();
-            let mut n = 0u64;
-            for _ in 0..reps {
-                n += se.radial(centre, 10.0, 0.001, &falloff, 1.0);
-                se.touched.clear();
-            }
-            n
-        },
-    );
-    println!(
-        "{:<44} {:>9.1} M/s {:>9.1} M/s {:>7.1}×  ≥ 10× baseline: {}",
-        "radial update, r = 10 m (bone updates)",
-        1e-6 / ours,
-        1e-6 / base,
-        base / ours,
-        if base / ours >= 10.0 { "met" } else { "MISSED" }
-    );
+    if want("radial update") {
+        let (ours, base) = time_pair(
+            samples,
+            || {},
+            || {
+                let mut bones = bones.borrow_mut();
+                let mut n = 0u64;
+                for _ in 0..reps {
+                    let push = RadialPush {
+                        centre_m: centre,
+                        radius_m: 10.0,
+                        amount_m: 0.001,
+                        falloff: &falloff,
+                        max_len: 1.0,
+                        trigger: Trigger::Explosion,
+                    };
+                    n += radial_push(&mut bones, &push, None) as u64;
+                    bones.clear_touched();
+                }
+                n
+            },
+            || {},
+            || {
+                let mut se = se.borrow_mut();
+                let mut n = 0u64;
+                for _ in 0..reps {
+                    n += se.radial(centre, 10.0, 0.001, &falloff, 1.0);
+                    se.touched.clear();
+                }
+                n
+            },
+        );
+        println!(
+            "{:<44} {:>9.1} M/s {:>9.1} M/s {:>7.1}×  ≥ 10× baseline: {}",
+            "radial update, r = 10 m (bone updates)",
+            1e-6 / ours,
+            1e-6 / base,
+            base / ours,
+            if base / ours >= 10.0 { "met" } else { "MISSED" }
+        );
+    }
     // 3. Explosion, r = 10 m, on the solid grid: the deformation pass as the explosion system
     //    runs it, only bones that belong to a block (owner count > 0) move.
-    let (grid, bones3, _) = solid(40, BlockSize::One);
-    let bones3 = RefCell::new(bones3);
-    let (ours, base) = time_pair(
-        samples,
-        || {},
-        || {
-            let mut bones = bones3.borrow_mut();
-            let mut n = 0u64;
-            for _ in 0..reps {
-                let push = RadialPush {
-                    centre_m: centre,
-                    radius_m: 10.0,
-                    amount_m: 0.001,
-                    falloff: &falloff,
-                    max_len: 1.0,
-                    trigger: Trigger::Explosion,
-                };
-                n += radial_push(&mut bones, &push, Some(&grid)) as u64;
-                bones.clear_touched();
-            }
-            n
-        },
-        || {},
-        || {
-            let mut se = se.borrow_mut();
-            let mut n = 0u64;
-            for _ in 0..reps {
-                n += se.radial(centre, 10.0, 0.001, &falloff, 1.0);
-                se.touched.clear();
-            }
-            n
-        },
-    );
-    println!(
-        "{:<44} {:>9.1} M/s {:>9.1} M/s {:>7.1}×  ≥ 10× and ≥ 200 M/s: {}",
-        "explosion r = 10 m, solid grid (bone updates)",
-        1e-6 / ours,
-        1e-6 / base,
-        base / ours,
-        if base / ours >= 10.0 && 1e-6 / ours >= 200.0 { "met" } else { "MISSED" }
-    );
+    if want("explosion") {
+        let (grid, bones3, _) = solid(40, BlockSize::One);
+        let bones3 = RefCell::new(bones3);
+        let (ours, base) = time_pair(
+            samples,
+            || {},
+            || {
+                let mut bones = bones3.borrow_mut();
+                let mut n = 0u64;
+                for _ in 0..reps {
+                    let push = RadialPush {
+                        centre_m: centre,
+                        radius_m: 10.0,
+                        amount_m: 0.001,
+                        falloff: &falloff,
+                        max_len: 1.0,
+                        trigger: Trigger::Explosion,
+                    };
+                    n += radial_push(&mut bones, &push, Some(&grid)) as u64;
+                    bones.clear_touched();
+                }
+                n
+            },
+            || {},
+            || {
+                let mut se = se.borrow_mut();
+                let mut n = 0u64;
+                for _ in 0..reps {
+                    n += se.radial(centre, 10.0, 0.001, &falloff, 1.0);
+                    se.touched.clear();
+                }
+                n
+            },
+        );
+        println!(
+            "{:<44} {:>9.1} M/s {:>9.1} M/s {:>7.1}×  ≥ 10× and ≥ 200 M/s: {}",
+            "explosion r = 10 m, solid grid (bone updates)",
+            1e-6 / ours,
+            1e-6 / base,
+            base / ours,
+            if base / ours >= 10.0 && 1e-6 / ours >= 200.0 { "met" } else { "MISSED" }
+        );
+    }
 
     // 4. 10,000 projectiles in flight against a 40 × 40 m wall of heavy 1 m blocks, through the
     //    whole tick schedule; the baseline steps the same projectiles through the same cells
     //    with SE1-style hash lookups (no dents, no damage: it only finds the hits).
-    let count = if quick { 2_000 } else { 10_000 };
-    let ticks = if quick { 10 } else { 30 };
-    let make = || {
-        let mut sim = Simulation::new(SimulationConfiguration::standard(), 1);
-        let g = sim.spawn_grid(GridId(0));
-        for y in 0..40 {
-            for z in 0..40 {
-                sim.place(g, "heavy_armor", BlockSize::One, IVec3::new(400, 4 * y, 4 * z)).unwrap();
-            }
-        }
-        for i in 0..count {
-            let (y, z) = ((i % 100) as f32 * 0.4 + 0.1, (i / 100) as f32 * 0.4 + 0.1);
-            sim.push_event(FireProjectile {
-                grid: GridId(0),
-                origin_m: Vec3::new(-(i % 7) as f32 * 3.0, y, z),
-                direction: Vec3::new(1.0, 0.01, -0.01),
-                kind: "small_caliber".into(),
-                speed_mps: None,
-            });
-        }
-        sim
-    };
-    let sim = RefCell::new(make());
-    let cells: HashMap<IVec3, u32> = {
-        let s = sim.borrow();
-        let g = s.world.iter_entities().find(|e| e.contains::<BlockGrid>()).unwrap().id();
-        s.grid(g)
-            .blocks()
-            .flat_map(|(_, b)| {
-                let n = b.size.cells();
-                (0..n * n * n)
-                    .map(move |c| (b.min + IVec3::new(c % n, (c / n) % n, c / (n * n)), 1))
-            })
-            .collect()
-    };
-    let dt = 1.0 / 60.0;
-    let (ours, base) = time_pair(
-        if quick { 3 } else { 7 },
-        || *sim.borrow_mut() = make(),
-        || {
-            let mut sim = sim.borrow_mut();
-            for _ in 0..ticks {
-                sim.step();
-            }
-            ticks
-        },
-        || {},
-        || {
-            let mut hits = 0u64;
-            for i in 0..count {
-                let (y, z) = ((i % 100) as f32 * 0.4 + 0.1, (i / 100) as f32 * 0.4 + 0.1);
-                let mut p = Vec3::new(-(i % 7) as f32 * 3.0, y, z);
-                let v = Vec3::new(1.0, 0.01, -0.01).normalize() * 400.0;
-                for _ in 0..ticks {
-                    let to = p + v * dt;
-                    dentlab_systems::traverse::for_each_cell(p, to, |c| {
-                        if cells.contains_key(&c.cell) {
-                            hits += 1;
-                            return false;
-                        }
-                        true
-                    });
-                    p = to;
+    if want("projectiles") {
+        let count = if quick { 2_000 } else { 10_000 };
+        let ticks = if quick { 10 } else { 30 };
+        let make = || {
+            let mut sim = Simulation::new(SimulationConfiguration::standard(), 1);
+            let g = sim.spawn_grid(GridId(0));
+            for y in 0..40 {
+                for z in 0..40 {
+                    sim.place(g, "heavy_armor", BlockSize::One, IVec3::new(400, 4 * y, 4 * z))
+                        .unwrap();
                 }
             }
-            black_box(hits);
-            ticks
-        },
-    );
-    println!(
-        "{:<44} {:>10.0} t/s {:>10.0} t/s {:>7.1}×  ticks/s with {count} in flight",
-        "projectiles in flight (ticks)",
-        1.0 / ours,
-        1.0 / base,
-        base / ours,
-    );
+            for i in 0..count {
+                let (y, z) = ((i % 100) as f32 * 0.4 + 0.1, (i / 100) as f32 * 0.4 + 0.1);
+                sim.push_event(FireProjectile {
+                    grid: GridId(0),
+                    origin_m: Vec3::new(-(i % 7) as f32 * 3.0, y, z),
+                    direction: Vec3::new(1.0, 0.01, -0.01),
+                    kind: "small_caliber".into(),
+                    speed_mps: None,
+                });
+            }
+            sim
+        };
+        let sim = RefCell::new(make());
+        let cells: HashMap<IVec3, u32> = {
+            let s = sim.borrow();
+            let g = s.world.iter_entities().find(|e| e.contains::<BlockGrid>()).unwrap().id();
+            s.grid(g)
+                .blocks()
+                .flat_map(|(_, b)| {
+                    let n = b.size.cells();
+                    (0..n * n * n)
+                        .map(move |c| (b.min + IVec3::new(c % n, (c / n) % n, c / (n * n)), 1))
+                })
+                .collect()
+        };
+        let dt = 1.0 / 60.0;
+        let (ours, base) = time_pair(
+            if quick { 3 } else { 7 },
+            || *sim.borrow_mut() = make(),
+            || {
+                let mut sim = sim.borrow_mut();
+                for _ in 0..ticks {
+                    sim.step();
+                }
+                ticks
+            },
+            || {},
+            || {
+                let mut hits = 0u64;
+                for i in 0..count {
+                    let (y, z) = ((i % 100) as f32 * 0.4 + 0.1, (i / 100) as f32 * 0.4 + 0.1);
+                    let mut p = Vec3::new(-(i % 7) as f32 * 3.0, y, z);
+                    let v = Vec3::new(1.0, 0.01, -0.01).normalize() * 400.0;
+                    for _ in 0..ticks {
+                        let to = p + v * dt;
+                        dentlab_systems::traverse::for_each_cell(p, to, |c| {
+                            if cells.contains_key(&c.cell) {
+                                hits += 1;
+                                return false;
+                            }
+                            true
+                        });
+                        p = to;
+                    }
+                }
+                black_box(hits);
+                ticks
+            },
+        );
+        println!(
+            "{:<44} {:>10.0} t/s {:>10.0} t/s {:>7.1}×  ticks/s with {count} in flight",
+            "projectiles in flight (ticks)",
+            1.0 / ours,
+            1.0 / base,
+            base / ours,
+        );
+    }
 
     let bones = bones.borrow();
     println!(

@@ -143,15 +143,27 @@ fn radial_push_with(
                 let xs = &mut chunk.x[row0..row0 + EDGE];
                 let ys = &mut chunk.y[row0..row0 + EDGE];
                 let zs = &mut chunk.z[row0..row0 + EDGE];
+                let mut over = false;
                 for i in 0..EDGE {
                     let k = factor[i];
                     let dx = x0 + i as f32 * BONE_SPACING_M;
                     let (nx, ny, nz) = (xs[i] + dx * k, ys[i] + dy * k, zs[i] + dz * k);
-                    let l2 = nx * nx + ny * ny + nz * nz;
-                    let scale = if l2 > max2 { max_len / l2.sqrt() } else { 1.0 };
-                    xs[i] = nx * scale;
-                    ys[i] = ny * scale;
-                    zs[i] = nz * scale;
+                    over |= nx * nx + ny * ny + nz * nz > max2;
+                    xs[i] = nx;
+                    ys[i] = ny;
+                    zs[i] = nz;
+                }
+                // The clamp is rare: only rows with a bone over the limit pay for it.
+                if over {
+                    for i in 0..EDGE {
+                        let l2 = xs[i] * xs[i] + ys[i] * ys[i] + zs[i] * zs[i];
+                        if l2 > max2 {
+                            let scale = max_len / l2.sqrt();
+                            xs[i] *= scale;
+                            ys[i] *= scale;
+                            zs[i] *= scale;
+                        }
+                    }
                 }
                 let moved_row = &mut chunk.moved[row0..row0 + EDGE];
                 let last_row = &mut chunk.last[row0..row0 + EDGE];
