@@ -4,3 +4,5 @@
 
 pub mod calibrate;
 pub mod demo;
+pub mod runner;
+pub mod scenario;

@@ -1,8 +1,12 @@
 //! The `dentlab` command line.
 
 use clap::{Parser, Subcommand};
+use dentlab::runner::{RunOptions, dump_bones_json, format_report, run_scenario};
+use dentlab::scenario::{ScenarioError, find_scenarios, load_scenario};
 use dentlab::{calibrate::calibration_report, demo::run_demo};
 use dentlab_components::config::SimulationConfiguration;
+use std::path::PathBuf;
+use std::process::ExitCode;
 
 /// dentlab: playtest block-grid deformation.
 #[derive(Parser)]
@@ -14,36 +18,154 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Run the built-in headless demo: destroy blocks and print what moved (the default).
+    /// Run the built-in headless demo: hit a small hull with every trigger, print what moved
+    /// (the default).
     Demo {
         /// Scenario seed for the random pass.
         #[arg(long, default_value_t = 1)]
         seed: u64,
     },
+    /// Run a scenario headless and print a summary per trigger.
+    Run {
+        /// The scenario file (RON).
+        scenario: PathBuf,
+        /// Ticks to run instead of the scenario's.
+        #[arg(long)]
+        ticks: Option<u64>,
+        /// Seed instead of the scenario's.
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Print the state hash every N ticks.
+        #[arg(long, value_name = "N")]
+        hash: Option<u64>,
+        /// Write every non-zero bone (lattice index, offset in metres) as JSON.
+        #[arg(long, value_name = "FILE")]
+        dump_bones: Option<PathBuf>,
+    },
+    /// Run the expectations of every scenario found under PATHS (default: scenarios/).
+    Verify {
+        /// Scenario files or directories.
+        paths: Vec<PathBuf>,
+    },
     /// Print the deformation table beside its fit, and how all 16 corner positions look.
     Calibrate {
         /// A configuration file (RON) whose table to report; the defaults if omitted.
         #[arg(long)]
-        config: Option<std::path::PathBuf>,
+        config: Option<PathBuf>,
     },
 }
 
-fn main() -> anyhow::Result<()> {
+fn input_error(e: ScenarioError) -> ExitCode {
+    eprintln!("error: {e}");
+    ExitCode::from(2)
+}
+
+fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command.unwrap_or(Command::Demo { seed: 1 }) {
-        Command::Demo { seed } => print!("{}", run_demo(seed)),
+        Command::Demo { seed } => {
+            print!("{}", run_demo(seed));
+            ExitCode::SUCCESS
+        }
+        Command::Run { scenario, ticks, seed, hash, dump_bones } => {
+            let loaded = match load_scenario(&scenario) {
+                Ok(l) => l,
+                Err(e) => return input_error(e),
+            };
+            let opts = RunOptions { ticks, seed, hash_every: hash };
+            let report = match run_scenario(&loaded, &opts) {
+                Ok(r) => r,
+                Err(e) => return input_error(e),
+            };
+            print!("{}", format_report(&loaded, &report));
+            if let Some(path) = dump_bones {
+                let json = match dump_bones_json(&loaded, &opts) {
+                    Ok(j) => j,
+                    Err(e) => return input_error(e),
+                };
+                if let Err(e) = std::fs::write(&path, json) {
+                    eprintln!("error: {}: {e}", path.display());
+                    return ExitCode::from(2);
+                }
+                println!("  bones written to {}", path.display());
+            }
+            if report.failures.is_empty() { ExitCode::SUCCESS } else { ExitCode::FAILURE }
+        }
+        Command::Verify { paths } => {
+            let paths = if paths.is_empty() { vec![PathBuf::from("scenarios")] } else { paths };
+            let files = find_scenarios(&paths);
+            if files.is_empty() {
+                eprintln!("error: no scenarios (*.ron) under {paths:?}");
+                return ExitCode::from(2);
+            }
+            let bar = indicatif::ProgressBar::new(files.len() as u64);
+            let (mut failed, mut invalid) = (0, 0);
+            for f in &files {
+                bar.set_message(f.display().to_string());
+                let outcome = load_scenario(f)
+                    .and_then(|l| run_scenario(&l, &RunOptions::default()).map(|r| (l, r)));
+                let line = match outcome {
+                    Err(e) => {
+                        invalid += 1;
+                        format!("INVALID {e}")
+                    }
+                    Ok((_, r)) if !r.failures.is_empty() => {
+                        failed += 1;
+                        let first = r
+                            .first_divergent_tick
+                            .map(|t| format!(" (first divergent tick: {t})"))
+                            .unwrap_or_default();
+                        let details: Vec<String> =
+                            r.failures.iter().map(|x| format!("\n          {x}")).collect();
+                        format!("FAIL    {}{first}{}", f.display(), details.concat())
+                    }
+                    Ok((_, r)) => format!(
+                        "ok      {} ({} ticks, {:.0} ticks/s)",
+                        f.display(),
+                        r.ticks,
+                        r.ticks_per_second()
+                    ),
+                };
+                bar.suspend(|| println!("{line}"));
+                bar.inc(1);
+            }
+            bar.finish_and_clear();
+            println!(
+                "{} passed, {} failed, {} invalid",
+                files.len() - failed - invalid,
+                failed,
+                invalid
+            );
+            if invalid > 0 {
+                ExitCode::from(2)
+            } else if failed > 0 {
+                ExitCode::FAILURE
+            } else {
+                ExitCode::SUCCESS
+            }
+        }
         Command::Calibrate { config } => {
             let cfg = match config {
                 Some(path) => {
-                    let text = std::fs::read_to_string(&path)
-                        .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
-                    SimulationConfiguration::from_ron_str(&text)
-                        .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?
+                    let text = match std::fs::read_to_string(&path) {
+                        Ok(t) => t,
+                        Err(e) => {
+                            eprintln!("error: {}: {e}", path.display());
+                            return ExitCode::from(2);
+                        }
+                    };
+                    match SimulationConfiguration::from_ron_str(&text) {
+                        Ok(c) => c,
+                        Err(e) => {
+                            eprintln!("error: {}: {e}", path.display());
+                            return ExitCode::from(2);
+                        }
+                    }
                 }
                 None => SimulationConfiguration::standard(),
             };
             print!("{}", calibration_report(&cfg.cube_grid_deformation));
+            ExitCode::SUCCESS
         }
     }
-    Ok(())
 }

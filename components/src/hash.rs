@@ -16,24 +16,36 @@ use xxhash_rust::xxh3::Xxh3;
 /// equally; `std`'s `DefaultHasher` is never used because its output may change between
 /// Rust releases.
 #[derive(Default)]
-pub struct StateHasher(Xxh3);
+pub struct StateHasher(Xxh3, u64);
 
 impl StateHasher {
     /// A fresh hasher.
     pub fn new() -> Self {
-        Self(Xxh3::new())
+        Self(Xxh3::new(), 0)
+    }
+    fn feed(&mut self, b: &[u8]) {
+        self.0.update(b);
+        self.1 += b.len() as u64;
+    }
+    /// Bytes fed so far: with the digest, the golden `(byte length, digest)` pair.
+    pub fn len(&self) -> u64 {
+        self.1
+    }
+    /// Whether nothing was fed.
+    pub fn is_empty(&self) -> bool {
+        self.1 == 0
     }
     /// Feeds a `u32`.
     pub fn u32(&mut self, x: u32) {
-        self.0.update(&x.to_le_bytes());
+        self.feed(&x.to_le_bytes());
     }
     /// Feeds a `u64`.
     pub fn u64(&mut self, x: u64) {
-        self.0.update(&x.to_le_bytes());
+        self.feed(&x.to_le_bytes());
     }
     /// Feeds an `i32`.
     pub fn i32(&mut self, x: i32) {
-        self.0.update(&x.to_le_bytes());
+        self.feed(&x.to_le_bytes());
     }
     /// Feeds an `f32` canonically (−0.0 → +0.0).
     pub fn f32(&mut self, x: f32) {
@@ -55,7 +67,7 @@ impl StateHasher {
     /// Feeds bytes, prefixed by their length.
     pub fn bytes(&mut self, b: &[u8]) {
         self.u64(b.len() as u64);
-        self.0.update(b);
+        self.feed(b);
     }
     /// The digest.
     pub fn finish(&self) -> u64 {
@@ -78,6 +90,11 @@ pub fn hash_bones(h: &mut StateHasher, bones: &BoneStorage) {
 /// The state hash of a world: for every grid in [`GridId`] order, its blocks sorted by
 /// position (position, size, type name, integrity) and its non-zero bones.
 pub fn state_hash(world: &mut World) -> u64 {
+    state_digest(world).1
+}
+
+/// The canonical state's `(byte length, xxh3 digest)`: what golden files store.
+pub fn state_digest(world: &mut World) -> (u64, u64) {
     let mut grids: Vec<(GridId, Entity)> =
         world.query::<(Entity, &GridId)>().iter(world).map(|(e, id)| (*id, e)).collect();
     grids.sort();
@@ -131,7 +148,7 @@ pub fn state_hash(world: &mut World) -> u64 {
         h.vec3(i.velocity_mps);
         h.u32(i.age_ticks);
     }
-    h.finish()
+    (h.len(), h.finish())
 }
 
 #[cfg(test)]

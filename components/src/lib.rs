@@ -16,7 +16,7 @@ pub use config::*;
 pub use events::*;
 pub use falloff::Falloff;
 pub use grid::*;
-pub use hash::{StateHasher, state_hash};
+pub use hash::{StateHasher, state_digest, state_hash};
 pub use world::*;
 
 /// Everything a system or app usually needs.
@@ -27,6 +27,6 @@ pub mod prelude {
     pub use crate::events::*;
     pub use crate::falloff::Falloff;
     pub use crate::grid::*;
-    pub use crate::hash::{StateHasher, state_hash};
+    pub use crate::hash::{StateHasher, state_digest, state_hash};
     pub use crate::world::*;
 }

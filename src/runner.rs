@@ -1,0 +1,282 @@
+//! Running a scenario headless: hashes, expectations, a per-trigger summary, bone dumps.
+
+use crate::scenario::{Expectation, LoadedScenario, ScenarioError, build_simulation, parse_hash};
+use bevy_ecs::prelude::*;
+use dentlab_systems::prelude::*;
+use glam::IVec3;
+use std::fmt::Write as _;
+use std::time::{Duration, Instant};
+
+/// Options of one run.
+#[derive(Clone, Debug, Default)]
+pub struct RunOptions {
+    /// Ticks to run instead of the scenario's.
+    pub ticks: Option<u64>,
+    /// Seed instead of the scenario's.
+    pub seed: Option<u64>,
+    /// Record the state hash every this many ticks (expectation ticks are always recorded).
+    pub hash_every: Option<u64>,
+}
+
+/// Per trigger: events, bones moved, time spent.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct TriggerSummary {
+    /// Phase name.
+    pub name: &'static str,
+    /// Events handled (block events, projectile hits, explosions, impacts, destructions).
+    pub events: u64,
+    /// Bone writes.
+    pub bones_moved: u64,
+    /// Wall time spent in the phase.
+    pub time: Duration,
+}
+
+/// What a run produced.
+#[derive(Clone, Debug, Default)]
+pub struct RunReport {
+    /// Ticks run.
+    pub ticks: u64,
+    /// `(tick, hash)` recorded.
+    pub hashes: Vec<(u64, u64)>,
+    /// Golden pair of the final state.
+    pub final_digest: (u64, u64),
+    /// Expectations that failed, described.
+    pub failures: Vec<String>,
+    /// For a failed hash expectation, the first tick whose hash differed.
+    pub first_divergent_tick: Option<u64>,
+    /// One row per phase.
+    pub summary: Vec<TriggerSummary>,
+    /// Largest bone offset at the end, metres.
+    pub largest_offset_m: f32,
+    /// Wall time of the ticks.
+    pub elapsed: Duration,
+}
+
+impl RunReport {
+    /// Ticks per second of wall time.
+    pub fn ticks_per_second(&self) -> f64 {
+        self.ticks as f64 / self.elapsed.as_secs_f64().max(1e-9)
+    }
+}
+
+const PHASES: [&str; 7] =
+    ["events", "projectiles", "explosions", "impacts", "destruction", "constraints", "advance"];
+
+/// Wall time per phase, stamped by systems placed between the phases (app side: the
+/// simulation crates never read a clock).
+#[derive(Resource, Default)]
+struct PhaseClock {
+    last: Option<Instant>,
+    spent: [Duration; 7],
+}
+
+fn stamp<const PHASE: usize>(mut clock: ResMut<PhaseClock>) {
+    let now = Instant::now();
+    if PHASE > 0
+        && let Some(last) = clock.last
+    {
+        clock.spent[PHASE - 1] += now - last;
+    }
+    clock.last = Some(now);
+}
+
+fn add_phase_clock(sim: &mut Simulation) {
+    use TickSystems as T;
+    sim.world.init_resource::<PhaseClock>();
+    let sets = T::ORDER;
+    sim.schedule.add_systems(stamp::<0>.before(sets[0]));
+    sim.schedule.add_systems(stamp::<1>.after(sets[0]).before(sets[1]));
+    sim.schedule.add_systems(stamp::<2>.after(sets[1]).before(sets[2]));
+    sim.schedule.add_systems(stamp::<3>.after(sets[2]).before(sets[3]));
+    sim.schedule.add_systems(stamp::<4>.after(sets[3]).before(sets[4]));
+    sim.schedule.add_systems(stamp::<5>.after(sets[4]).before(sets[5]));
+    sim.schedule.add_systems(stamp::<6>.after(sets[5]).before(sets[6]));
+    sim.schedule.add_systems(stamp::<7>.after(sets[6]));
+}
+
+/// Runs a loaded scenario.
+pub fn run_scenario(
+    loaded: &LoadedScenario,
+    opts: &RunOptions,
+) -> Result<RunReport, ScenarioError> {
+    let mut built = build_simulation(loaded, opts.seed)?;
+    add_phase_clock(&mut built.sim);
+    let s = &loaded.scenario;
+    let ticks = opts.ticks.unwrap_or(s.ticks);
+    let expected: Vec<(u64, u64)> = s
+        .expect
+        .iter()
+        .filter_map(|x| match x {
+            Expectation::Hash { tick, hash } => parse_hash(hash).map(|h| (*tick, h)),
+            _ => None,
+        })
+        .collect();
+    let mut report = RunReport { ticks, ..Default::default() };
+    let mut counts = [(0u64, 0u64); 7];
+    if expected.iter().any(|(t, _)| *t == 0) || opts.hash_every.is_some() {
+        report.hashes.push((0, built.sim.state_hash()));
+    }
+    let start = Instant::now();
+    built.run(ticks, |tick, sim| {
+        let w = &sim.world;
+        let ev = w.resource::<EventStats>();
+        counts[0].0 += ev.applied;
+        counts[0].1 += ev.repaired_bones;
+        let p = w.resource::<ProjectileStats>();
+        counts[1].0 += p.hits;
+        counts[1].1 += p.bones_moved;
+        let x = w.resource::<ExplosionStats>();
+        counts[2].0 += x.explosions;
+        counts[2].1 += x.bones_moved;
+        let i = w.resource::<ImpactStats>();
+        counts[3].0 += i.cosmetic + i.damaging;
+        counts[3].1 += i.bones_moved;
+        let d = &w.resource::<DestructionLog>().0;
+        counts[4].0 += d.len() as u64;
+        counts[4].1 +=
+            d.iter().map(|r| (r.pattern_bone_writes + r.random_bone_writes) as u64).sum::<u64>();
+        let c = w.resource::<ConstraintStats>();
+        counts[5].0 += (c.gaps.pairs_fixed + c.gaps.pairs_zeroed) as u64;
+        let every = opts.hash_every.is_some_and(|n| n > 0 && tick % n == 0);
+        if every || expected.iter().any(|(t, _)| *t == tick) {
+            report.hashes.push((tick, sim.state_hash()));
+        }
+    });
+    report.elapsed = start.elapsed();
+    let sim = &mut built.sim;
+    report.final_digest = state_digest(&mut sim.world);
+    let spent = sim.world.resource::<PhaseClock>().spent;
+    report.summary = PHASES
+        .iter()
+        .zip(counts)
+        .zip(spent)
+        .map(|((name, (events, bones_moved)), time)| TriggerSummary {
+            name,
+            events,
+            bones_moved,
+            time,
+        })
+        .collect();
+    let grids: Vec<(GridId, Entity)> = {
+        let mut q = sim.world.query::<(Entity, &GridId)>();
+        let mut v: Vec<_> = q.iter(&sim.world).map(|(e, id)| (*id, e)).collect();
+        v.sort();
+        v
+    };
+    report.largest_offset_m = grids
+        .iter()
+        .flat_map(|(_, e)| {
+            sim.bones(*e).iter_nonzero().map(|(_, v)| v.length()).collect::<Vec<_>>()
+        })
+        .fold(0.0, f32::max);
+    // Expectations.
+    for (tick, want) in &expected {
+        if let Some((_, got)) = report.hashes.iter().find(|(t, _)| t == tick)
+            && got != want
+        {
+            report
+                .failures
+                .push(format!("hash after tick {tick}: expected {want:#018x}, got {got:#018x}"));
+            report.first_divergent_tick =
+                Some(report.first_divergent_tick.map_or(*tick, |t: u64| t.min(*tick)));
+        }
+    }
+    let grid_of = |id: u32| grids.iter().find(|(g, _)| g.0 == id).map(|(_, e)| *e);
+    for x in &s.expect {
+        match x {
+            Expectation::Hash { .. } => {}
+            Expectation::BoneMovedAtLeast { grid, bone, metres } => {
+                let b = IVec3::new(bone.0, bone.1, bone.2);
+                let got = grid_of(*grid).map(|e| sim.bones(e).get(b).length()).unwrap_or(0.0);
+                if got < *metres {
+                    report.failures.push(format!("bone {bone:?} of grid {grid} moved {got:.4} m, expected at least {metres} m"));
+                }
+            }
+            Expectation::BoneAtRest { grid, bone } => {
+                let b = IVec3::new(bone.0, bone.1, bone.2);
+                let got = grid_of(*grid).map(|e| sim.bones(e).get(b).length()).unwrap_or(0.0);
+                if got > 1e-6 {
+                    report.failures.push(format!(
+                        "bone {bone:?} of grid {grid} is {got:.4} m off rest, expected at rest"
+                    ));
+                }
+            }
+            Expectation::BlockGone { grid, cell } => {
+                let c = IVec3::new(cell.0, cell.1, cell.2);
+                if grid_of(*grid).is_some_and(|e| sim.grid(e).is_occupied(c)) {
+                    report
+                        .failures
+                        .push(format!("a block still covers cell {cell:?} of grid {grid}"));
+                }
+            }
+            Expectation::BlockPresent { grid, cell } => {
+                let c = IVec3::new(cell.0, cell.1, cell.2);
+                if !grid_of(*grid).is_some_and(|e| sim.grid(e).is_occupied(c)) {
+                    report.failures.push(format!("no block covers cell {cell:?} of grid {grid}"));
+                }
+            }
+        }
+    }
+    Ok(report)
+}
+
+/// Every non-zero bone of every grid, as JSON.
+pub fn dump_bones_json(
+    loaded: &LoadedScenario,
+    opts: &RunOptions,
+) -> Result<String, ScenarioError> {
+    let mut built = build_simulation(loaded, opts.seed)?;
+    built.run(opts.ticks.unwrap_or(loaded.scenario.ticks), |_, _| {});
+    let sim = &mut built.sim;
+    let mut grids: Vec<(GridId, Entity)> =
+        sim.world.query::<(Entity, &GridId)>().iter(&sim.world).map(|(e, id)| (*id, e)).collect();
+    grids.sort();
+    let mut out = Vec::new();
+    for (id, e) in grids {
+        for (b, v) in sim.bones(e).iter_nonzero() {
+            out.push(serde_json::json!({ "grid": id.0, "bone": [b.x, b.y, b.z], "offset_m": [v.x, v.y, v.z] }));
+        }
+    }
+    Ok(serde_json::to_string_pretty(
+        &serde_json::json!({ "scenario": loaded.scenario.name, "bones": out }),
+    )
+    .expect("json"))
+}
+
+/// The human summary of a run.
+pub fn format_report(loaded: &LoadedScenario, r: &RunReport) -> String {
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "{}: {} ticks in {:.3} s ({:.0} ticks/s); final state {:#018x} ({} bytes)",
+        loaded.scenario.name,
+        r.ticks,
+        r.elapsed.as_secs_f64(),
+        r.ticks_per_second(),
+        r.final_digest.1,
+        r.final_digest.0
+    );
+    let _ = writeln!(
+        out,
+        "  {:<12} {:>9} {:>12} {:>10}",
+        "phase", "events", "bones moved", "time (ms)"
+    );
+    for t in &r.summary {
+        let _ = writeln!(
+            out,
+            "  {:<12} {:>9} {:>12} {:>10.3}",
+            t.name,
+            t.events,
+            t.bones_moved,
+            t.time.as_secs_f64() * 1e3
+        );
+    }
+    let _ = writeln!(out, "  largest bone offset: {:.4} m", r.largest_offset_m);
+    for (t, h) in &r.hashes {
+        let _ = writeln!(out, "  hash after tick {t:>6}: {h:#018x}");
+    }
+    for f in &r.failures {
+        let _ = writeln!(out, "  FAILED: {f}");
+    }
+    out
+}

@@ -1,0 +1,208 @@
+//! Turning a loaded scenario into a running simulation.
+
+use super::spec::*;
+use super::{LoadedScenario, ScenarioError};
+use dentlab_components::config::FieldIssue;
+use dentlab_systems::prelude::*;
+use glam::{IVec3, Vec3};
+
+/// A simulation built from a scenario, with its timeline.
+pub struct BuiltScenario {
+    /// The simulation, before its first tick.
+    pub sim: Simulation,
+    /// Events per tick, in order.
+    pub timeline: Vec<(u64, SimEvent)>,
+}
+
+fn v3(m: Metres) -> Vec3 {
+    Vec3::new(m.0, m.1, m.2)
+}
+fn c3(c: Cell) -> IVec3 {
+    IVec3::new(c.0, c.1, c.2)
+}
+
+/// Every block a spec places: (minimum cell).
+fn expand(spec: &BlockSpec) -> (String, BlockSize, Vec<IVec3>) {
+    let mut out = Vec::new();
+    match spec {
+        BlockSpec::Block { kind, size, at } => return (kind.clone(), *size, vec![c3(*at)]),
+        BlockSpec::Fill { kind, size, from, count } => {
+            let n = size.cells();
+            for z in 0..count.2 {
+                for y in 0..count.1 {
+                    for x in 0..count.0 {
+                        out.push(c3(*from) + IVec3::new(x, y, z) * n);
+                    }
+                }
+            }
+            (kind.clone(), *size, out)
+        }
+        BlockSpec::Hull { kind, size, from, count, thickness } => {
+            let n = size.cells();
+            let t = *thickness;
+            for z in 0..count.2 {
+                for y in 0..count.1 {
+                    for x in 0..count.0 {
+                        let edge = |v: i32, c: i32| v < t || v >= c - t;
+                        if edge(x, count.0) || edge(y, count.1) || edge(z, count.2) {
+                            out.push(c3(*from) + IVec3::new(x, y, z) * n);
+                        }
+                    }
+                }
+            }
+            (kind.clone(), *size, out)
+        }
+        BlockSpec::Wall { kind, size, from, normal, count } => {
+            let n = size.cells();
+            let (a, b) = match normal {
+                Axis::X => (1, 2),
+                Axis::Y => (0, 2),
+                Axis::Z => (0, 1),
+            };
+            for j in 0..count.1 {
+                for i in 0..count.0 {
+                    let mut o = IVec3::ZERO;
+                    o[a] = i * n;
+                    o[b] = j * n;
+                    out.push(c3(*from) + o);
+                }
+            }
+            (kind.clone(), *size, out)
+        }
+        BlockSpec::Row { kind, size, from, axis, count } => {
+            for i in 0..*count {
+                let mut o = IVec3::ZERO;
+                o[axis.index()] = i * size.cells();
+                out.push(c3(*from) + o);
+            }
+            (kind.clone(), *size, out)
+        }
+    }
+}
+
+/// The event a timeline entry makes.
+pub fn to_sim_event(e: &ScenarioEvent, config: &SimulationConfiguration) -> SimEvent {
+    let block = |grid: u32, cell: Cell, action| {
+        SimEvent::Block(BlockEvent { grid: GridId(grid), cell: c3(cell), action })
+    };
+    match e.clone() {
+        ScenarioEvent::DestroyByDamage { grid, cell } => {
+            block(grid, cell, BlockAction::DestroyByDamage)
+        }
+        ScenarioEvent::Damage { grid, cell, amount } => {
+            block(grid, cell, BlockAction::Damage(amount))
+        }
+        ScenarioEvent::Remove { grid, cell } => block(grid, cell, BlockAction::Remove),
+        ScenarioEvent::Grind { grid, cell, amount } => {
+            block(grid, cell, BlockAction::Grind(amount))
+        }
+        ScenarioEvent::Repair { grid, cell, fraction } => {
+            block(grid, cell, BlockAction::Repair(fraction))
+        }
+        ScenarioEvent::Explosion {
+            grid,
+            at,
+            kind,
+            radius_m,
+            damage,
+            deformation_intensity,
+            falloff,
+        } => {
+            let t = config.explosion.types.iter().find(|t| t.name == kind).cloned().unwrap_or(
+                ExplosionType {
+                    name: kind,
+                    radius_m: 1.0,
+                    damage: 0.0,
+                    deformation_intensity: 0.0,
+                    falloff: Falloff::Linear,
+                },
+            );
+            SimEvent::Explosion(Explosion {
+                grid: GridId(grid),
+                centre_m: v3(at),
+                radius_m: radius_m.unwrap_or(t.radius_m),
+                damage: damage.unwrap_or(t.damage),
+                deformation_intensity: deformation_intensity.unwrap_or(t.deformation_intensity),
+                falloff: falloff.unwrap_or(t.falloff),
+            })
+        }
+        ScenarioEvent::Fire { grid, from, direction, kind, speed_mps } => {
+            SimEvent::FireProjectile(FireProjectile {
+                grid: GridId(grid),
+                origin_m: v3(from),
+                direction: v3(direction),
+                kind,
+                speed_mps,
+            })
+        }
+        ScenarioEvent::Impact { grid, at, normal, impulse } => SimEvent::Impact(Impact {
+            grid: GridId(grid),
+            point_m: v3(at),
+            normal: v3(normal).normalize_or_zero(),
+            impulse,
+        }),
+        ScenarioEvent::Throw { grid, from, velocity, mass_kg, radius_m, restitution } => {
+            SimEvent::ThrowImpactor(ThrowImpactor {
+                grid: GridId(grid),
+                origin_m: v3(from),
+                velocity_mps: v3(velocity),
+                mass_kg,
+                radius_m,
+                restitution,
+            })
+        }
+    }
+}
+
+/// Builds the simulation; overlapping blocks are all reported, with their field paths.
+pub fn build_simulation(
+    loaded: &LoadedScenario,
+    seed: Option<u64>,
+) -> Result<BuiltScenario, ScenarioError> {
+    let s = &loaded.scenario;
+    let mut sim = Simulation::new(loaded.config.clone(), seed.unwrap_or(s.seed));
+    sim.world.insert_resource(FixedStep(1.0 / s.tick_rate as f32));
+    let mut issues = Vec::new();
+    for (gi, g) in s.grids.iter().enumerate() {
+        let grid = sim.spawn_grid(GridId(g.id));
+        for (bi, spec) in g.blocks.iter().enumerate() {
+            let (kind, size, mins) = expand(spec);
+            for min in mins {
+                if let Err(e) = sim.place(grid, &kind, size, min) {
+                    issues.push(FieldIssue {
+                        path: format!("grids[{gi}].blocks[{bi}]"),
+                        message: e.to_string(),
+                    });
+                    if issues.len() >= 100 {
+                        issues.push(FieldIssue {
+                            path: "grids".into(),
+                            message: "… stopping after 100 placement errors".into(),
+                        });
+                        return Err(ScenarioError::Invalid { path: loaded.path.clone(), issues });
+                    }
+                }
+            }
+        }
+    }
+    if !issues.is_empty() {
+        return Err(ScenarioError::Invalid { path: loaded.path.clone(), issues });
+    }
+    let timeline =
+        s.events.iter().map(|e| (e.tick, to_sim_event(&e.event, &loaded.config))).collect();
+    Ok(BuiltScenario { sim, timeline })
+}
+
+impl BuiltScenario {
+    /// Runs `ticks` ticks, feeding the timeline; calls `each(tick_done, sim)` after every tick.
+    pub fn run(&mut self, ticks: u64, mut each: impl FnMut(u64, &mut Simulation)) {
+        let mut next = 0;
+        for t in 0..ticks {
+            while next < self.timeline.len() && self.timeline[next].0 == t {
+                self.sim.push_event(self.timeline[next].1.clone());
+                next += 1;
+            }
+            self.sim.step();
+            each(t + 1, &mut self.sim);
+        }
+    }
+}
