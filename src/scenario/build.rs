@@ -25,7 +25,7 @@ fn c3(c: Cell) -> IVec3 {
 fn expand(spec: &BlockSpec) -> (String, BlockSize, Vec<IVec3>) {
     let mut out = Vec::new();
     match spec {
-        BlockSpec::Block { kind, size, at } => return (kind.clone(), *size, vec![c3(*at)]),
+        BlockSpec::Block { kind, size, at } => (kind.clone(), *size, vec![c3(*at)]),
         BlockSpec::Fill { kind, size, from, count } => {
             let n = size.cells();
             for z in 0..count.2 {

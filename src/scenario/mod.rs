@@ -90,15 +90,21 @@ fn syntax(path: &Path, e: ron::error::SpannedError) -> ScenarioError {
     }
 }
 
+/// RON as dentlab reads it: `Option` fields take a bare value (`radius_m: 12.0`) as well as
+/// `Some(12.0)`.
+pub fn ron_options() -> ron::Options {
+    ron::Options::default().with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME)
+}
+
 /// Parses scenario text (`path` names it in errors and anchors a relative `config_file`).
 pub fn parse_scenario(path: &Path, text: &str) -> Result<LoadedScenario, ScenarioError> {
-    let scenario: Scenario = ron::from_str(text).map_err(|e| syntax(path, e))?;
+    let scenario: Scenario = ron_options().from_str(text).map_err(|e| syntax(path, e))?;
     let mut issues = Vec::new();
     let mut config = SimulationConfiguration::standard();
     if let Some(file) = &scenario.config_file {
         let cfg_path = path.parent().unwrap_or(Path::new(".")).join(file);
         let text = read_limited(&cfg_path)?;
-        config = ron::from_str(&text).map_err(|e| syntax(&cfg_path, e))?;
+        config = ron_options().from_str(&text).map_err(|e| syntax(&cfg_path, e))?;
         if config.blocks.is_empty() {
             config.blocks = dentlab_components::default_block_definitions();
         }
