@@ -475,6 +475,64 @@ fn main() {
         );
     }
 
+    // 5. A 100,000-block grid (a solid 20 × 100 × 50 m ship of 1 m blocks) with one event per
+    //    tick — a round, a block damaged, a light impact in turn — through the whole schedule.
+    if want("ship") {
+        let ticks = if quick { 1_000 } else { 5_000 };
+        let mut sim = Simulation::new(SimulationConfiguration::standard(), 1);
+        let g = sim.spawn_grid(GridId(0));
+        for x in 0..20 {
+            for y in 0..100 {
+                for z in 0..50 {
+                    sim.place(g, "light_armor", BlockSize::One, IVec3::new(4 * x, 4 * y, 4 * z))
+                        .unwrap();
+                }
+            }
+        }
+        let blocks = sim.grid(g).len();
+        let event = |t: u64| -> SimEvent {
+            let (y, z) = ((t * 37 % 400) as i32, (t * 53 % 200) as i32);
+            match t % 3 {
+                0 => SimEvent::FireProjectile(FireProjectile {
+                    grid: GridId(0),
+                    origin_m: Vec3::new(-5.0, y as f32 * 0.25 + 0.1, z as f32 * 0.25 + 0.1),
+                    direction: Vec3::X,
+                    kind: "small_caliber".into(),
+                    speed_mps: None,
+                }),
+                1 => SimEvent::Block(BlockEvent {
+                    grid: GridId(0),
+                    cell: IVec3::new(0, y, z),
+                    action: BlockAction::Damage(40.0),
+                }),
+                _ => SimEvent::Impact(Impact {
+                    grid: GridId(0),
+                    point_m: Vec3::new(0.0, y as f32 * 0.25, z as f32 * 0.25),
+                    normal: Vec3::NEG_X,
+                    impulse: 3000.0,
+                }),
+            }
+        };
+        for t in 0..100 {
+            sim.push_event(event(t));
+            sim.step();
+        }
+        let start = Instant::now();
+        for t in 100..100 + ticks {
+            sim.push_event(event(t));
+            sim.step();
+        }
+        let rate = ticks as f64 / start.elapsed().as_secs_f64();
+        println!(
+            "{:<44} {:>10.0} t/s {:>14} {:>8}  ≥ 10,000 ticks/s: {}",
+            format!("ship of {blocks} blocks, 1 event/tick"),
+            rate,
+            "",
+            "",
+            if rate >= 10_000.0 { "met" } else { "MISSED" }
+        );
+    }
+
     let bones = bones.borrow();
     println!(
         "\nmemory: {} bones in {:.1} MiB ({:.2} B/bone); the baseline's HashMap holds {} bones",

@@ -4,5 +4,6 @@
 
 pub mod calibrate;
 pub mod demo;
+pub mod replay;
 pub mod runner;
 pub mod scenario;

@@ -41,11 +41,28 @@ enum Command {
         /// Write every non-zero bone (lattice index, offset in metres) as JSON.
         #[arg(long, value_name = "FILE")]
         dump_bones: Option<PathBuf>,
+        /// Record the run as a replay (its inputs and hash per tick).
+        #[arg(long, value_name = "FILE")]
+        record: Option<PathBuf>,
     },
     /// Run the expectations of every scenario found under PATHS (default: scenarios/).
     Verify {
         /// Scenario files or directories.
         paths: Vec<PathBuf>,
+    },
+    /// Run a scenario under N seeds; report per-bone mean and spread of the final offsets.
+    Sweep {
+        /// The scenario file (RON).
+        scenario: PathBuf,
+        /// How many seeds, from the scenario's own.
+        #[arg(long, default_value_t = 16)]
+        seeds: u64,
+        /// Write every bone's statistics as JSON.
+        #[arg(long, value_name = "FILE")]
+        json: Option<PathBuf>,
+        /// Rows of the table (largest spread first).
+        #[arg(long, default_value_t = 15)]
+        top: usize,
     },
     /// Print the deformation table beside its fit, and how all 16 corner positions look.
     Calibrate {
@@ -60,6 +77,40 @@ fn input_error(e: ScenarioError) -> ExitCode {
     ExitCode::from(2)
 }
 
+fn run_replay(path: &std::path::Path) -> ExitCode {
+    let replay = match dentlab::replay::load_replay(path) {
+        Ok(r) => r,
+        Err(e) => return input_error(e),
+    };
+    if let Some(why) = &replay.truncated {
+        eprintln!(
+            "warning: {}: truncated ({why}); replaying the {} whole ticks",
+            path.display(),
+            replay.ticks.len()
+        );
+    }
+    match dentlab::replay::check_replay(&replay) {
+        Err(e) => input_error(e),
+        Ok(c) => match c.first_divergence {
+            None => {
+                println!(
+                    "{}: replay of {} ticks reproduces every recorded hash",
+                    path.display(),
+                    c.ticks
+                );
+                ExitCode::SUCCESS
+            }
+            Some((tick, want, got)) => {
+                println!(
+                    "{}: diverges at tick {tick}: recorded {want:#018x}, got {got:#018x}",
+                    path.display()
+                );
+                ExitCode::FAILURE
+            }
+        },
+    }
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command.unwrap_or(Command::Demo { seed: 1 }) {
@@ -67,7 +118,10 @@ fn main() -> ExitCode {
             print!("{}", run_demo(seed));
             ExitCode::SUCCESS
         }
-        Command::Run { scenario, ticks, seed, hash, dump_bones } => {
+        Command::Run { scenario, ticks, seed, hash, dump_bones, record } => {
+            if dentlab::replay::is_replay(&scenario) {
+                return run_replay(&scenario);
+            }
             let loaded = match load_scenario(&scenario) {
                 Ok(l) => l,
                 Err(e) => return input_error(e),
@@ -88,6 +142,19 @@ fn main() -> ExitCode {
                     return ExitCode::from(2);
                 }
                 println!("  bones written to {}", path.display());
+            }
+            if let Some(path) = record {
+                let file = match std::fs::File::create(&path) {
+                    Ok(f) => f,
+                    Err(e) => {
+                        eprintln!("error: {}: {e}", path.display());
+                        return ExitCode::from(2);
+                    }
+                };
+                match dentlab::replay::record_scenario(&loaded, file) {
+                    Ok(n) => println!("  replay of {n} ticks written to {}", path.display()),
+                    Err(e) => return input_error(e),
+                }
             }
             if report.failures.is_empty() { ExitCode::SUCCESS } else { ExitCode::FAILURE }
         }
@@ -143,6 +210,44 @@ fn main() -> ExitCode {
             } else {
                 ExitCode::SUCCESS
             }
+        }
+        Command::Sweep { scenario, seeds, json, top } => {
+            let loaded = match load_scenario(&scenario) {
+                Ok(l) => l,
+                Err(e) => return input_error(e),
+            };
+            let stats = match dentlab::runner::sweep(&loaded, seeds) {
+                Ok(s) => s,
+                Err(e) => return input_error(e),
+            };
+            println!(
+                "{}: {} seeds from {}, {} bones moved",
+                loaded.scenario.name,
+                seeds,
+                loaded.scenario.seed,
+                stats.len()
+            );
+            let mut rows: Vec<_> = stats.iter().collect();
+            rows.sort_by(|a, b| b.spread_m.total_cmp(&a.spread_m).then(a.bone.cmp(&b.bone)));
+            println!("  {:>4} {:>16} {:>10} {:>10}", "grid", "bone", "mean (m)", "spread (m)");
+            for r in rows.iter().take(top) {
+                println!(
+                    "  {:>4} {:>16} {:>10.4} {:>10.4}",
+                    r.grid,
+                    format!("{:?}", r.bone),
+                    r.mean_len_m,
+                    r.spread_m
+                );
+            }
+            if let Some(path) = json {
+                let text = serde_json::to_string_pretty(&stats).expect("json");
+                if let Err(e) = std::fs::write(&path, text) {
+                    eprintln!("error: {}: {e}", path.display());
+                    return ExitCode::from(2);
+                }
+                println!("  statistics written to {}", path.display());
+            }
+            ExitCode::SUCCESS
         }
         Command::Calibrate { config } => {
             let cfg = match config {

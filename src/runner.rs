@@ -280,3 +280,62 @@ pub fn format_report(loaded: &LoadedScenario, r: &RunReport) -> String {
     }
     out
 }
+
+/// Per-bone statistics of a seed sweep.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct BoneSpread {
+    /// Grid id.
+    pub grid: u32,
+    /// Lattice index.
+    pub bone: [i32; 3],
+    /// Mean offset over the seeds, metres.
+    pub mean_m: [f32; 3],
+    /// Length of the mean offset.
+    pub mean_len_m: f32,
+    /// Spread: root mean square distance of the offsets from their mean, metres.
+    pub spread_m: f32,
+}
+
+/// Runs the scenario under `seeds` consecutive seeds from its own and reports, for every bone
+/// that moved in any run, the mean and spread of its final offset: what the random pass adds.
+pub fn sweep(loaded: &LoadedScenario, seeds: u64) -> Result<Vec<BoneSpread>, ScenarioError> {
+    use std::collections::BTreeMap;
+    // Every run's offset per bone (a bone at rest in a run counts as zero there); the
+    // BTreeMap keeps a canonical order.
+    let mut samples: BTreeMap<(u32, [i32; 3]), Vec<glam::Vec3>> = BTreeMap::new();
+    let first = loaded.scenario.seed;
+    for (run, seed) in (first..first + seeds).enumerate() {
+        let mut built = build_simulation(loaded, Some(seed))?;
+        built.run(loaded.scenario.ticks, |_, _| {});
+        let sim = &mut built.sim;
+        let grids: Vec<(GridId, Entity)> = sim
+            .world
+            .query::<(Entity, &GridId)>()
+            .iter(&sim.world)
+            .map(|(e, id)| (*id, e))
+            .collect();
+        for (id, e) in grids {
+            for (b, v) in sim.bones(e).iter_nonzero() {
+                let entry = samples.entry((id.0, b.to_array())).or_default();
+                entry.resize(run, glam::Vec3::ZERO);
+                entry.push(v);
+            }
+        }
+    }
+    let n = seeds.max(1) as usize;
+    Ok(samples
+        .into_iter()
+        .map(|((grid, bone), mut v)| {
+            v.resize(n, glam::Vec3::ZERO);
+            let mean = v.iter().copied().sum::<glam::Vec3>() / n as f32;
+            let var = v.iter().map(|x| (*x - mean).length_squared()).sum::<f32>() / n as f32;
+            BoneSpread {
+                grid,
+                bone,
+                mean_m: mean.to_array(),
+                mean_len_m: mean.length(),
+                spread_m: var.sqrt(),
+            }
+        })
+        .collect())
+}
