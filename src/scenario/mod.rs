@@ -15,6 +15,8 @@ use std::path::{Path, PathBuf};
 
 /// The most blocks a scenario may place.
 pub const MAX_BLOCKS: u64 = 2_000_000;
+/// The most 0.25 m cells a scenario's blocks may cover (4 bytes of occupancy each: 256 MiB).
+pub const MAX_CELLS: u64 = 1 << 26;
 /// The most ticks a scenario may run.
 pub const MAX_TICKS: u64 = 10_000_000;
 /// The most timeline events.

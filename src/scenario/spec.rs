@@ -1,6 +1,6 @@
 //! The scenario schema (see `docs/scenarios.md`).
 
-use super::{MAX_BLOCKS, MAX_COORD, MAX_EVENTS, MAX_TICKS};
+use super::{MAX_BLOCKS, MAX_CELLS, MAX_COORD, MAX_EVENTS, MAX_TICKS};
 use dentlab_components::config::*;
 use dentlab_components::{BlockDefinition, BlockSize, Falloff};
 use serde::{Deserialize, Serialize};
@@ -415,6 +415,7 @@ impl Scenario {
             }
         }
         let mut total: u64 = 0;
+        let mut cells: u64 = 0;
         for (gi, g) in self.grids.iter().enumerate() {
             for (bi, b) in g.blocks.iter().enumerate() {
                 let p = format!("grids[{gi}].blocks[{bi}]");
@@ -455,8 +456,14 @@ impl Scenario {
                 }
                 c.cell(&format!("{p}.from"), from);
                 total = total.saturating_add(count as u64);
+                let n = size.cells() as u64;
+                cells = cells.saturating_add((count as u64).saturating_mul(n * n * n));
                 if total > MAX_BLOCKS {
                     c.err(p.clone(), format!("more than {MAX_BLOCKS} blocks in the scenario"));
+                    break;
+                }
+                if cells > MAX_CELLS {
+                    c.err(p.clone(), format!("the blocks cover more than {MAX_CELLS} cells of 0.25 m (256 MiB of occupancy)"));
                     break;
                 }
             }
