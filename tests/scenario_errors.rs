@@ -87,7 +87,10 @@ fn sizes_beyond_the_limits_are_refused_before_anything_is_allocated() {
     );
     assert_ne!(big, GOOD);
     let Err(ScenarioError::Invalid { issues, .. }) = parse(&big) else { panic!("accepted") };
-    assert!(issues.iter().any(|i| i.path == "grids[0].blocks[0]" && i.message.contains("cells")), "{issues:?}");
+    assert!(
+        issues.iter().any(|i| i.path == "grids[0].blocks[0]" && i.message.contains("cells")),
+        "{issues:?}"
+    );
 }
 
 #[test]
