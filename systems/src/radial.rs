@@ -2,10 +2,13 @@
 //! a falloff. Explosions (spec §5) are built on this.
 
 use dentlab_components::prelude::*;
-use glam::{IVec3, Vec3};
+use glam::{BVec4A, IVec3, Vec3, Vec4};
 
 /// Bones along a chunk row.
 const EDGE: usize = BoneStorage::CHUNK_EDGE as usize;
+
+/// Lane indices of the two halves of a chunk row.
+const LANES: [Vec4; 2] = [Vec4::new(0.0, 1.0, 2.0, 3.0), Vec4::new(4.0, 5.0, 6.0, 7.0)];
 
 /// A radial push: every bone within `radius_m` of `centre_m` (grid metres) moves by
 /// `normalize(bone − centre) · amount_m · f(d / R)`, away from the centre; touched bones are
@@ -38,17 +41,17 @@ pub fn radial_push(
     match falloff {
         Falloff::Linear => {
             radial_push_with(bones, centre_m, radius_m, amount_m, max_len, trigger, owners, |x| {
-                1.0 - x
+                Vec4::ONE - x
             })
         }
         Falloff::Quadratic => {
             radial_push_with(bones, centre_m, radius_m, amount_m, max_len, trigger, owners, |x| {
-                1.0 - x * x
+                Vec4::ONE - x * x
             })
         }
         other => {
             radial_push_with(bones, centre_m, radius_m, amount_m, max_len, trigger, owners, |x| {
-                other.eval(x, radius_m)
+                Vec4::from_array(x.to_array().map(|v| other.eval(v, radius_m)))
             })
         }
     }
@@ -63,7 +66,7 @@ fn radial_push_with(
     max_len: f32,
     trigger: Trigger,
     owners: Option<&BlockGrid>,
-    f: impl Fn(f32) -> f32,
+    f: impl Fn(Vec4) -> Vec4,
 ) -> u32 {
     let lo = ((centre_m - Vec3::splat(radius_m)) / BONE_SPACING_M).ceil().as_ivec3();
     let hi = ((centre_m + Vec3::splat(radius_m)) / BONE_SPACING_M).floor().as_ivec3();
@@ -118,59 +121,51 @@ fn radial_push_with(
                 // and branch-free, so it compiles to SIMD (sqrt and ÷ round exactly there
                 // too); bones outside the run or the sphere get 0.
                 let x0 = base.x as f32 * BONE_SPACING_M - centre_m.x;
-                let mut factor = [0.0f32; EDGE];
-                let mut plen = [0.0f32; EDGE];
-                for (i, fac) in factor.iter_mut().enumerate() {
-                    let dx = x0 + i as f32 * BONE_SPACING_M;
-                    let d2 = dx * dx + dyz2;
-                    let len = d2.sqrt();
-                    let pushed = amount_m * f(len * inv_r);
-                    let k = pushed / len;
-                    plen[i] = pushed;
-                    let in_run = (i as i32) >= first && (i as i32) < last;
-                    let inside = in_run && d2 < r2 && d2 > 0.0 && k > 0.0;
-                    *fac = if inside { k } else { 0.0 };
-                }
-                if let Some(own) = own {
-                    for (k, &o) in factor.iter_mut().zip(&own[row0..row0 + EDGE]) {
-                        *k = if o > 0 { *k } else { 0.0 };
-                    }
-                }
-                moved += factor.iter().map(|k| (*k != 0.0) as u32).sum::<u32>();
-                // Then the writes: all eight lanes, branch-free, on the three planes. A lane
-                // with factor 0 is written back unchanged (its length is already clamped).
+                // Four lanes at a time in SIMD (glam's Vec4: + − × ÷ sqrt round exactly there,
+                // as in scalar code), bones outside the run or the sphere masked to factor 0.
+                let own: Option<&[u16]> = own.map(|o| &o[row0..row0 + EDGE]);
                 let code = chunk.code;
-                let xs = &mut chunk.x[row0..row0 + EDGE];
-                let ys = &mut chunk.y[row0..row0 + EDGE];
-                let zs = &mut chunk.z[row0..row0 + EDGE];
-                let mut over = false;
-                for i in 0..EDGE {
-                    let k = factor[i];
-                    let dx = x0 + i as f32 * BONE_SPACING_M;
-                    let (nx, ny, nz) = (xs[i] + dx * k, ys[i] + dy * k, zs[i] + dz * k);
-                    over |= nx * nx + ny * ny + nz * nz > max2;
-                    xs[i] = nx;
-                    ys[i] = ny;
-                    zs[i] = nz;
-                }
-                // The clamp is rare: only rows with a bone over the limit pay for it.
-                if over {
-                    for i in 0..EDGE {
-                        let l2 = xs[i] * xs[i] + ys[i] * ys[i] + zs[i] * zs[i];
-                        if l2 > max2 {
-                            let scale = max_len / l2.sqrt();
-                            xs[i] *= scale;
-                            ys[i] *= scale;
-                            zs[i] *= scale;
-                        }
+                for half in 0..2 {
+                    let lane = LANES[half];
+                    let at = row0 + 4 * half;
+                    let dx = Vec4::splat(x0) + lane * BONE_SPACING_M;
+                    let d2 = dx * dx + Vec4::splat(dyz2);
+                    let len = d2.sqrt();
+                    let pushed = f(len * inv_r) * amount_m;
+                    let k = pushed / len;
+                    let mut mask = lane.cmpge(Vec4::splat(first as f32))
+                        & lane.cmplt(Vec4::splat(last as f32))
+                        & d2.cmplt(Vec4::splat(r2))
+                        & d2.cmpgt(Vec4::ZERO)
+                        & k.cmpgt(Vec4::ZERO);
+                    if let Some(o) = own {
+                        let o = &o[4 * half..4 * half + 4];
+                        mask &= BVec4A::new(o[0] > 0, o[1] > 0, o[2] > 0, o[3] > 0);
                     }
-                }
-                let moved_row = &mut chunk.moved[row0..row0 + EDGE];
-                let last_row = &mut chunk.last[row0..row0 + EDGE];
-                for i in 0..EDGE {
-                    let hit = factor[i] != 0.0;
-                    moved_row[i] += if hit { plen[i] } else { 0.0 };
-                    last_row[i] = if hit { code } else { last_row[i] };
+                    if !mask.any() {
+                        continue;
+                    }
+                    moved += mask.bitmask().count_ones();
+                    let k = Vec4::select(mask, k, Vec4::ZERO);
+                    let xs = Vec4::from_slice(&chunk.x[at..at + 4]) + dx * k;
+                    let ys = Vec4::from_slice(&chunk.y[at..at + 4]) + k * dy;
+                    let zs = Vec4::from_slice(&chunk.z[at..at + 4]) + k * dz;
+                    let l2 = xs * xs + ys * ys + zs * zs;
+                    let over = l2.cmpgt(Vec4::splat(max2));
+                    // The clamp is rare: its square root only where a bone is over the limit.
+                    let scale = if over.any() {
+                        Vec4::select(over, Vec4::splat(max_len) / l2.sqrt(), Vec4::ONE)
+                    } else {
+                        Vec4::ONE
+                    };
+                    (xs * scale).write_to_slice(&mut chunk.x[at..at + 4]);
+                    (ys * scale).write_to_slice(&mut chunk.y[at..at + 4]);
+                    (zs * scale).write_to_slice(&mut chunk.z[at..at + 4]);
+                    let moved_len = Vec4::from_slice(&chunk.moved[at..at + 4])
+                        + Vec4::select(mask, pushed, Vec4::ZERO);
+                    moved_len.write_to_slice(&mut chunk.moved[at..at + 4]);
+                    let last = Vec4::select(mask, Vec4::splat(code), Vec4::from_slice(&chunk.last[at..at + 4]));
+                    last.write_to_slice(&mut chunk.last[at..at + 4]);
                 }
             }
         }
