@@ -154,6 +154,27 @@ fn dent_at_entry(cfg: SimulationConfiguration, kind: &str) -> f32 {
 }
 
 #[test]
+fn a_hit_reports_its_entry_point_and_face_normal() {
+    let (mut sim, g) = sim_with_grid(no_random(), 1);
+    wall(&mut sim, g, 1, "heavy_armor");
+    let _ = g;
+    fire(&mut sim, Vec3::new(0.0, 0.3, 0.6), Vec3::X, "small_caliber", Some(600.0));
+    let mut hit = None;
+    for _ in 0..10 {
+        sim.step();
+        if let Some(h) = sim.world.resource::<ProjectileHits>().0.first() {
+            hit = Some(h.clone());
+            break;
+        }
+    }
+    let h = hit.expect("the wall is hit");
+    assert_eq!(h.normal, Vec3::NEG_X, "entered through the -x face");
+    assert!((h.point_m - Vec3::new(10.0, 0.3, 0.6)).length() < 1e-4, "{}", h.point_m);
+    assert_eq!(h.block_min, IVec3::new(40, 0, 0));
+    assert!(!h.destroyed);
+}
+
+#[test]
 fn projectile_dents_scale_with_the_coefficient_and_with_one_minus_resistance() {
     let base = no_random();
     let d1 = dent_at_entry(base.clone(), "light_armor");

@@ -24,7 +24,7 @@ pub mod prelude {
     pub use crate::constraints::ConstraintStats;
     pub use crate::explosion::ExplosionStats;
     pub use crate::impact::ImpactStats;
-    pub use crate::projectile::ProjectileStats;
+    pub use crate::projectile::{ProjectileHit, ProjectileHits, ProjectileStats};
     pub use crate::schedule::{
         Simulation, SimulationError, SimulationTickSchedule, TickSystems, build_schedule,
     };

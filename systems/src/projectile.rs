@@ -7,7 +7,7 @@ use crate::damage::apply_damage;
 use crate::traverse::for_each_cell;
 use bevy_ecs::prelude::*;
 use dentlab_components::prelude::*;
-use glam::Vec3;
+use glam::{IVec3, Vec3};
 
 /// Distance from the grid origin beyond which projectiles and impactors are out of bounds.
 pub const WORLD_LIMIT_M: f32 = 10_000.0;
@@ -26,6 +26,29 @@ pub struct ProjectileStats {
     /// Projectiles despawned (stopped, out of range or out of bounds).
     pub despawned: u64,
 }
+
+/// One hit, as the projectile phase logs it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ProjectileHit {
+    /// Spawn number of the projectile.
+    pub projectile: u64,
+    /// The grid.
+    pub grid: GridId,
+    /// Minimum cell of the block hit.
+    pub block_min: IVec3,
+    /// Where the projectile entered the block's cell, grid metres.
+    pub point_m: Vec3,
+    /// Outward normal of the face it entered through (zero if it started inside the cell).
+    pub normal: Vec3,
+    /// Damage it carried into the block.
+    pub damage: f32,
+    /// Whether the hit destroyed the block (the projectile then goes on with what was left).
+    pub destroyed: bool,
+}
+
+/// This tick's hits, in projectile order.
+#[derive(Resource, Default, Debug, Clone)]
+pub struct ProjectileHits(pub Vec<ProjectileHit>);
 
 /// The dent of one hit: bones of `block` within `soft_radius_m` of `point_m` move by
 /// `v̂ · k · (1 − r) · f(d / soft_radius) · MaxBoneOffset`, then are clamped.
@@ -96,12 +119,14 @@ pub fn projectile_system(
     config: Res<SimulationConfiguration>,
     mut queue: ResMut<DestructionQueue>,
     mut stats: ResMut<ProjectileStats>,
+    mut hits: ResMut<ProjectileHits>,
     mut projectiles: Query<(Entity, &mut Projectile)>,
     mut grids: Query<(&GridId, &mut BlockGrid, &mut BoneStorage)>,
     mut integrity: Query<&mut Integrity>,
     mut commands: Commands,
 ) {
     *stats = ProjectileStats::default();
+    hits.0.clear();
     let mut order: Vec<(u64, Entity)> = projectiles.iter().map(|(e, p)| (p.id, e)).collect();
     order.sort_unstable();
     let max = config.bone_deformation.max_bone_offset_m;
@@ -144,6 +169,15 @@ pub fn projectile_system(
                 }
                 let outcome =
                     apply_damage(&mut grid, block_entity, &block, &mut hp, damage, &mut queue);
+                hits.0.push(ProjectileHit {
+                    projectile: p.id,
+                    grid: p.grid,
+                    block_min: block.min,
+                    point_m: point,
+                    normal: c.normal,
+                    damage,
+                    destroyed: outcome.destroyed,
+                });
                 if outcome.destroyed {
                     stats.blocks_destroyed += 1;
                     damage = outcome.left_over;

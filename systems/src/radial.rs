@@ -164,7 +164,11 @@ fn radial_push_with(
                     let moved_len = Vec4::from_slice(&chunk.moved[at..at + 4])
                         + Vec4::select(mask, pushed, Vec4::ZERO);
                     moved_len.write_to_slice(&mut chunk.moved[at..at + 4]);
-                    let last = Vec4::select(mask, Vec4::splat(code), Vec4::from_slice(&chunk.last[at..at + 4]));
+                    let last = Vec4::select(
+                        mask,
+                        Vec4::splat(code),
+                        Vec4::from_slice(&chunk.last[at..at + 4]),
+                    );
                     last.write_to_slice(&mut chunk.last[at..at + 4]);
                 }
             }

@@ -5,7 +5,7 @@ use crate::constraints::{ConstraintStats, bone_constraint_system};
 use crate::destruction::destruction_system;
 use crate::explosion::{ExplosionStats, explosion_system};
 use crate::impact::{ImpactStats, impact_system};
-use crate::projectile::{ProjectileStats, projectile_system};
+use crate::projectile::{ProjectileHits, ProjectileStats, projectile_system};
 use bevy_ecs::prelude::*;
 use bevy_ecs::schedule::{
     LogLevel, ScheduleBuildSettings, ScheduleConfigs, ScheduleLabel, SingleThreadedExecutor,
@@ -122,6 +122,7 @@ pub fn init_system_resources(world: &mut World) {
     world.init_resource::<ConstraintStats>();
     world.init_resource::<ExplosionStats>();
     world.init_resource::<ProjectileStats>();
+    world.init_resource::<ProjectileHits>();
     world.init_resource::<ImpactStats>();
 }
 
