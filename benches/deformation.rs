@@ -304,11 +304,16 @@ fn main() {
     let (bones, se) = (RefCell::new(bones), RefCell::new(se1_solid(40, BlockSize::One)));
     let centre = Vec3::new(20.3, 19.6, 20.1);
     let falloff = Falloff::Linear;
-    let reps = if quick { 20 } else { 100 };
+    // One push per sample on bones at rest: exactly "an explosion on a solid grid".
+    let reps: u64 = 1;
+    let radial_samples = if quick { 51 } else { 301 };
+    // Bones start at rest in every sample (as before a real explosion); pushed many times
+    // without a reset they would saturate and every sample would measure the clamp instead.
+    let se_rest = se.borrow().bones.clone();
     if want("radial update") {
         let (ours, base) = time_pair(
-            samples,
-            || {},
+            radial_samples,
+            || bones.borrow_mut().reset(),
             || {
                 let mut bones = bones.borrow_mut();
                 let mut n = 0u64;
@@ -326,7 +331,7 @@ fn main() {
                 }
                 n
             },
-            || {},
+            || se.borrow_mut().bones.clone_from(&se_rest),
             || {
                 let mut se = se.borrow_mut();
                 let mut n = 0u64;
@@ -352,8 +357,8 @@ fn main() {
         let (grid, bones3, _) = solid(40, BlockSize::One);
         let bones3 = RefCell::new(bones3);
         let (ours, base) = time_pair(
-            samples,
-            || {},
+            radial_samples,
+            || bones3.borrow_mut().reset(),
             || {
                 let mut bones = bones3.borrow_mut();
                 let mut n = 0u64;
@@ -371,7 +376,7 @@ fn main() {
                 }
                 n
             },
-            || {},
+            || se.borrow_mut().bones.clone_from(&se_rest),
             || {
                 let mut se = se.borrow_mut();
                 let mut n = 0u64;

@@ -126,6 +126,10 @@ fn radial_push_with(
                 let own: Option<&[u16]> = own.map(|o| &o[row0..row0 + EDGE]);
                 let code = chunk.code;
                 for half in 0..2 {
+                    // Halves the run does not reach cost nothing.
+                    if first >= 4 * half as i32 + 4 || last <= 4 * half as i32 {
+                        continue;
+                    }
                     let lane = LANES[half];
                     let at = row0 + 4 * half;
                     let dx = Vec4::splat(x0) + lane * BONE_SPACING_M;
