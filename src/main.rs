@@ -169,8 +169,14 @@ fn main() -> ExitCode {
             let (mut failed, mut invalid) = (0, 0);
             for f in &files {
                 bar.set_message(f.display().to_string());
-                let outcome = load_scenario(f)
-                    .and_then(|l| run_scenario(&l, &RunOptions::default()).map(|r| (l, r)));
+                let opts = RunOptions { hash_every: Some(1), ..RunOptions::default() };
+                let outcome =
+                    load_scenario(f).and_then(|l| run_scenario(&l, &opts).map(|r| (l, r)));
+                // With a golden beside the scenario, every tick's hash is checked too.
+                let outcome = outcome.map(|(l, mut r)| {
+                    dentlab::runner::check_golden_ticks(f, l.scenario.seed, &mut r);
+                    (l, r)
+                });
                 let line = match outcome {
                     Err(e) => {
                         invalid += 1;

@@ -339,3 +339,39 @@ pub fn sweep(loaded: &LoadedScenario, seeds: u64) -> Result<Vec<BoneSpread>, Sce
         })
         .collect())
 }
+
+/// How often goldens record the state hash: every tick for short runs, about 20 times a run
+/// for long ones (hashing a large state every tick would dominate the run).
+pub fn golden_hash_interval(ticks: u64) -> u64 {
+    (ticks / 20).max(1)
+}
+
+/// Compares the run's per-tick hashes with `golden/NAME.seedN.golden` beside the scenario, if
+/// there is one, and records a failure naming the first tick that differs.
+pub fn check_golden_ticks(scenario: &std::path::Path, seed: u64, report: &mut RunReport) {
+    let Some(stem) = scenario.file_stem() else { return };
+    let path = scenario
+        .parent()
+        .unwrap_or(std::path::Path::new("."))
+        .join("golden")
+        .join(format!("{}.seed{seed}.golden", stem.to_string_lossy()));
+    let Ok(text) = std::fs::read_to_string(&path) else { return };
+    for line in text.lines().skip(1) {
+        let mut parts = line.split_whitespace();
+        let (Some("tick"), Some(t), Some(h)) = (parts.next(), parts.next(), parts.next()) else {
+            continue;
+        };
+        let (Ok(t), Some(want)) = (t.parse::<u64>(), parse_hash(h)) else { continue };
+        if let Some((_, got)) = report.hashes.iter().find(|(tick, _)| *tick == t)
+            && *got != want
+        {
+            report.failures.push(format!(
+                "hash after tick {t}: golden {want:#018x}, got {got:#018x} ({})",
+                path.display()
+            ));
+            report.first_divergent_tick =
+                Some(report.first_divergent_tick.map_or(t, |f: u64| f.min(t)));
+            return;
+        }
+    }
+}

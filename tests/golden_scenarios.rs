@@ -5,7 +5,7 @@
 //! golden_scenarios`, and say why in the CHANGELOG. Every scenario's own expectations must hold
 //! too.
 
-use dentlab::runner::{RunOptions, run_scenario};
+use dentlab::runner::{RunOptions, golden_hash_interval, run_scenario};
 use dentlab::scenario::{find_scenarios, load_scenario};
 use std::path::{Path, PathBuf};
 
@@ -23,16 +23,27 @@ fn every_scenario_replays_to_its_golden_state_and_meets_its_expectations() {
     for f in &files {
         let loaded = load_scenario(f).unwrap_or_else(|e| panic!("{e}"));
         for seed in [loaded.scenario.seed, loaded.scenario.seed + 1] {
-            let report =
-                run_scenario(&loaded, &RunOptions { seed: Some(seed), ..Default::default() })
-                    .unwrap_or_else(|e| panic!("{e}"));
+            let report = run_scenario(
+                &loaded,
+                &RunOptions {
+                    seed: Some(seed),
+                    hash_every: Some(golden_hash_interval(loaded.scenario.ticks)),
+                    ..Default::default()
+                },
+            )
+            .unwrap_or_else(|e| panic!("{e}"));
             if seed == loaded.scenario.seed {
                 for x in &report.failures {
                     problems.push(format!("{}: {x}", f.display()));
                 }
             }
             let (len, digest) = report.final_digest;
-            let line = format!("{len} {digest:#018x}\n");
+            // First line: the golden pair. Then the hash after every tick, so a mismatch can be
+            // traced to the first tick that differs (`dentlab verify` reads them too).
+            let mut line = format!("{len} {digest:#018x}\n");
+            for (t, h) in &report.hashes {
+                line.push_str(&format!("tick {t} {h:#018x}\n"));
+            }
             let path = golden_path(f, seed);
             if bless {
                 std::fs::write(&path, &line).unwrap();
@@ -40,13 +51,22 @@ fn every_scenario_replays_to_its_golden_state_and_meets_its_expectations() {
             }
             match std::fs::read_to_string(&path) {
                 Ok(want) if want == line => {}
-                Ok(want) => problems.push(format!(
-                    "{}: seed {seed}: final state {} but golden {} says {}",
-                    f.display(),
-                    line.trim(),
-                    path.display(),
-                    want.trim()
-                )),
+                Ok(want) => {
+                    let first = want
+                        .lines()
+                        .zip(line.lines())
+                        .skip(1)
+                        .find(|(a, b)| a != b)
+                        .map(|(a, _)| a.to_string())
+                        .unwrap_or_default();
+                    problems.push(format!(
+                        "{}: seed {seed}: final state {} but golden {} says {} (first difference: {first})",
+                        f.display(),
+                        line.lines().next().unwrap_or(""),
+                        path.display(),
+                        want.lines().next().unwrap_or("")
+                    ))
+                }
                 Err(_) => problems.push(format!(
                     "{}: no golden {} (run with DENTLAB_BLESS=1 to create it)",
                     f.display(),
