@@ -10,8 +10,8 @@ use bevy_ecs::prelude::*;
 use dentlab_components::prelude::*;
 use glam::{IVec3, Vec3};
 
-/// Ticks after which an impactor that hit nothing despawns (10 s at 60 Hz).
-pub const IMPACTOR_MAX_AGE_TICKS: u32 = 600;
+/// Seconds of flight after which an impactor despawns, whatever the tick rate.
+pub const IMPACTOR_MAX_AGE_S: f32 = 10.0;
 
 /// Counters of this tick's impacts.
 #[derive(Resource, Default, Debug, Clone, Copy, PartialEq, Eq)]
@@ -180,7 +180,7 @@ pub fn impact_system(
             break;
         }
         if despawn
-            || body.age_ticks > IMPACTOR_MAX_AGE_TICKS
+            || body.age_ticks as f32 * step.0 > IMPACTOR_MAX_AGE_S
             || body.position_m.length() > WORLD_LIMIT_M
         {
             commands.entity(entity).despawn();

@@ -19,8 +19,16 @@ pub struct CellCrossing {
 /// order, until it returns `false`. Uses only `+ − × ÷` and floor.
 pub fn for_each_cell(from: Vec3, to: Vec3, mut visit: impl FnMut(CellCrossing) -> bool) {
     let d = to - from;
-    let mut cell = (from / CELL_SIZE_M).floor().as_ivec3();
+    let g = from / CELL_SIZE_M;
+    let mut cell = g.floor().as_ivec3();
     let step = IVec3::new(sign(d.x), sign(d.y), sign(d.z));
+    // Starting exactly on a cell boundary and moving down an axis, the segment never enters
+    // the cell above the boundary: start in the one below.
+    for a in 0..3 {
+        if step[a] < 0 && g[a] == g[a].floor() {
+            cell[a] -= 1;
+        }
+    }
     let mut t_max = [f32::INFINITY; 3];
     let mut t_delta = [f32::INFINITY; 3];
     for a in 0..3 {
@@ -82,6 +90,23 @@ mod tests {
             assert!(w[1].t >= w[0].t);
             assert_eq!(w[1].normal, -diff.as_vec3());
         }
+    }
+
+    #[test]
+    fn a_segment_leaving_a_boundary_downwards_skips_the_cell_it_only_touches() {
+        let mut cells = Vec::new();
+        for_each_cell(Vec3::new(1.0, 0.1, 0.1), Vec3::new(0.6, 0.1, 0.1), |c| {
+            cells.push(c.cell.x);
+            true
+        });
+        assert_eq!(cells, vec![3, 2]);
+        // Upwards from a boundary the start cell is the one above it.
+        let mut up = Vec::new();
+        for_each_cell(Vec3::new(1.0, 0.1, 0.1), Vec3::new(1.3, 0.1, 0.1), |c| {
+            up.push(c.cell.x);
+            true
+        });
+        assert_eq!(up, vec![4, 5]);
     }
 
     #[test]
