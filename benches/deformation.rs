@@ -299,49 +299,45 @@ fn main() {
     }
 
     // 2. Radial update: every bone within 10 m of a point pushed away from it, in a solid
-    //    40 m cube of 1 m blocks (41³ bones).
-    let (_, bones, _) = solid(40, BlockSize::One);
+    //    40 m cube of 1 m blocks (41³ bones), once per sample on bones at rest (as before a
+    //    real explosion; pushed many times without a reset they would saturate and the samples
+    //    would measure the clamp instead).
+    // 3. Explosion, r = 10 m, on the same grid: the deformation pass as the explosion system
+    //    runs it, only bones that belong to a block (owner count > 0) move.
+    let (grid, bones, _) = solid(40, BlockSize::One);
     let (bones, se) = (RefCell::new(bones), RefCell::new(se1_solid(40, BlockSize::One)));
-    let centre = Vec3::new(20.3, 19.6, 20.1);
-    let falloff = Falloff::Linear;
-    // One push per sample on bones at rest: exactly "an explosion on a solid grid".
-    let reps: u64 = 1;
-    let radial_samples = if quick { 51 } else { 301 };
-    // Bones start at rest in every sample (as before a real explosion); pushed many times
-    // without a reset they would saturate and every sample would measure the clamp instead.
     let se_rest = se.borrow().bones.clone();
-    if want("radial update") {
-        let (ours, base) = time_pair(
+    let radial_samples = if quick { 51 } else { 301 };
+    let bench_push = |owners: Option<&BlockGrid>| {
+        let falloff = Falloff::Linear;
+        let push = RadialPush {
+            centre_m: Vec3::new(20.3, 19.6, 20.1),
+            radius_m: 10.0,
+            amount_m: 0.001,
+            falloff: &falloff,
+            max_len: 1.0,
+            trigger: Trigger::Explosion,
+        };
+        time_pair(
             radial_samples,
             || bones.borrow_mut().reset(),
             || {
                 let mut bones = bones.borrow_mut();
-                let mut n = 0u64;
-                for _ in 0..reps {
-                    let push = RadialPush {
-                        centre_m: centre,
-                        radius_m: 10.0,
-                        amount_m: 0.001,
-                        falloff: &falloff,
-                        max_len: 1.0,
-                        trigger: Trigger::Explosion,
-                    };
-                    n += radial_push(&mut bones, &push, None) as u64;
-                    bones.clear_touched();
-                }
+                let n = radial_push(&mut bones, &push, owners) as u64;
+                bones.clear_touched();
                 n
             },
             || se.borrow_mut().bones.clone_from(&se_rest),
             || {
                 let mut se = se.borrow_mut();
-                let mut n = 0u64;
-                for _ in 0..reps {
-                    n += se.radial(centre, 10.0, 0.001, &falloff, 1.0);
-                    se.touched.clear();
-                }
+                let n = se.radial(push.centre_m, push.radius_m, push.amount_m, &falloff, 1.0);
+                se.touched.clear();
                 n
             },
-        );
+        )
+    };
+    if want("radial update") {
+        let (ours, base) = bench_push(None);
         println!(
             "{:<44} {:>9.1} M/s {:>9.1} M/s {:>7.1}×  ≥ 10× baseline: {}",
             "radial update, r = 10 m (bone updates)",
@@ -351,42 +347,8 @@ fn main() {
             if base / ours >= 10.0 { "met" } else { "MISSED" }
         );
     }
-    // 3. Explosion, r = 10 m, on the solid grid: the deformation pass as the explosion system
-    //    runs it, only bones that belong to a block (owner count > 0) move.
     if want("explosion") {
-        let (grid, bones3, _) = solid(40, BlockSize::One);
-        let bones3 = RefCell::new(bones3);
-        let (ours, base) = time_pair(
-            radial_samples,
-            || bones3.borrow_mut().reset(),
-            || {
-                let mut bones = bones3.borrow_mut();
-                let mut n = 0u64;
-                for _ in 0..reps {
-                    let push = RadialPush {
-                        centre_m: centre,
-                        radius_m: 10.0,
-                        amount_m: 0.001,
-                        falloff: &falloff,
-                        max_len: 1.0,
-                        trigger: Trigger::Explosion,
-                    };
-                    n += radial_push(&mut bones, &push, Some(&grid)) as u64;
-                    bones.clear_touched();
-                }
-                n
-            },
-            || se.borrow_mut().bones.clone_from(&se_rest),
-            || {
-                let mut se = se.borrow_mut();
-                let mut n = 0u64;
-                for _ in 0..reps {
-                    n += se.radial(centre, 10.0, 0.001, &falloff, 1.0);
-                    se.touched.clear();
-                }
-                n
-            },
-        );
+        let (ours, base) = bench_push(Some(&grid));
         println!(
             "{:<44} {:>9.1} M/s {:>9.1} M/s {:>7.1}×  ≥ 10× and ≥ 200 M/s: {}",
             "explosion r = 10 m, solid grid (bone updates)",
