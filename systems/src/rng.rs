@@ -2,9 +2,9 @@
 //!
 //! Each event's stream is derived from the scenario seed and the event's identity (what kind
 //! of event, tick, grid, position, size) by hashing, so a draw never depends on how many
-//! draws other events made, on iteration order, thread count or frame rate. Only
-//! `next_u32` is used and converted by hand, so the numbers do not change if `rand`'s
-//! distribution code does.
+//! draws other events made, on iteration order, thread count or frame rate. Only raw
+//! `next_u32`/`next_u64` are used and converted by hand, so the numbers do not change if
+//! `rand`'s distribution code does.
 
 use glam::Vec3;
 use rand_core::Rng;
