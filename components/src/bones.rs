@@ -251,7 +251,8 @@ impl BoneStorage {
 
     /// Calls `f(&mut offset, &src[i])` for every stored bone of the box `lo..=hi`, `src`
     /// being a dense (z, y, x) array over the box, and marks the box touched. `f` returns the
-    /// length it pushed the bone by (0: untouched), which is attributed to `trigger`.
+    /// length it pushed the bone by, which is attributed to `trigger`; when it returns 0 the
+    /// bone is left as it was, whatever `f` did to its copy.
     #[inline]
     pub fn zip_box<S>(
         &mut self,
@@ -284,10 +285,11 @@ impl BoneStorage {
                     for i in 0..w {
                         let mut v = Vec3::new(xs[i], ys[i], zs[i]);
                         let pushed = f(&mut v, &src[i]);
-                        xs[i] = v.x;
-                        ys[i] = v.y;
-                        zs[i] = v.z;
+                        // f returns 0 when it left the bone alone: nothing to write.
                         if pushed > 0.0 {
+                            xs[i] = v.x;
+                            ys[i] = v.y;
+                            zs[i] = v.z;
                             moved[i] += pushed;
                             last[i] = c.code;
                         }

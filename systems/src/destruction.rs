@@ -344,6 +344,9 @@ pub fn destroy_block_bones(
     // Storage can only be refused for grids far past any placeable size.
     let _ = bones.ensure_box(slo, shi);
     bones.zip_box(slo, shi, &scratch.sums, Trigger::Destruction, |v, s| {
+        if s.len == 0.0 {
+            return 0.0;
+        }
         let mut nv = *v + s.v;
         let l2 = nv.length_squared();
         if l2 > max2 {
