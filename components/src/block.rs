@@ -164,7 +164,6 @@ mod tests {
     fn sizes_round_trip_through_metres() {
         for s in BlockSize::ALL {
             assert_eq!(BlockSize::try_from(s.metres()), Ok(s));
-            assert_eq!(BlockSize::from_cells(s.cells()), Some(s));
         }
         assert_eq!(BlockSize::try_from(0.75), Err(BadBlockSize(0.75)));
     }

@@ -322,11 +322,6 @@ impl SimulationConfiguration {
         Self { blocks: default_block_definitions(), ..Self::default() }
     }
 
-    /// The block definitions list, falling back to the standard ones when empty.
-    pub fn block_definitions(&self) -> &[BlockDefinition] {
-        &self.blocks
-    }
-
     /// The id of block type `name` at `size`.
     pub fn block_kind(&self, name: &str, size: BlockSize) -> Option<BlockKindId> {
         self.blocks

@@ -44,8 +44,8 @@ pub enum PlaceError {
 /// Occupancy of one grid: cell → block entity, O(1) through dense chunks of 16³ cells.
 ///
 /// Each cell stores a 4-byte slot number (0 = empty); slots name block entities. The
-/// occupancy is kept in step with the `Block` entities by [`crate::spawn_block`] and
-/// [`crate::despawn_block`]; systems only read it or clear destroyed blocks from it.
+/// occupancy is filled by [`crate::spawn_block`]; the systems that destroy, remove or grind a
+/// block take it out here as they despawn its entity.
 #[derive(Component, Clone, Debug, Default)]
 pub struct BlockGrid {
     cells: ChunkedVolume<u32, 4>,
@@ -201,24 +201,6 @@ impl BlockGrid {
     /// All blocks, in slot order (not canonical: sort before anything order-sensitive).
     pub fn blocks(&self) -> impl Iterator<Item = (Entity, Block)> + '_ {
         self.slots.iter().flatten().copied()
-    }
-
-    /// The inclusive cell box of all blocks (None when empty).
-    pub fn cell_bounds(&self) -> Option<(IVec3, IVec3)> {
-        self.blocks().fold(None, |acc, (_, b)| {
-            let hi = b.max_exclusive() - IVec3::ONE;
-            Some(match acc {
-                None => (b.min, hi),
-                Some((lo, h)) => (lo.min(b.min), h.max(hi)),
-            })
-        })
-    }
-
-    /// All blocks, sorted by minimum cell (canonical order, independent of placement order).
-    pub fn blocks_sorted(&self) -> Vec<(Entity, Block)> {
-        let mut v: Vec<_> = self.slots.iter().flatten().copied().collect();
-        v.sort_by_key(|(_, b)| (b.min.z, b.min.y, b.min.x));
-        v
     }
 
     /// Bytes held by the occupancy.

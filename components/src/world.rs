@@ -60,16 +60,3 @@ pub fn spawn_block(
     }
     Ok(e)
 }
-
-/// Removes a block from its grid and the world. Bones are untouched.
-pub fn despawn_block(world: &mut World, block: Entity) {
-    let (Some(b), Some(g)) =
-        (world.get::<Block>(block).copied(), world.get::<GridMember>(block).copied())
-    else {
-        return;
-    };
-    if let Some(mut grid) = world.get_mut::<BlockGrid>(g.0) {
-        grid.remove(b.min);
-    }
-    world.despawn(block);
-}

@@ -576,13 +576,19 @@ impl Scenario {
                 ScenarioEvent::Throw { grid, from, velocity, mass_kg, radius_m, restitution } => {
                     c.metres(&format!("{p}.event.from"), *from);
                     c.metres(&format!("{p}.event.velocity"), *velocity);
+                    let speed2 =
+                        velocity.0 * velocity.0 + velocity.1 * velocity.1 + velocity.2 * velocity.2;
+                    if speed2 > 1e8 {
+                        c.err(format!("{p}.event.velocity"), "must be at most 10 km/s");
+                    }
                     if !(mass_kg.is_finite() && *mass_kg > 0.0) {
                         c.err(format!("{p}.event.mass_kg"), format!("{mass_kg} must be > 0"));
                     }
-                    if !(radius_m.is_finite() && *radius_m > 0.0 && *radius_m <= 100.0) {
+                    // Contact tests scan the cells around the sphere: keep it ship-sized.
+                    if !(radius_m.is_finite() && *radius_m > 0.0 && *radius_m <= 5.0) {
                         c.err(
                             format!("{p}.event.radius_m"),
-                            format!("{radius_m} must be in (0, 100]"),
+                            format!("{radius_m} must be in (0, 5]"),
                         );
                     }
                     if !(0.0..=1.0).contains(restitution) {

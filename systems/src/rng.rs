@@ -41,18 +41,6 @@ impl EventRng {
         Self(Pcg64Mcg::new(xxh3_128_with_seed(used, 0x5eed)))
     }
 
-    /// Uniform in `[0, 1)` with 24 bits of resolution.
-    #[inline]
-    pub fn unit(&mut self) -> f32 {
-        (self.0.next_u32() >> 8) as f32 * (1.0 / 16_777_216.0)
-    }
-
-    /// Uniform in `[lo, hi)`.
-    #[inline]
-    pub fn range(&mut self, lo: f32, hi: f32) -> f32 {
-        lo + (hi - lo) * self.unit()
-    }
-
     /// A direction uniform on the unit sphere (Marsaglia 1972: only `+ − × sqrt`) and a
     /// uniform `u` in `[0, 1)` with 16 bits of resolution, from about 1.27 64-bit draws.
     #[inline]
@@ -86,20 +74,34 @@ mod tests {
     fn streams_are_reproducible_and_distinct_per_event() {
         let draw = |seed, id: &[i64]| {
             let mut r = EventRng::new(seed, StreamKind::DestructionRandomPass, id);
-            (0..4).map(|_| r.unit().to_bits()).collect::<Vec<_>>()
+            (0..4).map(|_| r.direction_and_unit().1.to_bits()).collect::<Vec<_>>()
         };
         assert_eq!(draw(7, &[1, 2, 3]), draw(7, &[1, 2, 3]));
         assert_ne!(draw(7, &[1, 2, 3]), draw(7, &[1, 2, 4]));
         assert_ne!(draw(7, &[1, 2, 3]), draw(8, &[1, 2, 3]));
     }
 
-    const GOLDEN: [u32; 3] = [0x3f5d_4899, 0x3f5a_8249, 0x3f4a_ba16];
+    const GOLDEN: [u32; 8] = [
+        0x3c84_9748,
+        0xbf4e_d56e,
+        0xbf16_cb1c,
+        0x3e99_0800,
+        0x3f3a_6100,
+        0xbf1f_6645,
+        0x3e92_d7c6,
+        0x3d2a_7000,
+    ];
 
     #[test]
     fn the_stream_of_an_event_is_pinned() {
-        // Golden values: a change here silently changes every replay.
+        // Golden values of what the random pass draws: a change here changes every replay.
         let mut r = EventRng::new(42, StreamKind::DestructionRandomPass, &[0, 0, 0, 0, 0, 10]);
-        let got: Vec<u32> = (0..3).map(|_| r.unit().to_bits()).collect();
+        let got: Vec<u32> = (0..2)
+            .flat_map(|_| {
+                let (d, u) = r.direction_and_unit();
+                [d.x, d.y, d.z, u].map(f32::to_bits)
+            })
+            .collect();
         assert_eq!(got, GOLDEN, "got {got:#x?}");
     }
 

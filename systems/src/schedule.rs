@@ -14,9 +14,6 @@ use bevy_ecs::system::ScheduleSystem;
 use dentlab_components::prelude::*;
 use glam::IVec3;
 
-/// Seconds of simulated time per tick (60 Hz). Simulation never reads a clock: a tick is a tick.
-pub const DEFAULT_TICKS_PER_SECOND: u32 = 60;
-
 /// The label of the tick schedule.
 #[derive(ScheduleLabel, Clone, Debug, PartialEq, Eq, Hash)]
 pub struct SimulationTickSchedule;
