@@ -2,6 +2,7 @@
 
 use crate::block::{Block, CELL_SIZE_M};
 use crate::chunked::{ChunkedVolume, VolumeTooLarge};
+use crate::delta::BoneDelta;
 use bevy_ecs::prelude::*;
 use glam::{IVec3, Vec3};
 
@@ -13,11 +14,10 @@ pub const BONE_SPACING_M: f32 = CELLS_PER_BONE as f32 * CELL_SIZE_M;
 /// The bones a block belongs to (spec §1): its cell box widened to the enclosing lattice
 /// planes, `floor(m/4) ..= ceil((m+n)/4)` per axis, as an inclusive range of bone indices.
 pub fn bone_range_of_block(block: &Block) -> (IVec3, IVec3) {
+    // Floor division by 4 is an arithmetic shift, negatives included.
+    const _: () = assert!(CELLS_PER_BONE == 4);
     let n = block.size.cells();
-    let lo = block.min.div_euclid(IVec3::splat(CELLS_PER_BONE));
-    let hi =
-        (block.min + IVec3::splat(n + CELLS_PER_BONE - 1)).div_euclid(IVec3::splat(CELLS_PER_BONE));
-    (lo, hi)
+    (block.min >> 2, (block.min + IVec3::splat(n + CELLS_PER_BONE - 1)) >> 2)
 }
 
 /// Rest position of bone `b` in grid metres.
@@ -249,54 +249,49 @@ impl BoneStorage {
         });
     }
 
-    /// Calls `f(&mut offset, &src[i])` for every stored bone of the box `lo..=hi`, `src`
-    /// being a dense (z, y, x) array over the box, and marks the box touched. `f` returns the
-    /// length it pushed the bone by, which is attributed to `trigger`; when it returns 0 the
-    /// bone is left as it was, whatever `f` did to its copy.
-    #[inline]
-    pub fn zip_box<S>(
-        &mut self,
-        lo: IVec3,
-        hi: IVec3,
-        src: &[S],
-        trigger: Trigger,
-        mut f: impl FnMut(&mut Vec3, &S) -> f32,
-    ) {
-        let dims = hi - lo + IVec3::ONE;
-        if dims.cmple(IVec3::ZERO).any() || src.len() < (dims.x * dims.y * dims.z) as usize {
-            return;
-        }
+    /// Adds every non-zero sum of `delta` to its bone, clamps each bone it moved to
+    /// `max_len` once, attributes the summed push lengths to `trigger`, allocates the box's
+    /// storage if needed and leaves `delta` zeroed. Bones whose summed length is 0 are not
+    /// written. Four bones at a time: `+ − × ÷ sqrt` round the same in SIMD lanes as in scalar
+    /// code, so the result is the one of `v + s`, then `v · (max / |v|)` if `|v| > max`, per
+    /// bone.
+    pub fn apply_delta(&mut self, delta: &mut BoneDelta, trigger: Trigger, max_len: f32) {
+        let (lo, hi) = delta.bounds();
+        // Storage can only be refused for grids far past any placeable size. (Attribution
+        // chunks are allocated by `update_chunks` beside the bone chunks.)
+        let _ = self.bones.ensure_box(lo, hi);
+        let max2 = max_len * max_len;
+        let (dlo, dims, x0, rows) = delta.geometry();
+        let mut sums = delta.planes8_mut();
         self.update_chunks(lo, hi, trigger, |base, l0, l1, c| {
-            let w = (l1.x - l0.x + 1) as usize;
-            for z in l0.z..=l1.z {
-                for y in l0.y..=l1.y {
-                    let d0 = ((z * 8 + y) * 8 + l0.x) as usize;
-                    let s0 = (((base.z + z - lo.z) * dims.y + base.y + y - lo.y) * dims.x
-                        + base.x
-                        + l0.x
-                        - lo.x) as usize;
-                    // Slice each row once: the loop below then has no bounds checks.
-                    let xs = &mut c.x[d0..d0 + w];
-                    let ys = &mut c.y[d0..d0 + w];
-                    let zs = &mut c.z[d0..d0 + w];
-                    let moved = &mut c.moved[d0..d0 + w];
-                    let last = &mut c.last[d0..d0 + w];
-                    let src = &src[s0..s0 + w];
-                    for i in 0..w {
-                        let mut v = Vec3::new(xs[i], ys[i], zs[i]);
-                        let pushed = f(&mut v, &src[i]);
-                        // f returns 0 when it left the bone alone: nothing to write.
-                        if pushed > 0.0 {
-                            xs[i] = v.x;
-                            ys[i] = v.y;
-                            zs[i] = v.z;
-                            moved[i] += pushed;
-                            last[i] = c.code;
-                        }
+            fn row8(p: &mut [f32]) -> &mut [[f32; 8]] {
+                p.as_chunks_mut().0
+            }
+            let code = c.code;
+            let [x, y, z, moved, last] =
+                [row8(c.x), row8(c.y), row8(c.z), row8(c.moved), row8(c.last)];
+            let [sx, sy, sz, sl] = &mut sums;
+            // This chunk's half of each 16-lane delta row.
+            let half = ((base.x - x0) >> 3) as usize;
+            for lz in l0.z..l1.z + 1 {
+                let rz = (base.z + lz - dlo.z) * dims.y + base.y - dlo.y;
+                for ly in l0.y..l1.y + 1 {
+                    let r = (rz + ly) as usize;
+                    if rows & (1 << r) == 0 {
+                        continue;
                     }
+                    let (d, g) = ((lz * 8 + ly) as usize, 2 * r + half);
+                    add_clamped8(
+                        [&mut x[d], &mut y[d], &mut z[d], &mut moved[d], &mut last[d]],
+                        code,
+                        [&mut sx[g], &mut sy[g], &mut sz[g], &mut sl[g]],
+                        max_len,
+                        max2,
+                    );
                 }
             }
         });
+        delta.forget_rows();
     }
 
     /// Allocates storage for every bone in the inclusive box `lo..=hi`.
@@ -377,6 +372,36 @@ impl BoneStorage {
     }
 }
 
+/// One chunk row of 8 bones (x, y, z, the trigger's pushed lengths, last-trigger codes): adds
+/// the sums `s` (x, y, z, lengths) where the length is positive, clamps to `max` and
+/// attributes to `code`; zeroes `s`. Written lane by lane
+/// without branches on fixed-size arrays so the compiler keeps all eight lanes in one vector.
+#[inline(always)]
+fn add_clamped8(
+    [x, y, z, moved, last]: [&mut [f32; 8]; 5],
+    code: f32,
+    s: [&mut [f32; 8]; 4],
+    max: f32,
+    max2: f32,
+) {
+    // Copies, so the compiler sees that they alias nothing it writes.
+    let [sx, sy, sz, sl] = [*s[0], *s[1], *s[2], *s[3]];
+    for p in s {
+        *p = [0.0; 8];
+    }
+    for i in 0..8 {
+        let (nx, ny, nz) = (x[i] + sx[i], y[i] + sy[i], z[i] + sz[i]);
+        let l2 = nx * nx + ny * ny + nz * nz;
+        let scale = if l2 > max2 { max / l2.sqrt() } else { 1.0 };
+        let active = sl[i] > 0.0;
+        x[i] = if active { nx * scale } else { x[i] };
+        y[i] = if active { ny * scale } else { y[i] };
+        z[i] = if active { nz * scale } else { z[i] };
+        moved[i] += if active { sl[i] } else { 0.0 };
+        last[i] = if active { code } else { last[i] };
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -424,6 +449,65 @@ mod tests {
         assert_eq!(s.sample(Vec3::new(0.75, 0.5, 0.0)), Vec3::new(0.0, 0.15, 0.0));
         assert_eq!(s.sample(Vec3::splat(-0.5)), Vec3::new(0.025, 0.0, 0.0));
         assert_eq!(s.sample(Vec3::new(3.0, 3.0, 3.0)), Vec3::ZERO);
+    }
+
+    #[test]
+    fn applying_a_delta_adds_clamps_and_attributes_each_bone_once_like_scalar_code() {
+        // Boxes across chunk boundaries (negative ones too), some bones left alone, some
+        // pushed past the clamp: the vector pass must equal the per-bone rule bit for bit.
+        let max = 0.3f32;
+        let mut state = 0x2545_f491_u32;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 17;
+            state ^= state << 5;
+            (state >> 8) as f32 / (1 << 24) as f32 - 0.5
+        };
+        let mut fast = BoneStorage::new();
+        let mut slow = BoneStorage::new();
+        let mut delta = BoneDelta::default();
+        for (i, lo) in [IVec3::new(5, 6, 7), IVec3::new(-3, -9, 2), IVec3::new(1, 1, 1)]
+            .into_iter()
+            .cycle()
+            .take(12)
+            .enumerate()
+        {
+            let hi = lo + IVec3::new(6, 4 + (i % 3) as i32, 3);
+            delta.reset(lo, hi);
+            let mut sums = Vec::new();
+            delta.add_each(lo, hi, || {
+                let keep = next() > -0.3;
+                let v = Vec3::new(next(), next(), next()) * if keep { 0.4 } else { 0.0 };
+                let len = if keep { v.length() } else { 0.0 };
+                sums.push((v, len));
+                (v, len)
+            });
+            fast.apply_delta(&mut delta, Trigger::Explosion, max);
+            let mut k = 0;
+            for z in lo.z..=hi.z {
+                for y in lo.y..=hi.y {
+                    for x in lo.x..=hi.x {
+                        let (v, len) = sums[k];
+                        k += 1;
+                        if len > 0.0 {
+                            slow.push(IVec3::new(x, y, z), v, max, Trigger::Explosion).unwrap();
+                        }
+                    }
+                }
+            }
+        }
+        let bits = |s: &BoneStorage| {
+            s.iter_nonzero()
+                .map(|(b, v)| {
+                    (b, v.to_array().map(f32::to_bits), s.cause(b).moved_m.map(f32::to_bits))
+                })
+                .collect::<Vec<_>>()
+        };
+        assert!(!bits(&slow).is_empty());
+        assert_eq!(bits(&fast), bits(&slow));
+        // Applying consumed the delta.
+        let (lo, hi) = delta.bounds();
+        assert!((lo.x..=hi.x).all(|x| delta.get(IVec3::new(x, lo.y, lo.z)) == Vec3::ZERO));
     }
 
     #[test]

@@ -97,18 +97,25 @@ impl<T: Copy + Default, const LOG2: u32, const LANES: usize> ChunkedVolume<T, LO
         Some(((r.z * self.index_dims.y + r.y) * self.index_dims.x + r.x) as usize)
     }
 
-    /// The chunk number holding `p`, if allocated.
+    /// The number of chunk `chunk` (chunks are numbered from 0 in allocation order), if
+    /// allocated: lets other data follow this volume's chunks.
     #[inline(always)]
-    fn chunk_number(&self, p: IVec3) -> Option<usize> {
-        let slot = self.index_slot(Self::chunk_of(p))?;
+    pub fn chunk_number(&self, chunk: IVec3) -> Option<usize> {
+        let slot = self.index_slot(chunk)?;
         let n = self.index[slot];
         (n != NO_CHUNK).then_some(n as usize)
+    }
+
+    /// Local coordinates of `p` within its chunk.
+    #[inline(always)]
+    pub fn local_coords(p: IVec3) -> IVec3 {
+        p & IVec3::splat(Self::MASK)
     }
 
     /// The `LANES` values at `p` (defaults where nothing was written).
     #[inline(always)]
     pub fn get_lanes(&self, p: IVec3) -> [T; LANES] {
-        match self.chunk_number(p) {
+        match self.chunk_number(Self::chunk_of(p)) {
             Some(n) => {
                 let (d, i) = (&self.data[n], Self::local_index(p));
                 core::array::from_fn(|l| d[l * Self::CHUNK_LEN + i])
@@ -120,7 +127,7 @@ impl<T: Copy + Default, const LOG2: u32, const LANES: usize> ChunkedVolume<T, LO
     /// Sets the `LANES` values at `p`, allocating its chunk if needed.
     #[inline]
     pub fn set_lanes(&mut self, p: IVec3, v: [T; LANES]) -> Result<(), VolumeTooLarge> {
-        let n = match self.chunk_number(p) {
+        let n = match self.chunk_number(Self::chunk_of(p)) {
             Some(n) => n,
             None => self.allocate(p)?,
         };
@@ -153,7 +160,7 @@ impl<T: Copy + Default, const LOG2: u32, const LANES: usize> ChunkedVolume<T, LO
             for y in clo.y..=chi.y {
                 for x in clo.x..=chi.x {
                     let c = IVec3::new(x, y, z);
-                    if self.chunk_number(c << LOG2).is_none() {
+                    if self.chunk_number(c).is_none() {
                         self.allocate(c << LOG2)?;
                     }
                 }
@@ -309,7 +316,7 @@ impl<T: Copy + Default, const LOG2: u32> ChunkedVolume<T, LOG2, 1> {
     /// The value at `p` (default where nothing was written).
     #[inline(always)]
     pub fn get(&self, p: IVec3) -> T {
-        match self.chunk_number(p) {
+        match self.chunk_number(Self::chunk_of(p)) {
             Some(n) => self.data[n][Self::local_index(p)],
             None => T::default(),
         }
@@ -326,7 +333,7 @@ impl<T: Copy + Default, const LOG2: u32> ChunkedVolume<T, LOG2, 1> {
     /// Mutable access to `p`, allocating its chunk if needed.
     #[inline]
     pub fn get_mut(&mut self, p: IVec3) -> Result<&mut T, VolumeTooLarge> {
-        let n = match self.chunk_number(p) {
+        let n = match self.chunk_number(Self::chunk_of(p)) {
             Some(n) => n,
             None => self.allocate(p)?,
         };
@@ -336,7 +343,7 @@ impl<T: Copy + Default, const LOG2: u32> ChunkedVolume<T, LOG2, 1> {
     /// Mutable access to `p` only if its chunk exists (never allocates).
     #[inline]
     pub fn get_existing_mut(&mut self, p: IVec3) -> Option<&mut T> {
-        let n = self.chunk_number(p)?;
+        let n = self.chunk_number(Self::chunk_of(p))?;
         Some(&mut self.data[n][Self::local_index(p)])
     }
 }

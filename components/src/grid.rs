@@ -43,12 +43,16 @@ pub enum PlaceError {
 
 /// Occupancy of one grid: cell → block entity, O(1) through dense chunks of 16³ cells.
 ///
-/// Each cell stores a 4-byte slot number (0 = empty); slots name block entities. The
-/// occupancy is filled by [`crate::spawn_block`]; the systems that destroy, remove or grind a
-/// block take it out here as they despawn its entity.
+/// Each cell stores a 4-byte slot number (0 = empty); slots name block entities. Beside each
+/// chunk of cells, its occupancy as bit rows along each axis (1.5 KB a chunk) answers "is
+/// this run of cells occupied" — the corner test — in one word per chunk, from memory a tenth
+/// the size of the slots. The occupancy is filled by [`crate::spawn_block`]; the systems that
+/// destroy, remove or grind a block take it out here as they despawn its entity.
 #[derive(Component, Clone, Debug, Default)]
 pub struct BlockGrid {
     cells: ChunkedVolume<u32, 4>,
+    /// Occupancy bit rows of each chunk of `cells`, by the chunk's number there.
+    bits: Vec<RowBits>,
     /// How many blocks each bone belongs to (spec §1's widened box), so "bones of surviving
     /// blocks" is one lookup.
     owners: ChunkedVolume<u16, 3>,
@@ -69,17 +73,44 @@ impl BlockGrid {
         self.cells.get(c) != 0
     }
 
-    /// Whether every cell of the run of `len` cells from `start` up along `axis` is occupied.
-    /// Jumps over each block it meets, so a run across big blocks costs one lookup per block.
+    /// Whether every cell of the run of `len` cells from `start` up along `axis` is occupied:
+    /// one bit-row test per chunk the run crosses.
     #[inline]
     pub fn run_occupied(&self, start: IVec3, axis: usize, len: i32) -> bool {
-        self.cursor().run_occupied(start, axis, len)
+        match axis {
+            0 => self.run_occupied_along::<0>(start, len),
+            1 => self.run_occupied_along::<1>(start, len),
+            _ => self.run_occupied_along::<2>(start, len),
+        }
     }
 
-    /// A cursor for many nearby lookups: it remembers the last chunk it read.
+    /// [`Self::run_occupied`] along the constant axis `A`.
     #[inline]
-    pub fn cursor(&self) -> OccupancyCursor<'_> {
-        OccupancyCursor { grid: self, chunks: [IVec3::MAX; 2], cells: [&[], &[]] }
+    pub fn run_occupied_along<const A: usize>(&self, start: IVec3, len: i32) -> bool {
+        run_of_bits::<A>(start, len, |chunk| self.chunk_bits(chunk))
+    }
+
+    /// The occupancy bits of cell chunk `chunk` (all clear where none is allocated).
+    #[inline(always)]
+    fn chunk_bits(&self, chunk: IVec3) -> &RowBits {
+        match self.cells.chunk_number(chunk) {
+            Some(n) => &self.bits[n],
+            None => &NO_BITS,
+        }
+    }
+
+    /// A view of the occupancy of the cells `lo..=hi` (at most 17 cells an axis, so at most
+    /// 2 × 2 × 2 chunks) that finds a chunk's bit rows without the chunk index: what a
+    /// destruction pattern's corner tests read around one block.
+    #[inline]
+    pub fn neighbourhood(&self, lo: IVec3, hi: IVec3) -> Neighbourhood<'_> {
+        debug_assert!((hi - lo).cmple(IVec3::splat(16)).all(), "{lo}..={hi} too wide");
+        let base = Cells::chunk_of(lo);
+        let bits = core::array::from_fn(|i| {
+            let o = IVec3::new(i as i32 & 1, (i as i32 >> 1) & 1, (i as i32 >> 2) & 1);
+            self.chunk_bits(base + o)
+        });
+        Neighbourhood { grid: self, base, bits }
     }
 
     /// The block covering cell `c`: its entity and data.
@@ -127,6 +158,8 @@ impl BlockGrid {
         let n = block.size.cells();
         let hi = block.min + IVec3::splat(n - 1);
         self.cells.ensure_box(block.min, hi)?;
+        // Chunks are numbered in allocation order: their bit rows follow them.
+        self.bits.resize(self.cells.chunk_count(), NO_BITS);
         let slot = match self.free.pop() {
             Some(s) => {
                 self.slots[s as usize] = Some((entity, block));
@@ -193,6 +226,8 @@ impl BlockGrid {
                 for x in 0..n {
                     let c = block.min + IVec3::new(x, y, z);
                     *self.cells.get_existing_mut(c).expect("chunks allocated on insert") = value;
+                    let n = self.cells.chunk_number(Cells::chunk_of(c)).expect("allocated");
+                    self.bits[n].set(Cells::local_coords(c), value != 0);
                 }
             }
         }
@@ -206,54 +241,83 @@ impl BlockGrid {
     /// Bytes held by the occupancy.
     pub fn memory_bytes(&self) -> usize {
         self.cells.memory_bytes()
+            + self.bits.capacity() * size_of::<RowBits>()
             + self.owners.memory_bytes()
             + self.slots.capacity() * size_of::<Option<(Entity, Block)>>()
     }
 }
 
-/// Reads occupancy around one place quickly: lookups in either of the last two chunks it
-/// read skip the chunk index. Made by [`BlockGrid::cursor`].
-pub struct OccupancyCursor<'a> {
-    grid: &'a BlockGrid,
-    chunks: [IVec3; 2],
-    cells: [&'a [u32]; 2],
-}
+type Cells = ChunkedVolume<u32, 4>;
 
-impl OccupancyCursor<'_> {
+/// The occupancy of one 16³ chunk of cells as bit rows: `0[a][r]` holds, in bit `i`, cell
+/// `i` along axis `a` of row `r` (the other two local coordinates, the slower one first).
+#[derive(Clone, Copy, Debug)]
+struct RowBits([[u16; 256]; 3]);
+
+static NO_BITS: RowBits = RowBits([[0; 256]; 3]);
+
+impl RowBits {
+    /// Row and bit of local cell `l` in the rows along `A`.
     #[inline(always)]
-    fn slot(&mut self, c: IVec3) -> u32 {
-        let chunk = ChunkedVolume::<u32, 4>::chunk_of(c);
-        let local = ChunkedVolume::<u32, 4>::local(c);
-        if chunk != self.chunks[0] {
-            if chunk == self.chunks[1] {
-                self.chunks.swap(0, 1);
-                self.cells.swap(0, 1);
-            } else {
-                self.chunks = [chunk, self.chunks[0]];
-                self.cells = [self.grid.cells.chunk_slice(chunk).unwrap_or(&[]), self.cells[0]];
-            }
+    fn row<const A: usize>(l: IVec3) -> (usize, i32) {
+        match A {
+            0 => ((l.z * 16 + l.y) as usize, l.x),
+            1 => ((l.z * 16 + l.x) as usize, l.y),
+            _ => ((l.y * 16 + l.x) as usize, l.z),
         }
-        self.cells[0].get(local).copied().unwrap_or(0)
     }
 
-    /// Same as [`BlockGrid::run_occupied`].
-    #[inline]
-    pub fn run_occupied(&mut self, start: IVec3, axis: usize, len: i32) -> bool {
-        let mut c = start.to_array();
-        let end = c[axis] + len;
-        loop {
-            let s = self.slot(IVec3::from_array(c));
-            let Some(Some((_, b))) = s.checked_sub(1).and_then(|i| self.grid.slots.get(i as usize))
-            else {
-                return false;
-            };
-            // Jump to the first cell past this block along the axis.
-            let next = b.min.to_array()[axis] + b.size.cells();
-            if next >= end {
-                return true;
-            }
-            c[axis] = next;
+    fn set(&mut self, l: IVec3, on: bool) {
+        let rows = [Self::row::<0>(l), Self::row::<1>(l), Self::row::<2>(l)];
+        for (a, (r, bit)) in rows.into_iter().enumerate() {
+            let word = &mut self.0[a][r];
+            *word = if on { *word | 1 << bit } else { *word & !(1 << bit) };
         }
+    }
+}
+
+/// Whether the `len` cells from `start` along `A` are all occupied, `bits` giving each
+/// chunk's rows.
+#[inline(always)]
+fn run_of_bits<'a, const A: usize>(
+    start: IVec3,
+    len: i32,
+    bits: impl Fn(IVec3) -> &'a RowBits,
+) -> bool {
+    let mut c = start;
+    let mut left = len;
+    while left > 0 {
+        let (r, at) = RowBits::row::<A>(Cells::local_coords(c));
+        let take = left.min(16 - at);
+        let want = ((1u32 << take) - 1) << at;
+        if u32::from(bits(Cells::chunk_of(c)).0[A][r]) & want != want {
+            return false;
+        }
+        left -= take;
+        c[A] += take;
+    }
+    true
+}
+
+/// The occupancy of a few chunks around one block, made by [`BlockGrid::neighbourhood`].
+pub struct Neighbourhood<'a> {
+    grid: &'a BlockGrid,
+    base: IVec3,
+    bits: [&'a RowBits; 8],
+}
+
+impl Neighbourhood<'_> {
+    /// Same as [`BlockGrid::run_occupied`], along the constant axis `A`.
+    #[inline(always)]
+    pub fn run_occupied<const A: usize>(&self, start: IVec3, len: i32) -> bool {
+        run_of_bits::<A>(start, len, |chunk| {
+            let o = chunk - self.base;
+            if (o.x | o.y | o.z) as u32 > 1 {
+                // Outside the prepared chunks (never, for the corner tests).
+                return self.grid.chunk_bits(chunk);
+            }
+            self.bits[(o.x + 2 * o.y + 4 * o.z) as usize]
+        })
     }
 }
 

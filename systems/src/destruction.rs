@@ -1,10 +1,10 @@
 //! Trigger 1: a block destroyed by damage pulls in the edges where three neighbours form a
 //! corner (spec §3), then the seeded random pass moves its bones (spec §4).
 
-use crate::rng::{EventRng, StreamKind};
+use crate::rng::{EventRng, StreamKind, directions4};
 use bevy_ecs::prelude::*;
 use dentlab_components::prelude::*;
-use glam::{IVec3, Vec3};
+use glam::{IVec3, Vec3, Vec4};
 
 /// The 12 edges of a cube, as `(a, p, q, sp, sq)`: the edge runs along axis `a`; `p < q` are
 /// the other two axes; the block lies on the `sp` side of the edge along `p` and the `sq`
@@ -94,16 +94,11 @@ pub fn bone_intensities(t: CornerDeformationIntensities, (ou, ov): (u8, u8)) -> 
 /// The corner test (spec §3.2): the three quadrants around the edge other than the block's
 /// own are occupied along the edge's whole length.
 pub fn edge_qualifies(grid: &BlockGrid, block: &Block, edge: usize) -> bool {
-    edge_qualifies_at(&mut grid.cursor(), block, edge, edge_geometry(block, edge).corner)
+    edge_qualifies_at(grid, block, edge, edge_geometry(block, edge).corner)
 }
 
 #[inline]
-fn edge_qualifies_at(
-    grid: &mut OccupancyCursor<'_>,
-    block: &Block,
-    edge: usize,
-    (cp, cq): (i32, i32),
-) -> bool {
+fn edge_qualifies_at(grid: &BlockGrid, block: &Block, edge: usize, (cp, cq): (i32, i32)) -> bool {
     let (a, p, q, sp, sq) = EDGES[edge];
     let n = block.size.cells();
     // The cell next to the edge in quadrant (tp, tq) along p/q.
@@ -116,61 +111,35 @@ fn edge_qualifies_at(
 
 /// The pattern's contributions for one block, accumulated locally before they touch storage.
 ///
-/// Every bone the pattern moves lies in the block's bone range widened by one bone (C inside
-/// it, P and Q one bone outwards), so a dense scratch box of at most 7³ offsets holds them all.
-/// Bones outside the block's own range that were pushed are listed, so writing them back costs
-/// one access each.
+/// Every bone the pattern moves lies in the block's bone range, widened by one bone on each
+/// side where the block's face lies on a lattice plane (there C is on the face and P or Q one
+/// bone outwards; elsewhere they fall inside the range), so a [`BoneDelta`] over that box (at
+/// most 7³) holds them all; the random pass adds to the same sums, and one clamped pass writes
+/// them back.
 #[derive(Clone, Debug, Default)]
 pub struct PatternScratch {
-    lo: IVec3,
-    dims: IVec3,
     own: (IVec3, IVec3),
-    sums: Vec<Push>,
-}
-
-/// A bone's summed push in the scratch: the offset, and the summed lengths of its parts (for
-/// attribution, without a square root).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Push {
-    /// Summed offset.
-    pub v: Vec3,
-    /// Summed lengths of the contributions.
-    pub len: f32,
+    delta: BoneDelta,
+    draws: Vec<u64>,
 }
 
 impl PatternScratch {
-    fn reset(&mut self, own: (IVec3, IVec3)) {
+    fn reset(&mut self, own: (IVec3, IVec3), sides: &AxisSides) {
         self.own = own;
-        self.lo = own.0 - IVec3::ONE;
-        self.dims = own.1 - own.0 + IVec3::splat(3);
-        let len = (self.dims.x * self.dims.y * self.dims.z) as usize;
-        self.sums.clear();
-        self.sums.resize(len, Push::default());
-    }
-
-    /// Index strides of the three axes.
-    #[inline(always)]
-    fn strides(&self) -> IVec3 {
-        IVec3::new(1, self.dims.x, self.dims.x * self.dims.y)
-    }
-
-    #[inline(always)]
-    fn index(&self, b: IVec3) -> usize {
-        (b - self.lo).dot(self.strides()) as usize
+        let widen = |side: usize| {
+            IVec3::from_array(core::array::from_fn(|i| (sides.offset[i][side] == 0) as i32))
+        };
+        self.delta.reset(own.0 - widen(0), own.1 + widen(1));
     }
 
     /// The summed pattern offset of bone `b` (zero outside the box).
     pub fn get(&self, b: IVec3) -> Vec3 {
-        let r = b - self.lo;
-        if r.cmplt(IVec3::ZERO).any() || r.cmpge(self.dims).any() {
-            return Vec3::ZERO;
-        }
-        self.sums[self.index(b)].v
+        self.delta.get(b)
     }
 
     /// The inclusive bone box the scratch covers.
     pub fn bounds(&self) -> (IVec3, IVec3) {
-        (self.lo, self.lo + self.dims - IVec3::ONE)
+        self.delta.bounds()
     }
 }
 
@@ -184,58 +153,84 @@ pub fn corner_pattern(
     amount_m: f32,
     scratch: &mut PatternScratch,
 ) -> (u16, u32) {
-    scratch.reset(bone_range_of_block(block));
+    let own = bone_range_of_block(block);
     let sides = AxisSides::of(block);
-    let strides = scratch.strides().to_array();
-    let slo = scratch.lo.to_array();
-    let m = block.min.to_array();
+    scratch.reset(own, &sides);
     let n = block.size.cells();
-    let planes = scratch.dims.to_array().map(|d| d - 2);
-    let mut cursor = grid.cursor();
-    let mut mask = 0u16;
-    let mut pushes = 0u32;
-    for (edge, &(a, p, q, sp, sq)) in EDGES.iter().enumerate() {
-        let (sp_i, sq_i) = ((sp < 0) as usize, (sq < 0) as usize);
-        // Corner test (spec §3.2): the three other quadrants, each a run of n cells along a.
-        let run = |cursor: &mut OccupancyCursor<'_>, cp: i32, cq: i32| {
-            let mut c = [0; 3];
-            c[a] = m[a];
-            c[p] = cp;
-            c[q] = cq;
-            cursor.run_occupied(IVec3::from_array(c), a, n)
-        };
-        let (inp, outp) = (sides.in_cell[p][sp_i], sides.out_cell[p][sp_i]);
-        let (inq, outq) = (sides.in_cell[q][sq_i], sides.out_cell[q][sq_i]);
-        if !(run(&mut cursor, outp, inq)
-            && run(&mut cursor, inp, outq)
-            && run(&mut cursor, outp, outq))
-        {
-            continue;
-        }
-        mask |= 1 << edge;
-        let position = (sides.offset[p][sp_i], sides.offset[q][sq_i]);
-        let [ic, ip, iq] =
-            bone_intensities(table.0[position.0 as usize][position.1 as usize], position);
-        let push = edge_direction(p, q, sp, sq) * amount_m;
-        let (dc, dp, dq) = (push * ic, push * ip, push * iq);
-        let (lc, lp, lq) = (amount_m * ic, amount_m * ip, amount_m * iq);
-        // Scratch index of C on the first plane; one stride along a per plane; P and Q one
-        // stride outwards along p and q.
-        let mut kc = ((sides.bone[p][sp_i] - slo[p]) * strides[p]
-            + (sides.bone[q][sq_i] - slo[q]) * strides[q]
-            + strides[a]) as isize;
-        let (dkp, dkq) = ((strides[p] * sp) as isize, (strides[q] * sq) as isize);
-        for _ in 0..planes[a] {
-            for (k, d, l) in [(kc, dc, lc), (kc - dkp, dp, lp), (kc - dkq, dq, lq)] {
-                let s = &mut scratch.sums[k as usize];
-                s.v += d;
-                s.len += l;
+    let mut edges = EdgePass {
+        around: grid.neighbourhood(block.min - IVec3::ONE, block.min + IVec3::splat(n)),
+        sides,
+        min: block.min,
+        n,
+        own,
+        table,
+        amount_m,
+        delta: &mut scratch.delta,
+        mask: 0,
+        pushes: 0,
+    };
+    // One pass per edge axis, monomorphised so that axis indices are constants.
+    edges.along::<0>();
+    edges.along::<1>();
+    edges.along::<2>();
+    (edges.mask, edges.pushes)
+}
+
+/// The state of [`corner_pattern`] while it walks the edges.
+struct EdgePass<'a> {
+    around: Neighbourhood<'a>,
+    sides: AxisSides,
+    min: IVec3,
+    n: i32,
+    own: (IVec3, IVec3),
+    table: &'a CornerLookup,
+    amount_m: f32,
+    delta: &'a mut BoneDelta,
+    mask: u16,
+    pushes: u32,
+}
+
+impl EdgePass<'_> {
+    /// The four edges along axis `A` (in [`EDGES`] order).
+    #[inline(always)]
+    fn along<const A: usize>(&mut self) {
+        let (p, q) = [(1, 2), (0, 2), (0, 1)][A];
+        let planes = self.own.1[A] - self.own.0[A] + 1;
+        for (k, (sp, sq)) in [(1, 1), (1, -1), (-1, 1), (-1, -1)].into_iter().enumerate() {
+            let (sp_i, sq_i) = ((sp < 0) as usize, (sq < 0) as usize);
+            let sides = &self.sides;
+            // Corner test (spec §3.2): the three other quadrants, each a run of n cells
+            // along the edge.
+            let cell = |cp: i32, cq: i32| {
+                let mut c = self.min;
+                c[p] = cp;
+                c[q] = cq;
+                c
+            };
+            let (inp, outp) = (sides.in_cell[p][sp_i], sides.out_cell[p][sp_i]);
+            let (inq, outq) = (sides.in_cell[q][sq_i], sides.out_cell[q][sq_i]);
+            let run = |c: IVec3| self.around.run_occupied::<A>(c, self.n);
+            if !(run(cell(outp, inq)) && run(cell(inp, outq)) && run(cell(outp, outq))) {
+                continue;
             }
-            kc += strides[a] as isize;
+            self.mask |= 1 << (A * 4 + k);
+            let position = (sides.offset[p][sp_i], sides.offset[q][sq_i]);
+            let [ic, ip, iq] =
+                bone_intensities(self.table.0[position.0 as usize][position.1 as usize], position);
+            let amount = self.amount_m;
+            let push = edge_direction(p, q, sp, sq) * amount;
+            // C on every lattice plane of the block along the edge; P and Q one bone
+            // outwards along p and q.
+            let mut c = self.own.0;
+            c[p] = sides.bone[p][sp_i];
+            c[q] = sides.bone[q][sq_i];
+            let d = &mut *self.delta;
+            d.add_line::<A>(c, planes, push * ic, amount * ic);
+            d.add_line::<A>(c - axis(p) * sp, planes, push * ip, amount * ip);
+            d.add_line::<A>(c - axis(q) * sq, planes, push * iq, amount * iq);
+            self.pushes += 3 * planes as u32;
         }
-        pushes += 3 * planes[a] as u32;
     }
-    (mask, pushes)
 }
 
 /// Per axis and side of a block (0: the block lies on the + side of its minimum corner plane,
@@ -298,6 +293,7 @@ pub fn apply_corner_pattern(
     let (lo, hi) = scratch.bounds();
     let _ = bones.ensure_box(lo, hi);
     bones.update_box(lo, hi, Trigger::Destruction, |b, v| *v += scratch.get(b));
+    scratch.delta.clear();
     result
 }
 
@@ -335,26 +331,11 @@ pub fn destroy_block_bones(
         return (0, 0, 0);
     }
     let max = config.bone_deformation.max_bone_offset_m;
-    let max2 = max * max;
     let amount = config.cube_grid_deformation.scale(block.size) * max;
     let (mask, pushes) = corner_pattern(grid, block, table, amount, scratch);
     let random = random_pass(&config.random_deformation, amount, rng, scratch);
-    // One row-wise pass writes every non-zero sum into storage and clamps it.
-    let (slo, shi) = scratch.bounds();
-    // Storage can only be refused for grids far past any placeable size.
-    let _ = bones.ensure_box(slo, shi);
-    bones.zip_box(slo, shi, &scratch.sums, Trigger::Destruction, |v, s| {
-        if s.len == 0.0 {
-            return 0.0;
-        }
-        let mut nv = *v + s.v;
-        let l2 = nv.length_squared();
-        if l2 > max2 {
-            nv *= max / l2.sqrt();
-        }
-        *v = nv;
-        s.len
-    });
+    // One pass adds every non-zero sum to storage and clamps it.
+    bones.apply_delta(&mut scratch.delta, Trigger::Destruction, max);
     (mask, pushes, random)
 }
 
@@ -372,20 +353,20 @@ fn random_pass(
     }
     let (lo, hi) = scratch.own;
     let (u_lo, u_span) = (rd.min_intensity, rd.max_intensity - rd.min_intensity);
-    let mut random = 0;
-    for z in lo.z..=hi.z {
-        for y in lo.y..=hi.y {
-            let k0 = scratch.index(IVec3::new(lo.x, y, z));
-            for s in &mut scratch.sums[k0..=k0 + (hi.x - lo.x) as usize] {
-                let (dir, u) = rng.direction_and_unit();
-                let len = (u_lo + u_span * u) * amount;
-                s.v += dir * len;
-                s.len += len;
-            }
-            random += (hi.x - lo.x + 1) as u32;
-        }
-    }
-    random
+    let d = hi - lo + IVec3::ONE;
+    let count = (d.x * d.y * d.z) as usize;
+    // The draws the scalar loop would make, then their directions four at a time, added
+    // row by row.
+    let draws = &mut scratch.draws;
+    rng.accepted_draws(count, draws);
+    let (u_lo, u_span) = (Vec4::splat(u_lo), Vec4::splat(u_span));
+    scratch.delta.add_rows_with(lo, hi, |j| {
+        let r: [u64; 4] = draws[j..j + 4].try_into().expect("padded draws");
+        let [x, y, z, u] = directions4(r);
+        let len = (u_lo + u_span * u) * amount;
+        [x * len, y * len, z * len, len]
+    });
+    count as u32
 }
 
 /// The destruction system: takes every block destroyed by damage this tick (already out of

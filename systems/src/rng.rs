@@ -6,7 +6,7 @@
 //! `next_u32`/`next_u64` are used and converted by hand, so the numbers do not change if
 //! `rand`'s distribution code does.
 
-use glam::Vec3;
+use glam::{IVec4, Vec3, Vec4};
 use rand_core::Rng;
 use rand_pcg::Pcg64Mcg;
 use xxhash_rust::xxh3::xxh3_128_with_seed;
@@ -42,10 +42,11 @@ impl EventRng {
     }
 
     /// A direction uniform on the unit sphere (Marsaglia 1972: only `+ − × sqrt`) and a
-    /// uniform `u` in `[0, 1)` with 16 bits of resolution, from about 1.27 64-bit draws.
+    /// uniform `u` in `[0, 1)` with 16 bits of resolution, from about 1.27 64-bit draws: the
+    /// low 24 bits and the next 24 give a point of the square `(-1, 1)²`, redrawn until it
+    /// lies inside the unit disc, and the top 16 bits give `u`.
     #[inline]
     pub fn direction_and_unit(&mut self) -> (Vec3, f32) {
-        const STEP: f32 = 2.0 / (1u32 << 24) as f32;
         let coord = |bits: u64| (bits as u32 & 0xff_ffff) as f32 * STEP + (0.5 * STEP - 1.0);
         loop {
             let r = self.0.next_u64();
@@ -64,6 +65,51 @@ impl EventRng {
     pub fn unit_vector(&mut self) -> Vec3 {
         self.direction_and_unit().0
     }
+
+    /// The draws that the next `n` calls of [`Self::direction_and_unit`] would keep (those
+    /// whose point lies in the disc), in order, into `out`, followed by at least four more
+    /// entries of padding; [`directions4`] turns them into the same results. The acceptance
+    /// test is the scalar one, lane for lane. It may draw up to three more numbers from the
+    /// stream than `n` calls would, so use it for an event's last draws only (the random pass
+    /// is).
+    pub fn accepted_draws(&mut self, n: usize, out: &mut Vec<u64>) {
+        out.clear();
+        out.resize(n + 8, 0);
+        let mut kept = 0;
+        while kept < n {
+            let r: [u64; 4] = core::array::from_fn(|_| self.0.next_u64());
+            let (a, b) = coords4(r);
+            let inside = (a * a + b * b).cmplt(Vec4::ONE).bitmask();
+            for (i, &ri) in r.iter().enumerate() {
+                out[kept] = ri;
+                kept += (inside >> i) as usize & 1;
+            }
+        }
+    }
+}
+
+/// [`EventRng::direction_and_unit`]'s result for each of four kept draws: the planes of the
+/// directions' x, y and z, and `u`.
+#[inline(always)]
+pub fn directions4(r: [u64; 4]) -> [Vec4; 4] {
+    let (a, b) = coords4(r);
+    let s = a * a + b * b;
+    let k = Vec4::splat(2.0) * (Vec4::ONE - s).sqrt();
+    let top = IVec4::from_array(r.map(|r| (r >> 48) as i32)).as_vec4();
+    [a * k, b * k, Vec4::ONE - Vec4::splat(2.0) * s, top * (1.0 / 65_536.0)]
+}
+
+/// Spacing of the 24-bit coordinates of a Marsaglia point: `2 / 2²⁴`.
+const STEP: f32 = 2.0 / (1u32 << 24) as f32;
+
+/// The Marsaglia point of each of four draws: bits 0–23 and 24–47 as coordinates in `(-1, 1)`.
+#[inline(always)]
+fn coords4(r: [u64; 4]) -> (Vec4, Vec4) {
+    let bits = |shift: u32| {
+        IVec4::from_array(r.map(|r| ((r >> shift) as u32 & 0xff_ffff) as i32)).as_vec4()
+    };
+    let c = |v: Vec4| v * STEP + Vec4::splat(0.5 * STEP - 1.0);
+    (c(bits(0)), c(bits(24)))
 }
 
 #[cfg(test)]
@@ -103,6 +149,28 @@ mod tests {
             })
             .collect();
         assert_eq!(got, GOLDEN, "got {got:#x?}");
+    }
+
+    #[test]
+    fn the_batched_draws_are_the_scalar_draws() {
+        for (seed, n) in [(1, 0), (2, 1), (3, 5), (4, 64), (5, 125), (6, 1000)] {
+            let id = [seed as i64, n as i64];
+            let mut one = EventRng::new(seed, StreamKind::DestructionRandomPass, &id);
+            let mut many = EventRng::new(seed, StreamKind::DestructionRandomPass, &id);
+            let mut kept = Vec::new();
+            many.accepted_draws(n, &mut kept);
+            assert!(kept.len() >= n + 4);
+            for i in 0..n {
+                let (d, u) = one.direction_and_unit();
+                let [x, y, z, w] = directions4(kept[i..i + 4].try_into().unwrap());
+                let got = [x.x, y.x, z.x, w.x];
+                assert_eq!(
+                    [d.x, d.y, d.z, u].map(f32::to_bits),
+                    got.map(f32::to_bits),
+                    "seed {seed}, draw {i} of {n}"
+                );
+            }
+        }
     }
 
     #[test]

@@ -1,0 +1,289 @@
+//! A small dense box of summed bone pushes, built by one event and applied to storage in one
+//! clamped pass.
+//!
+//! A destruction sums a dozen edges' pushes and a random pass per bone before it clamps each
+//! bone once (spec §2: the clamp applies to the event's result). [`BoneDelta`] holds those
+//! sums in structure-of-arrays rows that line up with the rows of a bone chunk, so
+//! [`crate::BoneStorage::apply_delta`] adds and clamps four bones per instruction. Applying it
+//! leaves it zeroed, ready for the next event, so no event pays to clear what it did not use.
+
+use glam::{IVec3, Vec3, Vec4};
+
+/// Lanes per row of a [`BoneDelta`]: two rows of a bone chunk (8 bones each). A row starts
+/// at the chunk-row boundary at or below the box's first bone, so its two halves line up with
+/// chunk rows and a box of at most 7 bones fits in them; lanes outside the box stay zero.
+pub const DELTA_ROW: usize = 16;
+/// The widest box a [`BoneDelta`] holds along each axis: a 2.5 m block's bones (at most 5)
+/// widened by one bone on each side.
+pub const DELTA_MAX_DIM: i32 = 7;
+const MAX_ROWS: usize = (DELTA_MAX_DIM * DELTA_MAX_DIM) as usize;
+const PLANE: usize = MAX_ROWS * DELTA_ROW;
+
+/// Summed pushes for the bones of a box of at most 7³, in rows along x.
+///
+/// Each bone has its summed offset and the summed lengths of its parts (attribution: what the
+/// event asked of the bone, before the clamp). A bone whose summed length is 0 is left alone
+/// when the delta is applied.
+#[derive(Clone, Debug)]
+pub struct BoneDelta {
+    lo: IVec3,
+    /// The bone x of lane 0 of every row: `lo.x` rounded down to a multiple of 8.
+    x0: i32,
+    dims: IVec3,
+    /// Planes of offsets x, y, z and of summed lengths, each `MAX_ROWS × DELTA_ROW`.
+    planes: Box<[[f32; PLANE]; 4]>,
+    /// Bit `r` set: row `r` may hold non-zero sums.
+    rows: u64,
+}
+
+impl Default for BoneDelta {
+    fn default() -> Self {
+        Self {
+            lo: IVec3::ZERO,
+            x0: 0,
+            dims: IVec3::ONE,
+            planes: Box::new([[0.0; PLANE]; 4]),
+            rows: 0,
+        }
+    }
+}
+
+impl BoneDelta {
+    /// Starts a new event on the inclusive bone box `lo..=hi` (at most 7 bones an axis), all
+    /// sums zero. (Every row of the box will be visited when the delta is applied.)
+    ///
+    /// # Panics
+    /// When the box is empty or wider than [`DELTA_MAX_DIM`] along an axis.
+    pub fn reset(&mut self, lo: IVec3, hi: IVec3) {
+        let dims = hi - lo + IVec3::ONE;
+        assert!(
+            dims.cmpge(IVec3::ONE).all() && dims.cmple(IVec3::splat(DELTA_MAX_DIM)).all(),
+            "bone delta box {lo}..={hi} is not 1 to {DELTA_MAX_DIM} bones an axis"
+        );
+        self.clear();
+        self.lo = lo;
+        self.x0 = lo.x & !7;
+        self.dims = dims;
+        // Every row of the box counts as holding sums: an event's pushes reach nearly all of
+        // them, and marking them here keeps the adding loops free of bookkeeping.
+        self.rows = (1u64 << (dims.y * dims.z)) - 1;
+    }
+
+    /// Zeroes every row that may hold sums.
+    pub fn clear(&mut self) {
+        let mut rows = self.rows;
+        while rows != 0 {
+            let r = rows.trailing_zeros() as usize;
+            rows &= rows - 1;
+            for plane in self.planes.iter_mut() {
+                plane[r * DELTA_ROW..(r + 1) * DELTA_ROW].fill(0.0);
+            }
+        }
+        self.rows = 0;
+    }
+
+    /// The inclusive bone box.
+    pub fn bounds(&self) -> (IVec3, IVec3) {
+        (self.lo, self.lo + self.dims - IVec3::ONE)
+    }
+
+    /// Index of bone `b`'s first plane entry; `b` must lie in the box.
+    #[inline(always)]
+    fn index(&self, b: IVec3) -> usize {
+        let r = b - self.lo;
+        debug_assert!(r.cmpge(IVec3::ZERO).all() && r.cmplt(self.dims).all(), "{b} outside");
+        (r.z * self.dims.y + r.y) as usize * DELTA_ROW + (b.x - self.x0) as usize
+    }
+
+    /// Index steps of one bone along x, y and z.
+    #[inline(always)]
+    fn strides(&self) -> [isize; 3] {
+        [1, DELTA_ROW as isize, self.dims.y as isize * DELTA_ROW as isize]
+    }
+
+    /// Adds `push` (length `len`) to `count` bones from `start` along axis `A`, all in the
+    /// box. `push` must be zero along `A` (an edge pushes across itself, never along it),
+    /// which lets the loop skip that component.
+    ///
+    /// # Panics
+    /// When a bone of the line lies outside the box.
+    #[inline(always)]
+    pub fn add_line<const A: usize>(&mut self, start: IVec3, count: i32, push: Vec3, len: f32) {
+        if count <= 0 {
+            return;
+        }
+        let mut end = start;
+        end[A] += count - 1;
+        debug_assert!(
+            (start - self.lo).cmpge(IVec3::ZERO).all() && (end - self.lo).cmplt(self.dims).all(),
+            "line {start}..={end} outside the delta box"
+        );
+        let step = self.strides()[A] as usize;
+        let (p, q) = [(1, 2), (0, 2), (0, 1)][A];
+        let (dp, dq) = (push[p], push[q]);
+        let k0 = self.index(start);
+        let k1 = k0 + (count as usize - 1) * step + 1;
+        let [px, py, pz, pl] = &mut *self.planes;
+        let (pp, pq) = match A {
+            0 => (py, pz),
+            1 => (px, pz),
+            _ => (px, py),
+        };
+        // One bounds check per plane, then a strided walk the compiler can see stays inside.
+        let (pp, pq, pl) = (&mut pp[k0..k1], &mut pq[k0..k1], &mut pl[k0..k1]);
+        let mut k = 0;
+        while k < pp.len() {
+            pp[k] += dp;
+            pq[k] += dq;
+            pl[k] += len;
+            k += step;
+        }
+    }
+
+    /// Adds `f(k)` for `k = 0, 1, …` to the bones `lo..=hi` (inclusive, in the box) in
+    /// (z, y, x) order, `f` giving a push and its length.
+    #[inline]
+    pub fn add_each(&mut self, lo: IVec3, hi: IVec3, mut f: impl FnMut() -> (Vec3, f32)) {
+        let (r0, r1) = (lo - self.lo, hi - self.lo);
+        assert!(
+            r0.cmpge(IVec3::ZERO).all() && r1.cmplt(self.dims).all(),
+            "box {lo}..={hi} outside the delta box"
+        );
+        let w = (r1.x - r0.x + 1) as usize;
+        let xs = (lo.x - self.x0) as usize;
+        let [px, py, pz, pl] = &mut *self.planes;
+        for z in r0.z..=r1.z {
+            for y in r0.y..=r1.y {
+                let k0 = (z * self.dims.y + y) as usize * DELTA_ROW + xs;
+                for k in k0..k0 + w {
+                    let (v, len) = f();
+                    px[k] += v.x;
+                    py[k] += v.y;
+                    pz[k] += v.z;
+                    pl[k] += len;
+                }
+            }
+        }
+    }
+
+    /// Adds to the bones `lo..=hi` (inclusive, in the box), in (z, y, x) order, four at a
+    /// time: `f(j)` gives the x, y, z and length planes of bones `j..j + 4` of that order
+    /// (lanes past the end of a row are ignored).
+    ///
+    /// # Panics
+    /// When the box leaves the delta's box.
+    #[inline(always)]
+    pub fn add_rows_with(&mut self, lo: IVec3, hi: IVec3, mut f: impl FnMut(usize) -> [Vec4; 4]) {
+        const LANE: Vec4 = Vec4::new(0.0, 1.0, 2.0, 3.0);
+        let (r0, r1) = (lo - self.lo, hi - self.lo);
+        assert!(
+            r0.cmpge(IVec3::ZERO).all() && r1.cmplt(self.dims).all(),
+            "box {lo}..={hi} outside the delta box"
+        );
+        let w = (r1.x - r0.x + 1) as usize;
+        let xs = (lo.x - self.x0) as usize;
+        let mut j = 0;
+        for z in r0.z..r1.z + 1 {
+            for y in r0.y..r1.y + 1 {
+                let k0 = (z * self.dims.y + y) as usize * DELTA_ROW + xs;
+                let mut i = 0;
+                while i < w {
+                    let lanes = LANE.cmplt(Vec4::splat((w - i) as f32));
+                    let k = k0 + i;
+                    for (plane, add) in self.planes.iter_mut().zip(f(j + i)) {
+                        let lanes4: &mut [f32; 4] =
+                            (&mut plane[k..k + 4]).try_into().expect("4 lanes");
+                        let sum = Vec4::from_array(*lanes4) + Vec4::select(lanes, add, Vec4::ZERO);
+                        *lanes4 = sum.to_array();
+                    }
+                    i += 4;
+                }
+                j += w;
+            }
+        }
+    }
+
+    /// The summed offset of bone `b` (zero outside the box).
+    pub fn get(&self, b: IVec3) -> Vec3 {
+        let r = b - self.lo;
+        if r.cmplt(IVec3::ZERO).any() || r.cmpge(self.dims).any() {
+            return Vec3::ZERO;
+        }
+        let k = self.index(b);
+        Vec3::new(self.planes[0][k], self.planes[1][k], self.planes[2][k])
+    }
+
+    /// The summed push length of bone `b` (zero outside the box).
+    pub fn len_at(&self, b: IVec3) -> f32 {
+        let r = b - self.lo;
+        if r.cmplt(IVec3::ZERO).any() || r.cmpge(self.dims).any() {
+            return 0.0;
+        }
+        self.planes[3][self.index(b)]
+    }
+
+    /// The box's first bone and size, the bone x of lane 0 of every row (a multiple of 8),
+    /// and the row marks; row `r` of the box is groups `2r` and `2r + 1` of
+    /// [`Self::planes8_mut`].
+    #[inline(always)]
+    pub(crate) fn geometry(&self) -> (IVec3, IVec3, i32, u64) {
+        (self.lo, self.dims, self.x0, self.rows)
+    }
+
+    /// The four planes as groups of 8 lanes, for the applying pass (which zeroes what it
+    /// takes).
+    #[inline(always)]
+    pub(crate) fn planes8_mut(&mut self) -> [&mut [[f32; 8]]; 4] {
+        let [px, py, pz, pl] = &mut *self.planes;
+        [px.as_chunks_mut().0, py.as_chunks_mut().0, pz.as_chunks_mut().0, pl.as_chunks_mut().0]
+    }
+
+    /// Forgets the row marks once every row was taken.
+    pub(crate) fn forget_rows(&mut self) {
+        self.rows = 0;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lines_and_boxes_sum_per_bone_and_read_back() {
+        let mut d = BoneDelta::default();
+        d.reset(IVec3::new(-2, 0, 3), IVec3::new(3, 5, 9));
+        d.add_line::<2>(IVec3::new(-1, 1, 4), 3, Vec3::new(0.5, 0.25, 0.0), 0.7);
+        d.add_line::<0>(IVec3::new(-1, 1, 5), 2, Vec3::new(0.0, 1.0, -1.0), 2.0);
+        assert_eq!(d.get(IVec3::new(-1, 1, 4)), Vec3::new(0.5, 0.25, 0.0));
+        assert_eq!(d.get(IVec3::new(-1, 1, 5)), Vec3::new(0.5, 1.25, -1.0));
+        assert_eq!(d.len_at(IVec3::new(-1, 1, 5)), 2.7);
+        assert_eq!(d.get(IVec3::new(0, 1, 5)), Vec3::new(0.0, 1.0, -1.0));
+        assert_eq!(d.get(IVec3::new(-1, 1, 7)), Vec3::ZERO);
+        assert_eq!(d.get(IVec3::new(-9, 1, 5)), Vec3::ZERO);
+        let mut n = 0.0;
+        d.add_each(IVec3::new(0, 0, 3), IVec3::new(1, 0, 4), || {
+            n += 1.0;
+            (Vec3::splat(n), n)
+        });
+        // (z, y, x) order: (0,0,3) got 1, (1,0,3) 2, (0,0,4) 3, (1,0,4) 4.
+        assert_eq!(d.get(IVec3::new(1, 0, 3)), Vec3::splat(2.0));
+        assert_eq!(d.get(IVec3::new(0, 0, 4)), Vec3::splat(3.0));
+    }
+
+    #[test]
+    fn reset_clears_what_the_last_event_left() {
+        let mut d = BoneDelta::default();
+        d.reset(IVec3::ZERO, IVec3::splat(6));
+        d.add_line::<1>(IVec3::new(6, 0, 6), 7, Vec3::new(1.0, 0.0, 1.0), 1.0);
+        d.reset(IVec3::ZERO, IVec3::splat(6));
+        assert!(d.planes.iter().all(|p| p.iter().all(|&v| v == 0.0)));
+    }
+
+    #[test]
+    #[should_panic(expected = "outside the delta box")]
+    fn a_box_leaving_the_delta_box_is_refused() {
+        let mut d = BoneDelta::default();
+        d.reset(IVec3::ZERO, IVec3::splat(3));
+        d.add_each(IVec3::new(0, 0, 2), IVec3::new(0, 0, 4), || (Vec3::X, 1.0));
+    }
+}
