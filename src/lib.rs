@@ -1,9 +1,10 @@
-//! dentlab, the application: the headless demo, the calibration report and (later) the
-//! scenario runner, renderer and sandbox. The rules live in `dentlab_systems`, the data in
+//! dentlab, the application: the headless demo, the calibration report, the scenario
+//! runner and the wgpu renderer (later the sandbox). The rules live in `dentlab_systems`, the data in
 //! `dentlab_components`; nothing here feeds back into them except through events.
 
 pub mod calibrate;
 pub mod demo;
+pub mod render;
 pub mod replay;
 pub mod runner;
 pub mod scenario;

@@ -3,6 +3,8 @@
 use clap::{Parser, Subcommand};
 use dentlab::runner::{RunOptions, dump_bones_json, format_report, run_scenario};
 use dentlab::scenario::{ScenarioError, find_scenarios, load_scenario};
+use dentlab::render::View;
+use dentlab::render::headless::{PngOptions, render_scenario};
 use dentlab::{calibrate::calibration_report, demo::run_demo};
 use dentlab_components::config::SimulationConfiguration;
 use std::path::PathBuf;
@@ -44,6 +46,24 @@ enum Command {
         /// Record the run as a replay (its inputs and hash per tick).
         #[arg(long, value_name = "FILE")]
         record: Option<PathBuf>,
+        /// Render the final state offscreen to a PNG.
+        #[arg(long, value_name = "FILE")]
+        png: Option<PathBuf>,
+        /// With --png, also write FILE-stem_NNNNNN.png every N ticks (from tick 0).
+        #[arg(long, value_name = "N", requires = "png")]
+        png_every: Option<u64>,
+        /// Picture size.
+        #[arg(long, value_name = "WxH", default_value = "1280x720", value_parser = parse_size)]
+        size: (u32, u32),
+        /// How faces are coloured.
+        #[arg(long, value_enum, default_value_t = View::Shaded)]
+        view: View,
+        /// Camera eye in grid metres, over the scenario's camera.
+        #[arg(long, value_name = "X,Y,Z", value_parser = parse_vec3, allow_hyphen_values = true)]
+        camera_eye: Option<glam::Vec3>,
+        /// Camera target in grid metres, over the scenario's camera.
+        #[arg(long, value_name = "X,Y,Z", value_parser = parse_vec3, allow_hyphen_values = true)]
+        camera_target: Option<glam::Vec3>,
     },
     /// Run the expectations of every scenario found under PATHS (default: scenarios/).
     Verify {
@@ -70,6 +90,27 @@ enum Command {
         #[arg(long)]
         config: Option<PathBuf>,
     },
+}
+
+fn parse_size(s: &str) -> Result<(u32, u32), String> {
+    let (w, h) = s.split_once(['x', 'X']).ok_or("expected WxH, e.g. 1280x720")?;
+    let w: u32 = w.trim().parse().map_err(|e| format!("width: {e}"))?;
+    let h: u32 = h.trim().parse().map_err(|e| format!("height: {e}"))?;
+    if !(1..=8192).contains(&w) || !(1..=8192).contains(&h) {
+        return Err("width and height must be in 1..=8192".into());
+    }
+    Ok((w, h))
+}
+
+fn parse_vec3(s: &str) -> Result<glam::Vec3, String> {
+    let v: Vec<f32> = s
+        .split(',')
+        .map(|x| x.trim().parse::<f32>().map_err(|e| format!("{x:?}: {e}")))
+        .collect::<Result<_, _>>()?;
+    match v[..] {
+        [x, y, z] if v.iter().all(|c| c.is_finite()) => Ok(glam::Vec3::new(x, y, z)),
+        _ => Err("expected three finite numbers X,Y,Z".into()),
+    }
 }
 
 fn input_error(e: ScenarioError) -> ExitCode {
@@ -118,7 +159,20 @@ fn main() -> ExitCode {
             print!("{}", run_demo(seed));
             ExitCode::SUCCESS
         }
-        Command::Run { scenario, ticks, seed, hash, dump_bones, record } => {
+        Command::Run {
+            scenario,
+            ticks,
+            seed,
+            hash,
+            dump_bones,
+            record,
+            png,
+            png_every,
+            size,
+            view,
+            camera_eye,
+            camera_target,
+        } => {
             if dentlab::replay::is_replay(&scenario) {
                 return run_replay(&scenario);
             }
@@ -154,6 +208,35 @@ fn main() -> ExitCode {
                 match dentlab::replay::record_scenario(&loaded, file) {
                     Ok(n) => println!("  replay of {n} ticks written to {}", path.display()),
                     Err(e) => return input_error(e),
+                }
+            }
+            if let Some(file) = png {
+                let opts = PngOptions {
+                    every: png_every,
+                    size,
+                    view,
+                    eye: camera_eye,
+                    target: camera_target,
+                    ticks,
+                    seed,
+                    ..PngOptions::new(file)
+                };
+                match render_scenario(&loaded, &opts) {
+                    Ok(r) => {
+                        println!(
+                            "  {} picture(s) on {}: {} quads, {:.1} ms drawing, {} bytes uploaded; last {}",
+                            r.written.len(),
+                            r.adapter,
+                            r.quads,
+                            r.render_time.as_secs_f64() * 1e3,
+                            r.uploaded.bone_bytes + r.uploaded.quad_bytes,
+                            r.written.last().map(|p| p.display().to_string()).unwrap_or_default()
+                        );
+                    }
+                    Err(e) => {
+                        eprintln!("error: {e}");
+                        return ExitCode::from(2);
+                    }
                 }
             }
             if report.failures.is_empty() { ExitCode::SUCCESS } else { ExitCode::FAILURE }

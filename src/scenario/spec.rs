@@ -45,6 +45,26 @@ pub struct Scenario {
     /// Checks that must hold.
     #[serde(default)]
     pub expect: Vec<Expectation>,
+    /// Where the renderer's camera is (`dentlab run --png`); framed automatically if absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub camera: Option<CameraSpec>,
+}
+
+fn default_fov_deg() -> f32 {
+    45.0
+}
+
+/// A camera: eye and target in grid metres, vertical field of view in degrees (default 45).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CameraSpec {
+    /// Eye position.
+    pub eye: Metres,
+    /// The point at the centre of the picture.
+    pub target: Metres,
+    /// Vertical field of view, 1..=170 degrees.
+    #[serde(default = "default_fov_deg")]
+    pub fov_deg: f32,
 }
 
 /// Configuration sections given inline in a scenario.
@@ -407,6 +427,16 @@ impl Scenario {
                 "events",
                 format!("{} events is over the limit of {MAX_EVENTS}", self.events.len()),
             );
+        }
+        if let Some(cam) = &self.camera {
+            c.metres("camera.eye", cam.eye);
+            c.metres("camera.target", cam.target);
+            if cam.eye == cam.target {
+                c.err("camera", "eye and target must differ".to_string());
+            }
+            if !(cam.fov_deg.is_finite() && (1.0..=170.0).contains(&cam.fov_deg)) {
+                c.err("camera.fov_deg", format!("{} must be in 1..=170", cam.fov_deg));
+            }
         }
         let grid_ids: Vec<u32> = self.grids.iter().map(|g| g.id).collect();
         for (i, g) in self.grids.iter().enumerate() {

@@ -1,0 +1,276 @@
+//! Bones on the GPU: a dense box of 8³ chunks in one storage buffer, uploaded chunk by chunk
+//! where the simulation wrote since the last frame.
+//!
+//! The simulation's `BoneStorage` logs the boxes it writes (`touched`) and the tick's last
+//! phase drains that log. [`attach`] adds an app-side system just before that phase which
+//! copies the boxes into [`RenderDirty`]; the renderer drains it each frame and uploads only
+//! the chunks they meet, so an explosion costs an upload proportional to the bones it moved.
+
+use bevy_ecs::prelude::*;
+use dentlab_components::bones::{BoneStorage, bone_range_of_block};
+use dentlab_components::BlockGrid;
+use dentlab_systems::prelude::{Simulation, TickSystems};
+use glam::{IVec3, Vec3};
+use std::collections::BTreeSet;
+
+/// Bones along a chunk edge (as in `BoneStorage`).
+pub const CHUNK_EDGE: i32 = 8;
+/// Bones in a chunk.
+pub const CHUNK_BONES: usize = 512;
+/// Bytes a chunk takes on the GPU: per bone an offset and a cause code, four `f32`.
+pub const CHUNK_BYTES: u64 = (CHUNK_BONES * 16) as u64;
+
+/// Boxes of bones written since the renderer last looked, per grid entity (inclusive, widened
+/// by one bone for the no-inversion pass, which may move a neighbour of a touched bone).
+#[derive(Resource, Default, Debug)]
+pub struct RenderDirty(pub Vec<(Entity, IVec3, IVec3)>);
+
+/// Copies the tick's touched boxes before the constraint pass drains them. Reads the
+/// simulation, writes only [`RenderDirty`].
+fn record_touched(mut dirty: ResMut<RenderDirty>, grids: Query<(Entity, &BoneStorage)>) {
+    for (e, bones) in &grids {
+        for &(lo, hi) in bones.touched() {
+            dirty.0.push((e, lo - IVec3::ONE, hi + IVec3::ONE));
+        }
+    }
+}
+
+/// Lets a renderer follow `sim` by dirty chunks (without it, every frame uploads every chunk).
+pub fn attach(sim: &mut Simulation) {
+    sim.world.init_resource::<RenderDirty>();
+    sim.schedule.add_systems(
+        record_touched.after(TickSystems::Destruction).before(TickSystems::Constraints),
+    );
+}
+
+/// The dense box of chunks a grid keeps on the GPU.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ChunkBox {
+    /// First chunk (chunk coordinates: bone / 8, rounded down).
+    pub lo: IVec3,
+    /// Chunks along each axis.
+    pub dims: IVec3,
+}
+
+impl ChunkBox {
+    /// The chunks holding every bone of every block of `grid` (one chunk if it is empty).
+    pub fn of_grid(grid: &BlockGrid) -> Self {
+        let mut range: Option<(IVec3, IVec3)> = None;
+        for (_, b) in grid.blocks() {
+            let (lo, hi) = bone_range_of_block(&b);
+            range = Some(range.map_or((lo, hi), |(a, c)| (a.min(lo), c.max(hi))));
+        }
+        let (lo, hi) = range.unwrap_or((IVec3::ZERO, IVec3::ZERO));
+        Self::of_bones(lo, hi)
+    }
+
+    /// The chunks holding the bones `lo..=hi`.
+    pub fn of_bones(lo: IVec3, hi: IVec3) -> Self {
+        let clo = lo.div_euclid(IVec3::splat(CHUNK_EDGE));
+        let chi = hi.div_euclid(IVec3::splat(CHUNK_EDGE));
+        Self { lo: clo, dims: chi - clo + IVec3::ONE }
+    }
+
+    /// Number of chunks.
+    pub fn len(&self) -> usize {
+        (self.dims.x * self.dims.y * self.dims.z) as usize
+    }
+
+    /// Whether the box holds no chunk (never: a box holds at least one).
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Index of chunk `c` in the buffer, if inside.
+    pub fn index(&self, c: IVec3) -> Option<usize> {
+        let r = c - self.lo;
+        if r.cmplt(IVec3::ZERO).any() || r.cmpge(self.dims).any() {
+            return None;
+        }
+        Some(((r.z * self.dims.y + r.y) * self.dims.x + r.x) as usize)
+    }
+
+    /// The chunks of the box meeting bones `lo..=hi`, in buffer order.
+    pub fn chunks_meeting(&self, lo: IVec3, hi: IVec3) -> impl Iterator<Item = IVec3> + use<> {
+        let e = IVec3::splat(CHUNK_EDGE);
+        let a = lo.div_euclid(e).max(self.lo);
+        let b = hi.div_euclid(e).min(self.lo + self.dims - IVec3::ONE);
+        (a.z..=b.z).flat_map(move |z| {
+            (a.y..=b.y).flat_map(move |y| (a.x..=b.x).map(move |x| IVec3::new(x, y, z)))
+        })
+    }
+
+    /// The uniform the shader reads (`GridInfo`).
+    pub fn uniform(&self) -> [i32; 8] {
+        [self.lo.x, self.lo.y, self.lo.z, 0, self.dims.x, self.dims.y, self.dims.z, 0]
+    }
+}
+
+/// The GPU form of chunk `c`: per bone `[x, y, z, cause code]`, bones in (z, y, x) order.
+pub fn pack_chunk(bones: &BoneStorage, c: IVec3, out: &mut Vec<[f32; 4]>) {
+    let base = c * CHUNK_EDGE;
+    for z in 0..CHUNK_EDGE {
+        for y in 0..CHUNK_EDGE {
+            for x in 0..CHUNK_EDGE {
+                let b = base + IVec3::new(x, y, z);
+                let v = bones.get(b);
+                let code = bones.cause(b).last.map_or(0.0, |t| t.code());
+                out.push([v.x, v.y, v.z, code]);
+            }
+        }
+    }
+}
+
+/// A grid's bones on the GPU.
+pub struct GpuBones {
+    /// The box held.
+    pub chunk_box: ChunkBox,
+    /// `GridInfo` uniform.
+    pub info: wgpu::Buffer,
+    /// The bones.
+    pub buffer: wgpu::Buffer,
+}
+
+impl GpuBones {
+    /// Buffers for `chunk_box`, all bones at rest.
+    pub fn new(device: &wgpu::Device, chunk_box: ChunkBox) -> Self {
+        let info = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("grid info"),
+            size: 32,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let buffer = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("bones"),
+            size: chunk_box.len() as u64 * CHUNK_BYTES,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        Self { chunk_box, info, buffer }
+    }
+
+    /// Uploads the chunks keyed in `chunks` (see [`chunk_key`]); returns the bytes written.
+    pub fn upload(&self, queue: &wgpu::Queue, bones: &BoneStorage, chunks: &BTreeSet<[i32; 3]>) -> u64 {
+        queue.write_buffer(&self.info, 0, bytemuck::cast_slice(&self.chunk_box.uniform()));
+        let mut bytes = 0;
+        let mut data = Vec::with_capacity(CHUNK_BONES);
+        // Runs of consecutive chunks go up in one write.
+        let mut run: Option<(usize, usize)> = None;
+        let flush = |run: (usize, usize), data: &mut Vec<[f32; 4]>, bytes: &mut u64| {
+            queue.write_buffer(&self.buffer, run.0 as u64 * CHUNK_BYTES, bytemuck::cast_slice(data));
+            *bytes += data.len() as u64 * 16;
+            data.clear();
+        };
+        for k in chunks {
+            let c = IVec3::new(k[2], k[1], k[0]);
+            let Some(i) = self.chunk_box.index(c) else { continue };
+            match run {
+                Some((s, n)) if s + n == i => run = Some((s, n + 1)),
+                Some(r) => {
+                    flush(r, &mut data, &mut bytes);
+                    run = Some((i, 1));
+                }
+                None => run = Some((i, 1)),
+            }
+            pack_chunk(bones, c, &mut data);
+        }
+        if let Some(r) = run {
+            flush(r, &mut data, &mut bytes);
+        }
+        bytes
+    }
+
+    /// Every chunk of the box.
+    pub fn all_chunks(&self) -> BTreeSet<[i32; 3]> {
+        let b = self.chunk_box;
+        b.chunks_meeting(b.lo * CHUNK_EDGE, (b.lo + b.dims) * CHUNK_EDGE - IVec3::ONE)
+            .map(chunk_key)
+            .collect()
+    }
+}
+
+/// A chunk's key in a set of chunks to upload: (z, y, x), so the set iterates in buffer order.
+pub fn chunk_key(c: IVec3) -> [i32; 3] {
+    [c.z, c.y, c.x]
+}
+
+/// Deforms `points` (grid metres) on the GPU with the shader's `sample_offset`, for tests
+/// that the GPU and `BoneStorage::sample` agree.
+pub fn sample_on_gpu(
+    gpu: &super::Gpu,
+    bones: &BoneStorage,
+    chunk_box: ChunkBox,
+    points: &[Vec3],
+) -> Vec<Vec3> {
+    let device = &gpu.device;
+    let gb = GpuBones::new(device, chunk_box);
+    gb.upload(&gpu.queue, bones, &gb.all_chunks());
+    let src = format!(
+        "{}\n{}",
+        include_str!("shaders/bones.wgsl"),
+        include_str!("shaders/sample.wgsl")
+    );
+    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some("sample"),
+        source: wgpu::ShaderSource::Wgsl(src.into()),
+    });
+    let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+        label: Some("sample"),
+        layout: None,
+        module: &module,
+        entry_point: Some("cs_sample"),
+        compilation_options: Default::default(),
+        cache: None,
+    });
+    let input: Vec<[f32; 4]> = points.iter().map(|p| [p.x, p.y, p.z, 0.0]).collect();
+    let size = (input.len().max(1) * 16) as u64;
+    let usage = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST;
+    let pts = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("points"),
+        size,
+        usage,
+        mapped_at_creation: false,
+    });
+    gpu.queue.write_buffer(&pts, 0, bytemuck::cast_slice(&input));
+    let out = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("offsets"),
+        size,
+        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+        mapped_at_creation: false,
+    });
+    let read = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("read"),
+        size,
+        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    fn entries<'a>(bufs: [&'a wgpu::Buffer; 2]) -> [wgpu::BindGroupEntry<'a>; 2] {
+        [
+            wgpu::BindGroupEntry { binding: 0, resource: bufs[0].as_entire_binding() },
+            wgpu::BindGroupEntry { binding: 1, resource: bufs[1].as_entire_binding() },
+        ]
+    }
+    let bg0 = device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("points"),
+        layout: &pipeline.get_bind_group_layout(0),
+        entries: &entries([&pts, &out]),
+    });
+    let bg1 = device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("bones"),
+        layout: &pipeline.get_bind_group_layout(1),
+        entries: &entries([&gb.info, &gb.buffer]),
+    });
+    let mut enc = device.create_command_encoder(&Default::default());
+    {
+        let mut pass = enc.begin_compute_pass(&Default::default());
+        pass.set_pipeline(&pipeline);
+        pass.set_bind_group(0, &bg0, &[]);
+        pass.set_bind_group(1, &bg1, &[]);
+        pass.dispatch_workgroups(input.len().div_ceil(64) as u32, 1, 1);
+    }
+    enc.copy_buffer_to_buffer(&out, 0, &read, 0, size);
+    gpu.queue.submit([enc.finish()]);
+    let data = super::renderer::map_read(gpu, &read);
+    let vals: &[[f32; 4]] = bytemuck::cast_slice(&data);
+    vals.iter().take(points.len()).map(|v| Vec3::new(v[0], v[1], v[2])).collect()
+}

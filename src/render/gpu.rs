@@ -1,0 +1,67 @@
+//! The wgpu device, and the one place render tests decide to run or skip.
+
+/// A device and its queue.
+pub struct Gpu {
+    /// The device.
+    pub device: wgpu::Device,
+    /// Its queue.
+    pub queue: wgpu::Queue,
+    /// What the adapter says it is.
+    pub info: wgpu::AdapterInfo,
+}
+
+/// Why no device could be made.
+#[derive(Debug, thiserror::Error)]
+pub enum GpuError {
+    /// No adapter (no GPU, and no software Vulkan/GL such as Mesa's lavapipe).
+    #[error("no wgpu adapter: {0}")]
+    NoAdapter(String),
+    /// The adapter refused a device.
+    #[error("wgpu device: {0}")]
+    Device(String),
+}
+
+impl Gpu {
+    /// A device on the first adapter wgpu finds (Vulkan or GL; `WGPU_BACKEND` may choose).
+    pub fn new() -> Result<Self, GpuError> {
+        let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
+        desc.backends = wgpu::Backends::VULKAN | wgpu::Backends::GL;
+        let instance = wgpu::Instance::new(desc.with_env());
+        let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
+            power_preference: wgpu::PowerPreference::HighPerformance,
+            force_fallback_adapter: false,
+            compatible_surface: None,
+            ..Default::default()
+        }))
+        .map_err(|e| GpuError::NoAdapter(e.to_string()))?;
+        let info = adapter.get_info();
+        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+            label: Some("dentlab"),
+            required_features: wgpu::Features::empty(),
+            required_limits: wgpu::Limits::default().using_resolution(adapter.limits()),
+            ..Default::default()
+        }))
+        .map_err(|e| GpuError::Device(e.to_string()))?;
+        Ok(Self { device, queue, info })
+    }
+
+    /// Blocks until the queue has done its work.
+    pub fn wait(&self) {
+        let _ = self.device.poll(wgpu::PollType::Wait { submission_index: None, timeout: None });
+    }
+}
+
+/// For render tests: a device, or `None` after printing a loud `SKIPPED: no wgpu adapter` to
+/// stderr. With `DENTLAB_REQUIRE_ADAPTER=1` (CI) a missing adapter panics instead.
+pub fn gpu_or_skip(test: &str) -> Option<Gpu> {
+    match Gpu::new() {
+        Ok(g) => Some(g),
+        Err(e) => {
+            if std::env::var("DENTLAB_REQUIRE_ADAPTER").is_ok_and(|v| v == "1") {
+                panic!("{test}: DENTLAB_REQUIRE_ADAPTER=1 but {e}");
+            }
+            eprintln!("\n*** SKIPPED: no wgpu adapter ({test}: {e}) ***\n");
+            None
+        }
+    }
+}

@@ -1,0 +1,172 @@
+//! Pictures without a window: `dentlab run SCENARIO --png FILE [--png-every N]`.
+
+use super::assets::{AssetError, RenderAssets, default_asset_dir};
+use super::camera::{Camera, DEFAULT_FOV_DEG};
+use super::renderer::{Renderer, UploadStats, type_layers, world_bounds_m};
+use super::{Gpu, GpuError, View};
+use crate::scenario::{LoadedScenario, ScenarioError, build_simulation};
+use dentlab_components::config::SimulationConfiguration;
+use glam::Vec3;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+/// Why pictures could not be made.
+#[derive(Debug, thiserror::Error)]
+pub enum RenderError {
+    /// The scenario.
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+    /// An asset.
+    #[error(transparent)]
+    Asset(#[from] AssetError),
+    /// The GPU.
+    #[error(transparent)]
+    Gpu(#[from] GpuError),
+    /// Writing a picture.
+    #[error("{0}: {1}")]
+    Write(PathBuf, String),
+}
+
+/// What to draw and where.
+#[derive(Clone, Debug)]
+pub struct PngOptions {
+    /// The final picture.
+    pub file: PathBuf,
+    /// Also write `STEM_NNNNNN.png` beside it every this many ticks (tick 0 included).
+    pub every: Option<u64>,
+    /// Width and height in pixels.
+    pub size: (u32, u32),
+    /// Colouring.
+    pub view: View,
+    /// Camera eye, over the scenario's.
+    pub eye: Option<Vec3>,
+    /// Camera target, over the scenario's.
+    pub target: Option<Vec3>,
+    /// Ticks instead of the scenario's.
+    pub ticks: Option<u64>,
+    /// Seed instead of the scenario's.
+    pub seed: Option<u64>,
+    /// Asset folder (default: [`default_asset_dir`]).
+    pub assets: Option<PathBuf>,
+}
+
+impl PngOptions {
+    /// Defaults: 1280×720, shaded, the scenario's camera.
+    pub fn new(file: impl Into<PathBuf>) -> Self {
+        Self {
+            file: file.into(),
+            every: None,
+            size: (1280, 720),
+            view: View::Shaded,
+            eye: None,
+            target: None,
+            ticks: None,
+            seed: None,
+            assets: None,
+        }
+    }
+}
+
+/// What was drawn.
+#[derive(Clone, Debug)]
+pub struct PngReport {
+    /// Files written, in order.
+    pub written: Vec<PathBuf>,
+    /// The adapter.
+    pub adapter: String,
+    /// Quads drawn in the last picture.
+    pub quads: u64,
+    /// Everything uploaded.
+    pub uploaded: UploadStats,
+    /// Time spent drawing and reading back, all pictures.
+    pub render_time: Duration,
+    /// The camera used.
+    pub camera: Camera,
+}
+
+/// Loads the shipped assets for `config`'s block types (or those under `dir`).
+pub fn load_assets(config: &SimulationConfiguration, dir: Option<&Path>) -> Result<RenderAssets, AssetError> {
+    let (names, _) = type_layers(config);
+    let dir = dir.map(Path::to_path_buf).unwrap_or_else(default_asset_dir);
+    RenderAssets::load(&dir, &names)
+}
+
+/// The camera: flags over the scenario's over a three-quarter framing of `bounds`.
+pub fn resolve_camera(loaded: &LoadedScenario, bounds: Option<(Vec3, Vec3)>, eye: Option<Vec3>, target: Option<Vec3>) -> Camera {
+    let (lo, hi) = bounds.unwrap_or((Vec3::ZERO, Vec3::ONE));
+    let mut cam = Camera::framing(lo, hi);
+    if let Some(c) = &loaded.scenario.camera {
+        cam = Camera {
+            eye: Vec3::new(c.eye.0, c.eye.1, c.eye.2),
+            target: Vec3::new(c.target.0, c.target.1, c.target.2),
+            fov_deg: c.fov_deg,
+        };
+    }
+    if let Some(e) = eye {
+        cam.eye = e;
+    }
+    if let Some(t) = target {
+        cam.target = t;
+    }
+    if cam.fov_deg <= 0.0 {
+        cam.fov_deg = DEFAULT_FOV_DEG;
+    }
+    cam
+}
+
+/// `dir/STEM_NNNNNN.png` for the picture after `tick` ticks.
+pub fn sequence_path(file: &Path, tick: u64) -> PathBuf {
+    let stem = file.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "frame".into());
+    file.with_file_name(format!("{stem}_{tick:06}.png"))
+}
+
+fn save(img: &image::RgbaImage, path: &Path) -> Result<(), RenderError> {
+    img.save_with_format(path, image::ImageFormat::Png)
+        .map_err(|e| RenderError::Write(path.to_path_buf(), e.to_string()))
+}
+
+/// Runs a scenario and writes its pictures.
+pub fn render_scenario(loaded: &LoadedScenario, opts: &PngOptions) -> Result<PngReport, RenderError> {
+    let assets = load_assets(&loaded.config, opts.assets.as_deref())?;
+    let mut built = build_simulation(loaded, opts.seed)?;
+    super::bones::attach(&mut built.sim);
+    let gpu = Gpu::new()?;
+    let adapter = format!("{} ({:?}, {:?})", gpu.info.name, gpu.info.backend, gpu.info.device_type);
+    let mut renderer = Renderer::new(gpu, &loaded.config, &assets);
+    let camera = resolve_camera(loaded, world_bounds_m(&mut built.sim.world), opts.eye, opts.target);
+    let mut written = Vec::new();
+    let mut render_time = Duration::ZERO;
+    let mut failure = None;
+    let mut shoot = |world: &mut bevy_ecs::world::World, path: PathBuf, written: &mut Vec<PathBuf>| {
+        let t = Instant::now();
+        let img = renderer.frame(world, &camera, opts.view, opts.size);
+        render_time += t.elapsed();
+        match save(&img, &path) {
+            Ok(()) => written.push(path),
+            Err(e) => failure = failure.take().or(Some(e)),
+        }
+    };
+    if let Some(n) = opts.every.filter(|n| *n > 0) {
+        shoot(&mut built.sim.world, sequence_path(&opts.file, 0), &mut written);
+        let ticks = opts.ticks.unwrap_or(loaded.scenario.ticks);
+        built.run(ticks, |tick, sim| {
+            if tick % n == 0 {
+                shoot(&mut sim.world, sequence_path(&opts.file, tick), &mut written);
+            }
+        });
+    } else {
+        built.run(opts.ticks.unwrap_or(loaded.scenario.ticks), |_, _| {});
+    }
+    shoot(&mut built.sim.world, opts.file.clone(), &mut written);
+    if let Some(e) = failure {
+        return Err(e);
+    }
+    Ok(PngReport {
+        written,
+        adapter,
+        quads: renderer.quad_count(),
+        uploaded: renderer.uploaded,
+        render_time,
+        camera,
+    })
+}

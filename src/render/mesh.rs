@@ -1,0 +1,223 @@
+//! Face lists: the visible faces of a grid's blocks, cut at the bone lattice.
+//!
+//! Built on the CPU when blocks change, never per frame. Each entry is one [`FaceQuad`]: an
+//! axis-aligned rectangle of a block face that lies inside one lattice cell, so the vertex
+//! shader's trilinear deformation bends a 2.5 m face at every bone it crosses while a 1 m face
+//! between bones stays one quad. A piece whose cells are all covered by neighbouring blocks is
+//! not emitted.
+
+use bytemuck::{Pod, Zeroable};
+use dentlab_components::bones::CELLS_PER_BONE;
+use dentlab_components::{Block, BlockGrid};
+use glam::IVec3;
+
+/// One quad of a block face, as the GPU reads it (an instance: 16 bytes).
+///
+/// `origin` is the quad's minimum corner in cells, on the face plane. `packed` holds, from bit
+/// 0: face (3 bits: `axis·2 + positive`), extent along the face's first tangent `du` and second
+/// `dv` (4 bits each, cells), the quad's offset inside the block face `u0`, `v0` (4 bits each),
+/// the block edge `n` (4 bits, cells) and the texture layer (9 bits). The tangents of a face on
+/// axis `a` are axes `(a+1) % 3` and `(a+2) % 3`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Pod, Zeroable)]
+pub struct FaceQuad {
+    /// Minimum corner in cells.
+    pub origin: [i32; 3],
+    /// Face, extents, offsets, block edge, layer (see the type's docs).
+    pub packed: u32,
+}
+
+/// Highest texture layer a quad can name.
+pub const MAX_LAYER: u32 = (1 << 9) - 1;
+
+impl FaceQuad {
+    /// Packs a quad. Panics (debug) when a field does not fit.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(origin: IVec3, face: u32, du: u32, dv: u32, u0: u32, v0: u32, n: u32, layer: u32) -> Self {
+        debug_assert!(face < 6 && du <= 15 && dv <= 15 && u0 <= 15 && v0 <= 15 && n <= 15);
+        debug_assert!(layer <= MAX_LAYER);
+        let packed = face | du << 3 | dv << 7 | u0 << 11 | v0 << 15 | n << 19 | layer << 23;
+        Self { origin: origin.to_array(), packed }
+    }
+
+    /// The face: `axis·2 + 1` for the face looking up the axis, `axis·2` for down.
+    pub fn face(&self) -> u32 {
+        self.packed & 7
+    }
+
+    /// Extents `(du, dv)` in cells.
+    pub fn extent(&self) -> (u32, u32) {
+        ((self.packed >> 3) & 15, (self.packed >> 7) & 15)
+    }
+
+    /// Texture layer.
+    pub fn layer(&self) -> u32 {
+        self.packed >> 23
+    }
+
+    /// The four corners in cells, in (u, v) order (0,0), (1,0), (0,1), (1,1).
+    pub fn corners(&self) -> [IVec3; 4] {
+        let a = (self.face() >> 1) as usize;
+        let (u, v) = ((a + 1) % 3, (a + 2) % 3);
+        let (du, dv) = self.extent();
+        let o = IVec3::from_array(self.origin);
+        let mut eu = IVec3::ZERO;
+        eu[u] = du as i32;
+        let mut ev = IVec3::ZERO;
+        ev[v] = dv as i32;
+        [o, o + eu, o + ev, o + eu + ev]
+    }
+}
+
+/// Cut points of `[lo, hi)` at the lattice lines strictly inside it, with both ends.
+fn cuts(lo: i32, hi: i32) -> Vec<i32> {
+    let mut v = vec![lo];
+    let mut c = (lo.div_euclid(CELLS_PER_BONE) + 1) * CELLS_PER_BONE;
+    while c < hi {
+        v.push(c);
+        c += CELLS_PER_BONE;
+    }
+    v.push(hi);
+    v
+}
+
+/// Appends the visible quads of `block` to `out`; `layer` is its texture layer.
+pub fn block_quads(grid: &BlockGrid, block: &Block, layer: u32, out: &mut Vec<FaceQuad>) {
+    let n = block.size.cells();
+    let lo = block.min;
+    let mut cursor = grid.cursor();
+    for axis in 0..3 {
+        let (u, v) = ((axis + 1) % 3, (axis + 2) % 3);
+        let cu = cuts(lo[u], lo[u] + n);
+        let cv = cuts(lo[v], lo[v] + n);
+        for positive in [false, true] {
+            let plane = if positive { lo[axis] + n } else { lo[axis] };
+            // The layer of cells just outside the face.
+            let outside = if positive { plane } else { plane - 1 };
+            for wv in cv.windows(2) {
+                for wu in cu.windows(2) {
+                    let (u0, u1, v0, v1) = (wu[0], wu[1], wv[0], wv[1]);
+                    // Covered when every row of outside cells along u is occupied.
+                    let covered = (v0..v1).all(|y| {
+                        let mut start = IVec3::ZERO;
+                        start[axis] = outside;
+                        start[u] = u0;
+                        start[v] = y;
+                        cursor.run_occupied(start, u, u1 - u0)
+                    });
+                    if covered {
+                        continue;
+                    }
+                    let mut origin = IVec3::ZERO;
+                    origin[axis] = plane;
+                    origin[u] = u0;
+                    origin[v] = v0;
+                    out.push(FaceQuad::new(
+                        origin,
+                        (axis * 2) as u32 + positive as u32,
+                        (u1 - u0) as u32,
+                        (v1 - v0) as u32,
+                        (u0 - lo[u]) as u32,
+                        (v0 - lo[v]) as u32,
+                        n as u32,
+                        layer,
+                    ));
+                }
+            }
+        }
+    }
+}
+
+/// Every visible quad of a grid, blocks in canonical (z, y, x) order of their minimum cells so
+/// the list — and so the picture — does not depend on entity ids. `layer_of` gives a block's
+/// texture layer.
+pub fn grid_quads(grid: &BlockGrid, layer_of: impl Fn(&Block) -> u32) -> Vec<FaceQuad> {
+    let mut blocks: Vec<Block> = grid.blocks().map(|(_, b)| b).collect();
+    blocks.sort_by_key(|b| (b.min.z, b.min.y, b.min.x));
+    let mut out = Vec::with_capacity(blocks.len() * 2);
+    for b in &blocks {
+        block_quads(grid, b, layer_of(b), &mut out);
+    }
+    out
+}
+
+/// Bounding box of a grid's blocks in cells, `(min, max_exclusive)`; `None` when empty.
+pub fn grid_cell_bounds(grid: &BlockGrid) -> Option<(IVec3, IVec3)> {
+    grid.blocks().fold(None, |acc, (_, b)| {
+        let (lo, hi) = (b.min, b.max_exclusive());
+        Some(match acc {
+            None => (lo, hi),
+            Some((a, c)) => (a.min(lo), c.max(hi)),
+        })
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use dentlab_components::{BlockKindId, BlockSize};
+
+    fn grid_of(blocks: &[(IVec3, BlockSize)]) -> BlockGrid {
+        let mut world = bevy_ecs::world::World::new();
+        let mut g = BlockGrid::new();
+        for &(min, size) in blocks {
+            let e = world.spawn_empty().id();
+            g.insert(e, Block { min, size, kind: BlockKindId(0) }).unwrap();
+        }
+        g
+    }
+
+    #[test]
+    fn a_lone_1m_block_on_the_lattice_is_six_quads() {
+        let g = grid_of(&[(IVec3::ZERO, BlockSize::One)]);
+        assert_eq!(grid_quads(&g, |_| 0).len(), 6);
+    }
+
+    #[test]
+    fn a_2_5m_face_is_cut_at_every_lattice_line_it_crosses() {
+        // Cells 0..10 cross lines 4 and 8: three pieces a side, nine a face.
+        let g = grid_of(&[(IVec3::ZERO, BlockSize::TwoAndHalf)]);
+        let q = grid_quads(&g, |_| 0);
+        assert_eq!(q.len(), 54);
+        let extents: Vec<u32> = q.iter().filter(|q| q.face() == 1).map(|q| q.extent().0).collect();
+        assert_eq!(extents, [4, 4, 2, 4, 4, 2, 4, 4, 2]);
+        // A padded 0.5 m block straddling a lattice line is cut too.
+        let g = grid_of(&[(IVec3::splat(3), BlockSize::Half)]);
+        assert_eq!(grid_quads(&g, |_| 0).len(), 6 * 4);
+    }
+
+    #[test]
+    fn faces_between_touching_blocks_are_culled() {
+        let g = grid_of(&[(IVec3::ZERO, BlockSize::One), (IVec3::new(4, 0, 0), BlockSize::One)]);
+        let q = grid_quads(&g, |_| 0);
+        assert_eq!(q.len(), 10);
+        // A 1 m face half covered by a 0.5 m block stays.
+        let g = grid_of(&[(IVec3::ZERO, BlockSize::One), (IVec3::new(4, 0, 0), BlockSize::Half)]);
+        let q = grid_quads(&g, |_| 0);
+        assert_eq!(q.iter().filter(|q| q.face() == 1 && q.origin[0] == 4).count(), 1);
+    }
+
+    #[test]
+    fn a_solid_cube_shows_only_its_surface() {
+        let mut blocks = Vec::new();
+        for z in 0..4 {
+            for y in 0..4 {
+                for x in 0..4 {
+                    blocks.push((IVec3::new(x, y, z) * 4, BlockSize::One));
+                }
+            }
+        }
+        let g = grid_of(&blocks);
+        assert_eq!(grid_quads(&g, |_| 0).len(), 6 * 16);
+    }
+
+    #[test]
+    fn corners_follow_the_face_tangents() {
+        let q = FaceQuad::new(IVec3::new(4, 0, 0), 1, 2, 3, 0, 0, 4, 7);
+        assert_eq!(q.layer(), 7);
+        assert_eq!(
+            q.corners(),
+            [IVec3::new(4, 0, 0), IVec3::new(4, 2, 0), IVec3::new(4, 0, 3), IVec3::new(4, 2, 3)]
+        );
+    }
+}

@@ -1,0 +1,48 @@
+//! The wgpu renderer: block grids skinned by their bone lattice in the vertex shader, drawn
+//! offscreen (PNG pictures, tests, benchmarks).
+//!
+//! - [`mesh`]: visible block faces cut at the lattice lines, built on the CPU when blocks
+//!   change.
+//! - [`bones`]: the lattice on the GPU, uploaded by dirty chunks.
+//! - [`assets`]: the armour mesh (OBJ) and textures (PNG).
+//! - [`renderer`]: pipelines, drawing, read-back; [`camera`], [`legend`].
+//! - [`headless`]: `dentlab run SCENARIO --png FILE`.
+//!
+//! The renderer reads the simulation and never writes it.
+
+pub mod assets;
+pub mod bones;
+pub mod camera;
+pub mod gpu;
+pub mod headless;
+pub mod legend;
+pub mod mesh;
+pub mod renderer;
+
+pub use assets::{AssetError, RenderAssets};
+pub use camera::Camera;
+pub use gpu::{Gpu, GpuError, gpu_or_skip};
+pub use renderer::{Renderer, UploadStats};
+
+/// How faces are coloured.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum View {
+    /// Textured, lit by one light and a sky.
+    #[default]
+    Shaded,
+    /// Colour by offset length (blue at rest, red at the largest), with a legend.
+    Heatmap,
+    /// Faded faces, bone points and offset arrows.
+    Gizmos,
+    /// The face quads' edges: how faces are cut at the lattice.
+    Wireframe,
+    /// Colour by the trigger that moved the nearby bones last.
+    Cause,
+}
+
+impl View {
+    /// The shader's code for the view.
+    pub fn code(self) -> u32 {
+        self as u32
+    }
+}

@@ -1,0 +1,726 @@
+//! The renderer: follows a simulation world (blocks → face lists when they change, bones →
+//! dirty chunks every frame) and draws it offscreen, read back as an RGBA image.
+//!
+//! It only reads the world (and drains its own [`RenderDirty`] log): nothing drawn can change
+//! what is simulated.
+
+use super::assets::{RenderAssets, TEXTURE_EDGE};
+use super::bones::{ChunkBox, GpuBones, RenderDirty, chunk_key};
+use super::camera::Camera;
+use super::mesh::{FaceQuad, MAX_LAYER, grid_quads};
+use super::{Gpu, View};
+use bevy_ecs::prelude::*;
+use dentlab_components::bones::BoneStorage;
+use dentlab_components::config::SimulationConfiguration;
+use dentlab_components::{BlockGrid, GridId};
+use glam::{IVec3, Vec3};
+use std::collections::BTreeSet;
+
+/// Colour format of the picture (sRGB-encoded bytes, as PNG stores them).
+pub const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
+const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+/// Background (linear RGB).
+pub const BACKGROUND: wgpu::Color = wgpu::Color { r: 0.02, g: 0.025, b: 0.035, a: 1.0 };
+
+/// What went up to the GPU.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct UploadStats {
+    /// Bone bytes (16 a bone, whole chunks).
+    pub bone_bytes: u64,
+    /// Bone chunks.
+    pub bone_chunks: u64,
+    /// Face-list bytes (16 a quad).
+    pub quad_bytes: u64,
+}
+
+impl std::ops::AddAssign for UploadStats {
+    fn add_assign(&mut self, o: Self) {
+        self.bone_bytes += o.bone_bytes;
+        self.bone_chunks += o.bone_chunks;
+        self.quad_bytes += o.quad_bytes;
+    }
+}
+
+struct GridGpu {
+    entity: Entity,
+    id: GridId,
+    blocks_seen: usize,
+    quads: Option<wgpu::Buffer>,
+    quad_count: u32,
+    bones: GpuBones,
+    bind_group: wgpu::BindGroup,
+}
+
+struct Targets {
+    size: (u32, u32),
+    color: wgpu::Texture,
+    depth: wgpu::Texture,
+    readback: wgpu::Buffer,
+    padded_row: u32,
+}
+
+/// The picture's globals, as the shader's `Globals`.
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct Globals {
+    view_proj: [[f32; 4]; 4],
+    eye: [f32; 4],
+    light_dir: [f32; 4],
+    params: [f32; 4],
+    face_uv: [[f32; 4]; 12],
+}
+
+/// A gizmo line vertex.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct LineVertex {
+    /// Grid metres.
+    pub position: [f32; 3],
+    /// Linear RGBA.
+    pub colour: [f32; 4],
+}
+
+/// Draws simulation worlds offscreen.
+pub struct Renderer {
+    gpu: Gpu,
+    face_pipeline: wgpu::RenderPipeline,
+    line_pipeline: wgpu::RenderPipeline,
+    globals: wgpu::Buffer,
+    globals_bg: wgpu::BindGroup,
+    grid_layout: wgpu::BindGroupLayout,
+    face_uv: [[f32; 4]; 12],
+    /// Texture layer of each block kind (index: `BlockKindId`).
+    layer_of_kind: Vec<u32>,
+    grids: Vec<GridGpu>,
+    targets: Option<Targets>,
+    /// Totals since creation.
+    pub uploaded: UploadStats,
+    /// What the last [`Self::sync`] uploaded.
+    pub last_upload: UploadStats,
+}
+
+/// The distinct type names of a configuration's block definitions, in first-seen order, and
+/// each definition's index into them.
+pub fn type_layers(config: &SimulationConfiguration) -> (Vec<String>, Vec<u32>) {
+    let mut names: Vec<String> = Vec::new();
+    let mut layers = Vec::new();
+    for d in &config.blocks {
+        let i = names.iter().position(|n| *n == d.name).unwrap_or_else(|| {
+            names.push(d.name.clone());
+            names.len() - 1
+        });
+        layers.push((i as u32).min(MAX_LAYER));
+    }
+    (names, layers)
+}
+
+impl Renderer {
+    /// A renderer for worlds of `config`'s block types, with `assets`.
+    pub fn new(gpu: Gpu, config: &SimulationConfiguration, assets: &RenderAssets) -> Self {
+        let (_, layer_of_kind) = type_layers(config);
+        let device = &gpu.device;
+        let src = format!(
+            "{}\n{}",
+            include_str!("shaders/bones.wgsl"),
+            include_str!("shaders/draw.wgsl")
+        );
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("draw"),
+            source: wgpu::ShaderSource::Wgsl(src.into()),
+        });
+        let vf = wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT;
+        let globals_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("globals"),
+            entries: &[
+                wgpu::BindGroupLayoutEntry {
+                    binding: 0,
+                    visibility: vf,
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Uniform,
+                        has_dynamic_offset: false,
+                        min_binding_size: None,
+                    },
+                    count: None,
+                },
+                wgpu::BindGroupLayoutEntry {
+                    binding: 1,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Float { filterable: true },
+                        view_dimension: wgpu::TextureViewDimension::D2Array,
+                        multisampled: false,
+                    },
+                    count: None,
+                },
+                wgpu::BindGroupLayoutEntry {
+                    binding: 2,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+                    count: None,
+                },
+            ],
+        });
+        let grid_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("grid"),
+            entries: &[
+                wgpu::BindGroupLayoutEntry {
+                    binding: 0,
+                    visibility: wgpu::ShaderStages::VERTEX,
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Uniform,
+                        has_dynamic_offset: false,
+                        min_binding_size: None,
+                    },
+                    count: None,
+                },
+                wgpu::BindGroupLayoutEntry {
+                    binding: 1,
+                    visibility: wgpu::ShaderStages::VERTEX,
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Storage { read_only: true },
+                        has_dynamic_offset: false,
+                        min_binding_size: None,
+                    },
+                    count: None,
+                },
+            ],
+        });
+        let face_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("faces"),
+            bind_group_layouts: &[Some(&globals_layout), Some(&grid_layout)],
+            immediate_size: 0,
+        });
+        let line_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("lines"),
+            bind_group_layouts: &[Some(&globals_layout)],
+            immediate_size: 0,
+        });
+        let target = [Some(wgpu::ColorTargetState {
+            format: COLOR_FORMAT,
+            blend: None,
+            write_mask: wgpu::ColorWrites::ALL,
+        })];
+        let quad_attrs = wgpu::vertex_attr_array![0 => Sint32x3, 1 => Uint32];
+        let face_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("faces"),
+            layout: Some(&face_layout),
+            vertex: wgpu::VertexState {
+                module: &module,
+                entry_point: Some("vs_face"),
+                compilation_options: Default::default(),
+                buffers: &[Some(wgpu::VertexBufferLayout {
+                    array_stride: size_of::<FaceQuad>() as u64,
+                    step_mode: wgpu::VertexStepMode::Instance,
+                    attributes: &quad_attrs,
+                })],
+            },
+            primitive: wgpu::PrimitiveState {
+                topology: wgpu::PrimitiveTopology::TriangleList,
+                front_face: wgpu::FrontFace::Ccw,
+                cull_mode: Some(wgpu::Face::Back),
+                ..Default::default()
+            },
+            depth_stencil: Some(wgpu::DepthStencilState {
+                format: DEPTH_FORMAT,
+                depth_write_enabled: Some(true),
+                depth_compare: Some(wgpu::CompareFunction::Less),
+                stencil: Default::default(),
+                bias: Default::default(),
+            }),
+            multisample: Default::default(),
+            fragment: Some(wgpu::FragmentState {
+                module: &module,
+                entry_point: Some("fs_face"),
+                compilation_options: Default::default(),
+                targets: &target,
+            }),
+            multiview_mask: None,
+            cache: None,
+        });
+        let line_attrs = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x4];
+        let line_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("lines"),
+            layout: Some(&line_layout),
+            vertex: wgpu::VertexState {
+                module: &module,
+                entry_point: Some("vs_line"),
+                compilation_options: Default::default(),
+                buffers: &[Some(wgpu::VertexBufferLayout {
+                    array_stride: size_of::<LineVertex>() as u64,
+                    step_mode: wgpu::VertexStepMode::Vertex,
+                    attributes: &line_attrs,
+                })],
+            },
+            primitive: wgpu::PrimitiveState {
+                topology: wgpu::PrimitiveTopology::LineList,
+                ..Default::default()
+            },
+            // Gizmos are drawn over the faces, whatever is in front.
+            depth_stencil: Some(wgpu::DepthStencilState {
+                format: DEPTH_FORMAT,
+                depth_write_enabled: Some(false),
+                depth_compare: Some(wgpu::CompareFunction::Always),
+                stencil: Default::default(),
+                bias: Default::default(),
+            }),
+            multisample: Default::default(),
+            fragment: Some(wgpu::FragmentState {
+                module: &module,
+                entry_point: Some("fs_line"),
+                compilation_options: Default::default(),
+                targets: &target,
+            }),
+            multiview_mask: None,
+            cache: None,
+        });
+        let globals = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("globals"),
+            size: size_of::<Globals>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let (texture_view, sampler) = upload_textures(&gpu, assets);
+        let globals_bg = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("globals"),
+            layout: &globals_layout,
+            entries: &[
+                wgpu::BindGroupEntry { binding: 0, resource: globals.as_entire_binding() },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: wgpu::BindingResource::TextureView(&texture_view),
+                },
+                wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::Sampler(&sampler) },
+            ],
+        });
+        let mut face_uv = [[0.0; 4]; 12];
+        for (f, corners) in assets.mesh.face_uv.iter().enumerate() {
+            for (c, uv) in corners.iter().enumerate() {
+                let i = f * 4 + c;
+                face_uv[i / 2][(i % 2) * 2] = uv[0];
+                face_uv[i / 2][(i % 2) * 2 + 1] = uv[1];
+            }
+        }
+        Self {
+            gpu,
+            face_pipeline,
+            line_pipeline,
+            globals,
+            globals_bg,
+            grid_layout,
+            face_uv,
+            layer_of_kind,
+            grids: Vec::new(),
+            targets: None,
+            uploaded: UploadStats::default(),
+            last_upload: UploadStats::default(),
+        }
+    }
+
+    /// The device.
+    pub fn gpu(&self) -> &Gpu {
+        &self.gpu
+    }
+
+    /// Quads drawn per frame (all grids).
+    pub fn quad_count(&self) -> u64 {
+        self.grids.iter().map(|g| g.quad_count as u64).sum()
+    }
+
+    /// Brings the GPU copy up to date with `world`: face lists of grids whose blocks changed,
+    /// bone chunks written since the last call (every chunk, without [`super::bones::attach`]).
+    pub fn sync(&mut self, world: &mut World) -> UploadStats {
+        let mut stats = UploadStats::default();
+        let dirty = world.get_resource_mut::<RenderDirty>().map(|mut d| std::mem::take(&mut d.0));
+        let mut grids: Vec<(GridId, Entity)> =
+            world.query::<(Entity, &GridId)>().iter(world).map(|(e, id)| (*id, e)).collect();
+        grids.sort();
+        self.grids.retain(|g| grids.iter().any(|(_, e)| *e == g.entity));
+        for (id, entity) in grids {
+            let (Some(grid), Some(bones)) = (world.get::<BlockGrid>(entity), world.get::<BoneStorage>(entity))
+            else {
+                continue;
+            };
+            let known = self.grids.iter().position(|g| g.entity == entity);
+            let i = match known {
+                Some(i) => i,
+                None => {
+                    let gb = GpuBones::new(&self.gpu.device, ChunkBox::of_grid(grid));
+                    let bind_group = self.gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                        label: Some("grid"),
+                        layout: &self.grid_layout,
+                        entries: &[
+                            wgpu::BindGroupEntry { binding: 0, resource: gb.info.as_entire_binding() },
+                            wgpu::BindGroupEntry { binding: 1, resource: gb.buffer.as_entire_binding() },
+                        ],
+                    });
+                    let all = gb.all_chunks();
+                    stats.bone_bytes += gb.upload(&self.gpu.queue, bones, &all);
+                    stats.bone_chunks += all.len() as u64;
+                    self.grids.push(GridGpu {
+                        entity,
+                        id,
+                        blocks_seen: usize::MAX,
+                        quads: None,
+                        quad_count: 0,
+                        bones: gb,
+                        bind_group,
+                    });
+                    self.grids.sort_by_key(|g| g.id);
+                    self.grids.iter().position(|g| g.entity == entity).expect("just added")
+                }
+            };
+            let g = &mut self.grids[i];
+            if g.blocks_seen != grid.len() {
+                let layers = &self.layer_of_kind;
+                let quads = grid_quads(grid, |b| layers.get(b.kind.0 as usize).copied().unwrap_or(0));
+                g.quad_count = quads.len() as u32;
+                g.blocks_seen = grid.len();
+                let bytes: &[u8] = bytemuck::cast_slice(&quads);
+                let need = bytes.len().max(16) as u64;
+                if g.quads.as_ref().is_none_or(|b| b.size() < need) {
+                    g.quads = Some(self.gpu.device.create_buffer(&wgpu::BufferDescriptor {
+                        label: Some("quads"),
+                        size: need,
+                        usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
+                        mapped_at_creation: false,
+                    }));
+                }
+                if !bytes.is_empty() {
+                    self.gpu.queue.write_buffer(g.quads.as_ref().expect("made above"), 0, bytes);
+                }
+                stats.quad_bytes += bytes.len() as u64;
+            }
+            if known.is_some() {
+                let chunks: BTreeSet<[i32; 3]> = match &dirty {
+                    Some(d) => d
+                        .iter()
+                        .filter(|(e, _, _)| *e == entity)
+                        .flat_map(|(_, lo, hi)| g.bones.chunk_box.chunks_meeting(*lo, *hi))
+                        .map(chunk_key)
+                        .collect(),
+                    None => g.bones.all_chunks(),
+                };
+                stats.bone_chunks += chunks.len() as u64;
+                stats.bone_bytes += g.bones.upload(&self.gpu.queue, bones, &chunks);
+            }
+        }
+        self.uploaded += stats;
+        self.last_upload = stats;
+        stats
+    }
+
+    fn targets(&mut self, size: (u32, u32)) -> &Targets {
+        if self.targets.as_ref().is_none_or(|t| t.size != size) {
+            let device = &self.gpu.device;
+            let extent = wgpu::Extent3d { width: size.0, height: size.1, depth_or_array_layers: 1 };
+            let color = device.create_texture(&wgpu::TextureDescriptor {
+                label: Some("picture"),
+                size: extent,
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format: COLOR_FORMAT,
+                usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+                view_formats: &[],
+            });
+            let depth = device.create_texture(&wgpu::TextureDescriptor {
+                label: Some("depth"),
+                size: extent,
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format: DEPTH_FORMAT,
+                usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+                view_formats: &[],
+            });
+            let padded_row = (size.0 * 4).div_ceil(256) * 256;
+            let readback = device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("readback"),
+                size: padded_row as u64 * size.1 as u64,
+                usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            });
+            self.targets = Some(Targets { size, color, depth, readback, padded_row });
+        }
+        self.targets.as_ref().expect("made above")
+    }
+
+    /// Draws the grids as last synced, plus `lines`, into the offscreen target of `size` and
+    /// waits for the GPU. `heat_full_scale_m` is the heatmap's red.
+    pub fn draw(
+        &mut self,
+        camera: &Camera,
+        view: View,
+        size: (u32, u32),
+        heat_full_scale_m: f32,
+        lines: &[LineVertex],
+    ) {
+        let aspect = size.0 as f32 / size.1.max(1) as f32;
+        let vp = camera.view_proj(aspect);
+        let light = Vec3::new(0.35, -0.55, 0.76).normalize();
+        let g = Globals {
+            view_proj: vp.to_cols_array_2d(),
+            eye: camera.eye.extend(1.0).to_array(),
+            light_dir: light.extend(0.0).to_array(),
+            params: [view.code() as f32, heat_full_scale_m, 0.0, 0.0],
+            face_uv: self.face_uv,
+        };
+        self.gpu.queue.write_buffer(&self.globals, 0, bytemuck::bytes_of(&g));
+        let line_buf = (!lines.is_empty()).then(|| {
+            let b = self.gpu.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("lines"),
+                size: std::mem::size_of_val(lines) as u64,
+                usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            });
+            self.gpu.queue.write_buffer(&b, 0, bytemuck::cast_slice(lines));
+            b
+        });
+        self.targets(size);
+        let t = self.targets.as_ref().expect("made above");
+        let color_view = t.color.create_view(&Default::default());
+        let depth_view = t.depth.create_view(&Default::default());
+        let mut enc = self.gpu.device.create_command_encoder(&Default::default());
+        {
+            let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("picture"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: &color_view,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(BACKGROUND),
+                        store: wgpu::StoreOp::Store,
+                    },
+                })],
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view: &depth_view,
+                    depth_ops: Some(wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(1.0),
+                        store: wgpu::StoreOp::Store,
+                    }),
+                    stencil_ops: None,
+                }),
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            pass.set_pipeline(&self.face_pipeline);
+            pass.set_bind_group(0, &self.globals_bg, &[]);
+            for g in &self.grids {
+                let Some(q) = &g.quads else { continue };
+                if g.quad_count == 0 {
+                    continue;
+                }
+                pass.set_bind_group(1, &g.bind_group, &[]);
+                pass.set_vertex_buffer(0, q.slice(..));
+                pass.draw(0..6, 0..g.quad_count);
+            }
+            if let Some(b) = &line_buf {
+                pass.set_pipeline(&self.line_pipeline);
+                pass.set_bind_group(0, &self.globals_bg, &[]);
+                pass.set_vertex_buffer(0, b.slice(..));
+                pass.draw(0..lines.len() as u32, 0..1);
+            }
+        }
+        self.gpu.queue.submit([enc.finish()]);
+        self.gpu.wait();
+    }
+
+    /// Reads the last drawn picture back.
+    pub fn read_back(&mut self) -> image::RgbaImage {
+        let t = self.targets.as_ref().expect("draw before read_back");
+        let (w, h) = t.size;
+        let mut enc = self.gpu.device.create_command_encoder(&Default::default());
+        enc.copy_texture_to_buffer(
+            wgpu::TexelCopyTextureInfo {
+                texture: &t.color,
+                mip_level: 0,
+                origin: wgpu::Origin3d::ZERO,
+                aspect: wgpu::TextureAspect::All,
+            },
+            wgpu::TexelCopyBufferInfo {
+                buffer: &t.readback,
+                layout: wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(t.padded_row),
+                    rows_per_image: Some(h),
+                },
+            },
+            wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
+        );
+        self.gpu.queue.submit([enc.finish()]);
+        let data = map_read(&self.gpu, &t.readback);
+        let mut pixels = Vec::with_capacity((w * h * 4) as usize);
+        for row in data.chunks_exact(t.padded_row as usize) {
+            pixels.extend_from_slice(&row[..(w * 4) as usize]);
+        }
+        image::RgbaImage::from_raw(w, h, pixels).expect("size matches")
+    }
+
+    /// Syncs with `world`, draws it in `view` and reads the picture back (the heatmap gets
+    /// its legend).
+    pub fn frame(&mut self, world: &mut World, camera: &Camera, view: View, size: (u32, u32)) -> image::RgbaImage {
+        self.sync(world);
+        let largest = if view == View::Heatmap { largest_offset(world) } else { 0.0 };
+        let scale = heat_scale(largest);
+        let lines = if view == View::Gizmos { gizmo_lines(world) } else { Vec::new() };
+        self.draw(camera, view, size, scale, &lines);
+        let mut img = self.read_back();
+        if view == View::Heatmap {
+            super::legend::draw_heat_legend(&mut img);
+        }
+        img
+    }
+}
+
+/// The heatmap's full scale for a largest offset: that offset, at least 1 cm.
+pub fn heat_scale(largest_m: f32) -> f32 {
+    largest_m.max(0.01)
+}
+
+/// The largest bone offset of any grid of `world`, metres.
+pub fn largest_offset(world: &mut World) -> f32 {
+    let mut q = world.query::<&BoneStorage>();
+    q.iter(world).flat_map(|b| b.iter_nonzero().map(|(_, v)| v.length())).fold(0.0, f32::max)
+}
+
+/// Gizmo lines: a small cross at every bone that belongs to a block, and an arrow from rest to
+/// the offset position of every bone off rest.
+pub fn gizmo_lines(world: &mut World) -> Vec<LineVertex> {
+    let mut out = Vec::new();
+    let mut q = world.query::<(&GridId, &BlockGrid, &BoneStorage)>();
+    let mut grids: Vec<_> = q.iter(world).collect();
+    grids.sort_by_key(|(id, _, _)| **id);
+    let point = [0.55, 0.85, 1.0, 1.0];
+    for (_, grid, bones) in grids {
+        for (b, v) in bones.iter_stored() {
+            if grid.bone_owners(b) == 0 {
+                continue;
+            }
+            let p = dentlab_components::bones::bone_rest_position_m(b);
+            let r = 0.06;
+            for axis in [Vec3::X, Vec3::Y, Vec3::Z] {
+                out.push(LineVertex { position: (p - axis * r).to_array(), colour: point });
+                out.push(LineVertex { position: (p + axis * r).to_array(), colour: point });
+            }
+            if v != Vec3::ZERO {
+                let tip = p + v;
+                out.push(LineVertex { position: p.to_array(), colour: [1.0, 0.85, 0.1, 1.0] });
+                out.push(LineVertex { position: tip.to_array(), colour: [1.0, 0.15, 0.05, 1.0] });
+                // A head: two short strokes back from the tip.
+                let d = v.normalize();
+                let side = if d.cross(Vec3::Z).length_squared() > 1e-4 { d.cross(Vec3::Z).normalize() } else { Vec3::X };
+                let back = tip - d * (v.length() * 0.3).min(0.08);
+                for s in [side, -side] {
+                    out.push(LineVertex { position: tip.to_array(), colour: [1.0, 0.15, 0.05, 1.0] });
+                    out.push(LineVertex { position: (back + s * 0.04).to_array(), colour: [1.0, 0.15, 0.05, 1.0] });
+                }
+            }
+        }
+    }
+    out
+}
+
+/// The bounding box of every grid's blocks, in metres (`None` when there are none).
+pub fn world_bounds_m(world: &mut World) -> Option<(Vec3, Vec3)> {
+    let mut q = world.query::<&BlockGrid>();
+    let mut acc: Option<(IVec3, IVec3)> = None;
+    for g in q.iter(world) {
+        if let Some((lo, hi)) = super::mesh::grid_cell_bounds(g) {
+            acc = Some(acc.map_or((lo, hi), |(a, b)| (a.min(lo), b.max(hi))));
+        }
+    }
+    let cell = dentlab_components::CELL_SIZE_M;
+    acc.map(|(lo, hi)| (lo.as_vec3() * cell, hi.as_vec3() * cell))
+}
+
+/// Maps `buffer` for reading, waits, copies it out and unmaps it.
+pub fn map_read(gpu: &Gpu, buffer: &wgpu::Buffer) -> Vec<u8> {
+    let slice = buffer.slice(..);
+    let (tx, rx) = std::sync::mpsc::channel();
+    slice.map_async(wgpu::MapMode::Read, move |r| {
+        let _ = tx.send(r);
+    });
+    gpu.wait();
+    rx.recv().expect("map callback").expect("map buffer");
+    let data = slice.get_mapped_range().expect("mapped range").to_vec();
+    buffer.unmap();
+    data
+}
+
+/// Uploads the texture layers with a box-filtered mip chain; a linear, repeating sampler.
+fn upload_textures(gpu: &Gpu, assets: &RenderAssets) -> (wgpu::TextureView, wgpu::Sampler) {
+    let layers = assets.textures.names.len().max(1) as u32;
+    let mips = TEXTURE_EDGE.ilog2() + 1;
+    let texture = gpu.device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("armour"),
+        size: wgpu::Extent3d { width: TEXTURE_EDGE, height: TEXTURE_EDGE, depth_or_array_layers: layers },
+        mip_level_count: mips,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: wgpu::TextureFormat::Rgba8UnormSrgb,
+        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+        view_formats: &[],
+    });
+    let layer_bytes = (TEXTURE_EDGE * TEXTURE_EDGE * 4) as usize;
+    for layer in 0..layers {
+        let start = layer as usize * layer_bytes;
+        let mut level: Vec<u8> = match assets.textures.rgba.get(start..start + layer_bytes) {
+            Some(px) => px.to_vec(),
+            None => vec![200; layer_bytes],
+        };
+        let mut edge = TEXTURE_EDGE;
+        for mip in 0..mips {
+            gpu.queue.write_texture(
+                wgpu::TexelCopyTextureInfo {
+                    texture: &texture,
+                    mip_level: mip,
+                    origin: wgpu::Origin3d { x: 0, y: 0, z: layer },
+                    aspect: wgpu::TextureAspect::All,
+                },
+                &level,
+                wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(edge * 4),
+                    rows_per_image: Some(edge),
+                },
+                wgpu::Extent3d { width: edge, height: edge, depth_or_array_layers: 1 },
+            );
+            if edge > 1 {
+                level = halve(&level, edge as usize);
+                edge /= 2;
+            }
+        }
+    }
+    let view = texture.create_view(&wgpu::TextureViewDescriptor {
+        dimension: Some(wgpu::TextureViewDimension::D2Array),
+        ..Default::default()
+    });
+    let sampler = gpu.device.create_sampler(&wgpu::SamplerDescriptor {
+        label: Some("armour"),
+        address_mode_u: wgpu::AddressMode::ClampToEdge,
+        address_mode_v: wgpu::AddressMode::ClampToEdge,
+        mag_filter: wgpu::FilterMode::Linear,
+        min_filter: wgpu::FilterMode::Linear,
+        mipmap_filter: wgpu::MipmapFilterMode::Linear,
+        ..Default::default()
+    });
+    (view, sampler)
+}
+
+/// A 2×2 box filter of a square RGBA8 image of edge `edge`.
+fn halve(px: &[u8], edge: usize) -> Vec<u8> {
+    let h = edge / 2;
+    let mut out = vec![0u8; h * h * 4];
+    for y in 0..h {
+        for x in 0..h {
+            for c in 0..4 {
+                let at = |xx: usize, yy: usize| px[(yy * edge + xx) * 4 + c] as u32;
+                let s = at(2 * x, 2 * y) + at(2 * x + 1, 2 * y) + at(2 * x, 2 * y + 1) + at(2 * x + 1, 2 * y + 1);
+                out[(y * h + x) * 4 + c] = ((s + 2) / 4) as u8;
+            }
+        }
+    }
+    out
+}

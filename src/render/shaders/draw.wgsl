@@ -1,0 +1,170 @@
+// Block faces skinned by the bone lattice, five ways of colouring them, and gizmo lines.
+
+const CELL_SIZE_M: f32 = 0.25;
+const VIEW_SHADED: u32 = 0u;
+const VIEW_HEATMAP: u32 = 1u;
+const VIEW_GIZMOS: u32 = 2u;
+const VIEW_WIREFRAME: u32 = 3u;
+const VIEW_CAUSE: u32 = 4u;
+
+struct Globals {
+    view_proj: mat4x4<f32>,
+    // Camera position (xyz).
+    eye: vec4<f32>,
+    // Direction towards the light (xyz).
+    light_dir: vec4<f32>,
+    // x: view mode, y: heatmap full-scale offset in metres.
+    params: vec4<f32>,
+    // UVs of the armour mesh's faces: face f, corner (u, v) in (0,0) (1,0) (0,1) (1,1) order,
+    // two corners per vec4.
+    face_uv: array<vec4<f32>, 12>,
+};
+
+@group(0) @binding(0) var<uniform> globals: Globals;
+@group(0) @binding(1) var armour: texture_2d_array<f32>;
+@group(0) @binding(2) var armour_sampler: sampler;
+
+struct QuadIn {
+    @location(0) origin: vec3<i32>,
+    @location(1) packed: u32,
+};
+
+struct FaceOut {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) world: vec3<f32>,
+    @location(1) uv: vec2<f32>,
+    @location(2) @interpolate(flat) layer: u32,
+    @location(3) offset: vec3<f32>,
+    @location(4) cause: vec3<f32>,
+    @location(5) st: vec2<f32>,
+    @location(6) @interpolate(flat) nominal: vec3<f32>,
+};
+
+fn face_uv_corner(face: u32, corner: u32) -> vec2<f32> {
+    let i = face * 4u + corner;
+    let v = globals.face_uv[i / 2u];
+    return select(v.xy, v.zw, (i & 1u) == 1u);
+}
+
+@vertex
+fn vs_face(@builtin(vertex_index) vi: u32, q: QuadIn) -> FaceOut {
+    let face = q.packed & 7u;
+    let axis = face >> 1u;
+    let positive = (face & 1u) == 1u;
+    let du = f32((q.packed >> 3u) & 15u);
+    let dv = f32((q.packed >> 7u) & 15u);
+    let u0 = f32((q.packed >> 11u) & 15u);
+    let v0 = f32((q.packed >> 15u) & 15u);
+    let n = f32((q.packed >> 19u) & 15u);
+    let layer = q.packed >> 23u;
+
+    // Two triangles; on faces looking down an axis s and t swap, which turns the winding so
+    // every face is counter-clockwise seen from outside.
+    var corners = array<vec2<f32>, 6>(
+        vec2<f32>(0.0, 0.0), vec2<f32>(1.0, 0.0), vec2<f32>(1.0, 1.0),
+        vec2<f32>(0.0, 0.0), vec2<f32>(1.0, 1.0), vec2<f32>(0.0, 1.0),
+    );
+    var st = corners[vi];
+    if !positive {
+        st = st.yx;
+    }
+    let ua = (axis + 1u) % 3u;
+    let va = (axis + 2u) % 3u;
+    var cell = vec3<f32>(q.origin);
+    cell[ua] += st.x * du;
+    cell[va] += st.y * dv;
+    var nominal = vec3<f32>(0.0);
+    nominal[axis] = select(-1.0, 1.0, positive);
+
+    let rest = cell * CELL_SIZE_M;
+    let offset = sample_offset(rest);
+    let world = rest + offset;
+
+    // Texture coordinates: where the vertex sits on the block face, mapped through the
+    // armour mesh's UVs of that face.
+    let fu = (u0 + st.x * du) / n;
+    let fv = (v0 + st.y * dv) / n;
+    let uv = mix(
+        mix(face_uv_corner(face, 0u), face_uv_corner(face, 1u), fu),
+        mix(face_uv_corner(face, 2u), face_uv_corner(face, 3u), fu),
+        fv,
+    );
+
+    var out: FaceOut;
+    out.clip = globals.view_proj * vec4<f32>(world, 1.0);
+    out.world = world;
+    out.uv = uv;
+    out.layer = layer;
+    out.offset = offset;
+    out.cause = vec3<f32>(0.0);
+    if u32(globals.params.x) == VIEW_CAUSE {
+        out.cause = sample_cause_colour(rest);
+    }
+    out.st = st;
+    out.nominal = nominal;
+    return out;
+}
+
+// Blue → cyan → green → yellow → red over 0..1.
+fn heat(t: f32) -> vec3<f32> {
+    let x = clamp(t, 0.0, 1.0) * 4.0;
+    let r = clamp(x - 2.0, 0.0, 1.0);
+    let g = clamp(x, 0.0, 1.0) - clamp(x - 3.0, 0.0, 1.0);
+    let b = 1.0 - clamp(x - 1.0, 0.0, 1.0);
+    return vec3<f32>(r, g, b);
+}
+
+@fragment
+fn fs_face(in: FaceOut) -> @location(0) vec4<f32> {
+    // The normal of the deformed surface, from screen-space derivatives of its position:
+    // dents catch the light without a CPU remesh.
+    var normal = normalize(cross(dpdx(in.world), dpdy(in.world)));
+    if dot(normal, in.nominal) < 0.0 {
+        normal = -normal;
+    }
+    let l = normalize(globals.light_dir.xyz);
+    let diffuse = max(dot(normal, l), 0.0);
+    // Hemisphere ambient: a little more from above (z up) than from below.
+    let ambient = 0.28 + 0.12 * normal.z;
+    let light = ambient + 0.75 * diffuse;
+    let mode = u32(globals.params.x);
+    let albedo = textureSample(armour, armour_sampler, in.uv, in.layer).rgb;
+    var colour = albedo * light;
+    if mode == VIEW_HEATMAP {
+        let t = length(in.offset) / max(globals.params.y, 1e-6);
+        colour = heat(t) * (0.45 + 0.55 * light);
+    } else if mode == VIEW_GIZMOS {
+        colour = mix(colour, vec3<f32>(0.85), 0.55);
+    } else if mode == VIEW_WIREFRAME {
+        let w = fwidth(in.st);
+        let edge = min(in.st, vec2<f32>(1.0) - in.st) / max(w, vec2<f32>(1e-6));
+        let e = 1.0 - clamp(min(edge.x, edge.y) - 0.5, 0.0, 1.0);
+        colour = mix(vec3<f32>(0.93) * (0.6 + 0.4 * light), vec3<f32>(0.05, 0.08, 0.12), e);
+    } else if mode == VIEW_CAUSE {
+        colour = in.cause * light;
+    }
+    return vec4<f32>(colour, 1.0);
+}
+
+struct LineIn {
+    @location(0) position: vec3<f32>,
+    @location(1) colour: vec4<f32>,
+};
+
+struct LineOut {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) colour: vec4<f32>,
+};
+
+@vertex
+fn vs_line(v: LineIn) -> LineOut {
+    var out: LineOut;
+    out.clip = globals.view_proj * vec4<f32>(v.position, 1.0);
+    out.colour = v.colour;
+    return out;
+}
+
+@fragment
+fn fs_line(in: LineOut) -> @location(0) vec4<f32> {
+    return in.colour;
+}
