@@ -1,10 +1,10 @@
 //! The `dentlab` command line.
 
 use clap::{Parser, Subcommand};
-use dentlab::runner::{RunOptions, dump_bones_json, format_report, run_scenario};
-use dentlab::scenario::{ScenarioError, find_scenarios, load_scenario};
 use dentlab::render::View;
 use dentlab::render::headless::{PngOptions, render_scenario};
+use dentlab::runner::{RunOptions, dump_bones_json, format_report, run_scenario};
+use dentlab::scenario::{ScenarioError, find_scenarios, load_scenario};
 use dentlab::{calibrate::calibration_report, demo::run_demo};
 use dentlab_components::config::SimulationConfiguration;
 use std::path::PathBuf;

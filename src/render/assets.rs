@@ -36,7 +36,8 @@ impl ArmourMesh {
     /// Loads and checks an OBJ: a unit cube `[0,1]³` made of six axis-aligned faces (quads or
     /// triangle pairs) with texture coordinates.
     pub fn load(path: &Path) -> Result<Self, AssetError> {
-        let opts = tobj::LoadOptions { single_index: true, triangulate: true, ..Default::default() };
+        let opts =
+            tobj::LoadOptions { single_index: true, triangulate: true, ..Default::default() };
         let (models, _) = tobj::load_obj(path, &opts)
             .map_err(|e| AssetError::Load { path: path.to_path_buf(), why: e.to_string() })?;
         let invalid = |why: String| AssetError::Invalid { path: path.to_path_buf(), why };
@@ -59,7 +60,9 @@ impl ArmourMesh {
                 if normal.length() < 1e-6
                     || (normal.abs().max_element() - normal.length()).abs() > 1e-4
                 {
-                    return Err(invalid("a triangle is not on a face of an axis-aligned cube".into()));
+                    return Err(invalid(
+                        "a triangle is not on a face of an axis-aligned cube".into(),
+                    ));
                 }
                 let positive = normal[axis] > 0.0;
                 let face = axis * 2 + positive as usize;
@@ -67,12 +70,24 @@ impl ArmourMesh {
                 for (k, &idx) in tri.iter().enumerate() {
                     let pos = [a, b, c][k];
                     let on_plane = if positive { 1.0 } else { 0.0 };
-                    let corner_of = |x: f32| if x.abs() < 1e-4 { Some(0) } else if (x - 1.0).abs() < 1e-4 { Some(1) } else { None };
+                    let corner_of = |x: f32| {
+                        if x.abs() < 1e-4 {
+                            Some(0)
+                        } else if (x - 1.0).abs() < 1e-4 {
+                            Some(1)
+                        } else {
+                            None
+                        }
+                    };
                     let (Some(cu), Some(cv)) = (corner_of(pos[u]), corner_of(pos[v])) else {
-                        return Err(invalid(format!("vertex {pos} is not a corner of the unit cube")));
+                        return Err(invalid(format!(
+                            "vertex {pos} is not a corner of the unit cube"
+                        )));
                     };
                     if (pos[axis] - on_plane).abs() > 1e-4 {
-                        return Err(invalid(format!("vertex {pos} is not on the unit cube's face")));
+                        return Err(invalid(format!(
+                            "vertex {pos} is not on the unit cube's face"
+                        )));
                     }
                     let t = idx as usize * 2;
                     let Some(uv) = mesh.texcoords.get(t..t + 2) else {

@@ -7,8 +7,8 @@
 //! the chunks they meet, so an explosion costs an upload proportional to the bones it moved.
 
 use bevy_ecs::prelude::*;
-use dentlab_components::bones::{BoneStorage, bone_range_of_block};
 use dentlab_components::BlockGrid;
+use dentlab_components::bones::{BoneStorage, bone_range_of_block};
 use dentlab_systems::prelude::{Simulation, TickSystems};
 use glam::{IVec3, Vec3};
 use std::collections::BTreeSet;
@@ -150,14 +150,23 @@ impl GpuBones {
     }
 
     /// Uploads the chunks keyed in `chunks` (see [`chunk_key`]); returns the bytes written.
-    pub fn upload(&self, queue: &wgpu::Queue, bones: &BoneStorage, chunks: &BTreeSet<[i32; 3]>) -> u64 {
+    pub fn upload(
+        &self,
+        queue: &wgpu::Queue,
+        bones: &BoneStorage,
+        chunks: &BTreeSet<[i32; 3]>,
+    ) -> u64 {
         queue.write_buffer(&self.info, 0, bytemuck::cast_slice(&self.chunk_box.uniform()));
         let mut bytes = 0;
         let mut data = Vec::with_capacity(CHUNK_BONES);
         // Runs of consecutive chunks go up in one write.
         let mut run: Option<(usize, usize)> = None;
         let flush = |run: (usize, usize), data: &mut Vec<[f32; 4]>, bytes: &mut u64| {
-            queue.write_buffer(&self.buffer, run.0 as u64 * CHUNK_BYTES, bytemuck::cast_slice(data));
+            queue.write_buffer(
+                &self.buffer,
+                run.0 as u64 * CHUNK_BYTES,
+                bytemuck::cast_slice(data),
+            );
             *bytes += data.len() as u64 * 16;
             data.clear();
         };
@@ -205,11 +214,8 @@ pub fn sample_on_gpu(
     let device = &gpu.device;
     let gb = GpuBones::new(device, chunk_box);
     gb.upload(&gpu.queue, bones, &gb.all_chunks());
-    let src = format!(
-        "{}\n{}",
-        include_str!("shaders/bones.wgsl"),
-        include_str!("shaders/sample.wgsl")
-    );
+    let src =
+        format!("{}\n{}", include_str!("shaders/bones.wgsl"), include_str!("shaders/sample.wgsl"));
     let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
         label: Some("sample"),
         source: wgpu::ShaderSource::Wgsl(src.into()),

@@ -85,14 +85,22 @@ pub struct PngReport {
 }
 
 /// Loads the shipped assets for `config`'s block types (or those under `dir`).
-pub fn load_assets(config: &SimulationConfiguration, dir: Option<&Path>) -> Result<RenderAssets, AssetError> {
+pub fn load_assets(
+    config: &SimulationConfiguration,
+    dir: Option<&Path>,
+) -> Result<RenderAssets, AssetError> {
     let (names, _) = type_layers(config);
     let dir = dir.map(Path::to_path_buf).unwrap_or_else(default_asset_dir);
     RenderAssets::load(&dir, &names)
 }
 
 /// The camera: flags over the scenario's over a three-quarter framing of `bounds`.
-pub fn resolve_camera(loaded: &LoadedScenario, bounds: Option<(Vec3, Vec3)>, eye: Option<Vec3>, target: Option<Vec3>) -> Camera {
+pub fn resolve_camera(
+    loaded: &LoadedScenario,
+    bounds: Option<(Vec3, Vec3)>,
+    eye: Option<Vec3>,
+    target: Option<Vec3>,
+) -> Camera {
     let (lo, hi) = bounds.unwrap_or((Vec3::ZERO, Vec3::ONE));
     let mut cam = Camera::framing(lo, hi);
     if let Some(c) = &loaded.scenario.camera {
@@ -116,7 +124,10 @@ pub fn resolve_camera(loaded: &LoadedScenario, bounds: Option<(Vec3, Vec3)>, eye
 
 /// `dir/STEM_NNNNNN.png` for the picture after `tick` ticks.
 pub fn sequence_path(file: &Path, tick: u64) -> PathBuf {
-    let stem = file.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "frame".into());
+    let stem = file
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "frame".into());
     file.with_file_name(format!("{stem}_{tick:06}.png"))
 }
 
@@ -126,26 +137,31 @@ fn save(img: &image::RgbaImage, path: &Path) -> Result<(), RenderError> {
 }
 
 /// Runs a scenario and writes its pictures.
-pub fn render_scenario(loaded: &LoadedScenario, opts: &PngOptions) -> Result<PngReport, RenderError> {
+pub fn render_scenario(
+    loaded: &LoadedScenario,
+    opts: &PngOptions,
+) -> Result<PngReport, RenderError> {
     let assets = load_assets(&loaded.config, opts.assets.as_deref())?;
     let mut built = build_simulation(loaded, opts.seed)?;
     super::bones::attach(&mut built.sim);
     let gpu = Gpu::new()?;
     let adapter = format!("{} ({:?}, {:?})", gpu.info.name, gpu.info.backend, gpu.info.device_type);
     let mut renderer = Renderer::new(gpu, &loaded.config, &assets);
-    let camera = resolve_camera(loaded, world_bounds_m(&mut built.sim.world), opts.eye, opts.target);
+    let camera =
+        resolve_camera(loaded, world_bounds_m(&mut built.sim.world), opts.eye, opts.target);
     let mut written = Vec::new();
     let mut render_time = Duration::ZERO;
     let mut failure = None;
-    let mut shoot = |world: &mut bevy_ecs::world::World, path: PathBuf, written: &mut Vec<PathBuf>| {
-        let t = Instant::now();
-        let img = renderer.frame(world, &camera, opts.view, opts.size);
-        render_time += t.elapsed();
-        match save(&img, &path) {
-            Ok(()) => written.push(path),
-            Err(e) => failure = failure.take().or(Some(e)),
-        }
-    };
+    let mut shoot =
+        |world: &mut bevy_ecs::world::World, path: PathBuf, written: &mut Vec<PathBuf>| {
+            let t = Instant::now();
+            let img = renderer.frame(world, &camera, opts.view, opts.size);
+            render_time += t.elapsed();
+            match save(&img, &path) {
+                Ok(()) => written.push(path),
+                Err(e) => failure = failure.take().or(Some(e)),
+            }
+        };
     if let Some(n) = opts.every.filter(|n| *n > 0) {
         shoot(&mut built.sim.world, sequence_path(&opts.file, 0), &mut written);
         let ticks = opts.ticks.unwrap_or(loaded.scenario.ticks);

@@ -33,7 +33,16 @@ pub const MAX_LAYER: u32 = (1 << 9) - 1;
 impl FaceQuad {
     /// Packs a quad. Panics (debug) when a field does not fit.
     #[allow(clippy::too_many_arguments)]
-    pub fn new(origin: IVec3, face: u32, du: u32, dv: u32, u0: u32, v0: u32, n: u32, layer: u32) -> Self {
+    pub fn new(
+        origin: IVec3,
+        face: u32,
+        du: u32,
+        dv: u32,
+        u0: u32,
+        v0: u32,
+        n: u32,
+        layer: u32,
+    ) -> Self {
         debug_assert!(face < 6 && du <= 15 && dv <= 15 && u0 <= 15 && v0 <= 15 && n <= 15);
         debug_assert!(layer <= MAX_LAYER);
         let packed = face | du << 3 | dv << 7 | u0 << 11 | v0 << 15 | n << 19 | layer << 23;

@@ -289,7 +289,10 @@ impl Renderer {
                     binding: 1,
                     resource: wgpu::BindingResource::TextureView(&texture_view),
                 },
-                wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::Sampler(&sampler) },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: wgpu::BindingResource::Sampler(&sampler),
+                },
             ],
         });
         let mut face_uv = [[0.0; 4]; 12];
@@ -336,7 +339,8 @@ impl Renderer {
         grids.sort();
         self.grids.retain(|g| grids.iter().any(|(_, e)| *e == g.entity));
         for (id, entity) in grids {
-            let (Some(grid), Some(bones)) = (world.get::<BlockGrid>(entity), world.get::<BoneStorage>(entity))
+            let (Some(grid), Some(bones)) =
+                (world.get::<BlockGrid>(entity), world.get::<BoneStorage>(entity))
             else {
                 continue;
             };
@@ -345,14 +349,21 @@ impl Renderer {
                 Some(i) => i,
                 None => {
                     let gb = GpuBones::new(&self.gpu.device, ChunkBox::of_grid(grid));
-                    let bind_group = self.gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
-                        label: Some("grid"),
-                        layout: &self.grid_layout,
-                        entries: &[
-                            wgpu::BindGroupEntry { binding: 0, resource: gb.info.as_entire_binding() },
-                            wgpu::BindGroupEntry { binding: 1, resource: gb.buffer.as_entire_binding() },
-                        ],
-                    });
+                    let bind_group =
+                        self.gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                            label: Some("grid"),
+                            layout: &self.grid_layout,
+                            entries: &[
+                                wgpu::BindGroupEntry {
+                                    binding: 0,
+                                    resource: gb.info.as_entire_binding(),
+                                },
+                                wgpu::BindGroupEntry {
+                                    binding: 1,
+                                    resource: gb.buffer.as_entire_binding(),
+                                },
+                            ],
+                        });
                     let all = gb.all_chunks();
                     stats.bone_bytes += gb.upload(&self.gpu.queue, bones, &all);
                     stats.bone_chunks += all.len() as u64;
@@ -372,7 +383,8 @@ impl Renderer {
             let g = &mut self.grids[i];
             if g.blocks_seen != grid.len() {
                 let layers = &self.layer_of_kind;
-                let quads = grid_quads(grid, |b| layers.get(b.kind.0 as usize).copied().unwrap_or(0));
+                let quads =
+                    grid_quads(grid, |b| layers.get(b.kind.0 as usize).copied().unwrap_or(0));
                 g.quad_count = quads.len() as u32;
                 g.blocks_seen = grid.len();
                 let bytes: &[u8] = bytemuck::cast_slice(&quads);
@@ -560,7 +572,13 @@ impl Renderer {
 
     /// Syncs with `world`, draws it in `view` and reads the picture back (the heatmap gets
     /// its legend).
-    pub fn frame(&mut self, world: &mut World, camera: &Camera, view: View, size: (u32, u32)) -> image::RgbaImage {
+    pub fn frame(
+        &mut self,
+        world: &mut World,
+        camera: &Camera,
+        view: View,
+        size: (u32, u32),
+    ) -> image::RgbaImage {
         self.sync(world);
         let largest = if view == View::Heatmap { largest_offset(world) } else { 0.0 };
         let scale = heat_scale(largest);
@@ -610,11 +628,21 @@ pub fn gizmo_lines(world: &mut World) -> Vec<LineVertex> {
                 out.push(LineVertex { position: tip.to_array(), colour: [1.0, 0.15, 0.05, 1.0] });
                 // A head: two short strokes back from the tip.
                 let d = v.normalize();
-                let side = if d.cross(Vec3::Z).length_squared() > 1e-4 { d.cross(Vec3::Z).normalize() } else { Vec3::X };
+                let side = if d.cross(Vec3::Z).length_squared() > 1e-4 {
+                    d.cross(Vec3::Z).normalize()
+                } else {
+                    Vec3::X
+                };
                 let back = tip - d * (v.length() * 0.3).min(0.08);
                 for s in [side, -side] {
-                    out.push(LineVertex { position: tip.to_array(), colour: [1.0, 0.15, 0.05, 1.0] });
-                    out.push(LineVertex { position: (back + s * 0.04).to_array(), colour: [1.0, 0.15, 0.05, 1.0] });
+                    out.push(LineVertex {
+                        position: tip.to_array(),
+                        colour: [1.0, 0.15, 0.05, 1.0],
+                    });
+                    out.push(LineVertex {
+                        position: (back + s * 0.04).to_array(),
+                        colour: [1.0, 0.15, 0.05, 1.0],
+                    });
                 }
             }
         }
@@ -655,7 +683,11 @@ fn upload_textures(gpu: &Gpu, assets: &RenderAssets) -> (wgpu::TextureView, wgpu
     let mips = TEXTURE_EDGE.ilog2() + 1;
     let texture = gpu.device.create_texture(&wgpu::TextureDescriptor {
         label: Some("armour"),
-        size: wgpu::Extent3d { width: TEXTURE_EDGE, height: TEXTURE_EDGE, depth_or_array_layers: layers },
+        size: wgpu::Extent3d {
+            width: TEXTURE_EDGE,
+            height: TEXTURE_EDGE,
+            depth_or_array_layers: layers,
+        },
         mip_level_count: mips,
         sample_count: 1,
         dimension: wgpu::TextureDimension::D2,
@@ -717,7 +749,10 @@ fn halve(px: &[u8], edge: usize) -> Vec<u8> {
         for x in 0..h {
             for c in 0..4 {
                 let at = |xx: usize, yy: usize| px[(yy * edge + xx) * 4 + c] as u32;
-                let s = at(2 * x, 2 * y) + at(2 * x + 1, 2 * y) + at(2 * x, 2 * y + 1) + at(2 * x + 1, 2 * y + 1);
+                let s = at(2 * x, 2 * y)
+                    + at(2 * x + 1, 2 * y)
+                    + at(2 * x, 2 * y + 1)
+                    + at(2 * x + 1, 2 * y + 1);
                 out[(y * h + x) * 4 + c] = ((s + 2) / 4) as u8;
             }
         }

@@ -1,0 +1,233 @@
+//! Pictures on a real adapter (lavapipe in CI): the same scene gives the same bytes; a
+//! destruction changes pixels where its bones moved and nowhere else; a destroyed block
+//! surrounded by others leaves no crack at any of several angles; every view draws; shipped
+//! scenarios match their reference pictures (`DENTLAB_BLESS=1` rewrites them).
+
+mod render_support;
+
+use dentlab::render::{Camera, View, gpu_or_skip};
+use dentlab_components::bones::{BoneStorage, bone_rest_position_m};
+use glam::{IVec3, Vec3};
+use render_support::*;
+
+/// A 5 × 5 × 3 slab of 1 m light armour; the middle block of the middle layer is destroyed at
+/// tick 1 (surrounded on every side). Its corner pattern reaches the top surface's bones.
+const SLAB: &str = r#"(
+    name: "slab",
+    seed: 3,
+    grids: [(blocks: [Fill(kind: "light_armor", size: 1.0, from: (0, 0, 0), count: (5, 5, 3))])],
+    events: [(tick: 0, event: DestroyByDamage(cell: (9, 9, 5)))],
+    ticks: 1,
+)"#;
+
+const SIZE: (u32, u32) = (320, 240);
+
+fn slab_camera() -> Camera {
+    Camera { eye: Vec3::new(-3.0, -5.0, 9.0), target: Vec3::new(2.5, 2.5, 2.0), fov_deg: 45.0 }
+}
+
+#[test]
+fn the_same_scene_renders_to_the_same_bytes() {
+    let Some(gpu) = gpu_or_skip("the_same_scene_renders_to_the_same_bytes") else { return };
+    let mut pictures = Vec::new();
+    let mut gpu = Some(gpu);
+    for _ in 0..2 {
+        let (mut built, config) = scene(SLAB);
+        built.run(1, |_, _| {});
+        let g = gpu.take().unwrap_or_else(|| dentlab::render::Gpu::new().expect("second device"));
+        let mut r = renderer(g, &config);
+        pictures.push(shot(&mut r, &mut built, &slab_camera(), View::Shaded, SIZE));
+    }
+    assert!(pictures[0].as_raw() == pictures[1].as_raw(), "two renders differ");
+}
+
+/// Screen rectangle (pixels, inclusive) of the box of bones `lo..=hi`.
+fn project_box(cam: &Camera, lo: IVec3, hi: IVec3, size: (u32, u32)) -> (f32, f32, f32, f32) {
+    let vp = cam.view_proj(size.0 as f32 / size.1 as f32);
+    let mut r = (f32::MAX, f32::MAX, f32::MIN, f32::MIN);
+    for c in 0..8 {
+        let b = IVec3::new(
+            if c & 1 == 0 { lo.x } else { hi.x },
+            if c & 2 == 0 { lo.y } else { hi.y },
+            if c & 4 == 0 { lo.z } else { hi.z },
+        );
+        let p = vp * bone_rest_position_m(b).extend(1.0);
+        let (x, y) =
+            ((p.x / p.w * 0.5 + 0.5) * size.0 as f32, (0.5 - p.y / p.w * 0.5) * size.1 as f32);
+        r = (r.0.min(x), r.1.min(y), r.2.max(x), r.3.max(y));
+    }
+    r
+}
+
+fn moved_box(bones: &BoneStorage) -> (IVec3, IVec3) {
+    bones.iter_nonzero().fold((IVec3::MAX, IVec3::MIN), |(a, b), (p, _)| (a.min(p), b.max(p)))
+}
+
+#[test]
+fn a_destruction_changes_pixels_only_where_bones_moved() {
+    let Some(gpu) = gpu_or_skip("a_destruction_changes_pixels_only_where_bones_moved") else {
+        return;
+    };
+    let (mut built, config) = scene(SLAB);
+    let mut r = renderer(gpu, &config);
+    let cam = slab_camera();
+    let before = shot(&mut r, &mut built, &cam, View::Shaded, SIZE);
+    built.run(1, |_, _| {});
+    let after = shot(&mut r, &mut built, &cam, View::Shaded, SIZE);
+    let grid = built.sim.world.query::<&BoneStorage>().single(&built.sim.world).unwrap().clone();
+    let (lo, hi) = moved_box(&grid);
+    assert!(lo.cmple(hi).all(), "the destruction moved no bone");
+    // Faces move within one lattice cell of a moved bone (and by at most the offsets).
+    let (x0, y0, x1, y1) = project_box(&cam, lo - 1, hi + 1, SIZE);
+    let margin = 3.0;
+    let (mut inside, mut outside) = (0, 0);
+    for (x, y, a) in after.enumerate_pixels() {
+        if diff(a, before.get_pixel(x, y)) > 4 {
+            let (fx, fy) = (x as f32 + 0.5, y as f32 + 0.5);
+            if fx >= x0 - margin && fx <= x1 + margin && fy >= y0 - margin && fy <= y1 + margin {
+                inside += 1;
+            } else {
+                outside += 1;
+            }
+        }
+    }
+    let kept = (keep(&before, "dent_before.png"), keep(&after, "dent_after.png"));
+    assert!(inside > 200, "only {inside} pixels changed in the dented region ({kept:?})");
+    assert_eq!(outside, 0, "{outside} pixels changed outside ({x0},{y0})-({x1},{y1}) ({kept:?})");
+}
+
+#[test]
+fn a_surrounded_destroyed_block_leaves_no_crack_at_any_angle() {
+    let Some(gpu) = gpu_or_skip("a_surrounded_destroyed_block_leaves_no_crack_at_any_angle") else {
+        return;
+    };
+    let (mut built, config) = scene(SLAB);
+    let mut r = renderer(gpu, &config);
+    let bg = image::Rgba(background());
+    let target = Vec3::new(2.5, 2.5, 1.5);
+    let eyes = [
+        Vec3::new(-4.0, -6.0, 8.0),
+        Vec3::new(9.0, -4.0, 7.0),
+        Vec3::new(8.0, 9.0, 5.0),
+        Vec3::new(-5.0, 8.0, 4.0),
+        Vec3::new(2.6, 2.4, 12.0),
+        Vec3::new(-6.0, -3.0, -4.0),
+        Vec3::new(7.0, 6.0, -5.0),
+        Vec3::new(-7.0, 1.0, 1.5),
+    ];
+    let cams: Vec<Camera> = eyes.iter().map(|&eye| Camera { eye, target, fov_deg: 50.0 }).collect();
+    let before: Vec<_> =
+        cams.iter().map(|c| shot(&mut r, &mut built, c, View::Shaded, SIZE)).collect();
+    built.run(1, |_, _| {});
+    for (i, (cam, b)) in cams.iter().zip(&before).enumerate() {
+        let a = shot(&mut r, &mut built, cam, View::Shaded, SIZE);
+        // Every pixel at least 3 pixels inside the intact slab's silhouette must still be armour.
+        let (w, h) = SIZE;
+        let inside = |x: i64, y: i64| {
+            (-3..=3).all(|dy: i64| {
+                (-3..=3).all(|dx: i64| {
+                    let (px, py) = (x + dx, y + dy);
+                    px >= 0
+                        && py >= 0
+                        && px < w as i64
+                        && py < h as i64
+                        && *b.get_pixel(px as u32, py as u32) != bg
+                })
+            })
+        };
+        let mut holes = 0;
+        let mut covered = 0;
+        for y in 0..h as i64 {
+            for x in 0..w as i64 {
+                if inside(x, y) {
+                    covered += 1;
+                    if *a.get_pixel(x as u32, y as u32) == bg {
+                        holes += 1;
+                    }
+                }
+            }
+        }
+        assert!(covered > 5000, "angle {i}: the slab covers only {covered} pixels");
+        let kept = keep(&a, &format!("crack_angle{i}.png"));
+        assert_eq!(holes, 0, "angle {i}: {holes} background pixels through the armour ({kept:?})");
+    }
+}
+
+#[test]
+fn every_view_draws_something_of_its_own() {
+    let Some(gpu) = gpu_or_skip("every_view_draws_something_of_its_own") else { return };
+    let (mut built, config) = scene(SLAB);
+    built.run(1, |_, _| {});
+    let mut r = renderer(gpu, &config);
+    let cam = slab_camera();
+    let views = [View::Shaded, View::Heatmap, View::Gizmos, View::Wireframe, View::Cause];
+    let pics: Vec<_> = views.iter().map(|v| shot(&mut r, &mut built, &cam, *v, SIZE)).collect();
+    let bg = image::Rgba(background());
+    for (i, p) in pics.iter().enumerate() {
+        let drawn = p.pixels().filter(|px| **px != bg).count();
+        assert!(drawn > 10_000, "{:?} drew {drawn} pixels", views[i]);
+        keep(p, &format!("view_{:?}.png", views[i]));
+        for (j, q) in pics.iter().enumerate().take(i) {
+            assert!(p.as_raw() != q.as_raw(), "{:?} looks like {:?}", views[i], views[j]);
+        }
+    }
+    // The heatmap's legend: its bar runs from blue (bottom) to red (top).
+    let (x0, y0, x1, y1) = dentlab::render::legend::legend_rect(SIZE.0, SIZE.1);
+    let mid = (x0 + x1) / 2;
+    let top = pics[1].get_pixel(mid, y0 + 1);
+    let bottom = pics[1].get_pixel(mid, y1 - 2);
+    assert!(top.0[0] > 200 && top.0[2] < 50, "top of the legend {top:?}");
+    assert!(bottom.0[2] > 200 && bottom.0[0] < 50, "bottom of the legend {bottom:?}");
+    // Cause colouring: destruction is red, so reddish pixels appear.
+    let reddish = pics[4].pixels().filter(|p| p.0[0] > p.0[1] + 40 && p.0[0] > p.0[2] + 40).count();
+    assert!(reddish > 100, "cause view shows {reddish} destruction-red pixels");
+}
+
+/// Compares with `tests/reference/NAME.png`: at most 0.5% of pixels may differ by more than
+/// 24 in a channel (drivers round differently). `DENTLAB_BLESS=1` writes the reference.
+fn check_reference(name: &str, img: &image::RgbaImage) {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/reference")
+        .join(format!("{name}.png"));
+    if std::env::var("DENTLAB_BLESS").is_ok_and(|v| v == "1") {
+        img.save(&path).expect("write reference");
+        eprintln!("blessed {}", path.display());
+        return;
+    }
+    let want = image::open(&path)
+        .unwrap_or_else(|e| panic!("{}: {e} (bless with DENTLAB_BLESS=1)", path.display()))
+        .to_rgba8();
+    assert_eq!(want.dimensions(), img.dimensions(), "{name}: size");
+    let bad = img.pixels().zip(want.pixels()).filter(|(a, b)| diff(a, b) > 24).count();
+    let limit = (img.len() / 4) / 200;
+    let kept = keep(img, &format!("{name}.got.png"));
+    assert!(bad <= limit, "{name}: {bad} pixels differ from {} (got: {kept:?})", path.display());
+}
+
+#[test]
+fn shipped_scenarios_match_their_reference_pictures() {
+    let Some(gpu) = gpu_or_skip("shipped_scenarios_match_their_reference_pictures") else { return };
+    let mut gpu = Some(gpu);
+    for (file, view) in [
+        ("mixed_sizes", View::Shaded),
+        ("explosion_near_hull", View::Heatmap),
+        ("projectile_burst", View::Cause),
+    ] {
+        let path =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("scenarios/{file}.ron"));
+        let loaded = dentlab::scenario::load_scenario(&path).expect("scenario");
+        let mut built = dentlab::scenario::build_simulation(&loaded, None).expect("build");
+        dentlab::render::bones::attach(&mut built.sim);
+        let cam = dentlab::render::headless::resolve_camera(
+            &loaded,
+            dentlab::render::renderer::world_bounds_m(&mut built.sim.world),
+            None,
+            None,
+        );
+        built.run(loaded.scenario.ticks, |_, _| {});
+        let g = gpu.take().unwrap_or_else(|| dentlab::render::Gpu::new().expect("device"));
+        let mut r = renderer(g, &loaded.config);
+        let img = r.frame(&mut built.sim.world, &cam, view, SIZE);
+        check_reference(&format!("{file}_{view:?}").to_lowercase(), &img);
+    }
+}
