@@ -1,1 +1,175 @@
-fn main() {}
+//! Renderer benchmarks on whatever adapter wgpu finds (lavapipe on the project's machines):
+//! frame time at 1280×720 for grids of 10,000 and 100,000 blocks, solid (only the surface is
+//! drawn: hidden faces are culled) and scattered (every block apart: all six faces drawn), and
+//! the bytes uploaded per explosion and per projectile hit. Run with
+//! `cargo bench --bench render` (`-- --quick` for a short run, `-- --blocks N` to add a size:
+//! `scripts/gpu-bench.sh` uses it for 1,000,000 blocks on a real GPU).
+#![allow(missing_docs)]
+
+use dentlab::render::headless::load_assets;
+use dentlab::render::renderer::world_bounds_m;
+use dentlab::render::{Camera, Gpu, Renderer, View};
+use dentlab::scenario::{BuiltScenario, build_simulation, parse_scenario};
+use std::path::Path;
+use std::time::Instant;
+
+const SIZE: (u32, u32) = (1280, 720);
+
+/// A grid of about `blocks` 1 m blocks as a box `x × y × z`; scattered leaves a 1 m gap
+/// between neighbours.
+fn scene(blocks: u64, scattered: bool, events: &str) -> (BuiltScenario, Renderer, Camera) {
+    // Box proportions of a ship: 1 : 5 : 2.5 (the 100,000-block case is 20 × 100 × 50).
+    let unit = (blocks as f64 / 12.5).cbrt();
+    let (x, y) = ((unit.round() as i64).max(1), ((unit * 5.0).round() as i64).max(1));
+    let z = ((blocks as f64 / (x * y) as f64).round() as i64).max(1);
+    let (step, size) = if scattered { (8, 1.0) } else { (4, 1.0) };
+    let mut specs = String::new();
+    if scattered {
+        for k in 0..z {
+            for j in 0..y {
+                for i in 0..x {
+                    let at = (i * step, j * step, k * step);
+                    specs.push_str(&format!(
+                        "Block(kind: \"light_armor\", size: {size}, at: {at:?}),"
+                    ));
+                }
+            }
+        }
+    } else {
+        specs = format!(
+            "Fill(kind: \"light_armor\", size: {size}, from: (0, 0, 0), count: ({x}, {y}, {z}))"
+        );
+    }
+    let ron =
+        format!("(name: \"bench\", grids: [(blocks: [{specs}])], events: [{events}], ticks: 1)");
+    let loaded = parse_scenario(Path::new("bench.ron"), &ron).expect("scenario");
+    let mut built = build_simulation(&loaded, None).expect("build");
+    dentlab::render::bones::attach(&mut built.sim);
+    let assets = load_assets(&loaded.config, None).expect("assets");
+    let gpu = Gpu::new().expect("a wgpu adapter (install mesa-vulkan-drivers for lavapipe)");
+    let r = Renderer::new(gpu, &loaded.config, &assets);
+    let (lo, hi) = world_bounds_m(&mut built.sim.world).expect("blocks");
+    (built, r, Camera::framing(lo, hi))
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+fn frame_bench(blocks: u64, scattered: bool, samples: usize) {
+    let t = Instant::now();
+    let (mut built, mut r, cam) = scene(blocks, scattered, "");
+    let setup = t.elapsed().as_secs_f64();
+    let t = Instant::now();
+    let up = r.sync(&mut built.sim.world);
+    let first_sync = t.elapsed().as_secs_f64();
+    let g = first_grid(&mut built);
+    let n = built.sim.grid(g).len();
+    // Warm-up: the first frame compiles the pipelines' shaders in the driver.
+    let t = Instant::now();
+    r.draw(&cam, View::Shaded, SIZE, 1.0, &[]);
+    let first = t.elapsed().as_secs_f64();
+    let mut draw = Vec::new();
+    let mut with_readback = Vec::new();
+    for _ in 0..samples {
+        let t = Instant::now();
+        r.sync(&mut built.sim.world);
+        r.draw(&cam, View::Shaded, SIZE, 1.0, &[]);
+        draw.push(t.elapsed().as_secs_f64());
+        let t = Instant::now();
+        r.sync(&mut built.sim.world);
+        r.draw(&cam, View::Shaded, SIZE, 1.0, &[]);
+        let _ = r.read_back();
+        with_readback.push(t.elapsed().as_secs_f64());
+    }
+    let (d, rb) = (median(draw) * 1e3, median(with_readback) * 1e3);
+    let label = format!("{n} blocks, {}", if scattered { "scattered" } else { "solid" });
+    let target = if n <= 10_000 {
+        format!("< 100 ms: {}", if d < 100.0 { "met" } else { "MISSED" })
+    } else {
+        "(report)".into()
+    };
+    println!(
+        "{label:<28} {:>9} {:>9.1} {:>9.1} {:>9.1} {:>9.0} {:>10.0}  {target}",
+        r.quad_count(),
+        d,
+        rb,
+        first * 1e3,
+        first_sync * 1e3,
+        (up.bone_bytes + up.quad_bytes) as f64 / 1024.0,
+    );
+    let _ = setup;
+}
+
+fn first_grid(built: &mut BuiltScenario) -> bevy_ecs::entity::Entity {
+    let w = &mut built.sim.world;
+    w.query_filtered::<bevy_ecs::entity::Entity, bevy_ecs::query::With<dentlab_components::GridId>>(
+    )
+    .iter(w)
+    .next()
+    .expect("a grid")
+}
+
+fn upload_bench(blocks: u64) {
+    for (label, event) in [
+        (
+            "warhead (r 10 m, 5000 damage)",
+            "(tick: 0, event: Explosion(at: (10.0, -2.0, 12.0), kind: \"warhead\"))",
+        ),
+        (
+            "grenade (r 3 m, no block lost)",
+            "(tick: 0, event: Explosion(at: (10.0, -1.0, 12.0), kind: \"grenade\", damage: 0.0))",
+        ),
+        (
+            "projectile hit",
+            "(tick: 0, event: Fire(from: (10.1, -5.0, 12.1), direction: (0.0, 1.0, 0.0), kind: \"small_caliber\"))",
+        ),
+    ] {
+        let (mut built, mut r, _) = scene(blocks, false, event);
+        let all = r.sync(&mut built.sim.world);
+        built.run(1, |_, _| {});
+        let t = Instant::now();
+        let up = r.sync(&mut built.sim.world);
+        let ms = t.elapsed().as_secs_f64() * 1e3;
+        println!(
+            "{label:<34} {:>7} chunks {:>10} B bones {:>10} B faces  (of {} chunks, {} B: all bones) {ms:>7.1} ms",
+            up.bone_chunks, up.bone_bytes, up.quad_bytes, all.bone_chunks, all.bone_bytes
+        );
+    }
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let quick = args.iter().any(|a| a == "--quick");
+    let extra: Option<u64> = args
+        .iter()
+        .position(|a| a == "--blocks")
+        .and_then(|i| args.get(i + 1))
+        .and_then(|s| s.parse().ok());
+    let samples = if quick { 3 } else { 15 };
+    match Gpu::new() {
+        Ok(g) => println!(
+            "dentlab render benchmarks on {} ({:?}, {:?}); {}x{}, median of {samples}\n",
+            g.info.name, g.info.backend, g.info.device_type, SIZE.0, SIZE.1
+        ),
+        Err(e) => {
+            eprintln!("SKIPPED: no wgpu adapter ({e})");
+            return;
+        }
+    }
+    println!(
+        "{:<28} {:>9} {:>9} {:>9} {:>9} {:>9} {:>10}  target",
+        "scene", "quads", "frame ms", "+read ms", "first ms", "sync ms", "upload KiB"
+    );
+    let mut sizes: Vec<u64> = if quick { vec![10_000] } else { vec![10_000, 100_000] };
+    sizes.extend(extra);
+    for &n in &sizes {
+        frame_bench(n, false, samples);
+        frame_bench(n, true, samples);
+    }
+    println!(
+        "\nbytes uploaded per event, 100,000-block solid grid (blocks changed: faces rebuilt)"
+    );
+    upload_bench(if quick { 10_000 } else { 100_000 });
+}

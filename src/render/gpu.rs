@@ -60,7 +60,10 @@ pub fn gpu_or_skip(test: &str) -> Option<Gpu> {
             if std::env::var("DENTLAB_REQUIRE_ADAPTER").is_ok_and(|v| v == "1") {
                 panic!("{test}: DENTLAB_REQUIRE_ADAPTER=1 but {e}");
             }
-            eprintln!("\n*** SKIPPED: no wgpu adapter ({test}: {e}) ***\n");
+            // Straight to the stderr handle: libtest captures `eprintln!`, not this.
+            use std::io::Write as _;
+            let _ =
+                writeln!(std::io::stderr(), "\n*** SKIPPED: no wgpu adapter ({test}: {e}) ***\n");
             None
         }
     }
