@@ -20,6 +20,23 @@ const SLAB: &str = r#"(
     ticks: 1,
 )"#;
 
+/// Mixed sizes meeting on the side faces (T-junctions where a 1 m face edge meets 0.5 m and
+/// 0.25 m faces): layers of 1, 0.5, 1, 0.25 and 1 m blocks three metres wide; the middle 1 m
+/// block is destroyed, surrounded, and its pattern reaches the side surfaces' bones.
+const LAYERS: &str = r#"(
+    name: "layers",
+    seed: 4,
+    grids: [(blocks: [
+        Fill(kind: "light_armor", size: 1.0, from: (0, 0, 0), count: (3, 3, 1)),
+        Fill(kind: "light_armor", size: 0.5, from: (0, 0, 4), count: (6, 6, 2)),
+        Fill(kind: "heavy_armor", size: 1.0, from: (0, 0, 8), count: (3, 3, 1)),
+        Fill(kind: "light_armor", size: 0.25, from: (0, 0, 12), count: (12, 12, 2)),
+        Fill(kind: "light_armor", size: 1.0, from: (0, 0, 14), count: (3, 3, 1)),
+    ])],
+    events: [(tick: 0, event: DestroyByDamage(cell: (5, 5, 9)))],
+    ticks: 1,
+)"#;
+
 const SIZE: (u32, u32) = (320, 240);
 
 fn slab_camera() -> Camera {
@@ -101,56 +118,107 @@ fn a_surrounded_destroyed_block_leaves_no_crack_at_any_angle() {
     let Some(gpu) = gpu_or_skip("a_surrounded_destroyed_block_leaves_no_crack_at_any_angle") else {
         return;
     };
-    let (mut built, config) = scene(SLAB);
-    let mut r = renderer(gpu, &config);
-    let bg = image::Rgba(background());
-    let target = Vec3::new(2.5, 2.5, 1.5);
-    let eyes = [
+    let mut gpu = Some(gpu);
+    for (name, ron, target) in
+        [("slab", SLAB, Vec3::new(2.5, 2.5, 1.5)), ("layers", LAYERS, Vec3::new(1.5, 1.5, 2.25))]
+    {
+        let (mut built, config) = scene(ron);
+        let g = gpu.take().unwrap_or_else(|| dentlab::render::Gpu::new().expect("device"));
+        let mut r = renderer(g, &config);
+        let moved_before = built
+            .sim
+            .world
+            .query::<&BoneStorage>()
+            .single(&built.sim.world)
+            .unwrap()
+            .iter_nonzero()
+            .count();
+        assert_eq!(moved_before, 0);
+        let cams = crack_cameras(target);
+        let before: Vec<_> =
+            cams.iter().map(|c| shot(&mut r, &mut built, c, View::Shaded, SIZE)).collect();
+        built.run(1, |_, _| {});
+        for (i, (cam, b)) in cams.iter().zip(&before).enumerate() {
+            let a = shot(&mut r, &mut built, cam, View::Shaded, SIZE);
+            let (covered, holes) = holes_inside(b, &a);
+            assert_eq!(pinholes(b), 0, "{name} angle {i}: pinholes in the intact grid");
+            assert_eq!(pinholes(&a), 0, "{name} angle {i}: pinholes after the destruction");
+            assert!(covered > 3000, "{name} angle {i}: the grid covers only {covered} pixels");
+            let kept = keep(&a, &format!("crack_{name}_angle{i}.png"));
+            assert_eq!(
+                holes, 0,
+                "{name} angle {i}: {holes} background pixels through the armour ({kept:?})"
+            );
+        }
+    }
+}
+
+/// Eight views around `target`: four from above, two from below, one straight down, one level.
+fn crack_cameras(target: Vec3) -> Vec<Camera> {
+    [
         Vec3::new(-4.0, -6.0, 8.0),
         Vec3::new(9.0, -4.0, 7.0),
         Vec3::new(8.0, 9.0, 5.0),
         Vec3::new(-5.0, 8.0, 4.0),
-        Vec3::new(2.6, 2.4, 12.0),
+        Vec3::new(0.1, -0.1, 12.0),
         Vec3::new(-6.0, -3.0, -4.0),
         Vec3::new(7.0, 6.0, -5.0),
-        Vec3::new(-7.0, 1.0, 1.5),
-    ];
-    let cams: Vec<Camera> = eyes.iter().map(|&eye| Camera { eye, target, fov_deg: 50.0 }).collect();
-    let before: Vec<_> =
-        cams.iter().map(|c| shot(&mut r, &mut built, c, View::Shaded, SIZE)).collect();
-    built.run(1, |_, _| {});
-    for (i, (cam, b)) in cams.iter().zip(&before).enumerate() {
-        let a = shot(&mut r, &mut built, cam, View::Shaded, SIZE);
-        // Every pixel at least 3 pixels inside the intact slab's silhouette must still be armour.
-        let (w, h) = SIZE;
-        let inside = |x: i64, y: i64| {
-            (-3..=3).all(|dy: i64| {
-                (-3..=3).all(|dx: i64| {
-                    let (px, py) = (x + dx, y + dy);
-                    px >= 0
-                        && py >= 0
-                        && px < w as i64
-                        && py < h as i64
-                        && *b.get_pixel(px as u32, py as u32) != bg
-                })
+        Vec3::new(-7.0, 1.0, 0.0),
+    ]
+    .iter()
+    .map(|&e| Camera { eye: target + e, target, fov_deg: 50.0 })
+    .collect()
+}
+
+/// Background pixels whose eight neighbours are all armour: a T-junction's typical crack.
+fn pinholes(img: &image::RgbaImage) -> usize {
+    let bg = image::Rgba(background());
+    let (w, h) = img.dimensions();
+    let mut n = 0;
+    for y in 1..h - 1 {
+        for x in 1..w - 1 {
+            if *img.get_pixel(x, y) == bg
+                && (0..9)
+                    .filter(|k| *k != 4)
+                    .all(|k| *img.get_pixel(x + k % 3 - 1, y + k / 3 - 1) != bg)
+            {
+                n += 1;
+            }
+        }
+    }
+    n
+}
+
+/// Pixels of `after` that are background although every pixel within 3 of them is armour in
+/// `before` (the intact grid's silhouette, eroded); with how many pixels were checked.
+fn holes_inside(before: &image::RgbaImage, after: &image::RgbaImage) -> (usize, usize) {
+    let bg = image::Rgba(background());
+    let (w, h) = before.dimensions();
+    let inside = |x: i64, y: i64| {
+        (-3..=3).all(|dy: i64| {
+            (-3..=3).all(|dx: i64| {
+                let (px, py) = (x + dx, y + dy);
+                px >= 0
+                    && py >= 0
+                    && px < w as i64
+                    && py < h as i64
+                    && *before.get_pixel(px as u32, py as u32) != bg
             })
-        };
-        let mut holes = 0;
-        let mut covered = 0;
-        for y in 0..h as i64 {
-            for x in 0..w as i64 {
-                if inside(x, y) {
-                    covered += 1;
-                    if *a.get_pixel(x as u32, y as u32) == bg {
-                        holes += 1;
-                    }
+        })
+    };
+    let (mut covered, mut holes) = (0, 0);
+    for y in 0..h as i64 {
+        for x in 0..w as i64 {
+            if inside(x, y) {
+                covered += 1;
+                if *after.get_pixel(x as u32, y as u32) == bg {
+                    holes += 1;
+                    eprintln!("hole at ({x}, {y})");
                 }
             }
         }
-        assert!(covered > 5000, "angle {i}: the slab covers only {covered} pixels");
-        let kept = keep(&a, &format!("crack_angle{i}.png"));
-        assert_eq!(holes, 0, "angle {i}: {holes} background pixels through the armour ({kept:?})");
     }
+    (covered, holes)
 }
 
 #[test]

@@ -11,13 +11,19 @@ use dentlab_components::bones::CELLS_PER_BONE;
 use dentlab_components::{Block, BlockGrid};
 use glam::IVec3;
 
-/// One quad of a block face, as the GPU reads it (an instance: 16 bytes).
+/// One quad of a block face, as the GPU reads it (an instance: 20 bytes).
 ///
 /// `origin` is the quad's minimum corner in cells, on the face plane. `packed` holds, from bit
 /// 0: face (3 bits: `axis·2 + positive`), extent along the face's first tangent `du` and second
 /// `dv` (4 bits each, cells), the quad's offset inside the block face `u0`, `v0` (4 bits each),
 /// the block edge `n` (4 bits, cells) and the texture layer (9 bits). The tangents of a face on
 /// axis `a` are axes `(a+1) % 3` and `(a+2) % 3`.
+///
+/// `edges` marks where a neighbouring face has a vertex inside one of this quad's edges (a
+/// T-junction, which would leave pixel cracks): one nibble per edge — the edge at `v = 0`, at
+/// `u = du`, at `v = dv`, at `u = 0` — whose bit `i` is a vertex `i + 1` cells from the edge's
+/// low end. A quad with marks is *split*: drawn as a fan from its centre through every marked
+/// vertex, so both faces share exactly the same vertices.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Pod, Zeroable)]
 pub struct FaceQuad {
@@ -25,6 +31,8 @@ pub struct FaceQuad {
     pub origin: [i32; 3],
     /// Face, extents, offsets, block edge, layer (see the type's docs).
     pub packed: u32,
+    /// Extra edge vertices (see the type's docs); 0 for a plain quad.
+    pub edges: u32,
 }
 
 /// Highest texture layer a quad can name.
@@ -46,7 +54,7 @@ impl FaceQuad {
         debug_assert!(face < 6 && du <= 15 && dv <= 15 && u0 <= 15 && v0 <= 15 && n <= 15);
         debug_assert!(layer <= MAX_LAYER);
         let packed = face | du << 3 | dv << 7 | u0 << 11 | v0 << 15 | n << 19 | layer << 23;
-        Self { origin: origin.to_array(), packed }
+        Self { origin: origin.to_array(), packed, edges: 0 }
     }
 
     /// The face: `axis·2 + 1` for the face looking up the axis, `axis·2` for down.
@@ -62,6 +70,11 @@ impl FaceQuad {
     /// Texture layer.
     pub fn layer(&self) -> u32 {
         self.packed >> 23
+    }
+
+    /// Whether the quad has extra edge vertices (drawn as a fan).
+    pub fn is_split(&self) -> bool {
+        self.edges != 0
     }
 
     /// The four corners in cells, in (u, v) order (0,0), (1,0), (0,1), (1,1).
@@ -121,7 +134,24 @@ pub fn block_quads(grid: &BlockGrid, block: &Block, layer: u32, out: &mut Vec<Fa
                     origin[axis] = plane;
                     origin[u] = u0;
                     origin[v] = v0;
-                    out.push(FaceQuad::new(
+                    let inside = if positive { plane - 1 } else { plane };
+                    let layers = [inside, outside];
+                    // Edges on the block's boundary may meet a neighbour's vertices (edges
+                    // between two pieces of this face are cut alike on both sides).
+                    let mut edges = 0;
+                    if v0 == lo[v] {
+                        edges |= t_junctions(grid, axis, layers, u, (u0, u1), v, v0 - 1);
+                    }
+                    if u1 == lo[u] + n {
+                        edges |= t_junctions(grid, axis, layers, v, (v0, v1), u, u1) << 4;
+                    }
+                    if v1 == lo[v] + n {
+                        edges |= t_junctions(grid, axis, layers, u, (u0, u1), v, v1) << 8;
+                    }
+                    if u0 == lo[u] {
+                        edges |= t_junctions(grid, axis, layers, v, (v0, v1), u, u0 - 1) << 12;
+                    }
+                    let mut q = FaceQuad::new(
                         origin,
                         (axis * 2) as u32 + positive as u32,
                         (u1 - u0) as u32,
@@ -130,16 +160,56 @@ pub fn block_quads(grid: &BlockGrid, block: &Block, layer: u32, out: &mut Vec<Fa
                         (v0 - lo[v]) as u32,
                         n as u32,
                         layer,
-                    ));
+                    );
+                    q.edges = edges;
+                    out.push(q);
                 }
             }
         }
     }
 }
 
+/// The vertices of other blocks' faces inside a face edge that runs along axis `e` over cells
+/// `span` (on the face's `axis` plane, beside the cells at `w_at` on axis `w`), as a nibble
+/// (bit `i`: `span.0 + i + 1`): the ends of the blocks in the two cell layers across the edge
+/// (`layers`: the face's inside and outside) that fall strictly inside `span`. Every face is
+/// cut at the lattice lines and each edge lies within one lattice cell, so block ends are the
+/// only such vertices.
+fn t_junctions(
+    grid: &BlockGrid,
+    axis: usize,
+    layers: [i32; 2],
+    e: usize,
+    span: (i32, i32),
+    w: usize,
+    w_at: i32,
+) -> u32 {
+    let mut mask = 0;
+    if span.1 - span.0 < 2 {
+        return mask;
+    }
+    let mut c = IVec3::ZERO;
+    c[w] = w_at;
+    for layer in layers {
+        c[axis] = layer;
+        for x in span.0..span.1 {
+            c[e] = x;
+            if let Some((_, b)) = grid.block_at(c) {
+                for end in [b.min[e], b.min[e] + b.size.cells()] {
+                    if end > span.0 && end < span.1 {
+                        mask |= 1 << (end - span.0 - 1);
+                    }
+                }
+            }
+        }
+    }
+    mask
+}
+
 /// Every visible quad of a grid, blocks in canonical (z, y, x) order of their minimum cells so
-/// the list — and so the picture — does not depend on entity ids. `layer_of` gives a block's
-/// texture layer.
+/// the list — and so the picture — does not depend on entity ids; plain quads first, then
+/// split ones (the renderer draws each kind with one instanced call). `layer_of` gives a
+/// block's texture layer.
 pub fn grid_quads(grid: &BlockGrid, layer_of: impl Fn(&Block) -> u32) -> Vec<FaceQuad> {
     let mut blocks: Vec<Block> = grid.blocks().map(|(_, b)| b).collect();
     blocks.sort_by_key(|b| (b.min.z, b.min.y, b.min.x));
@@ -147,6 +217,8 @@ pub fn grid_quads(grid: &BlockGrid, layer_of: impl Fn(&Block) -> u32) -> Vec<Fac
     for b in &blocks {
         block_quads(grid, b, layer_of(b), &mut out);
     }
+    // Stable: canonical order within each kind.
+    out.sort_by_key(FaceQuad::is_split);
     out
 }
 
@@ -204,6 +276,29 @@ mod tests {
         let g = grid_of(&[(IVec3::ZERO, BlockSize::One), (IVec3::new(4, 0, 0), BlockSize::Half)]);
         let q = grid_quads(&g, |_| 0);
         assert_eq!(q.iter().filter(|q| q.face() == 1 && q.origin[0] == 4).count(), 1);
+    }
+
+    #[test]
+    fn faces_meeting_smaller_or_offset_neighbours_are_split() {
+        // Two aligned 1 m blocks: no T-junction anywhere.
+        let g = grid_of(&[(IVec3::ZERO, BlockSize::One), (IVec3::new(4, 0, 0), BlockSize::One)]);
+        assert!(grid_quads(&g, |_| 0).iter().all(|q| !q.is_split()));
+        // A 0.5 m block beside a 1 m one: the 1 m faces along the shared edges get a vertex
+        // where the small block ends (2 cells up: bit 1), the small block's own faces none.
+        let g = grid_of(&[(IVec3::ZERO, BlockSize::One), (IVec3::new(4, 0, 0), BlockSize::Half)]);
+        let q = grid_quads(&g, |_| 0);
+        let front = q.iter().find(|q| q.face() == 2 && q.origin[0] < 4).unwrap();
+        // The -y face's tangents are (z, x): the edge at x = 4 is `v = dv`, the third nibble.
+        assert_eq!(front.edges, 0b10 << 8, "{front:?}");
+        assert!(q.iter().filter(|q| q.origin[0] >= 4).all(|q| !q.is_split()));
+        // Plain quads come first.
+        assert!(q.windows(2).all(|w| w[0].is_split() <= w[1].is_split()));
+        // Same size, offset by half a block: the lower block's edge holds the other's corner;
+        // the offset block is cut at the lattice line level with the lower one's top.
+        let g = grid_of(&[(IVec3::ZERO, BlockSize::One), (IVec3::new(4, 0, 2), BlockSize::One)]);
+        let q = grid_quads(&g, |_| 0);
+        assert!(q.iter().any(|q| q.is_split() && q.origin[0] < 4));
+        assert!(q.iter().filter(|q| q.origin[0] >= 4).all(|q| !q.is_split()));
     }
 
     #[test]

@@ -29,7 +29,7 @@ pub struct UploadStats {
     pub bone_bytes: u64,
     /// Bone chunks.
     pub bone_chunks: u64,
-    /// Face-list bytes (16 a quad).
+    /// Face-list bytes (20 a quad).
     pub quad_bytes: u64,
 }
 
@@ -47,6 +47,8 @@ struct GridGpu {
     blocks_seen: usize,
     quads: Option<wgpu::Buffer>,
     quad_count: u32,
+    /// Quads drawn as two triangles; the rest (`plain_count..quad_count`) are split.
+    plain_count: u32,
     bones: GpuBones,
     bind_group: wgpu::BindGroup,
 }
@@ -200,7 +202,7 @@ impl Renderer {
             blend: None,
             write_mask: wgpu::ColorWrites::ALL,
         })];
-        let quad_attrs = wgpu::vertex_attr_array![0 => Sint32x3, 1 => Uint32];
+        let quad_attrs = wgpu::vertex_attr_array![0 => Sint32x3, 1 => Uint32, 2 => Uint32];
         let face_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
             label: Some("faces"),
             layout: Some(&face_layout),
@@ -329,6 +331,11 @@ impl Renderer {
         self.grids.iter().map(|g| g.quad_count as u64).sum()
     }
 
+    /// Of those, the split ones (drawn as 16-triangle fans).
+    pub fn split_quad_count(&self) -> u64 {
+        self.grids.iter().map(|g| (g.quad_count - g.plain_count) as u64).sum()
+    }
+
     /// Brings the GPU copy up to date with `world`: face lists of grids whose blocks changed,
     /// bone chunks written since the last call (every chunk, without [`super::bones::attach`]).
     pub fn sync(&mut self, world: &mut World) -> UploadStats {
@@ -373,6 +380,7 @@ impl Renderer {
                         blocks_seen: usize::MAX,
                         quads: None,
                         quad_count: 0,
+                        plain_count: 0,
                         bones: gb,
                         bind_group,
                     });
@@ -386,6 +394,7 @@ impl Renderer {
                 let quads =
                     grid_quads(grid, |b| layers.get(b.kind.0 as usize).copied().unwrap_or(0));
                 g.quad_count = quads.len() as u32;
+                g.plain_count = quads.iter().filter(|q| !q.is_split()).count() as u32;
                 g.blocks_seen = grid.len();
                 let bytes: &[u8] = bytemuck::cast_slice(&quads);
                 let need = bytes.len().max(16) as u64;
@@ -526,7 +535,10 @@ impl Renderer {
                 }
                 pass.set_bind_group(1, &g.bind_group, &[]);
                 pass.set_vertex_buffer(0, q.slice(..));
-                pass.draw(0..6, 0..g.quad_count);
+                pass.draw(0..6, 0..g.plain_count);
+                if g.plain_count < g.quad_count {
+                    pass.draw(0..48, g.plain_count..g.quad_count);
+                }
             }
             if let Some(b) = &line_buf {
                 pass.set_pipeline(&self.line_pipeline);

@@ -27,6 +27,7 @@ struct Globals {
 struct QuadIn {
     @location(0) origin: vec3<i32>,
     @location(1) packed: u32,
+    @location(2) edges: u32,
 };
 
 struct FaceOut {
@@ -46,6 +47,57 @@ fn face_uv_corner(face: u32, corner: u32) -> vec2<f32> {
     return select(v.xy, v.zw, (i & 1u) == 1u);
 }
 
+// Whether walking point `p` of an edge of `len` cells is a vertex: its ends always, inner
+// points where the edge's nibble `mask` (bits from the edge's low end) marks them.
+fn edge_vertex(mask: u32, p: u32, len: u32, reversed: bool) -> bool {
+    if p == 0u || p >= len {
+        return true;
+    }
+    let o = select(p, len - p, reversed);
+    return ((mask >> (o - 1u)) & 1u) == 1u;
+}
+
+// Where vertex `vi` of a quad sits, in cells from its origin along the face's two walking
+// axes (a, b), for a quad of `ea` × `eb` cells. Plain quads are two triangles (6 vertices).
+// Split quads are a fan of up to 16 triangles (48 vertices) from the centre to the boundary,
+// walked counter-clockwise (edges b = 0, a = ea, b = eb, a = 0), with a vertex at each end
+// and at each marked inner point; `masks` holds each walking edge's nibble. Unused steps
+// collapse onto the centre and draw nothing.
+fn quad_point(vi: u32, split: bool, ea: f32, eb: f32, masks: vec4<u32>) -> vec2<f32> {
+    if !split {
+        var corners = array<vec2<f32>, 6>(
+            vec2<f32>(0.0, 0.0), vec2<f32>(1.0, 0.0), vec2<f32>(1.0, 1.0),
+            vec2<f32>(0.0, 0.0), vec2<f32>(1.0, 1.0), vec2<f32>(0.0, 1.0),
+        );
+        return corners[vi] * vec2<f32>(ea, eb);
+    }
+    let seg = vi / 3u;
+    let k = vi % 3u;
+    let edge = seg / 4u;
+    let j = seg % 4u;
+    let len = u32(select(eb, ea, (edge & 1u) == 0u));
+    let mask = masks[edge];
+    let reversed = edge >= 2u;
+    let centre = vec2<f32>(ea, eb) * 0.5;
+    if k == 0u || j >= len || !edge_vertex(mask, j, len, reversed) {
+        return centre;
+    }
+    var p = j;
+    if k == 2u {
+        p = j + 1u;
+        while p < len && !edge_vertex(mask, p, len, reversed) {
+            p += 1u;
+        }
+    }
+    let t = f32(p);
+    switch edge {
+        case 0u: { return vec2<f32>(t, 0.0); }
+        case 1u: { return vec2<f32>(ea, t); }
+        case 2u: { return vec2<f32>(ea - t, eb); }
+        default: { return vec2<f32>(0.0, eb - t); }
+    }
+}
+
 @vertex
 fn vs_face(@builtin(vertex_index) vi: u32, q: QuadIn) -> FaceOut {
     let face = q.packed & 7u;
@@ -57,22 +109,28 @@ fn vs_face(@builtin(vertex_index) vi: u32, q: QuadIn) -> FaceOut {
     let v0 = f32((q.packed >> 15u) & 15u);
     let n = f32((q.packed >> 19u) & 15u);
     let layer = q.packed >> 23u;
+    let split = q.edges != 0u;
+    // Edge nibbles in (u, v) terms: v = 0, u = du, v = dv, u = 0.
+    let e = vec4<u32>(q.edges & 15u, (q.edges >> 4u) & 15u, (q.edges >> 8u) & 15u, (q.edges >> 12u) & 15u);
 
-    // Two triangles; on faces looking down an axis s and t swap, which turns the winding so
+    // Faces looking down an axis walk (v, u) instead of (u, v), which turns the winding so
     // every face is counter-clockwise seen from outside.
-    var corners = array<vec2<f32>, 6>(
-        vec2<f32>(0.0, 0.0), vec2<f32>(1.0, 0.0), vec2<f32>(1.0, 1.0),
-        vec2<f32>(0.0, 0.0), vec2<f32>(1.0, 1.0), vec2<f32>(0.0, 1.0),
-    );
-    var st = corners[vi];
-    if !positive {
-        st = st.yx;
+    var off: vec2<f32>;
+    if positive {
+        // Walking (u, v): edges v = 0, u = du, v = dv, u = 0.
+        off = quad_point(vi, split, du, dv, e);
+    } else {
+        // Walking (v, u): edges u = 0, v = dv, u = du, v = 0.
+        off = quad_point(vi, split, dv, du, e.wzyx).yx;
     }
+    let st = off / vec2<f32>(du, dv);
     let ua = (axis + 1u) % 3u;
     let va = (axis + 2u) % 3u;
+    // Cell coordinates are whole numbers (or halves at a fan's centre): exact in f32, so the
+    // same grid point gives bit-identical positions in every quad that has it.
     var cell = vec3<f32>(q.origin);
-    cell[ua] += st.x * du;
-    cell[va] += st.y * dv;
+    cell[ua] += off.x;
+    cell[va] += off.y;
     var nominal = vec3<f32>(0.0);
     nominal[axis] = select(-1.0, 1.0, positive);
 
