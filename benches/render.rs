@@ -13,7 +13,16 @@ use dentlab::scenario::{BuiltScenario, build_simulation, parse_scenario};
 use std::path::Path;
 use std::time::Instant;
 
-const SIZE: (u32, u32) = (1280, 720);
+/// 1280×720, or `DENTLAB_BENCH_SIZE=WxH` (a tiny picture isolates the vertex work).
+fn size() -> (u32, u32) {
+    std::env::var("DENTLAB_BENCH_SIZE")
+        .ok()
+        .and_then(|s| {
+            let (w, h) = s.split_once('x')?;
+            Some((w.parse().ok()?, h.parse().ok()?))
+        })
+        .unwrap_or((1280, 720))
+}
 
 /// A grid of about `blocks` 1 m blocks as a box `x × y × z`; scattered leaves a 1 m gap
 /// between neighbours.
@@ -68,18 +77,18 @@ fn frame_bench(blocks: u64, scattered: bool, samples: usize) {
     let n = built.sim.grid(g).len();
     // Warm-up: the first frame compiles the pipelines' shaders in the driver.
     let t = Instant::now();
-    r.draw(&cam, View::Shaded, SIZE, 1.0, &[]);
+    r.draw(&cam, View::Shaded, size(), 1.0, &[]);
     let first = t.elapsed().as_secs_f64();
     let mut draw = Vec::new();
     let mut with_readback = Vec::new();
     for _ in 0..samples {
         let t = Instant::now();
         r.sync(&mut built.sim.world);
-        r.draw(&cam, View::Shaded, SIZE, 1.0, &[]);
+        r.draw(&cam, View::Shaded, size(), 1.0, &[]);
         draw.push(t.elapsed().as_secs_f64());
         let t = Instant::now();
         r.sync(&mut built.sim.world);
-        r.draw(&cam, View::Shaded, SIZE, 1.0, &[]);
+        r.draw(&cam, View::Shaded, size(), 1.0, &[]);
         let _ = r.read_back();
         with_readback.push(t.elapsed().as_secs_f64());
     }
@@ -142,6 +151,7 @@ fn upload_bench(blocks: u64) {
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let quick = args.iter().any(|a| a == "--quick");
+    let only_frames = args.iter().any(|a| a == "--frames");
     let extra: Option<u64> = args
         .iter()
         .position(|a| a == "--blocks")
@@ -151,7 +161,11 @@ fn main() {
     match Gpu::new() {
         Ok(g) => println!(
             "dentlab render benchmarks on {} ({:?}, {:?}); {}x{}, median of {samples}\n",
-            g.info.name, g.info.backend, g.info.device_type, SIZE.0, SIZE.1
+            g.info.name,
+            g.info.backend,
+            g.info.device_type,
+            size().0,
+            size().1
         ),
         Err(e) => {
             eprintln!("SKIPPED: no wgpu adapter ({e})");

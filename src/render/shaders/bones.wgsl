@@ -39,6 +39,22 @@ fn sample_offset(x: vec3<f32>) -> vec3<f32> {
     let f = g - base;
     let b = vec3<i32>(base);
     var acc = vec3<f32>(0.0);
+    // Fast path: the whole lattice cell inside one stored chunk (7 cells in 8 along each
+    // axis), its 8 bones at fixed strides from the first.
+    let rel = (b >> vec3<u32>(3u)) - grid.chunk_lo.xyz;
+    let dims = grid.chunk_dims.xyz;
+    let l = b & vec3<i32>(CHUNK_EDGE - 1);
+    if all(l < vec3<i32>(CHUNK_EDGE - 1)) && all(rel >= vec3<i32>(0)) && all(rel < dims) {
+        let first = ((rel.z * dims.y + rel.y) * dims.x + rel.x) * CHUNK_BONES
+            + (l.z * CHUNK_EDGE + l.y) * CHUNK_EDGE + l.x;
+        for (var corner = 0; corner < 8; corner++) {
+            let o = vec3<i32>(corner & 1, (corner >> 1u) & 1, (corner >> 2u) & 1);
+            let w = select(vec3<f32>(1.0) - f, f, o == vec3<i32>(1));
+            let i = first + (o.z * CHUNK_EDGE + o.y) * CHUNK_EDGE + o.x;
+            acc += bones[i].xyz * (w.x * w.y * w.z);
+        }
+        return acc;
+    }
     for (var corner = 0; corner < 8; corner++) {
         let o = vec3<i32>(corner & 1, (corner >> 1u) & 1, (corner >> 2u) & 1);
         let w = select(vec3<f32>(1.0) - f, f, o == vec3<i32>(1));
