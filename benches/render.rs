@@ -182,8 +182,12 @@ fn main() {
         frame_bench(n, false, samples);
         frame_bench(n, true, samples);
     }
+    if only_frames {
+        return;
+    }
     println!(
-        "\nbytes uploaded per event, 100,000-block solid grid (blocks changed: faces rebuilt)"
+        "\nbytes uploaded per event, {}-block solid grid (blocks changed: faces rebuilt)",
+        if quick { "10,000" } else { "100,000" }
     );
     upload_bench(if quick { 10_000 } else { 100_000 });
 }
