@@ -132,6 +132,10 @@ pub fn sequence_path(file: &Path, tick: u64) -> PathBuf {
 }
 
 fn save(img: &image::RgbaImage, path: &Path) -> Result<(), RenderError> {
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| RenderError::Write(dir.to_path_buf(), e.to_string()))?;
+    }
     img.save_with_format(path, image::ImageFormat::Png)
         .map_err(|e| RenderError::Write(path.to_path_buf(), e.to_string()))
 }
