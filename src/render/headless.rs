@@ -190,3 +190,43 @@ pub fn render_scenario(
         camera,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario::parse_scenario;
+
+    const WITH_CAMERA: &str = r#"(name: "c", grids: [(blocks: [Block(kind: "light_armor", size: 1.0, at: (0, 0, 0))])],
+        ticks: 1, camera: (eye: (-3.0, -4.0, 5.0), target: (0.5, 0.5, 0.5)))"#;
+
+    #[test]
+    fn the_scenario_camera_is_used_and_flags_override_it() {
+        let l = parse_scenario(Path::new("c.ron"), WITH_CAMERA).unwrap();
+        let c = resolve_camera(&l, None, None, None);
+        assert_eq!(
+            (c.eye, c.target, c.fov_deg),
+            (Vec3::new(-3.0, -4.0, 5.0), Vec3::splat(0.5), 45.0)
+        );
+        let c = resolve_camera(&l, None, Some(Vec3::new(9.0, 9.0, 9.0)), None);
+        assert_eq!((c.eye, c.target), (Vec3::splat(9.0), Vec3::splat(0.5)));
+        // Without one, the bounding box is framed from front left, above.
+        let plain = WITH_CAMERA.split(", camera:").next().unwrap().to_string() + ")";
+        let l = parse_scenario(Path::new("c.ron"), &plain).unwrap();
+        let c = resolve_camera(&l, Some((Vec3::ZERO, Vec3::ONE)), None, None);
+        assert_eq!(c.target, Vec3::splat(0.5));
+        assert!(c.eye.x < 0.0 && c.eye.y < 0.0 && c.eye.z > 1.0);
+    }
+
+    #[test]
+    fn a_bad_camera_is_reported_with_its_field() {
+        let bad = WITH_CAMERA
+            .replace("target: (0.5, 0.5, 0.5)", "target: (-3.0, -4.0, 5.0), fov_deg: 0.0");
+        let e = parse_scenario(Path::new("c.ron"), &bad).unwrap_err().to_string();
+        assert!(e.contains("camera.fov_deg") && e.contains("eye and target must differ"), "{e}");
+    }
+
+    #[test]
+    fn sequence_frames_sit_beside_the_picture() {
+        assert_eq!(sequence_path(Path::new("out/hull.png"), 42), Path::new("out/hull_000042.png"));
+    }
+}
