@@ -27,10 +27,18 @@ fn size() -> (u32, u32) {
 /// A grid of about `blocks` 1 m blocks as a box `x × y × z`; scattered leaves a 1 m gap
 /// between neighbours.
 fn scene(blocks: u64, scattered: bool, events: &str) -> (BuiltScenario, Renderer, Camera) {
-    // Box proportions of a ship: 1 : 5 : 2.5 (the 100,000-block case is 20 × 100 × 50).
-    let unit = (blocks as f64 / 12.5).cbrt();
-    let (x, y) = ((unit.round() as i64).max(1), ((unit * 5.0).round() as i64).max(1));
-    let z = ((blocks as f64 / (x * y) as f64).round() as i64).max(1);
+    // Box proportions of a ship, 2 : 8 : 5 at the usual sizes (the 100,000-block case is the
+    // 20 × 100 × 50 ship of the deformation benchmark); other sizes scale 1 : 5 : 2.5.
+    let (x, y, z) = match blocks {
+        10_000 => (10, 40, 25),
+        100_000 => (20, 100, 50),
+        1_000_000 => (40, 250, 100),
+        _ => {
+            let unit = (blocks as f64 / 12.5).cbrt();
+            let (x, y) = ((unit.round() as i64).max(1), ((unit * 5.0).round() as i64).max(1));
+            (x, y, ((blocks as f64 / (x * y) as f64).round() as i64).max(1))
+        }
+    };
     let (step, size) = if scattered { (8, 1.0) } else { (4, 1.0) };
     let mut specs = String::new();
     if scattered {

@@ -47,3 +47,33 @@ fn a_destruction_rebuilds_the_face_list_once() {
     assert_eq!(r.quad_count(), before + 4);
     assert_eq!(r.sync(&mut built.sim.world).quad_bytes, 0);
 }
+
+#[test]
+fn blocks_placed_beyond_the_bones_held_grow_the_gpu_box() {
+    let Some(gpu) = gpu_or_skip("blocks_placed_beyond_the_bones_held_grow_the_gpu_box") else {
+        return;
+    };
+    let (mut built, config) = scene(&slab(r#"Remove(cell: (0, 0, 0))"#));
+    let mut r = renderer(gpu, &config);
+    let first = r.sync(&mut built.sim.world);
+    let g = grid_entity(&mut built);
+    let held = dentlab::render::bones::ChunkBox::of_grid(built.sim.grid(g));
+    assert_eq!(first.bone_chunks as usize, held.len());
+    built
+        .sim
+        .place(g, "light_armor", dentlab_components::BlockSize::One, glam::IVec3::new(400, 0, 0))
+        .unwrap();
+    let grown = r.sync(&mut built.sim.world);
+    assert!(grown.bone_chunks > first.bone_chunks, "{grown:?}");
+    // Bone writes outside the schedule: forget, and everything goes up again.
+    r.forget();
+    assert_eq!(r.sync(&mut built.sim.world).bone_chunks, grown.bone_chunks);
+}
+
+fn grid_entity(built: &mut dentlab::scenario::BuiltScenario) -> bevy_ecs::entity::Entity {
+    let w = &mut built.sim.world;
+    w.query_filtered::<bevy_ecs::entity::Entity, bevy_ecs::query::With<dentlab_components::GridId>>(
+    )
+    .single(w)
+    .unwrap()
+}

@@ -71,6 +71,11 @@ impl ChunkBox {
         Self { lo: clo, dims: chi - clo + IVec3::ONE }
     }
 
+    /// Whether every chunk of `other` is in this box.
+    pub fn contains(&self, other: &ChunkBox) -> bool {
+        other.lo.cmpge(self.lo).all() && (other.lo + other.dims).cmple(self.lo + self.dims).all()
+    }
+
     /// Number of chunks.
     pub fn len(&self) -> usize {
         (self.dims.x * self.dims.y * self.dims.z) as usize

@@ -336,6 +336,12 @@ impl Renderer {
         self.grids.iter().map(|g| (g.quad_count - g.plain_count) as u64).sum()
     }
 
+    /// Drops every grid's GPU copy: the next [`Self::sync`] uploads everything again. For
+    /// bone writes made outside the tick schedule (which [`RenderDirty`] does not see).
+    pub fn forget(&mut self) {
+        self.grids.clear();
+    }
+
     /// Brings the GPU copy up to date with `world`: face lists of grids whose blocks changed,
     /// bone chunks written since the last call (every chunk, without [`super::bones::attach`]).
     pub fn sync(&mut self, world: &mut World) -> UploadStats {
@@ -351,7 +357,15 @@ impl Renderer {
             else {
                 continue;
             };
-            let known = self.grids.iter().position(|g| g.entity == entity);
+            let mut known = self.grids.iter().position(|g| g.entity == entity);
+            // Blocks placed beyond the bones held: start the grid over with a bigger box.
+            if let Some(i) = known
+                && self.grids[i].blocks_seen != grid.len()
+                && !self.grids[i].bones.chunk_box.contains(&ChunkBox::of_grid(grid))
+            {
+                self.grids.remove(i);
+                known = None;
+            }
             let i = match known {
                 Some(i) => i,
                 None => {
