@@ -24,12 +24,11 @@ fn size() -> (u32, u32) {
         .unwrap_or((1280, 720))
 }
 
-/// A grid of about `blocks` 1 m blocks as a box `x × y × z`; scattered leaves a 1 m gap
-/// between neighbours.
-fn scene(blocks: u64, scattered: bool, events: &str) -> (BuiltScenario, Renderer, Camera) {
+/// The box of a benchmark grid of `blocks` 1 m blocks, in blocks.
+fn dims(blocks: u64) -> (i64, i64, i64) {
     // Box proportions of a ship, 2 : 8 : 5 at the usual sizes (the 100,000-block case is the
     // 20 × 100 × 50 ship of the deformation benchmark); other sizes scale 1 : 5 : 2.5.
-    let (x, y, z) = match blocks {
+    match blocks {
         10_000 => (10, 40, 25),
         100_000 => (20, 100, 50),
         1_000_000 => (40, 250, 100),
@@ -38,7 +37,13 @@ fn scene(blocks: u64, scattered: bool, events: &str) -> (BuiltScenario, Renderer
             let (x, y) = ((unit.round() as i64).max(1), ((unit * 5.0).round() as i64).max(1));
             (x, y, ((blocks as f64 / (x * y) as f64).round() as i64).max(1))
         }
-    };
+    }
+}
+
+/// A grid of about `blocks` 1 m blocks as a box `x × y × z`; scattered leaves a 1 m gap
+/// between neighbours.
+fn scene(blocks: u64, scattered: bool, events: &str) -> (BuiltScenario, Renderer, Camera) {
+    let (x, y, z) = dims(blocks);
     let (step, size) = if scattered { (8, 1.0) } else { (4, 1.0) };
     let mut specs = String::new();
     if scattered {
@@ -129,21 +134,28 @@ fn first_grid(built: &mut BuiltScenario) -> bevy_ecs::entity::Entity {
 }
 
 fn upload_bench(blocks: u64) {
-    for (label, event) in [
+    // Everything hits the middle of the long side's face (y = 0).
+    let (x, _, z) = dims(blocks);
+    let (cx, cz) = (x as f32 * 0.5 + 0.1, z as f32 * 0.5 + 0.1);
+    let events = [
         (
             "warhead (r 10 m, 5000 damage)",
-            "(tick: 0, event: Explosion(at: (10.0, -2.0, 12.0), kind: \"warhead\"))",
+            format!("Explosion(at: ({cx}, -2.0, {cz}), kind: \"warhead\")"),
         ),
         (
             "grenade (r 3 m, no block lost)",
-            "(tick: 0, event: Explosion(at: (10.0, -1.0, 12.0), kind: \"grenade\", damage: 0.0))",
+            format!("Explosion(at: ({cx}, -1.0, {cz}), kind: \"grenade\", damage: 0.0)"),
         ),
         (
             "projectile hit",
-            "(tick: 0, event: Fire(from: (10.1, -5.0, 12.1), direction: (0.0, 1.0, 0.0), kind: \"small_caliber\"))",
+            format!(
+                "Fire(from: ({cx}, -5.0, {cz}), direction: (0.0, 1.0, 0.0), kind: \"small_caliber\")"
+            ),
         ),
-    ] {
-        let (mut built, mut r, _) = scene(blocks, false, event);
+    ];
+    for (label, event) in events {
+        let event = format!("(tick: 0, event: {event})");
+        let (mut built, mut r, _) = scene(blocks, false, &event);
         let all = r.sync(&mut built.sim.world);
         built.run(1, |_, _| {});
         let t = Instant::now();
