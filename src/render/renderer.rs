@@ -85,6 +85,7 @@ pub struct LineVertex {
 /// Draws simulation worlds offscreen.
 pub struct Renderer {
     gpu: Gpu,
+    strip_pipeline: wgpu::RenderPipeline,
     face_pipeline: wgpu::RenderPipeline,
     line_pipeline: wgpu::RenderPipeline,
     globals: wgpu::Buffer,
@@ -203,42 +204,47 @@ impl Renderer {
             write_mask: wgpu::ColorWrites::ALL,
         })];
         let quad_attrs = wgpu::vertex_attr_array![0 => Sint32x3, 1 => Uint32, 2 => Uint32];
-        let face_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("faces"),
-            layout: Some(&face_layout),
-            vertex: wgpu::VertexState {
-                module: &module,
-                entry_point: Some("vs_face"),
-                compilation_options: Default::default(),
-                buffers: &[Some(wgpu::VertexBufferLayout {
-                    array_stride: size_of::<FaceQuad>() as u64,
-                    step_mode: wgpu::VertexStepMode::Instance,
-                    attributes: &quad_attrs,
-                })],
-            },
-            primitive: wgpu::PrimitiveState {
-                topology: wgpu::PrimitiveTopology::TriangleList,
-                front_face: wgpu::FrontFace::Ccw,
-                cull_mode: Some(wgpu::Face::Back),
-                ..Default::default()
-            },
-            depth_stencil: Some(wgpu::DepthStencilState {
-                format: DEPTH_FORMAT,
-                depth_write_enabled: Some(true),
-                depth_compare: Some(wgpu::CompareFunction::Less),
-                stencil: Default::default(),
-                bias: Default::default(),
-            }),
-            multisample: Default::default(),
-            fragment: Some(wgpu::FragmentState {
-                module: &module,
-                entry_point: Some("fs_face"),
-                compilation_options: Default::default(),
-                targets: &target,
-            }),
-            multiview_mask: None,
-            cache: None,
-        });
+        let faces = |label, topology| {
+            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some(label),
+                layout: Some(&face_layout),
+                vertex: wgpu::VertexState {
+                    module: &module,
+                    entry_point: Some("vs_face"),
+                    compilation_options: Default::default(),
+                    buffers: &[Some(wgpu::VertexBufferLayout {
+                        array_stride: size_of::<FaceQuad>() as u64,
+                        step_mode: wgpu::VertexStepMode::Instance,
+                        attributes: &quad_attrs,
+                    })],
+                },
+                primitive: wgpu::PrimitiveState {
+                    topology,
+                    front_face: wgpu::FrontFace::Ccw,
+                    cull_mode: Some(wgpu::Face::Back),
+                    ..Default::default()
+                },
+                depth_stencil: Some(wgpu::DepthStencilState {
+                    format: DEPTH_FORMAT,
+                    depth_write_enabled: Some(true),
+                    depth_compare: Some(wgpu::CompareFunction::Less),
+                    stencil: Default::default(),
+                    bias: Default::default(),
+                }),
+                multisample: Default::default(),
+                fragment: Some(wgpu::FragmentState {
+                    module: &module,
+                    entry_point: Some("fs_face"),
+                    compilation_options: Default::default(),
+                    targets: &target,
+                }),
+                multiview_mask: None,
+                cache: None,
+            })
+        };
+        // Plain quads as 4-vertex strips, split quads as 48-vertex triangle lists (fans).
+        let strip_pipeline = faces("quads", wgpu::PrimitiveTopology::TriangleStrip);
+        let face_pipeline = faces("fans", wgpu::PrimitiveTopology::TriangleList);
         let line_attrs = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x4];
         let line_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
             label: Some("lines"),
@@ -307,6 +313,7 @@ impl Renderer {
         }
         Self {
             gpu,
+            strip_pipeline,
             face_pipeline,
             line_pipeline,
             globals,
@@ -540,18 +547,22 @@ impl Renderer {
                 occlusion_query_set: None,
                 multiview_mask: None,
             });
-            pass.set_pipeline(&self.face_pipeline);
             pass.set_bind_group(0, &self.globals_bg, &[]);
-            for g in &self.grids {
-                let Some(q) = &g.quads else { continue };
-                if g.quad_count == 0 {
-                    continue;
-                }
-                pass.set_bind_group(1, &g.bind_group, &[]);
-                pass.set_vertex_buffer(0, q.slice(..));
-                pass.draw(0..6, 0..g.plain_count);
-                if g.plain_count < g.quad_count {
-                    pass.draw(0..48, g.plain_count..g.quad_count);
+            for (pipeline, split) in [(&self.strip_pipeline, false), (&self.face_pipeline, true)] {
+                pass.set_pipeline(pipeline);
+                for g in &self.grids {
+                    let Some(q) = &g.quads else { continue };
+                    let (range, vertices) = if split {
+                        (g.plain_count..g.quad_count, 0..48)
+                    } else {
+                        (0..g.plain_count, 0..4)
+                    };
+                    if range.is_empty() {
+                        continue;
+                    }
+                    pass.set_bind_group(1, &g.bind_group, &[]);
+                    pass.set_vertex_buffer(0, q.slice(..));
+                    pass.draw(vertices, range);
                 }
             }
             if let Some(b) = &line_buf {

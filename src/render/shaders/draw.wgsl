@@ -58,18 +58,15 @@ fn edge_vertex(mask: u32, p: u32, len: u32, reversed: bool) -> bool {
 }
 
 // Where vertex `vi` of a quad sits, in cells from its origin along the face's two walking
-// axes (a, b), for a quad of `ea` × `eb` cells. Plain quads are two triangles (6 vertices).
+// axes (a, b), for a quad of `ea` × `eb` cells. Plain quads are a triangle strip of 4.
 // Split quads are a fan of up to 16 triangles (48 vertices) from the centre to the boundary,
 // walked counter-clockwise (edges b = 0, a = ea, b = eb, a = 0), with a vertex at each end
 // and at each marked inner point; `masks` holds each walking edge's nibble. Unused steps
 // collapse onto the centre and draw nothing.
 fn quad_point(vi: u32, split: bool, ea: f32, eb: f32, masks: vec4<u32>) -> vec2<f32> {
     if !split {
-        var corners = array<vec2<f32>, 6>(
-            vec2<f32>(0.0, 0.0), vec2<f32>(1.0, 0.0), vec2<f32>(1.0, 1.0),
-            vec2<f32>(0.0, 0.0), vec2<f32>(1.0, 1.0), vec2<f32>(0.0, 1.0),
-        );
-        return corners[vi] * vec2<f32>(ea, eb);
+        // A strip: (0,0) (1,0) (0,1) (1,1).
+        return vec2<f32>(f32(vi & 1u) * ea, f32(vi >> 1u) * eb);
     }
     let seg = vi / 3u;
     let k = vi % 3u;
