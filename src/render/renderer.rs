@@ -47,7 +47,7 @@ struct GridGpu {
     blocks_seen: usize,
     quads: Option<wgpu::Buffer>,
     quad_count: u32,
-    /// Quads drawn as two triangles; the rest (`plain_count..quad_count`) are split.
+    /// Quads drawn as 4-vertex strips; the rest (`plain_count..quad_count`) are split (fans).
     plain_count: u32,
     bones: GpuBones,
     bind_group: wgpu::BindGroup,
@@ -647,7 +647,7 @@ pub fn gizmo_lines(world: &mut World) -> Vec<LineVertex> {
     let mut q = world.query::<(&GridId, &BlockGrid, &BoneStorage)>();
     let mut grids: Vec<_> = q.iter(world).collect();
     grids.sort_by_key(|(id, _, _)| **id);
-    let point = [0.55, 0.85, 1.0, 1.0];
+    let point = [0.02, 0.12, 0.45, 1.0];
     for (_, grid, bones) in grids {
         for (b, v) in bones.iter_stored() {
             if grid.bone_owners(b) == 0 {
