@@ -299,3 +299,60 @@ fn shipped_scenarios_match_their_reference_pictures() {
         check_reference(&format!("{file}_{view:?}").to_lowercase(), &img);
     }
 }
+
+#[test]
+fn dentlab_run_png_writes_the_same_bytes_twice_and_a_sequence() {
+    let Some(gpu) = gpu_or_skip("dentlab_run_png_writes_the_same_bytes_twice_and_a_sequence")
+    else {
+        return;
+    };
+    drop(gpu);
+    use dentlab::render::headless::{PngOptions, render_scenario};
+    let dir = std::env::temp_dir().join(format!("dentlab-png-{}", std::process::id()));
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/repair.ron");
+    let loaded = dentlab::scenario::load_scenario(&path).expect("scenario");
+    let mut bytes = Vec::new();
+    for run in 0..2 {
+        let file = dir.join(format!("run{run}/repair.png"));
+        let opts = PngOptions { size: (200, 120), every: Some(10), ..PngOptions::new(&file) };
+        let report = render_scenario(&loaded, &opts).expect("render");
+        let frames = loaded.scenario.ticks / 10 + 1;
+        assert_eq!(report.written.len() as u64, frames + 1, "{:?}", report.written);
+        assert!(dir.join(format!("run{run}/repair_000000.png")).exists());
+        bytes.push(std::fs::read(&file).expect("picture"));
+    }
+    assert!(bytes[0] == bytes[1], "the same scenario gave two different pictures");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn light_and_heavy_armour_look_different() {
+    let Some(gpu) = gpu_or_skip("light_and_heavy_armour_look_different") else { return };
+    let (mut built, config) = scene(
+        r#"(name: "two kinds", grids: [(blocks: [
+            Block(kind: "light_armor", size: 2.5, at: (0, 0, 0)),
+            Block(kind: "heavy_armor", size: 2.5, at: (12, 0, 0)),
+        ])], ticks: 0)"#,
+    );
+    let mut r = renderer(gpu, &config);
+    let cam = Camera {
+        eye: Vec3::new(2.75, -9.0, 1.25),
+        target: Vec3::new(2.75, 0.0, 1.25),
+        fov_deg: 40.0,
+    };
+    let img = shot(&mut r, &mut built, &cam, View::Shaded, SIZE);
+    // Mean brightness of the middle of each block's front face.
+    let mean = |x0: u32| {
+        let mut sum = 0u64;
+        for y in 100..140 {
+            for x in x0..x0 + 40 {
+                let p = img.get_pixel(x, y).0;
+                sum += p[0] as u64 + p[1] as u64 + p[2] as u64;
+            }
+        }
+        sum / (40 * 40 * 3)
+    };
+    let (light, heavy) = (mean(60), mean(220));
+    keep(&img, "two_kinds.png");
+    assert!(light > heavy + 40, "light armour {light}, heavy {heavy}");
+}
