@@ -1,5 +1,6 @@
 //! The heatmap's legend, drawn into the picture on the CPU: a colour bar from 0 (bottom) to
-//! the full scale (top), framed, with ticks at both ends.
+//! the full scale (top), framed, with ticks and their values in metres at both ends (a 3 × 5
+//! pixel font, scaled).
 
 /// The heatmap ramp (as `heat` in `draw.wgsl`), sRGB bytes of the linear value.
 pub fn heat_colour(t: f32) -> [u8; 3] {
@@ -27,8 +28,74 @@ pub fn legend_rect(w: u32, h: u32) -> (u32, u32, u32, u32) {
     (x0, y0, x1, y1)
 }
 
-/// Draws the legend into `img`.
-pub fn draw_heat_legend(img: &mut image::RgbaImage) {
+/// Glyphs 5 rows high: width, then rows top first, the left column in the highest of `width`
+/// bits.
+fn glyph(c: char) -> Option<(i64, [u8; 5])> {
+    if c == 'm' {
+        return Some((5, [0, 0, 0b11110, 0b10101, 0b10101]));
+    }
+    let rows = match c {
+        '0' => [7, 5, 5, 5, 7],
+        '1' => [2, 6, 2, 2, 7],
+        '2' => [7, 1, 7, 4, 7],
+        '3' => [7, 1, 7, 1, 7],
+        '4' => [5, 5, 7, 1, 1],
+        '5' => [7, 4, 7, 1, 7],
+        '6' => [7, 4, 7, 5, 7],
+        '7' => [7, 1, 1, 1, 1],
+        '8' => [7, 5, 7, 5, 7],
+        '9' => [7, 5, 7, 1, 7],
+        '.' => [0, 0, 0, 0, 2],
+        ' ' => [0, 0, 0, 0, 0],
+        _ => return None,
+    };
+    Some((3, rows))
+}
+
+/// Draws `text` with its right edge at `right` and its vertical centre at `mid`, glyph pixels
+/// `scale` wide.
+fn draw_text(img: &mut image::RgbaImage, text: &str, right: i64, mid: i64, scale: i64) {
+    let (w, h) = (img.width() as i64, img.height() as i64);
+    let glyphs: Vec<(i64, [u8; 5])> = text.chars().filter_map(glyph).collect();
+    let width: i64 = glyphs.iter().map(|(gw, _)| (gw + 1) * scale).sum::<i64>() - scale;
+    let mut pen = right - width;
+    let y0 = mid - 5 * scale / 2;
+    let ink = image::Rgba([235, 235, 235, 255]);
+    for (gw, rows) in glyphs {
+        for (r, bits) in rows.iter().enumerate() {
+            for col in 0..gw {
+                if bits >> (gw - 1 - col) & 1 == 0 {
+                    continue;
+                }
+                for dy in 0..scale {
+                    for dx in 0..scale {
+                        let x = pen + col * scale + dx;
+                        let y = y0 + r as i64 * scale + dy;
+                        if x >= 0 && y >= 0 && x < w && y < h {
+                            img.put_pixel(x as u32, y as u32, ink);
+                        }
+                    }
+                }
+            }
+        }
+        pen += (gw + 1) * scale;
+    }
+}
+
+/// A length for the legend: three significant digits at most, in metres.
+pub fn format_metres(m: f32) -> String {
+    let s = if m >= 10.0 {
+        format!("{m:.0}")
+    } else if m >= 1.0 {
+        format!("{m:.2}")
+    } else {
+        format!("{m:.3}")
+    };
+    format!("{s} m")
+}
+
+/// Draws the legend into `img`, its top labelled `full_scale_m`.
+pub fn draw_heat_legend(img: &mut image::RgbaImage, full_scale_m: f32) {
     let (w, h) = img.dimensions();
     let (x0, y0, x1, y1) = legend_rect(w, h);
     if x1 <= x0 + 2 || y1 <= y0 + 2 {
@@ -48,7 +115,7 @@ pub fn draw_heat_legend(img: &mut image::RgbaImage) {
             img.put_pixel(x, y, px);
         }
     }
-    // Ticks at the minimum (0 m) and the maximum (full scale), pointing left.
+    // Ticks at the minimum (0 m) and the maximum (full scale), pointing left, with values.
     let tick = (x1 - x0).max(6);
     for y in [y0.saturating_sub(1), y1] {
         for x in x0.saturating_sub(tick)..x0 {
@@ -58,5 +125,22 @@ pub fn draw_heat_legend(img: &mut image::RgbaImage) {
                 }
             }
         }
+    }
+    let scale = (h as i64 / 240).max(1);
+    let right = x0 as i64 - tick as i64 - 2 * scale;
+    draw_text(img, &format_metres(full_scale_m), right, y0 as i64, scale);
+    draw_text(img, "0 m", right, y1 as i64, scale);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lengths_keep_three_significant_digits() {
+        assert_eq!(format_metres(0.4682), "0.468 m");
+        assert_eq!(format_metres(1.0), "1.00 m");
+        assert_eq!(format_metres(12.3), "12 m");
+        assert!(format_metres(0.4682).chars().all(|c| glyph(c).is_some()));
     }
 }

@@ -623,7 +623,7 @@ impl Renderer {
         self.draw(camera, view, size, scale, &lines);
         let mut img = self.read_back();
         if view == View::Heatmap {
-            super::legend::draw_heat_legend(&mut img);
+            super::legend::draw_heat_legend(&mut img, scale);
         }
         img
     }
