@@ -2,7 +2,8 @@
 //! frame time at 1280×720 for grids of 10,000 and 100,000 blocks, solid (only the surface is
 //! drawn: hidden faces are culled) and scattered (every block apart: all six faces drawn), and
 //! the bytes uploaded per explosion and per projectile hit. Run with
-//! `cargo bench --bench render` (`-- --quick` for a short run, `-- --blocks N` to add a size:
+//! `cargo bench --bench render` (`-- --quick` for a short run, `--frames` or `--uploads` for one
+//! half, `-- --blocks N` to add a size:
 //! `scripts/gpu-bench.sh` uses it for 1,000,000 blocks on a real GPU).
 #![allow(missing_docs)]
 
@@ -172,6 +173,7 @@ fn main() {
     let args: Vec<String> = std::env::args().collect();
     let quick = args.iter().any(|a| a == "--quick");
     let only_frames = args.iter().any(|a| a == "--frames");
+    let only_uploads = args.iter().any(|a| a == "--uploads");
     let extra: Option<u64> = args
         .iter()
         .position(|a| a == "--blocks")
@@ -199,6 +201,9 @@ fn main() {
     let mut sizes: Vec<u64> = if quick { vec![10_000] } else { vec![10_000, 100_000] };
     sizes.extend(extra);
     for &n in &sizes {
+        if only_uploads {
+            break;
+        }
         frame_bench(n, false, samples);
         frame_bench(n, true, samples);
     }

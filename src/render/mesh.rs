@@ -10,6 +10,7 @@ use bytemuck::{Pod, Zeroable};
 use dentlab_components::bones::CELLS_PER_BONE;
 use dentlab_components::{Block, BlockGrid};
 use glam::IVec3;
+use std::collections::{BTreeMap, BTreeSet};
 
 /// One quad of a block face, as the GPU reads it (an instance: 20 bytes).
 ///
@@ -206,20 +207,110 @@ fn t_junctions(
     mask
 }
 
-/// Every visible quad of a grid, blocks in canonical (z, y, x) order of their minimum cells so
-/// the list — and so the picture — does not depend on entity ids; plain quads first, then
-/// split ones (the renderer draws each kind with one instanced call). `layer_of` gives a
-/// block's texture layer.
-pub fn grid_quads(grid: &BlockGrid, layer_of: impl Fn(&Block) -> u32) -> Vec<FaceQuad> {
-    let mut blocks: Vec<Block> = grid.blocks().map(|(_, b)| b).collect();
-    blocks.sort_by_key(|b| (b.min.z, b.min.y, b.min.x));
-    let mut out = Vec::with_capacity(blocks.len() * 2);
-    for b in &blocks {
-        block_quads(grid, b, layer_of(b), &mut out);
+/// Edge of a face-list region in cells (4 m): face lists are kept and rebuilt region by region.
+pub const REGION_CELLS: i32 = 16;
+
+/// A region's key: its coordinates in (z, y, x) order, so keys sort canonically.
+fn region_key(min: IVec3) -> [i32; 3] {
+    let r = min.div_euclid(IVec3::splat(REGION_CELLS));
+    [r.z, r.y, r.x]
+}
+
+/// The face list of one region: the quads of the blocks whose minimum cell lies in it.
+#[derive(Clone, Debug, Default)]
+struct Region {
+    /// A digest of its blocks (position, size, type), to see which regions changed.
+    digest: u64,
+    quads: Vec<FaceQuad>,
+}
+
+/// A grid's face list, kept per 16³-cell region so that a change of blocks rebuilds only the
+/// regions around it: a block's faces, culling and T-junction marks depend only on blocks
+/// within one cell of it, and no block reaches further than 10 cells past its region, so the
+/// changed regions and their 26 neighbours are enough.
+#[derive(Clone, Debug, Default)]
+pub struct FaceCache {
+    regions: BTreeMap<[i32; 3], Region>,
+}
+
+/// A digest of a run of blocks (rendering only: a plain multiply-xor mix).
+fn digest(blocks: &[Block]) -> u64 {
+    let mut h = 0x9e37_79b9_7f4a_7c15u64;
+    for b in blocks {
+        for v in [b.min.x, b.min.y, b.min.z, b.size.cells(), b.kind.0 as i32] {
+            h = (h ^ v as u32 as u64).wrapping_mul(0x0100_0000_01b3).rotate_left(23);
+        }
     }
-    // Stable: canonical order within each kind.
-    out.sort_by_key(FaceQuad::is_split);
-    out
+    h
+}
+
+impl FaceCache {
+    /// Brings the lists up to date with `grid`; returns how many regions were rebuilt.
+    /// `layer_of` gives a block's texture layer.
+    pub fn update(&mut self, grid: &BlockGrid, layer_of: impl Fn(&Block) -> u32) -> usize {
+        let mut blocks: Vec<([i32; 3], Block)> =
+            grid.blocks().map(|(_, b)| (region_key(b.min), b)).collect();
+        blocks.sort_by_key(|(k, b)| (*k, [b.min.z, b.min.y, b.min.x]));
+        // Runs of blocks per region, and which regions differ from what is kept.
+        let mut runs: BTreeMap<[i32; 3], (usize, usize)> = BTreeMap::new();
+        let mut i = 0;
+        while i < blocks.len() {
+            let k = blocks[i].0;
+            let j = i + blocks[i..].iter().take_while(|(kk, _)| *kk == k).count();
+            runs.insert(k, (i, j));
+            i = j;
+        }
+        let only: Vec<Block> = blocks.iter().map(|(_, b)| *b).collect();
+        let mut changed: BTreeSet<[i32; 3]> = BTreeSet::new();
+        for (k, &(i, j)) in &runs {
+            if self.regions.get(k).is_none_or(|r| r.digest != digest(&only[i..j])) {
+                changed.insert(*k);
+            }
+        }
+        changed.extend(self.regions.keys().filter(|k| !runs.contains_key(*k)));
+        let mut rebuild: BTreeSet<[i32; 3]> = BTreeSet::new();
+        for k in &changed {
+            for d in 0..27 {
+                let n = [k[0] + d / 9 - 1, k[1] + d / 3 % 3 - 1, k[2] + d % 3 - 1];
+                if runs.contains_key(&n) {
+                    rebuild.insert(n);
+                }
+            }
+        }
+        self.regions.retain(|k, _| runs.contains_key(k));
+        for k in &rebuild {
+            let (i, j) = runs[k];
+            let mut quads = Vec::new();
+            for b in &only[i..j] {
+                block_quads(grid, b, layer_of(b), &mut quads);
+            }
+            self.regions.insert(*k, Region { digest: digest(&only[i..j]), quads });
+        }
+        rebuild.len()
+    }
+
+    /// The whole list: plain quads of every region in canonical order, then split ones (the
+    /// renderer draws each kind with one instanced call).
+    pub fn quads(&self) -> Vec<FaceQuad> {
+        let n = self.regions.values().map(|r| r.quads.len()).sum();
+        let mut out = Vec::with_capacity(n);
+        for split in [false, true] {
+            for r in self.regions.values() {
+                out.extend(r.quads.iter().filter(|q| q.is_split() == split));
+            }
+        }
+        out
+    }
+}
+
+/// Every visible quad of a grid, built from scratch: regions in canonical order, blocks in
+/// (z, y, x) order of their minimum cells within each, so the list — and so the picture —
+/// does not depend on entity ids or on the history of changes; plain quads first, then split
+/// ones. `layer_of` gives a block's texture layer.
+pub fn grid_quads(grid: &BlockGrid, layer_of: impl Fn(&Block) -> u32) -> Vec<FaceQuad> {
+    let mut cache = FaceCache::default();
+    cache.update(grid, layer_of);
+    cache.quads()
 }
 
 /// Bounding box of a grid's blocks in cells, `(min, max_exclusive)`; `None` when empty.
@@ -313,6 +404,33 @@ mod tests {
         }
         let g = grid_of(&blocks);
         assert_eq!(grid_quads(&g, |_| 0).len(), 6 * 16);
+    }
+
+    #[test]
+    fn an_updated_cache_equals_a_fresh_build_and_rebuilds_only_nearby_regions() {
+        let mut blocks = Vec::new();
+        for z in 0..3 {
+            for y in 0..24 {
+                for x in 0..24 {
+                    blocks.push((IVec3::new(x, y, z) * 4, BlockSize::One));
+                }
+            }
+        }
+        // Mixed sizes: a 2.5 m block reaching into the next region, 0.5 m blocks beside it.
+        blocks.push((IVec3::new(12, 0, 12), BlockSize::TwoAndHalf));
+        blocks.push((IVec3::new(22, 0, 12), BlockSize::Half));
+        let mut g = grid_of(&blocks);
+        let mut cache = FaceCache::default();
+        let regions = cache.update(&g, |_| 0);
+        assert_eq!(regions, 6 * 6, "one layer of regions");
+        assert_eq!(cache.update(&g, |_| 0), 0, "nothing changed");
+        // Remove blocks in two places, as destructions do.
+        for min in [IVec3::new(40, 40, 4), IVec3::new(12, 0, 12), IVec3::new(8, 4, 8)] {
+            g.remove(min).unwrap();
+        }
+        let rebuilt = cache.update(&g, |_| 0);
+        assert!(rebuilt > 0 && rebuilt < regions, "{rebuilt} of {regions} regions rebuilt");
+        assert_eq!(cache.quads(), grid_quads(&g, |_| 0));
     }
 
     #[test]

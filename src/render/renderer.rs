@@ -7,7 +7,7 @@
 use super::assets::{RenderAssets, TEXTURE_EDGE};
 use super::bones::{ChunkBox, GpuBones, RenderDirty, chunk_key};
 use super::camera::Camera;
-use super::mesh::{FaceQuad, MAX_LAYER, grid_quads};
+use super::mesh::{FaceCache, FaceQuad, MAX_LAYER};
 use super::{Gpu, View};
 use bevy_ecs::prelude::*;
 use dentlab_components::bones::BoneStorage;
@@ -45,6 +45,7 @@ struct GridGpu {
     entity: Entity,
     id: GridId,
     blocks_seen: usize,
+    faces: FaceCache,
     quads: Option<wgpu::Buffer>,
     quad_count: u32,
     /// Quads drawn as 4-vertex strips; the rest (`plain_count..quad_count`) are split (fans).
@@ -399,6 +400,7 @@ impl Renderer {
                         entity,
                         id,
                         blocks_seen: usize::MAX,
+                        faces: FaceCache::default(),
                         quads: None,
                         quad_count: 0,
                         plain_count: 0,
@@ -412,8 +414,8 @@ impl Renderer {
             let g = &mut self.grids[i];
             if g.blocks_seen != grid.len() {
                 let layers = &self.layer_of_kind;
-                let quads =
-                    grid_quads(grid, |b| layers.get(b.kind.0 as usize).copied().unwrap_or(0));
+                g.faces.update(grid, |b| layers.get(b.kind.0 as usize).copied().unwrap_or(0));
+                let quads = g.faces.quads();
                 g.quad_count = quads.len() as u32;
                 g.plain_count = quads.iter().filter(|q| !q.is_split()).count() as u32;
                 g.blocks_seen = grid.len();
