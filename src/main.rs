@@ -174,6 +174,13 @@ fn main() -> ExitCode {
             camera_target,
         } => {
             if dentlab::replay::is_replay(&scenario) {
+                if png.is_some() {
+                    eprintln!(
+                        "error: --png renders a scenario; {} is a replay",
+                        scenario.display()
+                    );
+                    return ExitCode::from(2);
+                }
                 return run_replay(&scenario);
             }
             let loaded = match load_scenario(&scenario) {
