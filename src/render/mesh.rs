@@ -1,0 +1,445 @@
+//! Face lists: the visible faces of a grid's blocks, cut at the bone lattice.
+//!
+//! Built on the CPU when blocks change, never per frame. Each entry is one [`FaceQuad`]: an
+//! axis-aligned rectangle of a block face that lies inside one lattice cell, so the vertex
+//! shader's trilinear deformation bends a 2.5 m face at every bone it crosses while a 1 m face
+//! between bones stays one quad. A piece whose cells are all covered by neighbouring blocks is
+//! not emitted.
+
+use bytemuck::{Pod, Zeroable};
+use dentlab_components::bones::CELLS_PER_BONE;
+use dentlab_components::{Block, BlockGrid};
+use glam::IVec3;
+use std::collections::{BTreeMap, BTreeSet};
+
+/// One quad of a block face, as the GPU reads it (an instance: 20 bytes).
+///
+/// `origin` is the quad's minimum corner in cells, on the face plane. `packed` holds, from bit
+/// 0: face (3 bits: `axis·2 + positive`), extent along the face's first tangent `du` and second
+/// `dv` (4 bits each, cells), the quad's offset inside the block face `u0`, `v0` (4 bits each),
+/// the block edge `n` (4 bits, cells) and the texture layer (9 bits). The tangents of a face on
+/// axis `a` are axes `(a+1) % 3` and `(a+2) % 3`.
+///
+/// `edges` marks where a neighbouring face has a vertex inside one of this quad's edges (a
+/// T-junction, which would leave pixel cracks): one nibble per edge — the edge at `v = 0`, at
+/// `u = du`, at `v = dv`, at `u = 0` — whose bit `i` is a vertex `i + 1` cells from the edge's
+/// low end. A quad with marks is *split*: drawn as a fan from its centre through every marked
+/// vertex, so both faces share exactly the same vertices.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Pod, Zeroable)]
+pub struct FaceQuad {
+    /// Minimum corner in cells.
+    pub origin: [i32; 3],
+    /// Face, extents, offsets, block edge, layer (see the type's docs).
+    pub packed: u32,
+    /// Extra edge vertices (see the type's docs); 0 for a plain quad.
+    pub edges: u32,
+}
+
+/// Highest texture layer a quad can name.
+pub const MAX_LAYER: u32 = (1 << 9) - 1;
+
+impl FaceQuad {
+    /// Packs a quad. Panics (debug) when a field does not fit.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        origin: IVec3,
+        face: u32,
+        du: u32,
+        dv: u32,
+        u0: u32,
+        v0: u32,
+        n: u32,
+        layer: u32,
+    ) -> Self {
+        debug_assert!(face < 6 && du <= 15 && dv <= 15 && u0 <= 15 && v0 <= 15 && n <= 15);
+        debug_assert!(layer <= MAX_LAYER);
+        let packed = face | du << 3 | dv << 7 | u0 << 11 | v0 << 15 | n << 19 | layer << 23;
+        Self { origin: origin.to_array(), packed, edges: 0 }
+    }
+
+    /// The face: `axis·2 + 1` for the face looking up the axis, `axis·2` for down.
+    pub fn face(&self) -> u32 {
+        self.packed & 7
+    }
+
+    /// Extents `(du, dv)` in cells.
+    pub fn extent(&self) -> (u32, u32) {
+        ((self.packed >> 3) & 15, (self.packed >> 7) & 15)
+    }
+
+    /// Texture layer.
+    pub fn layer(&self) -> u32 {
+        self.packed >> 23
+    }
+
+    /// Whether the quad has extra edge vertices (drawn as a fan).
+    pub fn is_split(&self) -> bool {
+        self.edges != 0
+    }
+
+    /// The four corners in cells, in (u, v) order (0,0), (1,0), (0,1), (1,1).
+    pub fn corners(&self) -> [IVec3; 4] {
+        let a = (self.face() >> 1) as usize;
+        let (u, v) = ((a + 1) % 3, (a + 2) % 3);
+        let (du, dv) = self.extent();
+        let o = IVec3::from_array(self.origin);
+        let mut eu = IVec3::ZERO;
+        eu[u] = du as i32;
+        let mut ev = IVec3::ZERO;
+        ev[v] = dv as i32;
+        [o, o + eu, o + ev, o + eu + ev]
+    }
+}
+
+/// Cut points of `[lo, hi)` at the lattice lines strictly inside it, with both ends.
+fn cuts(lo: i32, hi: i32) -> Vec<i32> {
+    let mut v = vec![lo];
+    let mut c = (lo.div_euclid(CELLS_PER_BONE) + 1) * CELLS_PER_BONE;
+    while c < hi {
+        v.push(c);
+        c += CELLS_PER_BONE;
+    }
+    v.push(hi);
+    v
+}
+
+/// Appends the visible quads of `block` to `out`; `layer` is its texture layer.
+pub fn block_quads(grid: &BlockGrid, block: &Block, layer: u32, out: &mut Vec<FaceQuad>) {
+    let n = block.size.cells();
+    let lo = block.min;
+    let mut cursor = grid.cursor();
+    for axis in 0..3 {
+        let (u, v) = ((axis + 1) % 3, (axis + 2) % 3);
+        let cu = cuts(lo[u], lo[u] + n);
+        let cv = cuts(lo[v], lo[v] + n);
+        for positive in [false, true] {
+            let plane = if positive { lo[axis] + n } else { lo[axis] };
+            // The layer of cells just outside the face.
+            let outside = if positive { plane } else { plane - 1 };
+            for wv in cv.windows(2) {
+                for wu in cu.windows(2) {
+                    let (u0, u1, v0, v1) = (wu[0], wu[1], wv[0], wv[1]);
+                    // Covered when every row of outside cells along u is occupied.
+                    let covered = (v0..v1).all(|y| {
+                        let mut start = IVec3::ZERO;
+                        start[axis] = outside;
+                        start[u] = u0;
+                        start[v] = y;
+                        cursor.run_occupied(start, u, u1 - u0)
+                    });
+                    if covered {
+                        continue;
+                    }
+                    let mut origin = IVec3::ZERO;
+                    origin[axis] = plane;
+                    origin[u] = u0;
+                    origin[v] = v0;
+                    let inside = if positive { plane - 1 } else { plane };
+                    let layers = [inside, outside];
+                    // Edges on the block's boundary may meet a neighbour's vertices (edges
+                    // between two pieces of this face are cut alike on both sides).
+                    let mut edges = 0;
+                    if v0 == lo[v] {
+                        edges |= t_junctions(grid, axis, layers, u, (u0, u1), v, v0 - 1);
+                    }
+                    if u1 == lo[u] + n {
+                        edges |= t_junctions(grid, axis, layers, v, (v0, v1), u, u1) << 4;
+                    }
+                    if v1 == lo[v] + n {
+                        edges |= t_junctions(grid, axis, layers, u, (u0, u1), v, v1) << 8;
+                    }
+                    if u0 == lo[u] {
+                        edges |= t_junctions(grid, axis, layers, v, (v0, v1), u, u0 - 1) << 12;
+                    }
+                    let mut q = FaceQuad::new(
+                        origin,
+                        (axis * 2) as u32 + positive as u32,
+                        (u1 - u0) as u32,
+                        (v1 - v0) as u32,
+                        (u0 - lo[u]) as u32,
+                        (v0 - lo[v]) as u32,
+                        n as u32,
+                        layer,
+                    );
+                    q.edges = edges;
+                    out.push(q);
+                }
+            }
+        }
+    }
+}
+
+/// The vertices of other blocks' faces inside a face edge that runs along axis `e` over cells
+/// `span` (on the face's `axis` plane, beside the cells at `w_at` on axis `w`), as a nibble
+/// (bit `i`: `span.0 + i + 1`): the ends of the blocks in the two cell layers across the edge
+/// (`layers`: the face's inside and outside) that fall strictly inside `span`. Every face is
+/// cut at the lattice lines and each edge lies within one lattice cell, so block ends are the
+/// only such vertices.
+fn t_junctions(
+    grid: &BlockGrid,
+    axis: usize,
+    layers: [i32; 2],
+    e: usize,
+    span: (i32, i32),
+    w: usize,
+    w_at: i32,
+) -> u32 {
+    let mut mask = 0;
+    if span.1 - span.0 < 2 {
+        return mask;
+    }
+    let mut c = IVec3::ZERO;
+    c[w] = w_at;
+    for layer in layers {
+        c[axis] = layer;
+        for x in span.0..span.1 {
+            c[e] = x;
+            if let Some((_, b)) = grid.block_at(c) {
+                for end in [b.min[e], b.min[e] + b.size.cells()] {
+                    if end > span.0 && end < span.1 {
+                        mask |= 1 << (end - span.0 - 1);
+                    }
+                }
+            }
+        }
+    }
+    mask
+}
+
+/// Edge of a face-list region in cells (4 m): face lists are kept and rebuilt region by region.
+pub const REGION_CELLS: i32 = 16;
+
+/// A region's key: its coordinates in (z, y, x) order, so keys sort canonically.
+fn region_key(min: IVec3) -> [i32; 3] {
+    let r = min.div_euclid(IVec3::splat(REGION_CELLS));
+    [r.z, r.y, r.x]
+}
+
+/// The face list of one region: the quads of the blocks whose minimum cell lies in it.
+#[derive(Clone, Debug, Default)]
+struct Region {
+    /// A digest of its blocks (position, size, type), to see which regions changed.
+    digest: u64,
+    quads: Vec<FaceQuad>,
+}
+
+/// A grid's face list, kept per 16³-cell region so that a change of blocks rebuilds only the
+/// regions around it: a block's faces, culling and T-junction marks depend only on blocks
+/// within one cell of it, and no block reaches further than 10 cells past its region, so the
+/// changed regions and their 26 neighbours are enough.
+#[derive(Clone, Debug, Default)]
+pub struct FaceCache {
+    regions: BTreeMap<[i32; 3], Region>,
+}
+
+/// A digest of a run of blocks (rendering only: a plain multiply-xor mix).
+fn digest(blocks: &[Block]) -> u64 {
+    let mut h = 0x9e37_79b9_7f4a_7c15u64;
+    for b in blocks {
+        for v in [b.min.x, b.min.y, b.min.z, b.size.cells(), b.kind.0 as i32] {
+            h = (h ^ v as u32 as u64).wrapping_mul(0x0100_0000_01b3).rotate_left(23);
+        }
+    }
+    h
+}
+
+impl FaceCache {
+    /// Brings the lists up to date with `grid`; returns how many regions were rebuilt.
+    /// `layer_of` gives a block's texture layer.
+    pub fn update(&mut self, grid: &BlockGrid, layer_of: impl Fn(&Block) -> u32) -> usize {
+        let mut blocks: Vec<([i32; 3], Block)> =
+            grid.blocks().map(|(_, b)| (region_key(b.min), b)).collect();
+        blocks.sort_by_key(|(k, b)| (*k, [b.min.z, b.min.y, b.min.x]));
+        // Runs of blocks per region, and which regions differ from what is kept.
+        let mut runs: BTreeMap<[i32; 3], (usize, usize)> = BTreeMap::new();
+        let mut i = 0;
+        while i < blocks.len() {
+            let k = blocks[i].0;
+            let j = i + blocks[i..].iter().take_while(|(kk, _)| *kk == k).count();
+            runs.insert(k, (i, j));
+            i = j;
+        }
+        let only: Vec<Block> = blocks.iter().map(|(_, b)| *b).collect();
+        let mut changed: BTreeSet<[i32; 3]> = BTreeSet::new();
+        for (k, &(i, j)) in &runs {
+            if self.regions.get(k).is_none_or(|r| r.digest != digest(&only[i..j])) {
+                changed.insert(*k);
+            }
+        }
+        changed.extend(self.regions.keys().filter(|k| !runs.contains_key(*k)));
+        let mut rebuild: BTreeSet<[i32; 3]> = BTreeSet::new();
+        for k in &changed {
+            for d in 0..27 {
+                let n = [k[0] + d / 9 - 1, k[1] + d / 3 % 3 - 1, k[2] + d % 3 - 1];
+                if runs.contains_key(&n) {
+                    rebuild.insert(n);
+                }
+            }
+        }
+        self.regions.retain(|k, _| runs.contains_key(k));
+        for k in &rebuild {
+            let (i, j) = runs[k];
+            let mut quads = Vec::new();
+            for b in &only[i..j] {
+                block_quads(grid, b, layer_of(b), &mut quads);
+            }
+            self.regions.insert(*k, Region { digest: digest(&only[i..j]), quads });
+        }
+        rebuild.len()
+    }
+
+    /// The whole list: plain quads of every region in canonical order, then split ones (the
+    /// renderer draws each kind with one instanced call).
+    pub fn quads(&self) -> Vec<FaceQuad> {
+        let n = self.regions.values().map(|r| r.quads.len()).sum();
+        let mut out = Vec::with_capacity(n);
+        for split in [false, true] {
+            for r in self.regions.values() {
+                out.extend(r.quads.iter().filter(|q| q.is_split() == split));
+            }
+        }
+        out
+    }
+}
+
+/// Every visible quad of a grid, built from scratch: regions in canonical order, blocks in
+/// (z, y, x) order of their minimum cells within each, so the list — and so the picture —
+/// does not depend on entity ids or on the history of changes; plain quads first, then split
+/// ones. `layer_of` gives a block's texture layer.
+pub fn grid_quads(grid: &BlockGrid, layer_of: impl Fn(&Block) -> u32) -> Vec<FaceQuad> {
+    let mut cache = FaceCache::default();
+    cache.update(grid, layer_of);
+    cache.quads()
+}
+
+/// Bounding box of a grid's blocks in cells, `(min, max_exclusive)`; `None` when empty.
+pub fn grid_cell_bounds(grid: &BlockGrid) -> Option<(IVec3, IVec3)> {
+    grid.blocks().fold(None, |acc, (_, b)| {
+        let (lo, hi) = (b.min, b.max_exclusive());
+        Some(match acc {
+            None => (lo, hi),
+            Some((a, c)) => (a.min(lo), c.max(hi)),
+        })
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use dentlab_components::{BlockKindId, BlockSize};
+
+    fn grid_of(blocks: &[(IVec3, BlockSize)]) -> BlockGrid {
+        let mut world = bevy_ecs::world::World::new();
+        let mut g = BlockGrid::new();
+        for &(min, size) in blocks {
+            let e = world.spawn_empty().id();
+            g.insert(e, Block { min, size, kind: BlockKindId(0) }).unwrap();
+        }
+        g
+    }
+
+    #[test]
+    fn a_lone_1m_block_on_the_lattice_is_six_quads() {
+        let g = grid_of(&[(IVec3::ZERO, BlockSize::One)]);
+        assert_eq!(grid_quads(&g, |_| 0).len(), 6);
+    }
+
+    #[test]
+    fn a_2_5m_face_is_cut_at_every_lattice_line_it_crosses() {
+        // Cells 0..10 cross lines 4 and 8: three pieces a side, nine a face.
+        let g = grid_of(&[(IVec3::ZERO, BlockSize::TwoAndHalf)]);
+        let q = grid_quads(&g, |_| 0);
+        assert_eq!(q.len(), 54);
+        let extents: Vec<u32> = q.iter().filter(|q| q.face() == 1).map(|q| q.extent().0).collect();
+        assert_eq!(extents, [4, 4, 2, 4, 4, 2, 4, 4, 2]);
+        // A padded 0.5 m block straddling a lattice line is cut too.
+        let g = grid_of(&[(IVec3::splat(3), BlockSize::Half)]);
+        assert_eq!(grid_quads(&g, |_| 0).len(), 6 * 4);
+    }
+
+    #[test]
+    fn faces_between_touching_blocks_are_culled() {
+        let g = grid_of(&[(IVec3::ZERO, BlockSize::One), (IVec3::new(4, 0, 0), BlockSize::One)]);
+        let q = grid_quads(&g, |_| 0);
+        assert_eq!(q.len(), 10);
+        // A 1 m face half covered by a 0.5 m block stays.
+        let g = grid_of(&[(IVec3::ZERO, BlockSize::One), (IVec3::new(4, 0, 0), BlockSize::Half)]);
+        let q = grid_quads(&g, |_| 0);
+        assert_eq!(q.iter().filter(|q| q.face() == 1 && q.origin[0] == 4).count(), 1);
+    }
+
+    #[test]
+    fn faces_meeting_smaller_or_offset_neighbours_are_split() {
+        // Two aligned 1 m blocks: no T-junction anywhere.
+        let g = grid_of(&[(IVec3::ZERO, BlockSize::One), (IVec3::new(4, 0, 0), BlockSize::One)]);
+        assert!(grid_quads(&g, |_| 0).iter().all(|q| !q.is_split()));
+        // A 0.5 m block beside a 1 m one: the 1 m faces along the shared edges get a vertex
+        // where the small block ends (2 cells up: bit 1), the small block's own faces none.
+        let g = grid_of(&[(IVec3::ZERO, BlockSize::One), (IVec3::new(4, 0, 0), BlockSize::Half)]);
+        let q = grid_quads(&g, |_| 0);
+        let front = q.iter().find(|q| q.face() == 2 && q.origin[0] < 4).unwrap();
+        // The -y face's tangents are (z, x): the edge at x = 4 is `v = dv`, the third nibble.
+        assert_eq!(front.edges, 0b10 << 8, "{front:?}");
+        assert!(q.iter().filter(|q| q.origin[0] >= 4).all(|q| !q.is_split()));
+        // Plain quads come first.
+        assert!(q.windows(2).all(|w| w[0].is_split() <= w[1].is_split()));
+        // Same size, offset by half a block: the lower block's edge holds the other's corner;
+        // the offset block is cut at the lattice line level with the lower one's top.
+        let g = grid_of(&[(IVec3::ZERO, BlockSize::One), (IVec3::new(4, 0, 2), BlockSize::One)]);
+        let q = grid_quads(&g, |_| 0);
+        assert!(q.iter().any(|q| q.is_split() && q.origin[0] < 4));
+        assert!(q.iter().filter(|q| q.origin[0] >= 4).all(|q| !q.is_split()));
+    }
+
+    #[test]
+    fn a_solid_cube_shows_only_its_surface() {
+        let mut blocks = Vec::new();
+        for z in 0..4 {
+            for y in 0..4 {
+                for x in 0..4 {
+                    blocks.push((IVec3::new(x, y, z) * 4, BlockSize::One));
+                }
+            }
+        }
+        let g = grid_of(&blocks);
+        assert_eq!(grid_quads(&g, |_| 0).len(), 6 * 16);
+    }
+
+    #[test]
+    fn an_updated_cache_equals_a_fresh_build_and_rebuilds_only_nearby_regions() {
+        let mut blocks = Vec::new();
+        for z in 0..3 {
+            for y in 0..24 {
+                for x in 0..24 {
+                    blocks.push((IVec3::new(x, y, z) * 4, BlockSize::One));
+                }
+            }
+        }
+        // Mixed sizes: a 2.5 m block reaching into the next region, 0.5 m blocks beside it.
+        blocks.push((IVec3::new(12, 0, 12), BlockSize::TwoAndHalf));
+        blocks.push((IVec3::new(22, 0, 12), BlockSize::Half));
+        let mut g = grid_of(&blocks);
+        let mut cache = FaceCache::default();
+        let regions = cache.update(&g, |_| 0);
+        assert_eq!(regions, 6 * 6, "one layer of regions");
+        assert_eq!(cache.update(&g, |_| 0), 0, "nothing changed");
+        // Remove blocks in two places, as destructions do.
+        for min in [IVec3::new(40, 40, 4), IVec3::new(12, 0, 12), IVec3::new(8, 4, 8)] {
+            g.remove(min).unwrap();
+        }
+        let rebuilt = cache.update(&g, |_| 0);
+        assert!(rebuilt > 0 && rebuilt < regions, "{rebuilt} of {regions} regions rebuilt");
+        assert_eq!(cache.quads(), grid_quads(&g, |_| 0));
+    }
+
+    #[test]
+    fn corners_follow_the_face_tangents() {
+        let q = FaceQuad::new(IVec3::new(4, 0, 0), 1, 2, 3, 0, 0, 4, 7);
+        assert_eq!(q.layer(), 7);
+        assert_eq!(
+            q.corners(),
+            [IVec3::new(4, 0, 0), IVec3::new(4, 2, 0), IVec3::new(4, 0, 3), IVec3::new(4, 2, 3)]
+        );
+    }
+}
