@@ -191,6 +191,10 @@ fn main() {
         ),
         Err(e) => {
             eprintln!("SKIPPED: no wgpu adapter ({e})");
+            // CI asks for an adapter: a skip there is a failure.
+            if std::env::var_os("DENTLAB_REQUIRE_ADAPTER").is_some_and(|v| v == "1") {
+                std::process::exit(1);
+            }
             return;
         }
     }

@@ -50,7 +50,7 @@ enum Command {
         #[arg(long, value_name = "FILE")]
         png: Option<PathBuf>,
         /// With --png, also write FILE-stem_NNNNNN.png every N ticks (from tick 0).
-        #[arg(long, value_name = "N", requires = "png")]
+        #[arg(long, value_name = "N", requires = "png", value_parser = clap::value_parser!(u64).range(1..))]
         png_every: Option<u64>,
         /// Picture size.
         #[arg(long, value_name = "WxH", default_value = "1280x720", value_parser = parse_size)]

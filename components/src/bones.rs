@@ -40,6 +40,9 @@ pub struct BoneStorage {
     /// length of the pushes asked of each bone, and the code of the last trigger.
     causes: ChunkedVolume<f32, 3, CAUSE_LANES>,
     touched: Vec<(IVec3, IVec3)>,
+    /// The boxes the last no-inversion pass wrote (its writes are not seeds for the next
+    /// tick, but views that follow the bones need them).
+    settled: Vec<(IVec3, IVec3)>,
 }
 
 /// What moved a bone (spec's four triggers, and repair).
@@ -312,6 +315,17 @@ impl BoneStorage {
         &self.touched
     }
 
+    /// Records the boxes the no-inversion pass wrote this tick (replacing the last tick's), so
+    /// views that follow the bones by what was written see them.
+    pub fn set_settled(&mut self, boxes: Vec<(IVec3, IVec3)>) {
+        self.settled = boxes;
+    }
+
+    /// The boxes the last no-inversion pass wrote (see [`Self::set_settled`]).
+    pub fn settled(&self) -> &[(IVec3, IVec3)] {
+        &self.settled
+    }
+
     /// Empties the touched log, keeping its allocation.
     pub fn clear_touched(&mut self) {
         self.touched.clear();
@@ -352,6 +366,7 @@ impl BoneStorage {
         self.bones.clear_values();
         self.causes.clear_values();
         self.touched.clear();
+        self.settled.clear();
     }
 
     /// The displacement of a mesh point at `x` (grid metres): the trilinear interpolation of

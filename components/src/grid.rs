@@ -59,6 +59,8 @@ pub struct BlockGrid {
     slots: Vec<Option<(Entity, Block)>>,
     free: Vec<u32>,
     count: usize,
+    /// Bumped by every insertion and removal.
+    generation: u64,
 }
 
 impl BlockGrid {
@@ -127,6 +129,13 @@ impl BlockGrid {
         self.count
     }
 
+    /// A number that changes whenever a block is placed or removed (views that cache what they
+    /// built from the blocks compare it; the block count alone misses a removal and a
+    /// placement in the same tick).
+    pub fn generation(&self) -> u64 {
+        self.generation
+    }
+
     /// Whether the grid has no blocks.
     pub fn is_empty(&self) -> bool {
         self.count == 0
@@ -173,6 +182,7 @@ impl BlockGrid {
         self.fill(block, slot + 1);
         self.count_owners(&block, 1);
         self.count += 1;
+        self.generation += 1;
         Ok(())
     }
 
@@ -188,6 +198,7 @@ impl BlockGrid {
         self.slots[(s - 1) as usize] = None;
         self.free.push(s - 1);
         self.count -= 1;
+        self.generation += 1;
         Some((entity, block))
     }
 
@@ -361,7 +372,9 @@ mod tests {
         assert_eq!(g.bone_owners(blo), 1);
         assert_eq!(g.bone_owners(bhi), 1);
         assert_eq!(g.bone_owners(bhi + IVec3::X), 0);
+        let before = g.generation();
         assert_eq!(g.remove(b.min), Some((e, b)));
+        assert_ne!(g.generation(), before, "a removal is a change");
         assert!(!g.is_occupied(b.min));
         assert!(g.is_empty());
         assert_eq!(g.bone_owners(blo), 0);

@@ -20,8 +20,8 @@ pub const CHUNK_BONES: usize = 512;
 /// Bytes a chunk takes on the GPU: per bone an offset and a cause code, four `f32`.
 pub const CHUNK_BYTES: u64 = (CHUNK_BONES * 16) as u64;
 
-/// Boxes of bones written since the renderer last looked, per grid entity (inclusive, widened
-/// by one bone for the no-inversion pass, which may move a neighbour of a touched bone).
+/// Boxes of bones written since the renderer last looked, per grid entity (inclusive): the
+/// triggers' writes and the no-inversion pass's.
 #[derive(Resource, Default, Debug)]
 pub struct RenderDirty(pub Vec<(Entity, IVec3, IVec3)>);
 
@@ -30,7 +30,17 @@ pub struct RenderDirty(pub Vec<(Entity, IVec3, IVec3)>);
 fn record_touched(mut dirty: ResMut<RenderDirty>, grids: Query<(Entity, &BoneStorage)>) {
     for (e, bones) in &grids {
         for &(lo, hi) in bones.touched() {
-            dirty.0.push((e, lo - IVec3::ONE, hi + IVec3::ONE));
+            dirty.0.push((e, lo, hi));
+        }
+    }
+}
+
+/// Copies the boxes the constraint pass itself wrote (its fixes can spread from bone to bone,
+/// well past the boxes it started from). Reads the simulation, writes only [`RenderDirty`].
+fn record_settled(mut dirty: ResMut<RenderDirty>, grids: Query<(Entity, &BoneStorage)>) {
+    for (e, bones) in &grids {
+        for &(lo, hi) in bones.settled() {
+            dirty.0.push((e, lo, hi));
         }
     }
 }
@@ -38,9 +48,10 @@ fn record_touched(mut dirty: ResMut<RenderDirty>, grids: Query<(Entity, &BoneSto
 /// Lets a renderer follow `sim` by dirty chunks (without it, every frame uploads every chunk).
 pub fn attach(sim: &mut Simulation) {
     sim.world.init_resource::<RenderDirty>();
-    sim.schedule.add_systems(
+    sim.schedule.add_systems((
         record_touched.after(TickSystems::Destruction).before(TickSystems::Constraints),
-    );
+        record_settled.after(TickSystems::Constraints).before(TickSystems::Advance),
+    ));
 }
 
 /// The dense box of chunks a grid keeps on the GPU.
@@ -78,7 +89,14 @@ impl ChunkBox {
 
     /// Number of chunks.
     pub fn len(&self) -> usize {
-        (self.dims.x * self.dims.y * self.dims.z) as usize
+        let d = self.dims.as_i64vec3();
+        usize::try_from(d.x * d.y * d.z).unwrap_or(usize::MAX)
+    }
+
+    /// Bytes the box takes on the GPU (without overflowing for boxes too big to allocate).
+    pub fn bytes(&self) -> u64 {
+        let d = self.dims.as_i64vec3();
+        u64::try_from(d.x * d.y * d.z).unwrap_or(u64::MAX).saturating_mul(CHUNK_BYTES)
     }
 
     /// Whether the box holds no chunk (never: a box holds at least one).

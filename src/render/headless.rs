@@ -25,6 +25,9 @@ pub enum RenderError {
     /// Writing a picture.
     #[error("{0}: {1}")]
     Write(PathBuf, String),
+    /// A grid the GPU cannot hold.
+    #[error("cannot draw {0}")]
+    TooLarge(String),
 }
 
 /// What to draw and where.
@@ -161,6 +164,10 @@ pub fn render_scenario(
             let t = Instant::now();
             let img = renderer.frame(world, &camera, opts.view, opts.size);
             render_time += t.elapsed();
+            if let Some(why) = renderer.refused() {
+                failure = failure.take().or(Some(RenderError::TooLarge(why.to_string())));
+                return;
+            }
             match save(&img, &path) {
                 Ok(()) => written.push(path),
                 Err(e) => failure = failure.take().or(Some(e)),

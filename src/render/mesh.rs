@@ -108,7 +108,6 @@ fn cuts(lo: i32, hi: i32) -> Vec<i32> {
 pub fn block_quads(grid: &BlockGrid, block: &Block, layer: u32, out: &mut Vec<FaceQuad>) {
     let n = block.size.cells();
     let lo = block.min;
-    let mut cursor = grid.cursor();
     for axis in 0..3 {
         let (u, v) = ((axis + 1) % 3, (axis + 2) % 3);
         let cu = cuts(lo[u], lo[u] + n);
@@ -126,7 +125,7 @@ pub fn block_quads(grid: &BlockGrid, block: &Block, layer: u32, out: &mut Vec<Fa
                         start[axis] = outside;
                         start[u] = u0;
                         start[v] = y;
-                        cursor.run_occupied(start, u, u1 - u0)
+                        grid.run_occupied(start, u, u1 - u0)
                     });
                     if covered {
                         continue;
@@ -141,16 +140,17 @@ pub fn block_quads(grid: &BlockGrid, block: &Block, layer: u32, out: &mut Vec<Fa
                     // between two pieces of this face are cut alike on both sides).
                     let mut edges = 0;
                     if v0 == lo[v] {
-                        edges |= t_junctions(grid, axis, layers, u, (u0, u1), v, v0 - 1);
+                        edges |= t_junctions(grid, axis, layers, u, (u0, u1), v, (v0 - 1, v0));
                     }
                     if u1 == lo[u] + n {
-                        edges |= t_junctions(grid, axis, layers, v, (v0, v1), u, u1) << 4;
+                        edges |= t_junctions(grid, axis, layers, v, (v0, v1), u, (u1, u1 - 1)) << 4;
                     }
                     if v1 == lo[v] + n {
-                        edges |= t_junctions(grid, axis, layers, u, (u0, u1), v, v1) << 8;
+                        edges |= t_junctions(grid, axis, layers, u, (u0, u1), v, (v1, v1 - 1)) << 8;
                     }
                     if u0 == lo[u] {
-                        edges |= t_junctions(grid, axis, layers, v, (v0, v1), u, u0 - 1) << 12;
+                        edges |=
+                            t_junctions(grid, axis, layers, v, (v0, v1), u, (u0 - 1, u0)) << 12;
                     }
                     let mut q = FaceQuad::new(
                         origin,
@@ -171,11 +171,12 @@ pub fn block_quads(grid: &BlockGrid, block: &Block, layer: u32, out: &mut Vec<Fa
 }
 
 /// The vertices of other blocks' faces inside a face edge that runs along axis `e` over cells
-/// `span` (on the face's `axis` plane, beside the cells at `w_at` on axis `w`), as a nibble
-/// (bit `i`: `span.0 + i + 1`): the ends of the blocks in the two cell layers across the edge
-/// (`layers`: the face's inside and outside) that fall strictly inside `span`. Every face is
-/// cut at the lattice lines and each edge lies within one lattice cell, so block ends are the
-/// only such vertices.
+/// `span` (on the face's `axis` plane), as a nibble (bit `i`: `span.0 + i + 1`): the ends of
+/// the blocks that fall strictly inside `span`, among the three cell rows that meet the edge
+/// besides the face's own: across the edge (`w = rows.0` on axis `w`) in the face's inside
+/// and outside layers (`layers`), and on the face's near side (`w = rows.1`) in the outside
+/// layer — a block standing on the face flush with its edge. Every face is cut at the lattice
+/// lines and each edge lies within one lattice cell, so block ends are the only such vertices.
 fn t_junctions(
     grid: &BlockGrid,
     axis: usize,
@@ -183,15 +184,15 @@ fn t_junctions(
     e: usize,
     span: (i32, i32),
     w: usize,
-    w_at: i32,
+    rows: (i32, i32),
 ) -> u32 {
     let mut mask = 0;
     if span.1 - span.0 < 2 {
         return mask;
     }
     let mut c = IVec3::ZERO;
-    c[w] = w_at;
-    for layer in layers {
+    for (layer, w_at) in [(layers[0], rows.0), (layers[1], rows.0), (layers[1], rows.1)] {
+        c[w] = w_at;
         c[axis] = layer;
         for x in span.0..span.1 {
             c[e] = x;
@@ -381,7 +382,13 @@ mod tests {
         let front = q.iter().find(|q| q.face() == 2 && q.origin[0] < 4).unwrap();
         // The -y face's tangents are (z, x): the edge at x = 4 is `v = dv`, the third nibble.
         assert_eq!(front.edges, 0b10 << 8, "{front:?}");
-        assert!(q.iter().filter(|q| q.origin[0] >= 4).all(|q| !q.is_split()));
+        // The 1 m block's +x face (origin x = 4) is partly covered by the small block standing
+        // on it flush with its y = 0 and z = 0 edges: those edges hold the small block's
+        // corner 2 cells in (first and fourth nibbles).
+        let side = q.iter().find(|q| q.face() == 1 && q.origin[0] == 4).unwrap();
+        assert_eq!(side.edges, 0b10 | 0b10 << 12, "{side:?}");
+        let small = |q: &&FaceQuad| q.origin[0] >= 4 && !(q.face() == 1 && q.origin[0] == 4);
+        assert!(q.iter().filter(small).all(|q| !q.is_split()));
         // Plain quads come first.
         assert!(q.windows(2).all(|w| w[0].is_split() <= w[1].is_split()));
         // Same size, offset by half a block: the lower block's edge holds the other's corner;
@@ -389,7 +396,21 @@ mod tests {
         let g = grid_of(&[(IVec3::ZERO, BlockSize::One), (IVec3::new(4, 0, 2), BlockSize::One)]);
         let q = grid_quads(&g, |_| 0);
         assert!(q.iter().any(|q| q.is_split() && q.origin[0] < 4));
-        assert!(q.iter().filter(|q| q.origin[0] >= 4).all(|q| !q.is_split()));
+        // The lower block's +x face (origin x = 4) holds the other's corner on its y = 0 and
+        // y = 4 edges; the offset block's own faces hold nothing.
+        assert!(q.iter().any(|q| q.is_split() && q.face() == 1 && q.origin[0] == 4));
+        assert!(q.iter().filter(small).all(|q| !q.is_split()));
+    }
+
+    #[test]
+    fn a_block_standing_flush_with_a_face_edge_marks_its_end_on_that_edge() {
+        // A 0.5 m block on the top of a 1 m block, flush with its −x and −y edges: the top
+        // face is partly covered, so it is drawn, and its edges at y = 0 (first nibble, along
+        // x) and x = 0 (fourth nibble, along y) hold the small block's corner 2 cells in.
+        let g = grid_of(&[(IVec3::ZERO, BlockSize::One), (IVec3::new(0, 0, 4), BlockSize::Half)]);
+        let q = grid_quads(&g, |_| 0);
+        let top = q.iter().find(|q| q.face() == 5 && q.origin[2] == 4).unwrap();
+        assert_eq!(top.edges, 0b10 | 0b10 << 12, "{top:?}");
     }
 
     #[test]

@@ -44,7 +44,8 @@ impl std::ops::AddAssign for UploadStats {
 struct GridGpu {
     entity: Entity,
     id: GridId,
-    blocks_seen: usize,
+    /// The grid's [`BlockGrid::generation`] when its faces were last built.
+    blocks_seen: u64,
     faces: FaceCache,
     quads: Option<wgpu::Buffer>,
     quad_count: u32,
@@ -101,6 +102,8 @@ pub struct Renderer {
     pub uploaded: UploadStats,
     /// What the last [`Self::sync`] uploaded.
     pub last_upload: UploadStats,
+    /// Why the last [`Self::sync`] left a grid out (its bones would not fit a GPU buffer).
+    refused: Option<String>,
 }
 
 /// The distinct type names of a configuration's block definitions, in first-seen order, and
@@ -326,6 +329,7 @@ impl Renderer {
             targets: None,
             uploaded: UploadStats::default(),
             last_upload: UploadStats::default(),
+            refused: None,
         }
     }
 
@@ -354,6 +358,7 @@ impl Renderer {
     /// bone chunks written since the last call (every chunk, without [`super::bones::attach`]).
     pub fn sync(&mut self, world: &mut World) -> UploadStats {
         let mut stats = UploadStats::default();
+        self.refused = None;
         let dirty = world.get_resource_mut::<RenderDirty>().map(|mut d| std::mem::take(&mut d.0));
         let mut grids: Vec<(GridId, Entity)> =
             world.query::<(Entity, &GridId)>().iter(world).map(|(e, id)| (*id, e)).collect();
@@ -368,7 +373,7 @@ impl Renderer {
             let mut known = self.grids.iter().position(|g| g.entity == entity);
             // Blocks placed beyond the bones held: start the grid over with a bigger box.
             if let Some(i) = known
-                && self.grids[i].blocks_seen != grid.len()
+                && self.grids[i].blocks_seen != grid.generation()
                 && !self.grids[i].bones.chunk_box.contains(&ChunkBox::of_grid(grid))
             {
                 self.grids.remove(i);
@@ -377,7 +382,22 @@ impl Renderer {
             let i = match known {
                 Some(i) => i,
                 None => {
-                    let gb = GpuBones::new(&self.gpu.device, ChunkBox::of_grid(grid));
+                    let chunk_box = ChunkBox::of_grid(grid);
+                    // The bones are dense on the GPU: blocks far apart in one grid can ask for
+                    // more than a buffer may hold. Leave the grid out and say why.
+                    let bytes = chunk_box.bytes();
+                    let limits = self.gpu.device.limits();
+                    let limit = limits.max_buffer_size.min(limits.max_storage_buffer_binding_size);
+                    if bytes > limit {
+                        self.refused = Some(format!(
+                            "grid {}: its blocks span {} × {} × {} bone chunks ({bytes} bytes \
+                             of bones on the GPU), more than this device's {limit}-byte buffers; \
+                             keep a grid's blocks within a few hundred metres",
+                            id.0, chunk_box.dims.x, chunk_box.dims.y, chunk_box.dims.z
+                        ));
+                        continue;
+                    }
+                    let gb = GpuBones::new(&self.gpu.device, chunk_box);
                     let bind_group =
                         self.gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
                             label: Some("grid"),
@@ -399,7 +419,7 @@ impl Renderer {
                     self.grids.push(GridGpu {
                         entity,
                         id,
-                        blocks_seen: usize::MAX,
+                        blocks_seen: u64::MAX,
                         faces: FaceCache::default(),
                         quads: None,
                         quad_count: 0,
@@ -412,13 +432,13 @@ impl Renderer {
                 }
             };
             let g = &mut self.grids[i];
-            if g.blocks_seen != grid.len() {
+            if g.blocks_seen != grid.generation() {
                 let layers = &self.layer_of_kind;
                 g.faces.update(grid, |b| layers.get(b.kind.0 as usize).copied().unwrap_or(0));
                 let quads = g.faces.quads();
                 g.quad_count = quads.len() as u32;
                 g.plain_count = quads.iter().filter(|q| !q.is_split()).count() as u32;
-                g.blocks_seen = grid.len();
+                g.blocks_seen = grid.generation();
                 let bytes: &[u8] = bytemuck::cast_slice(&quads);
                 let need = bytes.len().max(16) as u64;
                 if g.quads.as_ref().is_none_or(|b| b.size() < need) {
@@ -607,6 +627,12 @@ impl Renderer {
             pixels.extend_from_slice(&row[..(w * 4) as usize]);
         }
         image::RgbaImage::from_raw(w, h, pixels).expect("size matches")
+    }
+
+    /// Why the last [`Self::sync`] left a grid out, if it did: its bones would not fit one GPU
+    /// buffer (blocks very far apart in one grid). The grid is not drawn.
+    pub fn refused(&self) -> Option<&str> {
+        self.refused.as_deref()
     }
 
     /// Syncs with `world`, draws it in `view` and reads the picture back (the heatmap gets

@@ -110,6 +110,9 @@ pub fn bone_constraint_system(
     let gap = config.bone_deformation.min_bone_gap_m;
     for mut bones in grids.iter_mut() {
         if bones.touched().is_empty() {
+            if !bones.settled().is_empty() {
+                bones.set_settled(Vec::new());
+            }
             continue;
         }
         let mut seeds = Vec::new();
@@ -126,7 +129,9 @@ pub fn bone_constraint_system(
         let r = enforce_min_gap(&mut bones, &seeds, gap);
         stats.gaps.pairs_fixed += r.pairs_fixed;
         stats.gaps.pairs_zeroed += r.pairs_zeroed;
-        bones.take_touched();
+        // The pass's own writes: not seeds for the next tick, but kept for views.
+        let written = bones.take_touched();
+        bones.set_settled(written);
     }
 }
 
