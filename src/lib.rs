@@ -1,5 +1,5 @@
 //! dentlab, the application: the headless demo, the calibration report, the scenario
-//! runner and the wgpu renderer (later the sandbox). The rules live in `dentlab_systems`, the data in
+//! runner, the wgpu renderer and the interactive sandbox. The rules live in `dentlab_systems`, the data in
 //! `dentlab_components`; nothing here feeds back into them except through events.
 
 pub mod calibrate;
@@ -7,4 +7,5 @@ pub mod demo;
 pub mod render;
 pub mod replay;
 pub mod runner;
+pub mod sandbox;
 pub mod scenario;

@@ -20,8 +20,28 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Run the built-in headless demo: hit a small hull with every trigger, print what moved
-    /// (the default).
+    /// Open the interactive sandbox on SCENARIO or REPLAY (the default, on a built-in hull).
+    Sandbox {
+        /// A scenario (RON) or a replay; the built-in hull if omitted.
+        input: Option<PathBuf>,
+        /// Journal the session to this replay file (default: under
+        /// ~/.local/share/dentlab/sessions/).
+        #[arg(long, value_name = "FILE")]
+        journal: Option<PathBuf>,
+        /// Do not journal the session.
+        #[arg(long)]
+        no_journal: bool,
+        /// Seed instead of the scenario's.
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Exit after N frames (smoke tests).
+        #[arg(long, value_name = "N")]
+        frames: Option<u64>,
+        /// With --frames, save a screenshot of the window before exiting.
+        #[arg(long, value_name = "FILE", requires = "frames")]
+        screenshot: Option<PathBuf>,
+    },
+    /// Run the built-in headless demo: hit a small hull with every trigger, print what moved.
     Demo {
         /// Scenario seed for the random pass.
         #[arg(long, default_value_t = 1)]
@@ -89,6 +109,10 @@ enum Command {
         /// A configuration file (RON) whose table to report; the defaults if omitted.
         #[arg(long)]
         config: Option<PathBuf>,
+        /// Also render the calibration sheet (all 16 positions side by side, heatmap,
+        /// labelled with the measured corner displacement in mm) to this PNG.
+        #[arg(long, value_name = "FILE")]
+        png: Option<PathBuf>,
     },
 }
 
@@ -154,7 +178,25 @@ fn run_replay(path: &std::path::Path) -> ExitCode {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    match cli.command.unwrap_or(Command::Demo { seed: 1 }) {
+    let default = Command::Sandbox {
+        input: None,
+        journal: None,
+        no_journal: false,
+        seed: None,
+        frames: None,
+        screenshot: None,
+    };
+    match cli.command.unwrap_or(default) {
+        Command::Sandbox { input, journal, no_journal, seed, frames, screenshot } => {
+            dentlab::sandbox::run(&dentlab::sandbox::SandboxOptions {
+                input,
+                journal,
+                no_journal,
+                frames,
+                screenshot,
+                seed,
+            })
+        }
         Command::Demo { seed } => {
             print!("{}", run_demo(seed));
             ExitCode::SUCCESS
@@ -345,7 +387,7 @@ fn main() -> ExitCode {
             }
             ExitCode::SUCCESS
         }
-        Command::Calibrate { config } => {
+        Command::Calibrate { config, png } => {
             let cfg = match config {
                 Some(path) => {
                     let text = match std::fs::read_to_string(&path) {
@@ -366,6 +408,15 @@ fn main() -> ExitCode {
                 None => SimulationConfiguration::standard(),
             };
             print!("{}", calibration_report(&cfg.cube_grid_deformation));
+            if let Some(file) = png {
+                match dentlab::sandbox::calibration::write_sheet(&cfg, &file) {
+                    Ok(adapter) => println!("\ncalibration sheet on {adapter}: {}", file.display()),
+                    Err(e) => {
+                        eprintln!("error: {e}");
+                        return ExitCode::from(2);
+                    }
+                }
+            }
             ExitCode::SUCCESS
         }
     }

@@ -59,15 +59,17 @@ impl RunReport {
     }
 }
 
-const PHASES: [&str; 7] =
+/// The phase names, in schedule order.
+pub const PHASES: [&str; 7] =
     ["events", "projectiles", "explosions", "impacts", "destruction", "constraints", "advance"];
 
 /// Wall time per phase, stamped by systems placed between the phases (app side: the
 /// simulation crates never read a clock).
 #[derive(Resource, Default)]
-struct PhaseClock {
+pub struct PhaseClock {
     last: Option<Instant>,
-    spent: [Duration; 7],
+    /// Wall time spent per phase since the clock was added.
+    pub spent: [Duration; 7],
 }
 
 fn stamp<const PHASE: usize>(mut clock: ResMut<PhaseClock>) {
@@ -80,7 +82,8 @@ fn stamp<const PHASE: usize>(mut clock: ResMut<PhaseClock>) {
     clock.last = Some(now);
 }
 
-fn add_phase_clock(sim: &mut Simulation) {
+/// Adds a [`PhaseClock`] to `sim`: wall time per phase (never part of the state hash).
+pub fn add_phase_clock(sim: &mut Simulation) {
     use TickSystems as T;
     sim.world.init_resource::<PhaseClock>();
     let sets = T::ORDER;
@@ -92,6 +95,30 @@ fn add_phase_clock(sim: &mut Simulation) {
     sim.schedule.add_systems(stamp::<5>.after(sets[4]).before(sets[5]));
     sim.schedule.add_systems(stamp::<6>.after(sets[5]).before(sets[6]));
     sim.schedule.add_systems(stamp::<7>.after(sets[6]));
+}
+
+/// What the last tick did, per phase ([`PHASES`] order): (events handled, bone writes).
+pub fn tick_counts(w: &World) -> [(u64, u64); 7] {
+    let mut counts = [(0u64, 0u64); 7];
+    let ev = w.resource::<EventStats>();
+    counts[0].0 += ev.applied;
+    counts[0].1 += ev.repaired_bones;
+    let p = w.resource::<ProjectileStats>();
+    counts[1].0 += p.hits;
+    counts[1].1 += p.bones_moved;
+    let x = w.resource::<ExplosionStats>();
+    counts[2].0 += x.explosions;
+    counts[2].1 += x.bones_moved;
+    let i = w.resource::<ImpactStats>();
+    counts[3].0 += i.cosmetic + i.damaging;
+    counts[3].1 += i.bones_moved;
+    let d = &w.resource::<DestructionLog>().0;
+    counts[4].0 += d.len() as u64;
+    counts[4].1 +=
+        d.iter().map(|r| (r.pattern_bone_writes + r.random_bone_writes) as u64).sum::<u64>();
+    let c = w.resource::<ConstraintStats>();
+    counts[5].0 += (c.gaps.pairs_fixed + c.gaps.pairs_zeroed) as u64;
+    counts
 }
 
 /// Runs a loaded scenario.
@@ -118,25 +145,10 @@ pub fn run_scenario(
     }
     let start = Instant::now();
     built.run(ticks, |tick, sim| {
-        let w = &sim.world;
-        let ev = w.resource::<EventStats>();
-        counts[0].0 += ev.applied;
-        counts[0].1 += ev.repaired_bones;
-        let p = w.resource::<ProjectileStats>();
-        counts[1].0 += p.hits;
-        counts[1].1 += p.bones_moved;
-        let x = w.resource::<ExplosionStats>();
-        counts[2].0 += x.explosions;
-        counts[2].1 += x.bones_moved;
-        let i = w.resource::<ImpactStats>();
-        counts[3].0 += i.cosmetic + i.damaging;
-        counts[3].1 += i.bones_moved;
-        let d = &w.resource::<DestructionLog>().0;
-        counts[4].0 += d.len() as u64;
-        counts[4].1 +=
-            d.iter().map(|r| (r.pattern_bone_writes + r.random_bone_writes) as u64).sum::<u64>();
-        let c = w.resource::<ConstraintStats>();
-        counts[5].0 += (c.gaps.pairs_fixed + c.gaps.pairs_zeroed) as u64;
+        for (c, t) in counts.iter_mut().zip(tick_counts(&sim.world)) {
+            c.0 += t.0;
+            c.1 += t.1;
+        }
         let every = opts.hash_every.is_some_and(|n| n > 0 && tick % n == 0);
         if every || expected.iter().any(|(t, _)| *t == tick) {
             report.hashes.push((tick, sim.state_hash()));

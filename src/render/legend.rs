@@ -54,7 +54,7 @@ fn glyph(c: char) -> Option<(i64, [u8; 5])> {
 
 /// Draws `text` with its right edge at `right` and its vertical centre at `mid`, glyph pixels
 /// `scale` wide.
-fn draw_text(img: &mut image::RgbaImage, text: &str, right: i64, mid: i64, scale: i64) {
+pub fn draw_text(img: &mut image::RgbaImage, text: &str, right: i64, mid: i64, scale: i64) {
     let (w, h) = (img.width() as i64, img.height() as i64);
     let glyphs: Vec<(i64, [u8; 5])> = text.chars().filter_map(glyph).collect();
     let width: i64 = glyphs.iter().map(|(gw, _)| (gw + 1) * scale).sum::<i64>() - scale;

@@ -108,7 +108,6 @@ fn cuts(lo: i32, hi: i32) -> Vec<i32> {
 pub fn block_quads(grid: &BlockGrid, block: &Block, layer: u32, out: &mut Vec<FaceQuad>) {
     let n = block.size.cells();
     let lo = block.min;
-    let mut cursor = grid.cursor();
     for axis in 0..3 {
         let (u, v) = ((axis + 1) % 3, (axis + 2) % 3);
         let cu = cuts(lo[u], lo[u] + n);
@@ -126,7 +125,7 @@ pub fn block_quads(grid: &BlockGrid, block: &Block, layer: u32, out: &mut Vec<Fa
                         start[axis] = outside;
                         start[u] = u0;
                         start[v] = y;
-                        cursor.run_occupied(start, u, u1 - u0)
+                        grid.run_occupied(start, u, u1 - u0)
                     });
                     if covered {
                         continue;

@@ -1,0 +1,232 @@
+//! The window: eframe (wgpu backend) around [`SandboxUi`]. The viewport is drawn offscreen by
+//! the same [`Renderer`] as `dentlab run --png`, read back and shown as an egui texture, so
+//! the window and the headless pictures share every line of the renderer.
+//!
+//! The picture shows the latest tick: bones are not interpolated between ticks (at the
+//! default 60 ticks/s a frame rarely falls between two different ticks by more than one).
+
+use super::ui::SandboxUi;
+use crate::render::headless::load_assets;
+use crate::render::{Gpu, Renderer, View};
+use egui::{ColorImage, TextureHandle, TextureOptions};
+use std::path::PathBuf;
+
+/// What the last picture showed (re-rendered only when this changes).
+#[derive(Clone, Debug, PartialEq)]
+struct Shown {
+    tick: u64,
+    generation: u64,
+    camera: crate::render::Camera,
+    view: View,
+    size: (u32, u32),
+}
+
+/// One renderer and the texture it fills.
+struct Viewport {
+    renderer: Option<Renderer>,
+    texture: Option<TextureHandle>,
+    shown: Option<Shown>,
+    last_image: Option<image::RgbaImage>,
+}
+
+impl Viewport {
+    fn new() -> Self {
+        Self { renderer: None, texture: None, shown: None, last_image: None }
+    }
+}
+
+/// The sandbox window.
+pub struct SandboxApp {
+    /// Panels and session.
+    pub ui: SandboxUi,
+    a: Viewport,
+    b: Viewport,
+    sheet: Option<TextureHandle>,
+    gpu_error: Option<String>,
+    frames: u64,
+    /// Exit after this many frames (smoke tests).
+    pub exit_after: Option<u64>,
+    /// Write a screenshot of the whole window here before exiting.
+    pub exit_screenshot: Option<PathBuf>,
+    screenshot_asked: bool,
+    shot: Option<std::sync::mpsc::Receiver<std::sync::Arc<ColorImage>>>,
+    last_time: Option<f64>,
+}
+
+impl SandboxApp {
+    /// The app over `ui`.
+    pub fn new(ui: SandboxUi) -> Self {
+        Self {
+            ui,
+            a: Viewport::new(),
+            b: Viewport::new(),
+            sheet: None,
+            gpu_error: None,
+            frames: 0,
+            exit_after: None,
+            exit_screenshot: None,
+            screenshot_asked: false,
+            shot: None,
+            last_time: None,
+        }
+    }
+
+    fn renderer_for(
+        vp: &mut Viewport,
+        config: &dentlab_components::config::SimulationConfiguration,
+    ) -> Result<(), String> {
+        if vp.renderer.is_none() {
+            let gpu = Gpu::new().map_err(|e| e.to_string())?;
+            let assets = load_assets(config, None).map_err(|e| e.to_string())?;
+            vp.renderer = Some(Renderer::new(gpu, config, &assets));
+        }
+        Ok(())
+    }
+
+    fn render(
+        vp: &mut Viewport,
+        ctx: &egui::Context,
+        name: &str,
+        world: &mut bevy_ecs::world::World,
+        config: &dentlab_components::config::SimulationConfiguration,
+        shown: Shown,
+    ) -> Result<(), String> {
+        if vp.shown.as_ref() == Some(&shown) && vp.texture.is_some() {
+            return Ok(());
+        }
+        Self::renderer_for(vp, config)?;
+        let r = vp.renderer.as_mut().expect("made above");
+        if vp.shown.as_ref().is_none_or(|s| s.generation != shown.generation) {
+            r.forget();
+        }
+        let img = r.frame(world, &shown.camera, shown.view, shown.size);
+        let ci = ColorImage::from_rgba_unmultiplied(
+            [img.width() as usize, img.height() as usize],
+            img.as_raw(),
+        );
+        match &mut vp.texture {
+            Some(t) => t.set(ci, TextureOptions::LINEAR),
+            None => vp.texture = Some(ctx.load_texture(name, ci, TextureOptions::LINEAR)),
+        }
+        vp.last_image = Some(img);
+        vp.shown = Some(shown);
+        Ok(())
+    }
+
+    fn after_frame(&mut self, ctx: &egui::Context, size: egui::Vec2) {
+        let ppp = ctx.pixels_per_point();
+        let px = ((size.x * ppp).round().max(16.0) as u32, (size.y * ppp).round().max(16.0) as u32);
+        let req = std::mem::take(&mut self.ui.requests);
+        if req.rebuild {
+            // Block definitions may have changed: a new renderer with their textures.
+            self.a.renderer = None;
+            self.a.shown = None;
+            self.b.renderer = None;
+            self.b.shown = None;
+        }
+        let camera = self.ui.orbit.camera();
+        let shown = Shown {
+            tick: self.ui.session.tick(),
+            generation: self.ui.generation,
+            camera,
+            view: self.ui.view,
+            size: px,
+        };
+        let config = self.ui.session.config().clone();
+        if let Err(e) = Self::render(
+            &mut self.a,
+            ctx,
+            "viewport-a",
+            &mut self.ui.session.built.sim.world,
+            &config,
+            shown.clone(),
+        ) {
+            if self.gpu_error.is_none() {
+                self.ui.status = format!("no picture: {e}");
+            }
+            self.gpu_error = Some(e);
+        }
+        if let Some(c) = &mut self.ui.compare
+            && c.side_by_side
+            && let Some(b) = &mut c.session
+        {
+            let cfg = b.config().clone();
+            let shown_b =
+                Shown { generation: shown.generation + (b.tick() << 32), ..shown.clone() };
+            let _ =
+                Self::render(&mut self.b, ctx, "viewport-b", &mut b.built.sim.world, &cfg, shown_b);
+        }
+        if let Some(path) = req.screenshot {
+            match &self.a.last_image {
+                Some(img) => match img.save_with_format(&path, image::ImageFormat::Png) {
+                    Ok(()) => self.ui.status = format!("screenshot: {}", path.display()),
+                    Err(e) => self.ui.status = format!("screenshot failed: {e}"),
+                },
+                None => self.ui.status = "no picture to save".into(),
+            }
+        }
+        if req.calibration_sheet {
+            match Gpu::new().map_err(|e| e.to_string()).and_then(|g| {
+                super::calibration::render_sheet(g, &self.ui.draft, (960, 720))
+                    .map_err(|e| e.to_string())
+            }) {
+                Ok(img) => {
+                    let ci = ColorImage::from_rgba_unmultiplied(
+                        [img.width() as usize, img.height() as usize],
+                        img.as_raw(),
+                    );
+                    self.sheet = Some(ctx.load_texture("sheet", ci, TextureOptions::LINEAR));
+                }
+                Err(e) => self.ui.status = format!("calibration sheet: {e}"),
+            }
+        }
+    }
+}
+
+impl eframe::App for SandboxApp {
+    fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
+        let ctx = ui.ctx().clone();
+        let now = ctx.input(|i| i.time);
+        let dt = self.last_time.map_or(0.0, |t| now - t);
+        self.last_time = Some(now);
+        self.ui.logic(dt, now);
+        let tex = self.a.texture.as_ref().map(|t| t.id());
+        let tex_b = self.b.texture.as_ref().map(|t| t.id());
+        let sheet = self.sheet.as_ref().map(|t| t.id());
+        let size = self.ui.show(ui, tex, tex_b, sheet);
+        self.after_frame(&ctx, size);
+        self.frames += 1;
+        // Smoke tests: after N frames, ask for a screenshot of the window, then close.
+        if let Some(n) = self.exit_after {
+            if self.frames >= n && !self.screenshot_asked {
+                self.screenshot_asked = true;
+                if self.exit_screenshot.is_some() {
+                    let (tx, rx) = std::sync::mpsc::channel();
+                    self.shot = Some(rx);
+                    ctx.request_screenshot(move |img| {
+                        let _ = tx.send(img);
+                    });
+                } else {
+                    ctx.send_viewport_cmd(egui::ViewportCommand::Close);
+                }
+            }
+            let shot = self.shot.as_ref().and_then(|rx| rx.try_recv().ok());
+            if let Some(img) = shot {
+                if let Some(path) = &self.exit_screenshot {
+                    let [w, h] = img.size;
+                    let bytes: Vec<u8> = img.pixels.iter().flat_map(|c| c.to_array()).collect();
+                    match image::RgbaImage::from_raw(w as u32, h as u32, bytes) {
+                        Some(rgba) => match rgba.save_with_format(path, image::ImageFormat::Png) {
+                            Ok(()) => println!("screenshot of the window: {}", path.display()),
+                            Err(e) => eprintln!("error: {}: {e}", path.display()),
+                        },
+                        None => eprintln!("error: screenshot of unexpected size"),
+                    }
+                }
+                ctx.send_viewport_cmd(egui::ViewportCommand::Close);
+            }
+            // Keep frames coming until done.
+            ctx.request_repaint();
+        }
+    }
+}

@@ -1,0 +1,153 @@
+//! The calibration sheet: the same corner destroyed at all 16 positions a block corner can
+//! take in the bone lattice, side by side (`scenarios/all_16_corner_positions.ron`), with each
+//! position's corner displacement, measured in the run and predicted by the table's model.
+
+use crate::render::headless::load_assets;
+use crate::render::{Camera, Gpu, Renderer, View};
+use crate::scenario::{LoadedScenario, ScenarioError, build_simulation, parse_scenario};
+use dentlab_components::config::{CORNER_TABLE_KEYS, SimulationConfiguration};
+use dentlab_systems::calibration::{fit_table, position_looks};
+use glam::{IVec3, Vec3};
+use std::path::Path;
+
+/// The sheet's scenario, built into the binary.
+pub const SHEET_SCENARIO: &str = include_str!("../../scenarios/all_16_corner_positions.ron");
+
+/// The corner's cell coordinate for position index 0..4 along an axis.
+const CORNER_CELLS: [i32; 4] = [40, 99, 158, 217];
+
+/// One position of the sheet.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SheetEntry {
+    /// `(ou, ov)`.
+    pub position: (u8, u8),
+    /// The table key it uses.
+    pub key: (u8, u8),
+    /// The corner point in grid metres (x, y; the edge runs along z).
+    pub corner_m: (f32, f32),
+    /// Largest bone offset within a bone spacing of the corner edge, in the run, metres.
+    pub measured_m: f32,
+    /// The model's corner displacement, in units of `s(n) · MaxBoneOffset`.
+    pub predicted: f64,
+}
+
+/// The sheet's scenario under `config`.
+pub fn sheet_scenario(config: &SimulationConfiguration) -> LoadedScenario {
+    let mut l = parse_scenario(Path::new("all_16_corner_positions.ron"), SHEET_SCENARIO)
+        .expect("the built-in sheet scenario parses");
+    l.config = config.clone();
+    l
+}
+
+/// Runs the sheet under `config`: each position's numbers, row by row (`ou`, then `ov`).
+pub fn measure(config: &SimulationConfiguration) -> Result<Vec<SheetEntry>, ScenarioError> {
+    let loaded = sheet_scenario(config);
+    let mut built = build_simulation(&loaded, None)?;
+    built.run(loaded.scenario.ticks, |_, _| {});
+    let sim = &mut built.sim;
+    let grid = {
+        let mut q =
+            sim.world.query::<(bevy_ecs::entity::Entity, &dentlab_components::grid::GridId)>();
+        q.iter(&sim.world).map(|(e, _)| e).next().expect("one grid")
+    };
+    let bones = sim.bones(grid);
+    let looks = position_looks(&config.cube_grid_deformation.lookup());
+    let mut out = Vec::new();
+    for (i, look) in looks.iter().enumerate() {
+        let (ou, ov) = (i / 4, i % 4);
+        let cx = CORNER_CELLS[ou] as f32 * 0.25;
+        let cy = CORNER_CELLS[ov] as f32 * 0.25;
+        let mut largest = 0.0f32;
+        for bx in (cx.floor() as i32 - 1)..=(cx.ceil() as i32 + 1) {
+            for by in (cy.floor() as i32 - 1)..=(cy.ceil() as i32 + 1) {
+                for bz in 0..=3 {
+                    largest = largest.max(bones.get(IVec3::new(bx, by, bz)).length());
+                }
+            }
+        }
+        out.push(SheetEntry {
+            position: look.position,
+            key: look.key,
+            corner_m: (cx, cy),
+            measured_m: largest,
+            predicted: look.corner_displacement,
+        });
+    }
+    Ok(out)
+}
+
+/// The auto-fit's proposal: the table's 10 entries fitted to the reference dent.
+pub fn proposed_table(config: &SimulationConfiguration) -> SimulationConfiguration {
+    let mut c = config.clone();
+    let fit = fit_table();
+    for (key, t) in CORNER_TABLE_KEYS.iter().zip(fit) {
+        if let Some(e) = c
+            .cube_grid_deformation
+            .corner_deformation_intensities
+            .iter_mut()
+            .find(|e| e.offset == *key)
+        {
+            e.intensities = t;
+        }
+    }
+    c
+}
+
+/// The camera of the sheet: from above and slightly south, all 16 positions in view.
+pub fn sheet_camera() -> Camera {
+    Camera { eye: Vec3::new(32.0, -14.0, 62.0), target: Vec3::new(32.0, 31.0, 0.0), fov_deg: 45.0 }
+}
+
+/// Renders the sheet under `config` (heatmap, each position labelled with its measured corner
+/// displacement in millimetres).
+pub fn render_sheet(
+    gpu: Gpu,
+    config: &SimulationConfiguration,
+    size: (u32, u32),
+) -> Result<image::RgbaImage, crate::render::headless::RenderError> {
+    let loaded = sheet_scenario(config);
+    let assets = load_assets(config, None)?;
+    let mut built = build_simulation(&loaded, None)?;
+    crate::render::bones::attach(&mut built.sim);
+    built.run(loaded.scenario.ticks, |_, _| {});
+    let entries = measure(config)?;
+    let mut renderer = Renderer::new(gpu, config, &assets);
+    let cam = sheet_camera();
+    let mut img = renderer.frame(&mut built.sim.world, &cam, View::Heatmap, size);
+    let px = glam::Vec2::new(size.0 as f32, size.1 as f32);
+    for e in &entries {
+        let p = Vec3::new(e.corner_m.0, e.corner_m.1, 2.5);
+        if let Some(at) = super::view::project(&cam, p, px) {
+            let mm = format!("{:.0}", e.measured_m * 1000.0);
+            crate::render::legend::draw_text(&mut img, &mm, at.x as i64 + 40, at.y as i64 + 34, 3);
+        }
+    }
+    Ok(img)
+}
+
+/// `dentlab calibrate --png FILE`: writes the sheet.
+pub fn write_sheet(config: &SimulationConfiguration, file: &Path) -> Result<String, String> {
+    let gpu = Gpu::new().map_err(|e| e.to_string())?;
+    let adapter = gpu.info.name.clone();
+    let img = render_sheet(gpu, config, (1280, 960)).map_err(|e| e.to_string())?;
+    if let Some(dir) = file.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(|e| e.to_string())?;
+    }
+    img.save_with_format(file, image::ImageFormat::Png)
+        .map_err(|e| format!("{}: {e}", file.display()))?;
+    Ok(adapter)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_position_dents_and_the_fit_keeps_the_table_valid() {
+        let c = SimulationConfiguration::standard();
+        let e = measure(&c).unwrap();
+        assert_eq!(e.len(), 16);
+        assert!(e.iter().all(|x| x.measured_m > 0.0), "{e:?}");
+        assert!(proposed_table(&c).validate().is_ok());
+    }
+}

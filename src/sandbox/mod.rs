@@ -1,0 +1,162 @@
+//! The interactive sandbox (`cargo run --release`, `dentlab sandbox [SCENARIO|REPLAY]`).
+//!
+//! - [`session`]: the scenario running tick by tick, its controls, journal, export.
+//! - [`tools`]: what a click makes (the scenario runner's own events).
+//! - [`view`]: orbit camera and picking (the core's cell traversal).
+//! - [`calibration`]: the 16-position calibration sheet.
+//! - [`ui`]: every panel, drawn into an egui `Ui` without a GPU (tested headless).
+//! - [`app`]: the eframe window; the viewport is the offscreen renderer's picture.
+
+pub mod app;
+pub mod calibration;
+pub mod session;
+pub mod tools;
+pub mod ui;
+pub mod view;
+
+use crate::scenario::{LoadedScenario, ScenarioError, load_scenario, parse_scenario};
+use session::Session;
+use std::path::{Path, PathBuf};
+
+/// The built-in start, `scenarios/sandbox.ron`.
+pub const DEFAULT_SCENARIO: &str = include_str!("../../scenarios/sandbox.ron");
+
+/// The built-in scenario, loaded.
+pub fn default_scenario() -> LoadedScenario {
+    parse_scenario(Path::new("scenarios/sandbox.ron"), DEFAULT_SCENARIO)
+        .expect("the built-in sandbox scenario parses")
+}
+
+/// How the sandbox starts.
+#[derive(Clone, Debug, Default)]
+pub struct SandboxOptions {
+    /// A scenario or replay (the built-in one if `None`).
+    pub input: Option<PathBuf>,
+    /// Journal path (default: `~/.local/share/dentlab/sessions/session-UNIXTIME.replay`).
+    pub journal: Option<PathBuf>,
+    /// No journal at all.
+    pub no_journal: bool,
+    /// Exit after this many frames.
+    pub frames: Option<u64>,
+    /// With `frames`, a screenshot of the window before exiting.
+    pub screenshot: Option<PathBuf>,
+    /// Seed instead of the scenario's.
+    pub seed: Option<u64>,
+}
+
+/// The default journal folder.
+pub fn sessions_dir() -> PathBuf {
+    let base = std::env::var_os("XDG_DATA_HOME")
+        .map(PathBuf::from)
+        .or_else(|| std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".local/share")))
+        .unwrap_or_else(std::env::temp_dir);
+    base.join("dentlab").join("sessions")
+}
+
+/// Opens the session the options ask for.
+pub fn open_session(opts: &SandboxOptions) -> Result<(Session, Option<PathBuf>), ScenarioError> {
+    let journal = if opts.no_journal {
+        None
+    } else {
+        Some(opts.journal.clone().unwrap_or_else(|| {
+            let secs = std::time::SystemTime::now()
+                .duration_since(std::time::UNIX_EPOCH)
+                .map_or(0, |d| d.as_secs());
+            sessions_dir().join(format!("session-{secs}.replay"))
+        }))
+    };
+    match &opts.input {
+        None => Ok((Session::new(default_scenario(), opts.seed, journal)?, None)),
+        Some(p) if crate::replay::is_replay(p) => {
+            let r = crate::replay::load_replay(p)?;
+            Ok((Session::from_replay(r, journal)?, None))
+        }
+        Some(p) => Ok((Session::new(load_scenario(p)?, opts.seed, journal)?, Some(p.clone()))),
+    }
+}
+
+/// Whether a window could be opened at all.
+pub fn has_display() -> bool {
+    ["DISPLAY", "WAYLAND_DISPLAY"]
+        .iter()
+        .any(|v| std::env::var_os(v).is_some_and(|x| !x.is_empty()))
+}
+
+/// `dentlab sandbox`: the window, or without a display the headless run and how to get one.
+pub fn run(opts: &SandboxOptions) -> std::process::ExitCode {
+    use std::process::ExitCode;
+    let (session, scenario_path) = match open_session(opts) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    if !has_display() {
+        eprintln!("dentlab sandbox: no display (neither DISPLAY nor WAYLAND_DISPLAY is set).");
+        return headless_fallback(opts);
+    }
+    if let Some(j) = session.current_journal() {
+        println!("journal: {}", j.display());
+    }
+    let mut ui = ui::SandboxUi::new(session, scenario_path);
+    ui.screenshot_dir = std::env::current_dir().unwrap_or_else(|_| PathBuf::from("."));
+    let mut app = app::SandboxApp::new(ui);
+    app.exit_after = opts.frames;
+    app.exit_screenshot = opts.screenshot.clone();
+    let native = eframe::NativeOptions {
+        viewport: egui::ViewportBuilder::default()
+            .with_inner_size([1280.0, 720.0])
+            .with_title("dentlab sandbox"),
+        ..Default::default()
+    };
+    match eframe::run_native("dentlab sandbox", native, Box::new(move |_cc| Ok(Box::new(app)))) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("dentlab sandbox: could not open a window: {e}");
+            headless_fallback(opts)
+        }
+    }
+}
+
+/// Runs the scenario headless, prints its summary, writes a PNG and says how to open the
+/// window.
+pub fn headless_fallback(opts: &SandboxOptions) -> std::process::ExitCode {
+    use std::process::ExitCode;
+    let loaded = match &opts.input {
+        Some(p) if !crate::replay::is_replay(p) => match load_scenario(p) {
+            Ok(l) => l,
+            Err(e) => {
+                eprintln!("error: {e}");
+                return ExitCode::from(2);
+            }
+        },
+        _ => default_scenario(),
+    };
+    eprintln!("Running {:?} headless instead.", loaded.scenario.name);
+    let ropts = crate::runner::RunOptions { seed: opts.seed, ..Default::default() };
+    match crate::runner::run_scenario(&loaded, &ropts) {
+        Ok(r) => print!("{}", crate::runner::format_report(&loaded, &r)),
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    }
+    let png =
+        opts.screenshot.clone().unwrap_or_else(|| std::env::temp_dir().join("dentlab-sandbox.png"));
+    let popts = crate::render::headless::PngOptions {
+        seed: opts.seed,
+        ..crate::render::headless::PngOptions::new(&png)
+    };
+    match crate::render::headless::render_scenario(&loaded, &popts) {
+        Ok(r) => println!(
+            "picture: {}",
+            r.written.last().map(|p| p.display().to_string()).unwrap_or_default()
+        ),
+        Err(e) => eprintln!("no picture: {e}"),
+    }
+    eprintln!(
+        "To open the window, run on a desktop, or under a virtual display:\n  xvfb-run -a -s \"-screen 0 1280x720x24\" dentlab sandbox"
+    );
+    ExitCode::SUCCESS
+}

@@ -1,0 +1,1427 @@
+//! The sandbox's panels and input handling: everything but the GPU. [`SandboxUi::show`] draws
+//! the whole window into a `Ui` given the viewport's texture (if any), so tests drive it with
+//! synthetic input and no GPU at all.
+
+use super::calibration::{SheetEntry, measure, proposed_table};
+use super::session::Session;
+use super::tools::{Tool, ToolAction, ToolParams, act, with_block};
+use super::view::{Hit, OrbitCamera, nearest_bone, pick, project, ray_through};
+use crate::render::View;
+use crate::render::renderer::world_bounds_m;
+use dentlab_components::config::{CORNER_TABLE_KEYS, SimulationConfiguration};
+use dentlab_systems::impact::{ImpactResponse, impact_response};
+use dentlab_systems::prelude::*;
+use egui::{Color32, Pos2, Rect, Sense, Stroke, Vec2};
+use glam::{IVec3, Vec3};
+use std::path::PathBuf;
+use std::time::SystemTime;
+
+/// The right panel's tabs.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Tab {
+    /// Live tuning of the configuration.
+    #[default]
+    Tuning,
+    /// The calibration sheet.
+    Calibration,
+    /// A bone's offset and causes, and the per-trigger costs.
+    Inspect,
+    /// A/B compare.
+    Compare,
+    /// Keys and mouse.
+    Help,
+}
+
+/// A/B compare: the same inputs under configuration B.
+pub struct Compare {
+    /// Configuration B.
+    pub config: SimulationConfiguration,
+    /// The B session, re-run to A's tick.
+    pub session: Option<Session>,
+    /// Per bone (rest position, |A − B| in metres), largest first.
+    pub deltas: Vec<(Vec3, f32)>,
+    /// Side by side pictures instead of the delta overlay.
+    pub side_by_side: bool,
+}
+
+/// What the GPU layer is asked to do after the frame.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Requests {
+    /// Write a screenshot of the viewport to this file.
+    pub screenshot: Option<PathBuf>,
+    /// Render the calibration sheet.
+    pub calibration_sheet: bool,
+    /// The scenario or blocks changed: rebuild GPU state.
+    pub rebuild: bool,
+}
+
+/// The sandbox, minus the GPU.
+pub struct SandboxUi {
+    /// The running session (A).
+    pub session: Session,
+    /// The current tool.
+    pub tool: Tool,
+    /// Its parameters.
+    pub params: ToolParams,
+    /// The camera.
+    pub orbit: OrbitCamera,
+    /// How faces are coloured.
+    pub view: View,
+    /// The configuration as the panels edit it; applied to the session when valid.
+    pub draft: SimulationConfiguration,
+    /// Why the draft is not applied (validation), if so.
+    pub draft_error: Option<String>,
+    /// The bone inspected.
+    pub inspected: Option<(GridId, IVec3)>,
+    /// The right panel's tab.
+    pub tab: Tab,
+    /// The last thing that happened, for the status bar.
+    pub status: String,
+    /// Where the cursor points.
+    pub hover: Option<Hit>,
+    /// The configuration file (save/load, reloaded when edited on disk).
+    pub config_path: String,
+    config_mtime: Option<SystemTime>,
+    /// The scenario file the session came from (reloaded when edited on disk).
+    pub scenario_path: Option<PathBuf>,
+    scenario_mtime: Option<SystemTime>,
+    last_poll: f64,
+    /// The calibration sheet's numbers under the current configuration.
+    pub sheet: Vec<SheetEntry>,
+    sheet_of: Option<SimulationConfiguration>,
+    /// A/B compare.
+    pub compare: Option<Compare>,
+    /// What the GPU layer should do.
+    pub requests: Requests,
+    /// The seed field.
+    pub seed_field: u64,
+    /// Bumped whenever the world is rebuilt (the renderer must forget what it uploaded).
+    pub generation: u64,
+    /// Fraction of the next tick elapsed at the last frame (for the status line).
+    pub tick_fraction: f32,
+    /// Where screenshots go.
+    pub screenshot_dir: PathBuf,
+}
+
+impl SandboxUi {
+    /// A sandbox over `session`, its camera from the scenario's (or framing the grid).
+    pub fn new(mut session: Session, scenario_path: Option<PathBuf>) -> Self {
+        let bounds = world_bounds_m(&mut session.built.sim.world);
+        let cam = crate::render::headless::resolve_camera(&session.loaded, bounds, None, None);
+        let draft = session.config().clone();
+        let params = ToolParams::from_config(&draft);
+        let seed_field = session.seed;
+        let scenario_mtime = scenario_path.as_deref().and_then(mtime);
+        Self {
+            session,
+            tool: Tool::Destroy,
+            params,
+            orbit: OrbitCamera::from_camera(&cam),
+            view: View::Shaded,
+            draft,
+            draft_error: None,
+            inspected: None,
+            tab: Tab::Tuning,
+            status: "ready: pick a tool, click the hull; Space plays, F1 for help".into(),
+            hover: None,
+            config_path: "dentlab-config.ron".into(),
+            config_mtime: None,
+            scenario_path,
+            scenario_mtime,
+            last_poll: 0.0,
+            sheet: Vec::new(),
+            sheet_of: None,
+            compare: None,
+            requests: Requests::default(),
+            seed_field,
+            generation: 0,
+            tick_fraction: 0.0,
+            screenshot_dir: PathBuf::from("."),
+        }
+    }
+
+    /// Does what a click with the current tool on `hit` does.
+    pub fn click(&mut self, hit: &Hit) {
+        let eye = self.orbit.camera().eye;
+        match act(self.tool, &self.params, hit, eye) {
+            ToolAction::Events(events) => {
+                let n = events.len();
+                for e in events {
+                    self.session.queue(e);
+                }
+                self.status = format!(
+                    "{}: {n} event(s) for tick {} at cell {:?}",
+                    self.tool.label(),
+                    self.session.tick() + 1,
+                    hit.cell.to_array()
+                );
+                if !self.session.playing {
+                    // Paused, a click still shows its effect: one tick runs.
+                    self.session.step();
+                }
+            }
+            ToolAction::Place(spec) => match with_block(&self.session.loaded, hit.grid, spec) {
+                Some(l) => match self.session.replace_scenario(l) {
+                    Ok(()) => {
+                        self.generation += 1;
+                        self.requests.rebuild = true;
+                        self.status = "placed a block (the scenario's start now has it)".into();
+                    }
+                    Err(e) => self.status = format!("cannot place: {e}"),
+                },
+                None => self.status = "no such grid in the scenario".into(),
+            },
+            ToolAction::Inspect(g, b) => {
+                self.inspected = Some((g, b));
+                self.tab = Tab::Inspect;
+                self.status = format!("inspecting bone {:?} of grid {}", b.to_array(), g.0);
+            }
+            ToolAction::None => {}
+        }
+    }
+
+    /// Per-frame logic: runs ticks for `dt` seconds, applies the draft, polls files.
+    pub fn logic(&mut self, dt: f64, now: f64) {
+        self.apply_draft();
+        let (_, frac) = self.session.advance(dt);
+        self.tick_fraction = frac;
+        if now - self.last_poll >= 1.0 {
+            self.last_poll = now;
+            self.poll_files();
+        }
+        if let Some(c) = &mut self.compare
+            && let Some(b) = &mut c.session
+            && b.tick() < self.session.tick()
+        {
+            // B follows A: the same inputs, tick by tick.
+            let start = b.tick() as usize;
+            for rec in &self.session.recorded[start..] {
+                for e in &rec.events {
+                    b.queue(e.clone());
+                }
+                b.step_without_timeline();
+            }
+            c.deltas = deltas(&mut self.session, b);
+        }
+    }
+
+    fn apply_draft(&mut self) {
+        if self.draft == *self.session.config() {
+            self.draft_error = None;
+            return;
+        }
+        match self.draft.validate() {
+            Ok(()) => {
+                let blocks_changed = self.draft.blocks != self.session.config().blocks;
+                self.session.set_config(self.draft.clone());
+                self.draft_error = None;
+                if blocks_changed {
+                    self.requests.rebuild = true;
+                }
+            }
+            Err(e) => {
+                self.draft_error = Some(
+                    e.0.iter()
+                        .map(|i| format!("{}: {}", i.path, i.message))
+                        .collect::<Vec<_>>()
+                        .join("\n"),
+                )
+            }
+        }
+    }
+
+    fn poll_files(&mut self) {
+        if !self.config_path.is_empty() {
+            let p = PathBuf::from(&self.config_path);
+            let m = mtime(&p);
+            if m.is_some() && self.config_mtime.is_some() && m != self.config_mtime {
+                self.load_config();
+            }
+            self.config_mtime = m;
+        }
+        if let Some(p) = self.scenario_path.clone() {
+            let m = mtime(&p);
+            if m.is_some() && m != self.scenario_mtime {
+                self.scenario_mtime = m;
+                match crate::scenario::load_scenario(&p) {
+                    Ok(l) => {
+                        self.draft = l.config.clone();
+                        match self.session.replace_scenario(l) {
+                            Ok(()) => {
+                                self.generation += 1;
+                                self.requests.rebuild = true;
+                                self.status = format!(
+                                    "reloaded {} (re-ran to tick {})",
+                                    p.display(),
+                                    self.session.tick()
+                                );
+                            }
+                            Err(e) => self.status = format!("reload failed: {e}"),
+                        }
+                    }
+                    Err(e) => self.status = format!("reload failed: {e}"),
+                }
+            }
+        }
+    }
+
+    /// Saves the live configuration to [`Self::config_path`] (RON).
+    pub fn save_config(&mut self) {
+        let p = PathBuf::from(&self.config_path);
+        match std::fs::write(&p, self.session.config().to_ron_string()) {
+            Ok(()) => {
+                self.config_mtime = mtime(&p);
+                self.status = format!("configuration saved to {}", p.display());
+            }
+            Err(e) => self.status = format!("save failed: {}: {e}", p.display()),
+        }
+    }
+
+    /// Loads [`Self::config_path`] into the draft (applied from the next tick).
+    pub fn load_config(&mut self) {
+        let p = PathBuf::from(&self.config_path);
+        match std::fs::read_to_string(&p)
+            .map_err(|e| e.to_string())
+            .and_then(|t| SimulationConfiguration::from_ron_str(&t).map_err(|e| e.to_string()))
+        {
+            Ok(c) => {
+                self.draft = c;
+                self.config_mtime = mtime(&p);
+                self.status = format!("configuration loaded from {}", p.display());
+            }
+            Err(e) => self.status = format!("load failed: {}: {e}", p.display()),
+        }
+    }
+
+    /// Back to the scenario's start.
+    pub fn reset(&mut self) {
+        match self.session.reset() {
+            Ok(()) => {
+                self.generation += 1;
+                self.requests.rebuild = true;
+                if let Some(c) = &mut self.compare {
+                    c.session = None;
+                    c.deltas.clear();
+                }
+                self.status = format!(
+                    "reset to tick 0; journal {}",
+                    self.session
+                        .current_journal()
+                        .map(|p| p.display().to_string())
+                        .unwrap_or("off".into())
+                );
+            }
+            Err(e) => self.status = format!("reset failed: {e}"),
+        }
+    }
+
+    /// Writes the session as a scenario file beside the journal (or in the current folder).
+    pub fn export(&mut self) -> Option<PathBuf> {
+        let dir = self
+            .session
+            .current_journal()
+            .and_then(|p| p.parent().map(|d| d.to_path_buf()))
+            .unwrap_or_else(|| PathBuf::from("."));
+        let path = dir.join(format!("session-tick{}.ron", self.session.tick()));
+        match std::fs::write(&path, self.session.export_scenario()) {
+            Ok(()) => {
+                self.status = format!("exported the session as {}", path.display());
+                Some(path)
+            }
+            Err(e) => {
+                self.status = format!("export failed: {e}");
+                None
+            }
+        }
+    }
+
+    /// Starts A/B compare with B = the configuration now, then lets the designer change A.
+    pub fn start_compare(&mut self) {
+        self.compare = Some(Compare {
+            config: self.session.config().clone(),
+            session: None,
+            deltas: Vec::new(),
+            side_by_side: false,
+        });
+        self.rerun_compare();
+    }
+
+    /// Re-runs B from the start to A's tick with A's inputs.
+    pub fn rerun_compare(&mut self) {
+        let Some(c) = &mut self.compare else { return };
+        let mut l = self.session.loaded.clone();
+        l.config = c.config.clone();
+        l.scenario.events.clear();
+        match Session::new(l, Some(self.session.seed), None) {
+            Ok(mut b) => {
+                for rec in self.session.recorded.clone() {
+                    for e in &rec.events {
+                        b.queue(e.clone());
+                    }
+                    b.step_without_timeline();
+                }
+                c.deltas = deltas(&mut self.session, &mut b);
+                c.session = Some(b);
+            }
+            Err(e) => self.status = format!("compare failed: {e}"),
+        }
+    }
+
+    /// Handles the keyboard.
+    pub fn keys(&mut self, ctx: &egui::Context) {
+        if ctx.egui_wants_keyboard_input() {
+            return;
+        }
+        use egui::Key;
+        let pressed = |k| ctx.input(|i| i.key_pressed(k));
+        if pressed(Key::Space) {
+            self.session.playing = !self.session.playing;
+        }
+        if pressed(Key::Period) || pressed(Key::N) {
+            self.session.playing = false;
+            self.session.step();
+        }
+        if pressed(Key::R) {
+            self.reset();
+        }
+        if pressed(Key::F) {
+            self.frame_grid();
+        }
+        if pressed(Key::OpenBracket) {
+            self.session.speed = (self.session.speed * 0.5).max(0.125);
+        }
+        if pressed(Key::CloseBracket) {
+            self.session.speed = (self.session.speed * 2.0).min(16.0);
+        }
+        if pressed(Key::V) {
+            self.view = next_view(self.view);
+        }
+        if pressed(Key::F1) || pressed(Key::H) {
+            self.tab = Tab::Help;
+        }
+        if pressed(Key::P) {
+            self.requests.screenshot = Some(self.screenshot_path());
+        }
+        let digits = [
+            (Key::Num1, Tool::Inspect),
+            (Key::Num2, Tool::Destroy),
+            (Key::Num3, Tool::Remove),
+            (Key::Num4, Tool::Grind),
+            (Key::Num5, Tool::Damage),
+            (Key::Num6, Tool::Repair),
+            (Key::Num7, Tool::Shoot),
+            (Key::Num8, Tool::Explosion),
+            (Key::Num9, Tool::Impact),
+            (Key::Num0, Tool::Throw),
+            (Key::B, Tool::Place),
+        ];
+        for (k, t) in digits {
+            if pressed(k) {
+                self.tool = t;
+            }
+        }
+        let step = 0.05;
+        if pressed(Key::ArrowLeft) {
+            self.orbit.orbit(egui_to_glam(Vec2::new(-step / 0.008, 0.0)));
+        }
+        if pressed(Key::ArrowRight) {
+            self.orbit.orbit(egui_to_glam(Vec2::new(step / 0.008, 0.0)));
+        }
+        if pressed(Key::ArrowUp) {
+            self.orbit.orbit(egui_to_glam(Vec2::new(0.0, step / 0.008)));
+        }
+        if pressed(Key::ArrowDown) {
+            self.orbit.orbit(egui_to_glam(Vec2::new(0.0, -step / 0.008)));
+        }
+        if pressed(Key::Plus) || pressed(Key::Equals) {
+            self.orbit.zoom(1.0);
+        }
+        if pressed(Key::Minus) {
+            self.orbit.zoom(-1.0);
+        }
+    }
+
+    /// Frames every grid.
+    pub fn frame_grid(&mut self) {
+        if let Some((lo, hi)) = world_bounds_m(&mut self.session.built.sim.world) {
+            self.orbit.frame(lo, hi);
+        }
+    }
+
+    /// Where the next screenshot goes.
+    pub fn screenshot_path(&self) -> PathBuf {
+        self.screenshot_dir.join(format!("dentlab-tick{:06}.png", self.session.tick()))
+    }
+
+    /// The whole window: top bar, tools, tabs, status, and the viewport showing `texture` (if
+    /// the GPU layer has one; `compare_texture` beside it in side-by-side compare).
+    pub fn show(
+        &mut self,
+        ui: &mut egui::Ui,
+        texture: Option<egui::TextureId>,
+        compare_texture: Option<egui::TextureId>,
+        sheet_texture: Option<egui::TextureId>,
+    ) -> Vec2 {
+        let ctx = ui.ctx().clone();
+        self.keys(&ctx);
+        egui::Panel::top("controls").show(ui, |ui| self.controls_ui(ui));
+        egui::Panel::bottom("status").show(ui, |ui| {
+            ui.horizontal(|ui| {
+                ui.label(&self.status);
+                if let Some(h) = &self.hover {
+                    ui.separator();
+                    ui.monospace(format!(
+                        "cursor: grid {} cell {:?} at {:.2?} m",
+                        h.grid.0,
+                        h.cell.to_array(),
+                        h.point.to_array()
+                    ));
+                }
+            });
+        });
+        egui::Panel::left("tools").resizable(true).default_size(230.0).show(ui, |ui| {
+            egui::ScrollArea::vertical().show(ui, |ui| self.tools_ui(ui));
+        });
+        egui::Panel::right("tabs").resizable(true).default_size(380.0).show(ui, |ui| {
+            ui.horizontal_wrapped(|ui| {
+                for (t, name) in [
+                    (Tab::Tuning, "Tuning"),
+                    (Tab::Calibration, "Calibration"),
+                    (Tab::Inspect, "Inspect"),
+                    (Tab::Compare, "A/B"),
+                    (Tab::Help, "Help"),
+                ] {
+                    ui.selectable_value(&mut self.tab, t, name);
+                }
+            });
+            ui.separator();
+            egui::ScrollArea::vertical().show(ui, |ui| match self.tab {
+                Tab::Tuning => self.tuning_ui(ui),
+                Tab::Calibration => self.calibration_ui(ui, sheet_texture),
+                Tab::Inspect => self.inspect_ui(ui),
+                Tab::Compare => self.compare_ui(ui),
+                Tab::Help => help_ui(ui),
+            });
+        });
+        let mut size = Vec2::new(640.0, 360.0);
+        egui::CentralPanel::default().show(ui, |ui| {
+            size = self.viewport_ui(ui, texture, compare_texture);
+        });
+        size
+    }
+
+    fn controls_ui(&mut self, ui: &mut egui::Ui) {
+        ui.horizontal_wrapped(|ui| {
+            let s = &mut self.session;
+            let play = if s.playing { "Pause" } else { "Play" };
+            if ui.button(play).on_hover_text("Space").clicked() {
+                s.playing = !s.playing;
+            }
+            if ui.button("Step").on_hover_text("one tick (. or N)").clicked() {
+                s.playing = false;
+                s.step();
+            }
+            if ui.button("Reset").on_hover_text("back to the scenario's start (R)").clicked() {
+                self.reset();
+            }
+            let s = &mut self.session;
+            ui.add(
+                egui::Slider::new(&mut s.speed, 0.125..=16.0)
+                    .logarithmic(true)
+                    .text("speed")
+                    .suffix("×"),
+            )
+            .on_hover_text("ticks per second as a multiple of the scenario's tick rate ([ and ])");
+            ui.separator();
+            ui.label("seed");
+            ui.add(egui::DragValue::new(&mut self.seed_field));
+            if self.seed_field != self.session.seed && ui.button("Apply seed").clicked() {
+                let _ = self.session.set_seed(self.seed_field);
+                self.generation += 1;
+                self.requests.rebuild = true;
+            }
+            ui.separator();
+            ui.monospace(format!("tick {:>6}", self.session.tick()));
+            ui.monospace(format!("hash {:#018x}", self.session.hash)).on_hover_text(
+                "the state hash after the last tick: equal to `dentlab run --hash 1` of the journal",
+            );
+            ui.separator();
+            egui::ComboBox::from_id_salt("view")
+                .selected_text(format!("{:?}", self.view))
+                .show_ui(ui, |ui| {
+                    for v in [View::Shaded, View::Heatmap, View::Gizmos, View::Wireframe, View::Cause] {
+                        ui.selectable_value(&mut self.view, v, format!("{v:?}"));
+                    }
+                })
+                .response
+                .on_hover_text("how faces are coloured (V)");
+            if ui.button("Frame").on_hover_text("frame the grid (F)").clicked() {
+                self.frame_grid();
+            }
+            if ui.button("Screenshot").on_hover_text("write the viewport as a PNG (P)").clicked() {
+                self.requests.screenshot = Some(self.screenshot_path());
+            }
+            if ui.button("Export").on_hover_text("write the session as a scenario file").clicked() {
+                self.export();
+            }
+        });
+        if self.session.config_changed_mid_run {
+            ui.colored_label(
+                Color32::from_rgb(230, 180, 60),
+                "configuration changed mid-run: the journal no longer replays this session; Reset starts a clean one",
+            );
+        }
+    }
+
+    fn tools_ui(&mut self, ui: &mut egui::Ui) {
+        ui.heading("Tools");
+        for t in Tool::ALL {
+            ui.selectable_value(&mut self.tool, t, format!("{}  {}", t.key(), t.label()))
+                .on_hover_text(t.help());
+        }
+        ui.separator();
+        ui.label(self.tool.help());
+        let p = &mut self.params;
+        let c = &self.draft;
+        match self.tool {
+            Tool::Grind => {
+                ui.add(
+                    egui::Slider::new(&mut p.grind, 1.0..=5000.0)
+                        .logarithmic(true)
+                        .text("integrity"),
+                );
+            }
+            Tool::Damage => {
+                ui.add(
+                    egui::Slider::new(&mut p.damage, 1.0..=5000.0).logarithmic(true).text("damage"),
+                );
+            }
+            Tool::Repair => {
+                ui.add(egui::Slider::new(&mut p.repair, 0.0..=1.0).text("fraction back to rest"));
+            }
+            Tool::Shoot => {
+                egui::ComboBox::from_label("projectile")
+                    .selected_text(p.projectile.clone())
+                    .show_ui(ui, |ui| {
+                        for d in &c.projectiles.definitions {
+                            ui.selectable_value(&mut p.projectile, d.name.clone(), &d.name);
+                        }
+                    });
+                let mut own = p.projectile_speed.is_some();
+                ui.checkbox(&mut own, "own speed");
+                if own {
+                    let mut v = p.projectile_speed.unwrap_or(500.0);
+                    ui.add(
+                        egui::Slider::new(&mut v, 10.0..=3000.0).logarithmic(true).suffix(" m/s"),
+                    );
+                    p.projectile_speed = Some(v);
+                } else {
+                    p.projectile_speed = None;
+                }
+            }
+            Tool::Explosion => {
+                ui.add(
+                    egui::Slider::new(&mut p.explosion_radius, 0.5..=40.0)
+                        .text("radius")
+                        .suffix(" m"),
+                );
+                ui.add(egui::Slider::new(&mut p.explosion_damage, 0.0..=5000.0).text("damage"));
+                ui.add(egui::Slider::new(&mut p.explosion_intensity, 0.0..=1.0).text("intensity"))
+                    .on_hover_text("deformation at the centre, as a fraction of MaxBoneOffset");
+                falloff_combo(ui, "explosion falloff", &mut p.explosion_falloff);
+                falloff_plot(ui, "tool_falloff", &mut p.explosion_falloff, p.explosion_radius);
+                ui.label("rings on the grid: where the falloff is 75, 50, 25 % and the edge");
+            }
+            Tool::Impact => {
+                ui.add(
+                    egui::Slider::new(&mut p.impulse, 0.0..=100_000.0)
+                        .logarithmic(true)
+                        .text("impulse")
+                        .suffix(" N·s"),
+                );
+                ui.label(match impact_response(&c.grid_impact_damage_settings, p.impulse) {
+                    ImpactResponse::Ignored => "below the cosmetic minimum: nothing".to_string(),
+                    ImpactResponse::Cosmetic(t) => {
+                        format!("cosmetic dent at {:.0} % strength", t * 100.0)
+                    }
+                    ImpactResponse::Damage(d) => format!("damaging: {d:.0} damage"),
+                });
+            }
+            Tool::Throw => {
+                ui.add(
+                    egui::Slider::new(&mut p.throw_mass_kg, 1.0..=100_000.0)
+                        .logarithmic(true)
+                        .text("mass")
+                        .suffix(" kg"),
+                );
+                ui.add(
+                    egui::Slider::new(&mut p.throw_radius_m, 0.1..=5.0).text("radius").suffix(" m"),
+                );
+                ui.add(
+                    egui::Slider::new(&mut p.throw_speed, 1.0..=200.0).text("speed").suffix(" m/s"),
+                );
+                ui.add(egui::Slider::new(&mut p.throw_restitution, 0.0..=1.0).text("restitution"));
+            }
+            Tool::Place => {
+                egui::ComboBox::from_label("type").selected_text(p.place_kind.clone()).show_ui(
+                    ui,
+                    |ui| {
+                        let mut names: Vec<&String> = c.blocks.iter().map(|b| &b.name).collect();
+                        names.dedup();
+                        for n in names {
+                            ui.selectable_value(&mut p.place_kind, n.clone(), n);
+                        }
+                    },
+                );
+                egui::ComboBox::from_label("size")
+                    .selected_text(format!("{} m", f32::from(p.place_size)))
+                    .show_ui(ui, |ui| {
+                        for s in BlockSize::ALL {
+                            ui.selectable_value(
+                                &mut p.place_size,
+                                s,
+                                format!("{} m", f32::from(s)),
+                            );
+                        }
+                    });
+            }
+            _ => {}
+        }
+        let queued = self.session.queued().len();
+        if queued > 0 {
+            ui.label(format!("{queued} input(s) waiting for the next tick"));
+        }
+    }
+
+    fn tuning_ui(&mut self, ui: &mut egui::Ui) {
+        ui.horizontal(|ui| {
+            ui.label("file");
+            ui.text_edit_singleline(&mut self.config_path)
+                .on_hover_text("RON configuration; reloaded within a second when edited on disk");
+        });
+        ui.horizontal(|ui| {
+            if ui.button("Save").clicked() {
+                self.save_config();
+            }
+            if ui.button("Load").clicked() {
+                self.load_config();
+            }
+            if ui.button("Defaults").clicked() {
+                self.draft = SimulationConfiguration::standard();
+            }
+        });
+        if let Some(e) = &self.draft_error {
+            ui.colored_label(Color32::from_rgb(240, 90, 80), format!("not applied:\n{e}"));
+        } else {
+            ui.weak("changes apply from the next tick");
+        }
+        let d = &mut self.draft;
+        egui::CollapsingHeader::new("Bones").default_open(true).show(ui, |ui| {
+            ui.add(
+                egui::Slider::new(&mut d.bone_deformation.max_bone_offset_m, 0.0..=1.0)
+                    .text("MaxBoneOffset")
+                    .suffix(" m"),
+            )
+            .on_hover_text("the largest offset a bone may take from rest");
+            ui.add(
+                egui::Slider::new(&mut d.bone_deformation.min_bone_gap_m, 0.0..=1.0)
+                    .text("min bone gap")
+                    .suffix(" m"),
+            )
+            .on_hover_text("neighbouring bones never come closer than this (no-inversion guard)");
+            ui.add(
+                egui::Slider::new(&mut d.random_deformation.min_intensity, 0.0..=1.0)
+                    .text("random min"),
+            )
+            .on_hover_text("random pass: least push, as a fraction of MaxBoneOffset");
+            ui.add(
+                egui::Slider::new(&mut d.random_deformation.max_intensity, 0.0..=1.0)
+                    .text("random max"),
+            )
+            .on_hover_text("random pass: largest push, as a fraction of MaxBoneOffset");
+        });
+        egui::CollapsingHeader::new("Deformation table (10 entries)").default_open(true).show(
+            ui,
+            |ui| {
+                corner_diagram(ui);
+                egui::Grid::new("table").striped(true).show(ui, |ui| {
+                    ui.label("key");
+                    ui.label("corner").on_hover_text("the bone at the corner");
+                    ui.label("closer").on_hover_text("the bones beside it along the nearer face");
+                    ui.label("further").on_hover_text("the bones beyond");
+                    ui.end_row();
+                    for e in &mut d.cube_grid_deformation.corner_deformation_intensities {
+                        ui.monospace(format!("({}, {})", e.offset.0, e.offset.1));
+                        for v in [
+                            &mut e.intensities.corner_bone_intensity,
+                            &mut e.intensities.closer_bone_intensity,
+                            &mut e.intensities.further_bone_intensity,
+                        ] {
+                            ui.add(
+                                egui::DragValue::new(v)
+                                    .speed(0.005)
+                                    .range(0.0..=2.0)
+                                    .fixed_decimals(3),
+                            );
+                        }
+                        ui.end_row();
+                    }
+                });
+            },
+        );
+        egui::CollapsingHeader::new("Explosions").show(ui, |ui| {
+            for (i, t) in d.explosion.types.iter_mut().enumerate() {
+                ui.strong(&t.name);
+                ui.add(egui::Slider::new(&mut t.radius_m, 0.1..=50.0).text("radius").suffix(" m"));
+                ui.add(egui::Slider::new(&mut t.damage, 0.0..=5000.0).text("damage"));
+                ui.add(
+                    egui::Slider::new(&mut t.deformation_intensity, 0.0..=1.0).text("intensity"),
+                )
+                .on_hover_text("deformation at the centre, as a fraction of MaxBoneOffset");
+                falloff_combo(ui, &format!("falloff##{i}"), &mut t.falloff);
+                falloff_plot(ui, &format!("xfall{i}"), &mut t.falloff, t.radius_m);
+            }
+        });
+        egui::CollapsingHeader::new("Light impacts").show(ui, |ui| {
+            let s = &mut d.grid_impact_damage_settings;
+            ui.add(
+                egui::DragValue::new(&mut s.min_cosmetic_deformation_impulse)
+                    .prefix("cosmetic from ")
+                    .suffix(" N·s"),
+            );
+            ui.add(
+                egui::DragValue::new(&mut s.max_cosmetic_deformation_impulse)
+                    .prefix("full dent at ")
+                    .suffix(" N·s"),
+            );
+            ui.add(
+                egui::DragValue::new(&mut s.damage_impulse_threshold)
+                    .prefix("damage from ")
+                    .suffix(" N·s"),
+            );
+            ui.add(
+                egui::DragValue::new(&mut s.damage_per_impulse)
+                    .speed(0.001)
+                    .prefix("damage per N·s "),
+            );
+            ui.add(
+                egui::Slider::new(&mut s.cosmetic_radius_m, 0.05..=5.0)
+                    .text("dent radius")
+                    .suffix(" m"),
+            );
+            ui.add(egui::Slider::new(&mut s.cosmetic_max, 0.0..=1.0).text("dent max"))
+                .on_hover_text("the full cosmetic dent, as a fraction of MaxBoneOffset");
+            impact_plot(ui, s, d.bone_deformation.max_bone_offset_m);
+        });
+        egui::CollapsingHeader::new("Projectiles").show(ui, |ui| {
+            for p in &mut d.projectiles.definitions {
+                ui.strong(&p.name);
+                ui.add(egui::DragValue::new(&mut p.damage).prefix("damage "));
+                ui.add(egui::DragValue::new(&mut p.speed_mps).prefix("speed ").suffix(" m/s"));
+                ui.add(
+                    egui::DragValue::new(&mut p.deformation_coefficient).speed(0.0001).prefix("k "),
+                );
+                ui.add(
+                    egui::DragValue::new(&mut p.soft_radius_m)
+                        .speed(0.01)
+                        .prefix("dent radius ")
+                        .suffix(" m"),
+                );
+                ui.add(egui::DragValue::new(&mut p.max_range_m).prefix("range ").suffix(" m"));
+            }
+        });
+        egui::CollapsingHeader::new("Blocks").show(ui, |ui| {
+            egui::Grid::new("blocks").striped(true).show(ui, |ui| {
+                ui.label("type");
+                ui.label("size");
+                ui.label("integrity");
+                ui.label("ratio").on_hover_text("deformation ratio: how far its bones move");
+                ui.label("resistance").on_hover_text("deformation resistance");
+                ui.end_row();
+                for b in &mut d.blocks {
+                    ui.label(&b.name);
+                    ui.label(format!("{} m", f32::from(b.size)));
+                    ui.add(egui::DragValue::new(&mut b.integrity));
+                    ui.add(egui::DragValue::new(&mut b.deformation_ratio).speed(0.01));
+                    ui.add(egui::DragValue::new(&mut b.deformation_resistance).speed(0.01));
+                    ui.end_row();
+                }
+            });
+        });
+    }
+
+    fn calibration_ui(&mut self, ui: &mut egui::Ui, sheet: Option<egui::TextureId>) {
+        if self.sheet_of.as_ref() != Some(&self.draft) {
+            self.sheet = measure(&self.draft).unwrap_or_default();
+            self.sheet_of = Some(self.draft.clone());
+        }
+        ui.label("The same corner destroyed at all 16 positions (ou across, ov down): measured corner displacement in mm, the model's in units of s(n)·MaxBoneOffset.");
+        egui::Grid::new("sheet").striped(true).show(ui, |ui| {
+            ui.label("");
+            for ov in 0..4 {
+                ui.strong(format!("ov {ov}"));
+            }
+            ui.end_row();
+            for ou in 0..4usize {
+                ui.strong(format!("ou {ou}"));
+                for ov in 0..4usize {
+                    if let Some(e) = self.sheet.get(ou * 4 + ov) {
+                        ui.monospace(format!(
+                            "{:.0} mm\n{:.3}",
+                            e.measured_m * 1000.0,
+                            e.predicted
+                        ))
+                        .on_hover_text(format!("table key ({}, {})", e.key.0, e.key.1));
+                    }
+                }
+                ui.end_row();
+            }
+        });
+        ui.horizontal(|ui| {
+            if ui
+                .button("Auto-fit")
+                .on_hover_text("propose the 10 table entries fitted to the reference dent")
+                .clicked()
+            {
+                self.draft = proposed_table(&self.draft);
+                self.status = "table set to the fit (Ctrl+Z is not kept: Defaults restores)".into();
+            }
+            if ui.button("Render sheet").clicked() {
+                self.requests.calibration_sheet = true;
+            }
+        });
+        let fit = proposed_table(&self.draft);
+        ui.collapsing("The fit's proposal", |ui| {
+            for (key, e) in CORNER_TABLE_KEYS
+                .iter()
+                .zip(&fit.cube_grid_deformation.corner_deformation_intensities)
+            {
+                let t = e.intensities;
+                ui.monospace(format!(
+                    "({}, {})  {:.3} / {:.3} / {:.3}",
+                    key.0,
+                    key.1,
+                    t.corner_bone_intensity,
+                    t.closer_bone_intensity,
+                    t.further_bone_intensity
+                ));
+            }
+        });
+        if let Some(t) = sheet {
+            let w = ui.available_width();
+            ui.image(egui::load::SizedTexture::new(t, Vec2::new(w, w * 0.75)));
+        }
+    }
+
+    fn inspect_ui(&mut self, ui: &mut egui::Ui) {
+        ui.heading("Bone");
+        match self.inspected {
+            None => {
+                ui.label("Pick the Inspect tool (1) and click the hull.");
+            }
+            Some((g, b)) => {
+                if let Some(e) = self.session.grid_entity(g) {
+                    let bones = self.session.built.sim.bones(e);
+                    let v = bones.get(b);
+                    let cause = bones.cause(b);
+                    ui.monospace(format!("grid {} bone {:?}", g.0, b.to_array()));
+                    ui.monospace(format!("offset ({:+.4}, {:+.4}, {:+.4}) m", v.x, v.y, v.z));
+                    ui.monospace(format!("length {:.4} m", v.length()));
+                    ui.monospace(format!("last moved by {:?}", cause.last));
+                    egui::Grid::new("cause").show(ui, |ui| {
+                        for (t, m) in Trigger::ALL.iter().zip(cause.moved_m) {
+                            ui.label(format!("{t:?}"));
+                            ui.monospace(format!("{m:.4} m"));
+                            ui.end_row();
+                        }
+                    });
+                    ui.weak("pushes asked of the bone, summed, before the MaxBoneOffset clamp");
+                }
+            }
+        }
+        ui.separator();
+        ui.heading("Cost per trigger");
+        let recent: Vec<_> = self.session.costs.iter().rev().take(60).collect();
+        ui.label(format!("the last {} ticks", recent.len()));
+        egui::Grid::new("costs").striped(true).show(ui, |ui| {
+            ui.strong("phase");
+            ui.strong("events");
+            ui.strong("bones");
+            ui.strong("µs");
+            ui.strong("last tick µs");
+            ui.end_row();
+            for (p, name) in crate::runner::PHASES.iter().enumerate() {
+                ui.label(*name);
+                ui.monospace(recent.iter().map(|c| c.events[p]).sum::<u64>().to_string());
+                ui.monospace(recent.iter().map(|c| c.bones[p]).sum::<u64>().to_string());
+                ui.monospace(format!(
+                    "{:.0}",
+                    recent.iter().map(|c| c.time[p].as_secs_f64()).sum::<f64>() * 1e6
+                ));
+                ui.monospace(format!(
+                    "{:.0}",
+                    recent.first().map_or(0.0, |c| c.time[p].as_secs_f64() * 1e6)
+                ));
+                ui.end_row();
+            }
+        });
+    }
+
+    fn compare_ui(&mut self, ui: &mut egui::Ui) {
+        ui.label("A/B: the session (A) beside the same inputs under configuration B. Snapshot B, then change A in Tuning.");
+        ui.horizontal(|ui| {
+            if ui.button("Snapshot B = now").clicked() {
+                self.start_compare();
+            }
+            if self.compare.is_some() {
+                if ui.button("Re-run B").clicked() {
+                    self.rerun_compare();
+                }
+                if ui.button("Stop").clicked() {
+                    self.compare = None;
+                }
+            }
+        });
+        if let Some(c) = &mut self.compare {
+            ui.checkbox(&mut c.side_by_side, "side by side (else a per-bone delta heatmap over A)");
+            let n = c.deltas.iter().filter(|d| d.1 > 1e-6).count();
+            let max = c.deltas.first().map_or(0.0, |d| d.1);
+            ui.monospace(format!("{n} bones differ; largest |A − B| {:.4} m", max));
+            if let Some(b) = &c.session {
+                ui.monospace(format!(
+                    "A hash {:#018x}\nB hash {:#018x}",
+                    self.session.hash, b.hash
+                ));
+            }
+            let a = self.session.config();
+            let diff = config_diff(&c.config, a);
+            ui.collapsing(format!("{} setting(s) differ", diff.len()), |ui| {
+                for d in diff {
+                    ui.monospace(d);
+                }
+            });
+        }
+    }
+
+    fn viewport_ui(
+        &mut self,
+        ui: &mut egui::Ui,
+        texture: Option<egui::TextureId>,
+        compare_texture: Option<egui::TextureId>,
+    ) -> Vec2 {
+        let avail = ui.available_size().max(Vec2::splat(16.0));
+        let (rect, response) = ui.allocate_exact_size(avail, Sense::click_and_drag());
+        let side =
+            self.compare.as_ref().is_some_and(|c| c.side_by_side) && compare_texture.is_some();
+        let view_rect = if side {
+            Rect::from_min_size(rect.min, Vec2::new(rect.width() * 0.5, rect.height()))
+        } else {
+            rect
+        };
+        let painter = ui.painter_at(rect);
+        let uv = Rect::from_min_max(Pos2::ZERO, Pos2::new(1.0, 1.0));
+        match texture {
+            Some(t) => {
+                painter.image(t, view_rect, uv, Color32::WHITE);
+            }
+            None => {
+                painter.rect_filled(rect, 0.0, Color32::from_gray(30));
+                painter.text(
+                    rect.center(),
+                    egui::Align2::CENTER_CENTER,
+                    "no GPU picture",
+                    egui::FontId::proportional(16.0),
+                    Color32::GRAY,
+                );
+            }
+        }
+        if side && let Some(t) = compare_texture {
+            let r = Rect::from_min_size(Pos2::new(rect.center().x, rect.min.y), view_rect.size());
+            painter.image(t, r, uv, Color32::WHITE);
+            painter.text(
+                view_rect.left_top() + Vec2::splat(8.0),
+                egui::Align2::LEFT_TOP,
+                "A",
+                egui::FontId::proportional(20.0),
+                Color32::WHITE,
+            );
+            painter.text(
+                r.left_top() + Vec2::splat(8.0),
+                egui::Align2::LEFT_TOP,
+                "B",
+                egui::FontId::proportional(20.0),
+                Color32::WHITE,
+            );
+        }
+        let size = glam::Vec2::new(view_rect.width(), view_rect.height());
+        let cam = self.orbit.camera();
+        // Camera: left drag orbits, right or middle drag (or Shift+left) pans, wheel zooms.
+        let shift = ui.input(|i| i.modifiers.shift);
+        if response.dragged_by(egui::PointerButton::Secondary)
+            || response.dragged_by(egui::PointerButton::Middle)
+            || (shift && response.dragged_by(egui::PointerButton::Primary))
+        {
+            self.orbit.pan(egui_to_glam(response.drag_delta()), size.y);
+        } else if response.dragged_by(egui::PointerButton::Primary) {
+            self.orbit.orbit(egui_to_glam(response.drag_delta()));
+        }
+        if response.hovered() {
+            let scroll = ui.input(|i| i.smooth_scroll_delta.y);
+            if scroll != 0.0 {
+                #[allow(clippy::disallowed_methods)] // camera only
+                let factor = 0.998f32.powf(scroll);
+                self.orbit.zoom_factor(factor);
+            }
+        }
+        let to_local = |p: Pos2| glam::Vec2::new(p.x - view_rect.min.x, p.y - view_rect.min.y);
+        self.hover = response.hover_pos().filter(|p| view_rect.contains(*p)).and_then(|p| {
+            pick(&mut self.session.built.sim.world, ray_through(&cam, to_local(p), size))
+        });
+        if response.clicked()
+            && let Some(p) = response.interact_pointer_pos()
+            && view_rect.contains(p)
+            && let Some(hit) =
+                pick(&mut self.session.built.sim.world, ray_through(&cam, to_local(p), size))
+        {
+            self.click(&hit);
+        }
+        // Overlays, projected with the renderer's camera.
+        let to_screen = |p: Vec3| {
+            project(&cam, p, size).map(|q| Pos2::new(q.x + view_rect.min.x, q.y + view_rect.min.y))
+        };
+        if let Some(h) = self.hover {
+            let c = (h.cell.as_vec3() + Vec3::splat(0.5)) * 0.25;
+            if let Some(s) = to_screen(c) {
+                painter.circle_stroke(s, 4.0, Stroke::new(1.5, Color32::YELLOW));
+            }
+            if self.tool == Tool::Explosion {
+                let f = &self.params.explosion_falloff;
+                let r = self.params.explosion_radius;
+                for frac in [0.25f32, 0.5, 0.75, 1.0] {
+                    let strength = f.eval(frac * 0.999, r);
+                    let col = heat(strength);
+                    ring(&painter, &to_screen, h.point, h.normal, r * frac, Stroke::new(1.5, col));
+                }
+            }
+            if self.tool == Tool::Inspect {
+                let b = nearest_bone(h.point);
+                if let Some(s) = to_screen(b.as_vec3()) {
+                    painter.circle_stroke(s, 6.0, Stroke::new(2.0, Color32::LIGHT_BLUE));
+                }
+            }
+        }
+        if let Some((_, b)) = self.inspected
+            && let Some(s) = to_screen(b.as_vec3())
+        {
+            painter.circle_filled(s, 4.0, Color32::LIGHT_BLUE);
+        }
+        if let Some(c) = &self.compare
+            && !c.side_by_side
+        {
+            let max = c.deltas.first().map_or(0.0, |d| d.1).max(1e-4);
+            for (p, d) in c.deltas.iter().take(4000) {
+                if *d <= 1e-6 {
+                    break;
+                }
+                if let Some(s) = to_screen(*p) {
+                    painter.circle_filled(s, 3.0, heat(d / max));
+                }
+            }
+        }
+        ui.ctx().request_repaint_after(std::time::Duration::from_millis(if self.session.playing {
+            0
+        } else {
+            250
+        }));
+        egui::Vec2::new(size.x, size.y)
+    }
+}
+
+impl Session {
+    /// One tick fed only by queued inputs (the B side of a compare, whose inputs come from A's
+    /// record, scripted ones included).
+    pub fn step_without_timeline(&mut self) {
+        let keep = std::mem::take(&mut self.built.timeline);
+        self.step();
+        self.built.timeline = keep;
+    }
+}
+
+/// Per bone, |A − B| (rest position of the bone, metres), largest first.
+pub fn deltas(a: &mut Session, b: &mut Session) -> Vec<(Vec3, f32)> {
+    let mut out = Vec::new();
+    let ga = a.grids();
+    let gb = b.grids();
+    for ((ida, ea), (_, eb)) in ga.iter().zip(&gb) {
+        let _ = ida;
+        let ba = a.built.sim.bones(*ea);
+        let bb = b.built.sim.bones(*eb);
+        let mut seen = std::collections::BTreeSet::new();
+        for (bone, _) in ba.iter_nonzero().chain(bb.iter_nonzero()) {
+            if seen.insert(bone.to_array()) {
+                let d = (ba.get(bone) - bb.get(bone)).length();
+                out.push((bone.as_vec3(), d));
+            }
+        }
+    }
+    out.sort_by(|x, y| y.1.total_cmp(&x.1));
+    out
+}
+
+/// The settings that differ between two configurations, as `path: a → b` lines.
+pub fn config_diff(a: &SimulationConfiguration, b: &SimulationConfiguration) -> Vec<String> {
+    let ta = a.to_ron_string();
+    let tb = b.to_ron_string();
+    ta.lines()
+        .zip(tb.lines())
+        .filter(|(x, y)| x != y)
+        .map(|(x, y)| format!("{} → {}", x.trim(), y.trim()))
+        .collect()
+}
+
+fn mtime(p: &std::path::Path) -> Option<SystemTime> {
+    std::fs::metadata(p).and_then(|m| m.modified()).ok()
+}
+
+fn egui_to_glam(v: Vec2) -> glam::Vec2 {
+    glam::Vec2::new(v.x, v.y)
+}
+
+fn next_view(v: View) -> View {
+    match v {
+        View::Shaded => View::Heatmap,
+        View::Heatmap => View::Gizmos,
+        View::Gizmos => View::Wireframe,
+        View::Wireframe => View::Cause,
+        View::Cause => View::Shaded,
+    }
+}
+
+/// Blue (0) to red (1).
+fn heat(t: f32) -> Color32 {
+    let [r, g, b] = crate::render::legend::heat_colour(t.clamp(0.0, 1.0));
+    Color32::from_rgb(r, g, b)
+}
+
+/// A circle of `radius` about `centre` in the plane of `normal`, projected.
+fn ring(
+    painter: &egui::Painter,
+    to_screen: &dyn Fn(Vec3) -> Option<Pos2>,
+    centre: Vec3,
+    normal: Vec3,
+    radius: f32,
+    stroke: Stroke,
+) {
+    let n = normal.normalize_or(Vec3::Z);
+    let u = n.any_orthonormal_vector();
+    let v = n.cross(u);
+    let mut pts = Vec::new();
+    for i in 0..=64 {
+        let a = i as f32 / 64.0 * std::f32::consts::TAU;
+        #[allow(clippy::disallowed_methods)] // drawing only
+        let p = centre + (u * a.cos() + v * a.sin()) * radius;
+        match to_screen(p) {
+            Some(s) => pts.push(s),
+            None => {
+                if pts.len() > 1 {
+                    painter.add(egui::Shape::line(std::mem::take(&mut pts), stroke));
+                }
+                pts.clear();
+            }
+        }
+    }
+    if pts.len() > 1 {
+        painter.add(egui::Shape::line(pts, stroke));
+    }
+}
+
+/// The 16 corner positions and the table key each uses.
+fn corner_diagram(ui: &mut egui::Ui) {
+    let (rect, _) = ui.allocate_exact_size(Vec2::new(200.0, 200.0), Sense::hover());
+    let p = ui.painter_at(rect);
+    let cell = rect.width() / 4.0;
+    for ou in 0..4u8 {
+        for ov in 0..4u8 {
+            let key = dentlab_components::config::corner_table_key(ou, ov);
+            let i = CORNER_TABLE_KEYS.iter().position(|k| *k == key).unwrap_or(0);
+            let r = Rect::from_min_size(
+                rect.min + Vec2::new(ou as f32 * cell, (3 - ov) as f32 * cell),
+                Vec2::splat(cell),
+            )
+            .shrink(2.0);
+            p.rect_filled(r, 3.0, Color32::from_rgb(40 + 18 * i as u8, 60, 110 - 8 * i as u8));
+            p.text(
+                r.center(),
+                egui::Align2::CENTER_CENTER,
+                format!("{ou},{ov}\n→{},{}", key.0, key.1),
+                egui::FontId::monospace(10.0),
+                Color32::WHITE,
+            );
+        }
+    }
+    ui.weak("the corner's offset (ou across, ov up) in quarter cells from a bone, and the table key it uses");
+}
+
+fn falloff_combo(ui: &mut egui::Ui, label: &str, f: &mut Falloff) {
+    let name = match f {
+        Falloff::Linear => "Linear",
+        Falloff::Smoothstep => "Smoothstep",
+        Falloff::Quadratic => "Quadratic",
+        Falloff::InverseSquare { .. } => "InverseSquare",
+        Falloff::Curve(_) => "Curve",
+    };
+    egui::ComboBox::from_label(label.split("##").next().unwrap_or(label))
+        .selected_text(name)
+        .show_ui(ui, |ui| {
+            if ui.selectable_label(matches!(f, Falloff::Linear), "Linear").clicked() {
+                *f = Falloff::Linear;
+            }
+            if ui.selectable_label(matches!(f, Falloff::Smoothstep), "Smoothstep").clicked() {
+                *f = Falloff::Smoothstep;
+            }
+            if ui.selectable_label(matches!(f, Falloff::Quadratic), "Quadratic").clicked() {
+                *f = Falloff::Quadratic;
+            }
+            if ui
+                .selectable_label(matches!(f, Falloff::InverseSquare { .. }), "InverseSquare")
+                .clicked()
+            {
+                *f = Falloff::InverseSquare { min_radius_m: 1.0 };
+            }
+            if ui.selectable_label(matches!(f, Falloff::Curve(_)), "Curve (editable)").clicked() {
+                *f = Falloff::Curve(vec![
+                    (0.0, 1.0),
+                    (0.25, 0.75),
+                    (0.5, 0.5),
+                    (0.75, 0.25),
+                    (1.0, 0.0),
+                ]);
+            }
+        });
+    if let Falloff::InverseSquare { min_radius_m } = f {
+        ui.add(egui::Slider::new(min_radius_m, 0.0..=20.0).text("core radius").suffix(" m"));
+    }
+}
+
+/// The falloff as a plot; a `Curve` falloff's points can be dragged up and down.
+fn falloff_plot(ui: &mut egui::Ui, id: &str, f: &mut Falloff, radius_m: f32) {
+    use egui_plot::{Line, Plot, PlotPoints, Points};
+    let pts: Vec<[f64; 2]> = (0..=64)
+        .map(|i| {
+            let x = i as f32 / 64.0;
+            [x as f64, f.eval(x.min(0.9999), radius_m) as f64]
+        })
+        .collect();
+    let curve: Option<Vec<[f64; 2]>> = match f {
+        Falloff::Curve(p) => Some(p.iter().map(|(x, y)| [*x as f64, *y as f64]).collect()),
+        _ => None,
+    };
+    let editable = curve.is_some();
+    let resp = Plot::new(id)
+        .height(120.0)
+        .allow_drag(!editable)
+        .allow_zoom(false)
+        .allow_scroll(false)
+        .include_x(0.0)
+        .include_x(1.0)
+        .include_y(0.0)
+        .include_y(1.0)
+        .show(ui, |pu| {
+            pu.line(Line::new("strength", PlotPoints::from(pts)));
+            if let Some(c) = curve {
+                pu.points(
+                    Points::new("points", PlotPoints::from(c)).radius(4.0).color(Color32::YELLOW),
+                );
+            }
+            (pu.pointer_coordinate(), pu.response().dragged())
+        });
+    let (pointer, dragged) = resp.inner;
+    if let (Falloff::Curve(points), Some(at), true) = (f, pointer, dragged) {
+        // The point nearest the pointer along x follows it vertically, staying monotone.
+        let n = points.len();
+        if let Some(i) = (0..n).min_by(|a, b| {
+            (points[*a].0 as f64 - at.x).abs().total_cmp(&(points[*b].0 as f64 - at.x).abs())
+        }) && i > 0
+            && i + 1 < n
+        {
+            let hi = points[i - 1].1;
+            let lo = points[i + 1].1;
+            points[i].1 = (at.y as f32).clamp(lo, hi);
+        }
+    }
+    ui.weak(if editable {
+        "drag a point up or down (x: d / R, y: strength)"
+    } else {
+        "x: d / R, y: strength; choose Curve to draw your own"
+    });
+}
+
+/// Light impacts: impulse → dent depth (m) and the damage threshold.
+fn impact_plot(
+    ui: &mut egui::Ui,
+    s: &dentlab_components::config::GridImpactDamageSettingsConfiguration,
+    max_offset: f32,
+) {
+    use egui_plot::{Line, Plot, PlotPoints};
+    let top = (s.damage_impulse_threshold * 1.2).max(1.0);
+    let pts: Vec<[f64; 2]> = (0..=100)
+        .map(|i| {
+            let j = top * i as f32 / 100.0;
+            let y = match impact_response(s, j) {
+                ImpactResponse::Cosmetic(t) => t * s.cosmetic_max * max_offset,
+                _ => 0.0,
+            };
+            [j as f64, y as f64]
+        })
+        .collect();
+    Plot::new("impact").height(120.0).allow_drag(false).allow_zoom(false).allow_scroll(false).show(
+        ui,
+        |pu| {
+            pu.line(Line::new("dent (m, 1.0 ratio)", PlotPoints::from(pts)));
+            pu.line(
+                Line::new(
+                    "damage threshold",
+                    PlotPoints::from(vec![
+                        [s.damage_impulse_threshold as f64, 0.0],
+                        [s.damage_impulse_threshold as f64, (s.cosmetic_max * max_offset) as f64],
+                    ]),
+                )
+                .color(Color32::RED),
+            );
+        },
+    );
+    ui.weak("x: impulse (N·s), y: dent depth for a deformation ratio of 1");
+}
+
+/// Keys and mouse.
+pub fn help_ui(ui: &mut egui::Ui) {
+    ui.heading("Keys");
+    egui::Grid::new("keys").striped(true).show(ui, |ui| {
+        for (k, what) in HELP {
+            ui.monospace(*k);
+            ui.label(*what);
+            ui.end_row();
+        }
+    });
+}
+
+/// The shortcuts, as the help panel and docs/sandbox.md list them.
+pub const HELP: &[(&str, &str)] = &[
+    ("Space", "play / pause"),
+    (". or N", "one tick"),
+    ("[ ]", "half / double speed"),
+    ("R", "reset to the scenario's start (new journal)"),
+    ("F", "frame the grid"),
+    ("V", "next view: shaded, heatmap, gizmos, wireframe, cause"),
+    ("P", "screenshot of the viewport (PNG)"),
+    (
+        "1 … 0, B",
+        "tools: inspect, destroy, remove, grind, damage, repair, shoot, explode, impact, throw; B place",
+    ),
+    ("left click", "use the tool on the cell under the cursor"),
+    ("left drag", "orbit"),
+    ("right / middle drag, Shift+left drag", "pan"),
+    ("wheel, + / -", "zoom"),
+    ("arrows", "orbit"),
+    ("F1 or H", "this help"),
+];

@@ -1,0 +1,286 @@
+//! The sandbox without a window: controls, tools, tuning and the journal, driven through the
+//! real panels with synthetic input (egui_kittest) or through the UI state directly.
+
+use dentlab::replay::{check_replay, load_replay};
+use dentlab::runner::{RunOptions, run_scenario};
+use dentlab::sandbox::session::Session;
+use dentlab::sandbox::tools::{Tool, ToolAction, act};
+use dentlab::sandbox::ui::{SandboxUi, Tab};
+use dentlab::sandbox::view::{Hit, OrbitCamera, pick, ray_through};
+use dentlab::sandbox::{default_scenario, tools::ToolParams};
+use dentlab_systems::prelude::*;
+use egui_kittest::Harness;
+use egui_kittest::kittest::Queryable;
+use glam::{IVec3, Vec2, Vec3};
+
+fn temp(name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("dentlab-sandbox-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name)
+}
+
+fn harness(ui: SandboxUi) -> Harness<'static, SandboxUi> {
+    Harness::builder()
+        // Unlabelled number fields in the tables are labelled by their column headers.
+        .with_accessibility_check(false)
+        .with_size(Vec2::new(1400.0, 900.0).to_array())
+        .build_ui_state(
+            |ui, state: &mut SandboxUi| {
+                state.logic(0.0, 0.0);
+                state.show(ui, None, None, None);
+            },
+            ui,
+        )
+}
+
+fn hit_at(cell: IVec3) -> Hit {
+    Hit {
+        grid: GridId(0),
+        cell,
+        point: cell.as_vec3() * 0.25 + Vec3::new(0.125, 0.125, 0.25),
+        normal: Vec3::Z,
+        distance: 10.0,
+    }
+}
+
+#[test]
+fn the_session_hash_after_n_ticks_equals_the_headless_run() {
+    let loaded = default_scenario();
+    let mut s = Session::new(loaded.clone(), None, None).unwrap();
+    // Paced by wall time: 60 ticks/s, frames of varying length, clamped.
+    s.playing = true;
+    let mut frames = 0;
+    while s.tick() < 30 {
+        s.advance(if frames % 3 == 0 { 0.05 } else { 0.004 });
+        frames += 1;
+    }
+    let run = run_scenario(
+        &loaded,
+        &RunOptions { ticks: Some(s.tick()), hash_every: Some(1), ..Default::default() },
+    )
+    .unwrap();
+    assert_eq!(run.hashes.last().unwrap(), &(s.tick(), s.hash));
+}
+
+#[test]
+fn a_slow_frame_runs_at_most_the_clamp() {
+    let mut s = Session::new(default_scenario(), None, None).unwrap();
+    s.playing = true;
+    let (n, _) = s.advance(10.0);
+    assert_eq!(n, dentlab::sandbox::session::MAX_TICKS_PER_FRAME);
+    s.playing = false;
+    assert_eq!(s.advance(1.0).0, 0);
+}
+
+#[test]
+fn tools_make_the_scenario_runners_events() {
+    let p = ToolParams::from_config(&SimulationConfiguration::standard());
+    let h = hit_at(IVec3::new(4, 4, 25));
+    let eye = Vec3::new(0.0, 0.0, 30.0);
+    let one = |t| match act(t, &p, &h, eye) {
+        ToolAction::Events(e) => e,
+        other => panic!("{t:?}: {other:?}"),
+    };
+    assert!(matches!(
+        &one(Tool::Destroy)[..],
+        [SimEvent::Block(BlockEvent { action: BlockAction::DestroyByDamage, .. })]
+    ));
+    assert!(matches!(
+        &one(Tool::Remove)[..],
+        [SimEvent::Block(BlockEvent { action: BlockAction::Remove, .. })]
+    ));
+    assert!(matches!(
+        &one(Tool::Grind)[..],
+        [SimEvent::Block(BlockEvent { action: BlockAction::Grind(_), .. })]
+    ));
+    assert!(matches!(
+        &one(Tool::Damage)[..],
+        [SimEvent::Block(BlockEvent { action: BlockAction::Damage(_), .. })]
+    ));
+    assert!(matches!(
+        &one(Tool::Repair)[..],
+        [SimEvent::Block(BlockEvent { action: BlockAction::Repair(_), .. })]
+    ));
+    assert!(matches!(&one(Tool::Shoot)[..], [SimEvent::FireProjectile(_)]));
+    assert!(
+        matches!(&one(Tool::Explosion)[..], [SimEvent::Explosion(x)] if x.radius_m == p.explosion_radius)
+    );
+    assert!(matches!(&one(Tool::Impact)[..], [SimEvent::Impact(i)] if i.normal == Vec3::Z));
+    assert!(
+        matches!(&one(Tool::Throw)[..], [SimEvent::ThrowImpactor(t)] if t.velocity_mps.z < 0.0)
+    );
+    match act(Tool::Place, &p, &h, eye) {
+        ToolAction::Place(dentlab::scenario::BlockSpec::Block { at, .. }) => assert_eq!(at.2, 26),
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn picking_finds_the_hull_under_the_centre_of_the_view() {
+    let mut s = Session::new(default_scenario(), None, None).unwrap();
+    let cam = dentlab::render::Camera {
+        eye: Vec3::new(5.0, 2.5, 30.0),
+        target: Vec3::new(5.0, 2.5, 0.0),
+        fov_deg: 45.0,
+    };
+    let size = Vec2::new(800.0, 600.0);
+    let hit = pick(&mut s.built.sim.world, ray_through(&cam, size * 0.5, size)).expect("a hit");
+    // The hull's roof: 1 m blocks from z = 2.5 m to 6.5 m.
+    assert_eq!(hit.cell.z, 25);
+    assert!(hit.normal == Vec3::Z && (hit.point.z - 6.5).abs() < 1e-3, "{hit:?}");
+    // The orbit camera keeps a view from the side.
+    let side = dentlab::render::Camera { eye: Vec3::new(-5.0, -9.0, 7.0), ..cam };
+    let o = OrbitCamera::from_camera(&side);
+    assert!((o.camera().eye - side.eye).length() < 1e-3);
+}
+
+#[test]
+fn a_ui_session_replays_to_the_same_hashes() {
+    let journal = temp("ui.replay");
+    let s = Session::new(default_scenario(), None, Some(journal.clone())).unwrap();
+    let mut ui = SandboxUi::new(s, None);
+    ui.tool = Tool::Destroy;
+    ui.click(&hit_at(IVec3::new(12, 8, 25)));
+    ui.tool = Tool::Explosion;
+    ui.click(&hit_at(IVec3::new(20, 8, 25)));
+    ui.tool = Tool::Impact;
+    ui.click(&hit_at(IVec3::new(30, 8, 25)));
+    ui.session.playing = true;
+    for _ in 0..20 {
+        ui.logic(1.0 / 60.0 + 1e-6, 0.0);
+    }
+    ui.tool = Tool::Shoot;
+    ui.click(&hit_at(IVec3::new(24, 12, 25)));
+    ui.session.playing = false;
+    for _ in 0..5 {
+        ui.session.step();
+    }
+    let ticks = ui.session.tick();
+    let hash = ui.session.hash;
+    assert!(ticks >= 20);
+    drop(ui); // flushes the journal
+    let r = load_replay(&journal).unwrap();
+    assert_eq!(r.ticks.len() as u64, ticks);
+    assert_eq!(r.ticks.last().unwrap().hash, hash);
+    let c = check_replay(&r).unwrap();
+    assert_eq!(c.first_divergence, None);
+    assert_eq!(c.ticks, ticks);
+    // And the session reopened from its replay reaches the same state.
+    let mut again = Session::from_replay(load_replay(&journal).unwrap(), None).unwrap();
+    for _ in 0..ticks {
+        again.step();
+    }
+    assert_eq!(again.hash, hash);
+}
+
+#[test]
+fn an_exported_session_verifies_as_a_scenario() {
+    let mut s = Session::new(default_scenario(), None, None).unwrap();
+    s.queue(SimEvent::Block(BlockEvent {
+        grid: GridId(0),
+        cell: IVec3::new(12, 8, 25),
+        action: BlockAction::DestroyByDamage,
+    }));
+    for _ in 0..4 {
+        s.step();
+    }
+    let text = s.export_scenario();
+    let path = temp("export.ron");
+    std::fs::write(&path, &text).unwrap();
+    let l = dentlab::scenario::load_scenario(&path).unwrap();
+    let r = run_scenario(&l, &RunOptions::default()).unwrap();
+    assert!(r.failures.is_empty(), "{:?}\n{text}", r.failures);
+}
+
+#[test]
+fn placing_a_block_edits_the_start_and_keeps_the_tick() {
+    let mut ui = SandboxUi::new(Session::new(default_scenario(), None, None).unwrap(), None);
+    for _ in 0..3 {
+        ui.session.step();
+    }
+    ui.tool = Tool::Place;
+    ui.params.place_size = BlockSize::One;
+    ui.click(&hit_at(IVec3::new(12, 8, 25)));
+    assert_eq!(ui.session.tick(), 3, "{}", ui.status);
+    let e = ui.session.grid_entity(GridId(0)).unwrap();
+    assert!(ui.session.built.sim.grid(e).is_occupied(IVec3::new(12, 8, 26)), "{}", ui.status);
+}
+
+#[test]
+fn the_panels_play_step_and_reset() {
+    let mut h =
+        harness(SandboxUi::new(Session::new(default_scenario(), None, None).unwrap(), None));
+    h.run_steps(2);
+    h.get_by_label("Step").click();
+    h.run_steps(2);
+    assert_eq!(h.state().session.tick(), 1);
+    h.get_by_label("Play").click();
+    h.run_steps(2);
+    assert!(h.state().session.playing);
+    h.get_by_label("Pause").click();
+    h.run_steps(2);
+    assert!(!h.state().session.playing);
+    h.get_by_label("Reset").click();
+    h.run_steps(2);
+    assert_eq!(h.state().session.tick(), 0);
+    // Keyboard: Space plays, 8 picks the explosion tool.
+    h.key_press(egui::Key::Num8);
+    h.run_steps(2);
+    assert_eq!(h.state().tool, Tool::Explosion);
+}
+
+#[test]
+fn tuning_changes_the_configuration_from_the_next_tick() {
+    let mut ui = SandboxUi::new(Session::new(default_scenario(), None, None).unwrap(), None);
+    ui.draft.bone_deformation.max_bone_offset_m = 0.2;
+    ui.logic(0.0, 0.0);
+    assert_eq!(ui.session.config().bone_deformation.max_bone_offset_m, 0.2);
+    // An invalid draft is not applied and says why.
+    ui.draft.random_deformation.min_intensity = 2.0;
+    ui.draft.random_deformation.max_intensity = 1.0;
+    ui.logic(0.0, 0.0);
+    assert!(ui.draft_error.is_some());
+    assert_eq!(ui.session.config().bone_deformation.max_bone_offset_m, 0.2);
+    // Through the panel: the Defaults button restores the shipped configuration.
+    let mut h = harness(ui);
+    h.state_mut().tab = Tab::Tuning;
+    h.run_steps(2);
+    h.get_by_label("Defaults").click();
+    h.run_steps(3);
+    assert_eq!(*h.state().session.config(), SimulationConfiguration::standard());
+}
+
+#[test]
+fn the_calibration_auto_fit_proposes_the_table() {
+    let mut ui = SandboxUi::new(Session::new(default_scenario(), None, None).unwrap(), None);
+    for e in &mut ui.draft.cube_grid_deformation.corner_deformation_intensities {
+        e.intensities.corner_bone_intensity = 0.1;
+    }
+    let mut h = harness(ui);
+    h.state_mut().tab = Tab::Calibration;
+    h.run_steps(2);
+    h.get_by_label("Auto-fit").click();
+    h.run_steps(3);
+    let want = dentlab_systems::calibration::fit_table();
+    let got = &h.state().session.config().cube_grid_deformation.corner_deformation_intensities;
+    assert_eq!(got[0].intensities, want[0]);
+    assert_eq!(h.state().sheet.len(), 16);
+}
+
+#[test]
+fn a_b_compare_shows_where_configurations_differ() {
+    let mut ui = SandboxUi::new(Session::new(default_scenario(), None, None).unwrap(), None);
+    ui.start_compare();
+    ui.draft.bone_deformation.max_bone_offset_m *= 0.5;
+    ui.logic(0.0, 0.0);
+    ui.tool = Tool::Destroy;
+    ui.click(&hit_at(IVec3::new(12, 8, 25)));
+    for _ in 0..3 {
+        ui.logic(0.0, 0.0);
+        ui.session.step();
+    }
+    ui.logic(0.0, 0.0);
+    let c = ui.compare.as_ref().unwrap();
+    assert_eq!(c.session.as_ref().unwrap().tick(), ui.session.tick());
+    assert!(c.deltas.first().is_some_and(|d| d.1 > 1e-4), "{:?}", c.deltas.first());
+}
