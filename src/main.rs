@@ -40,6 +40,13 @@ enum Command {
         /// With --frames, save a screenshot of the window before exiting.
         #[arg(long, value_name = "FILE", requires = "frames")]
         screenshot: Option<PathBuf>,
+        /// Start playing instead of paused.
+        #[arg(long)]
+        play: bool,
+        /// The tool selected at the start (inspect, destroy, remove, grind, damage, repair,
+        /// shoot, explode, impact, throw, place).
+        #[arg(long, value_name = "TOOL")]
+        tool: Option<String>,
     },
     /// Run the built-in headless demo: hit a small hull with every trigger, print what moved.
     Demo {
@@ -185,9 +192,11 @@ fn main() -> ExitCode {
         seed: None,
         frames: None,
         screenshot: None,
+        play: false,
+        tool: None,
     };
     match cli.command.unwrap_or(default) {
-        Command::Sandbox { input, journal, no_journal, seed, frames, screenshot } => {
+        Command::Sandbox { input, journal, no_journal, seed, frames, screenshot, play, tool } => {
             dentlab::sandbox::run(&dentlab::sandbox::SandboxOptions {
                 input,
                 journal,
@@ -195,6 +204,8 @@ fn main() -> ExitCode {
                 frames,
                 screenshot,
                 seed,
+                play,
+                tool,
             })
         }
         Command::Demo { seed } => {

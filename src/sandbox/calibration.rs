@@ -7,7 +7,7 @@ use crate::render::{Camera, Gpu, Renderer, View};
 use crate::scenario::{LoadedScenario, ScenarioError, build_simulation, parse_scenario};
 use dentlab_components::config::{CORNER_TABLE_KEYS, SimulationConfiguration};
 use dentlab_systems::calibration::{fit_table, position_looks};
-use glam::{IVec3, Vec3};
+use glam::Vec3;
 use std::path::Path;
 
 /// The sheet's scenario, built into the binary.
@@ -25,7 +25,8 @@ pub struct SheetEntry {
     pub key: (u8, u8),
     /// The corner point in grid metres (x, y; the edge runs along z).
     pub corner_m: (f32, f32),
-    /// Largest bone offset within a bone spacing of the corner edge, in the run, metres.
+    /// Displacement of the corner point (mid-edge, 1.25 m up) in the run, metres: the
+    /// trilinear sample of the bones, as the mesh moves there.
     pub measured_m: f32,
     /// The model's corner displacement, in units of `s(n) · MaxBoneOffset`.
     pub predicted: f64,
@@ -57,19 +58,12 @@ pub fn measure(config: &SimulationConfiguration) -> Result<Vec<SheetEntry>, Scen
         let (ou, ov) = (i / 4, i % 4);
         let cx = CORNER_CELLS[ou] as f32 * 0.25;
         let cy = CORNER_CELLS[ov] as f32 * 0.25;
-        let mut largest = 0.0f32;
-        for bx in (cx.floor() as i32 - 1)..=(cx.ceil() as i32 + 1) {
-            for by in (cy.floor() as i32 - 1)..=(cy.ceil() as i32 + 1) {
-                for bz in 0..=3 {
-                    largest = largest.max(bones.get(IVec3::new(bx, by, bz)).length());
-                }
-            }
-        }
+        let measured = bones.sample(Vec3::new(cx, cy, 1.25)).length();
         out.push(SheetEntry {
             position: look.position,
             key: look.key,
             corner_m: (cx, cy),
-            measured_m: largest,
+            measured_m: measured,
             predicted: look.corner_displacement,
         });
     }

@@ -42,6 +42,10 @@ pub struct SandboxOptions {
     pub screenshot: Option<PathBuf>,
     /// Seed instead of the scenario's.
     pub seed: Option<u64>,
+    /// Start playing.
+    pub play: bool,
+    /// The tool selected at the start (a toolbar label, any case).
+    pub tool: Option<String>,
 }
 
 /// The default journal folder.
@@ -100,6 +104,13 @@ pub fn run(opts: &SandboxOptions) -> std::process::ExitCode {
         println!("journal: {}", j.display());
     }
     let mut ui = ui::SandboxUi::new(session, scenario_path);
+    ui.session.playing = opts.play;
+    if let Some(name) = &opts.tool {
+        match tools::Tool::ALL.iter().find(|t| t.label().eq_ignore_ascii_case(name)) {
+            Some(t) => ui.tool = *t,
+            None => eprintln!("warning: no tool {name:?}; see --help"),
+        }
+    }
     ui.screenshot_dir = std::env::current_dir().unwrap_or_else(|_| PathBuf::from("."));
     let mut app = app::SandboxApp::new(ui);
     app.exit_after = opts.frames;
