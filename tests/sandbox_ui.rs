@@ -284,3 +284,77 @@ fn a_b_compare_shows_where_configurations_differ() {
     assert_eq!(c.session.as_ref().unwrap().tick(), ui.session.tick());
     assert!(c.deltas.first().is_some_and(|d| d.1 > 1e-4), "{:?}", c.deltas.first());
 }
+
+#[test]
+fn a_click_in_the_viewport_picks_the_hull_and_queues_the_tools_event() {
+    let mut ui = SandboxUi::new(Session::new(default_scenario(), None, None).unwrap(), None);
+    ui.tool = Tool::Destroy;
+    // Straight at the hull's side from the south, so the centre of the view is armour.
+    ui.orbit = OrbitCamera::from_camera(&dentlab::render::Camera {
+        eye: Vec3::new(5.0, -20.0, 4.5),
+        target: Vec3::new(5.0, 2.5, 4.5),
+        fov_deg: 45.0,
+    });
+    let mut h = harness(ui);
+    h.run_steps(2);
+    // The middle of the space between the side panels.
+    let centre = egui::pos2(700.0, 450.0);
+    h.input_mut().events.push(egui::Event::PointerMoved(centre));
+    h.run_steps(1);
+    assert!(h.state().hover.is_some(), "nothing under the cursor");
+    for pressed in [true, false] {
+        h.input_mut().events.push(egui::Event::PointerButton {
+            pos: centre,
+            button: egui::PointerButton::Primary,
+            pressed,
+            modifiers: Default::default(),
+        });
+        h.run_steps(1);
+    }
+    h.run_steps(1);
+    let s = &h.state().session;
+    assert_eq!(s.tick(), 1, "{}", h.state().status);
+    assert!(
+        matches!(&s.recorded[0].events[..], [SimEvent::Block(BlockEvent { action: BlockAction::DestroyByDamage, cell, .. })] if cell.y == 0),
+        "{:?}",
+        s.recorded[0].events
+    );
+}
+
+#[test]
+fn a_configuration_edited_on_disk_reloads() {
+    let path = temp("live.ron");
+    let mut ui = SandboxUi::new(Session::new(default_scenario(), None, None).unwrap(), None);
+    ui.config_path = path.display().to_string();
+    ui.save_config();
+    ui.logic(0.0, 1.0);
+    let mut c = SimulationConfiguration::standard();
+    c.bone_deformation.max_bone_offset_m = 0.3;
+    std::fs::write(&path, c.to_ron_string()).unwrap();
+    let later = std::time::SystemTime::now() + std::time::Duration::from_secs(5);
+    std::fs::File::options().write(true).open(&path).unwrap().set_modified(later).unwrap();
+    ui.logic(0.0, 2.5);
+    ui.logic(0.0, 2.6);
+    assert_eq!(ui.session.config().bone_deformation.max_bone_offset_m, 0.3, "{}", ui.status);
+}
+
+#[test]
+fn a_scenario_edited_on_disk_reloads_and_reruns_to_its_tick() {
+    let path = temp("live_scenario.ron");
+    std::fs::write(&path, dentlab::sandbox::DEFAULT_SCENARIO).unwrap();
+    let l = dentlab::scenario::load_scenario(&path).unwrap();
+    let mut ui = SandboxUi::new(Session::new(l, None, None).unwrap(), Some(path.clone()));
+    for _ in 0..4 {
+        ui.session.step();
+    }
+    let edited =
+        dentlab::sandbox::DEFAULT_SCENARIO.replace("count: (10, 5, 4)", "count: (10, 5, 5)");
+    std::fs::write(&path, edited).unwrap();
+    let later = std::time::SystemTime::now() + std::time::Duration::from_secs(5);
+    std::fs::File::options().write(true).open(&path).unwrap().set_modified(later).unwrap();
+    ui.logic(0.0, 1.5);
+    assert_eq!(ui.session.tick(), 4, "{}", ui.status);
+    let e = ui.session.grid_entity(GridId(0)).unwrap();
+    // The taller hull's roof is now at z = 7.5 m.
+    assert!(ui.session.built.sim.grid(e).is_occupied(IVec3::new(4, 4, 29)), "{}", ui.status);
+}
