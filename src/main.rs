@@ -47,6 +47,9 @@ enum Command {
         /// shoot, explode, impact, throw, place).
         #[arg(long, value_name = "TOOL")]
         tool: Option<String>,
+        /// The right panel's tab at the start (tuning, calibration, inspect, ab, help).
+        #[arg(long, value_name = "TAB")]
+        tab: Option<String>,
     },
     /// Run the built-in headless demo: hit a small hull with every trigger, print what moved.
     Demo {
@@ -194,20 +197,30 @@ fn main() -> ExitCode {
         screenshot: None,
         play: false,
         tool: None,
+        tab: None,
     };
     match cli.command.unwrap_or(default) {
-        Command::Sandbox { input, journal, no_journal, seed, frames, screenshot, play, tool } => {
-            dentlab::sandbox::run(&dentlab::sandbox::SandboxOptions {
-                input,
-                journal,
-                no_journal,
-                frames,
-                screenshot,
-                seed,
-                play,
-                tool,
-            })
-        }
+        Command::Sandbox {
+            input,
+            journal,
+            no_journal,
+            seed,
+            frames,
+            screenshot,
+            play,
+            tool,
+            tab,
+        } => dentlab::sandbox::run(&dentlab::sandbox::SandboxOptions {
+            input,
+            journal,
+            no_journal,
+            frames,
+            screenshot,
+            seed,
+            play,
+            tool,
+            tab,
+        }),
         Command::Demo { seed } => {
             print!("{}", run_demo(seed));
             ExitCode::SUCCESS

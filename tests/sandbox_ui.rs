@@ -358,3 +358,37 @@ fn a_scenario_edited_on_disk_reloads_and_reruns_to_its_tick() {
     // The taller hull's roof is now at z = 7.5 m.
     assert!(ui.session.built.sim.grid(e).is_occupied(IVec3::new(4, 4, 29)), "{}", ui.status);
 }
+
+#[test]
+fn a_reopened_journal_plays_its_inputs_again_after_a_reset_and_tuning_at_tick_0_keeps_one_file() {
+    let journal = temp("reopen.replay");
+    let mut s = Session::new(default_scenario(), None, Some(journal.clone())).unwrap();
+    // Tuning before the first tick rewrites the same journal with the new configuration.
+    let mut c = s.config().clone();
+    c.bone_deformation.max_bone_offset_m = 0.4;
+    s.set_config(c.clone());
+    c.bone_deformation.max_bone_offset_m = 0.5;
+    s.set_config(c);
+    assert_eq!(s.current_journal().as_ref(), Some(&journal));
+    s.queue(SimEvent::Block(BlockEvent {
+        grid: GridId(0),
+        cell: IVec3::new(12, 8, 25),
+        action: BlockAction::DestroyByDamage,
+    }));
+    for _ in 0..3 {
+        s.step();
+    }
+    let hash = s.hash;
+    drop(s);
+    let mut again = Session::from_replay(load_replay(&journal).unwrap(), None).unwrap();
+    assert_eq!(again.config().bone_deformation.max_bone_offset_m, 0.5);
+    for _ in 0..3 {
+        again.step();
+    }
+    assert_eq!(again.hash, hash);
+    again.reset().unwrap();
+    for _ in 0..3 {
+        again.step();
+    }
+    assert_eq!(again.hash, hash);
+}

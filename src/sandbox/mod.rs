@@ -46,6 +46,8 @@ pub struct SandboxOptions {
     pub play: bool,
     /// The tool selected at the start (a toolbar label, any case).
     pub tool: Option<String>,
+    /// The right panel's tab at the start (its label, any case; `ab` for A/B).
+    pub tab: Option<String>,
 }
 
 /// The default journal folder.
@@ -109,6 +111,13 @@ pub fn run(opts: &SandboxOptions) -> std::process::ExitCode {
         match tools::Tool::ALL.iter().find(|t| t.label().eq_ignore_ascii_case(name)) {
             Some(t) => ui.tool = *t,
             None => eprintln!("warning: no tool {name:?}; see --help"),
+        }
+    }
+    if let Some(name) = &opts.tab {
+        let plain = |s: &str| s.replace('/', "").to_ascii_lowercase();
+        match ui::Tab::ALL.iter().find(|(_, l)| plain(l) == plain(name)) {
+            Some((t, _)) => ui.tab = *t,
+            None => eprintln!("warning: no tab {name:?} (tuning, calibration, inspect, ab, help)"),
         }
     }
     ui.screenshot_dir = std::env::current_dir().unwrap_or_else(|_| PathBuf::from("."));

@@ -43,6 +43,8 @@ pub struct Session {
     /// The simulation and the scenario's own timeline.
     pub built: BuiltScenario,
     next_scripted: usize,
+    /// A replay's inputs, the timeline again after every reset.
+    replay_timeline: Option<Vec<(u64, SimEvent)>>,
     queued: Vec<SimEvent>,
     /// Every tick run since the last reset, with the inputs it got: the session as a replay.
     pub recorded: Vec<RecordedTick>,
@@ -79,6 +81,7 @@ impl Session {
             seed,
             built,
             next_scripted: 0,
+            replay_timeline: None,
             queued: Vec::new(),
             recorded: Vec::new(),
             journal: None,
@@ -101,11 +104,13 @@ impl Session {
     /// playing it reproduces the recorded session, and tools may add to it).
     pub fn from_replay(replay: Replay, journal: Option<PathBuf>) -> Result<Self, ScenarioError> {
         let mut s = Self::new(replay.scenario, None, journal)?;
-        s.built.timeline = replay
+        let timeline: Vec<(u64, SimEvent)> = replay
             .ticks
             .iter()
             .flat_map(|t| t.events.iter().map(move |e| (t.tick.saturating_sub(1), e.clone())))
             .collect();
+        s.built.timeline = timeline.clone();
+        s.replay_timeline = Some(timeline);
         s.loaded.scenario.ticks = replay.ticks.last().map_or(0, |t| t.tick);
         Ok(s)
     }
@@ -117,8 +122,12 @@ impl Session {
         Ok(built)
     }
 
-    fn open_journal(&mut self) {
+    /// Starts the next journal file, or with `again` rewrites the current one from the start.
+    fn open_journal_file(&mut self, again: bool) {
         self.journal = None;
+        if again && self.journal_count > 0 {
+            self.journal_count -= 1;
+        }
         let Some(base) = &self.journal_path else { return };
         let path = if self.journal_count == 0 {
             base.clone()
@@ -142,6 +151,10 @@ impl Session {
             }
             Err(e) => eprintln!("warning: journal {}: {e}", path.display()),
         }
+    }
+
+    fn open_journal(&mut self) {
+        self.open_journal_file(false);
     }
 
     /// The file the current journal is written to.
@@ -185,10 +198,11 @@ impl Session {
         if self.tick() > 0 {
             self.config_changed_mid_run = true;
         } else {
-            // At tick 0 nothing has run: the journal restarts with the new configuration.
+            // At tick 0 nothing has run: the journal starts over, in the same file, with the
+            // new configuration.
             self.loaded.config = config.clone();
             self.built.sim.world.insert_resource(config);
-            self.open_journal();
+            self.open_journal_file(true);
             return;
         }
         self.loaded.config = config.clone();
@@ -269,6 +283,9 @@ impl Session {
     /// Back to the scenario's start (with the current configuration and seed); a new journal.
     pub fn reset(&mut self) -> Result<(), ScenarioError> {
         self.built = Self::build(&self.loaded, self.seed)?;
+        if let Some(t) = &self.replay_timeline {
+            self.built.timeline = t.clone();
+        }
         self.next_scripted = 0;
         self.queued.clear();
         self.recorded.clear();

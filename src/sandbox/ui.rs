@@ -32,6 +32,17 @@ pub enum Tab {
     Help,
 }
 
+impl Tab {
+    /// Every tab with its label.
+    pub const ALL: [(Tab, &'static str); 5] = [
+        (Tab::Tuning, "Tuning"),
+        (Tab::Calibration, "Calibration"),
+        (Tab::Inspect, "Inspect"),
+        (Tab::Compare, "A/B"),
+        (Tab::Help, "Help"),
+    ];
+}
+
 /// A/B compare: the same inputs under configuration B.
 pub struct Compare {
     /// Configuration B.
@@ -89,6 +100,7 @@ pub struct SandboxUi {
     /// The calibration sheet's numbers under the current configuration.
     pub sheet: Vec<SheetEntry>,
     sheet_of: Option<SimulationConfiguration>,
+    sheet_asked: bool,
     /// A/B compare.
     pub compare: Option<Compare>,
     /// What the GPU layer should do.
@@ -131,6 +143,7 @@ impl SandboxUi {
             last_poll: 0.0,
             sheet: Vec::new(),
             sheet_of: None,
+            sheet_asked: false,
             compare: None,
             requests: Requests::default(),
             seed_field,
@@ -484,13 +497,7 @@ impl SandboxUi {
         });
         egui::Panel::right("tabs").resizable(true).default_size(380.0).show(ui, |ui| {
             ui.horizontal_wrapped(|ui| {
-                for (t, name) in [
-                    (Tab::Tuning, "Tuning"),
-                    (Tab::Calibration, "Calibration"),
-                    (Tab::Inspect, "Inspect"),
-                    (Tab::Compare, "A/B"),
-                    (Tab::Help, "Help"),
-                ] {
+                for (t, name) in Tab::ALL {
                     ui.selectable_value(&mut self.tab, t, name);
                 }
             });
@@ -851,20 +858,25 @@ impl SandboxUi {
     }
 
     fn calibration_ui(&mut self, ui: &mut egui::Ui, sheet: Option<egui::TextureId>) {
+        if sheet.is_none() && !self.sheet_asked {
+            // The first visit draws the sheet.
+            self.sheet_asked = true;
+            self.requests.calibration_sheet = true;
+        }
         if self.sheet_of.as_ref() != Some(&self.draft) {
             self.sheet = measure(&self.draft).unwrap_or_default();
             self.sheet_of = Some(self.draft.clone());
         }
-        ui.label("The same corner destroyed at all 16 positions (ou across, ov down): measured corner displacement in mm, the model's in units of s(n)·MaxBoneOffset.");
+        ui.label("The same corner destroyed at all 16 positions, laid out as on the sheet (ou across, ov up): the measured corner displacement in mm above the model's, in units of s(n)·MaxBoneOffset.");
         egui::Grid::new("sheet").striped(true).show(ui, |ui| {
             ui.label("");
-            for ov in 0..4 {
-                ui.strong(format!("ov {ov}"));
+            for ou in 0..4 {
+                ui.strong(format!("ou {ou}"));
             }
             ui.end_row();
-            for ou in 0..4usize {
-                ui.strong(format!("ou {ou}"));
-                for ov in 0..4usize {
+            for ov in (0..4usize).rev() {
+                ui.strong(format!("ov {ov}"));
+                for ou in 0..4usize {
                     if let Some(e) = self.sheet.get(ou * 4 + ov) {
                         ui.monospace(format!(
                             "{:.0} mm\n{:.3}",
