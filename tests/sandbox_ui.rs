@@ -392,3 +392,16 @@ fn a_reopened_journal_plays_its_inputs_again_after_a_reset_and_tuning_at_tick_0_
     }
     assert_eq!(again.hash, hash);
 }
+
+#[test]
+fn explosion_rings_sit_where_the_falloff_reaches_each_level() {
+    use dentlab::sandbox::ui::iso_rings;
+    let lin = iso_rings(&Falloff::Linear, 10.0);
+    let fr: Vec<f32> = lin.iter().map(|r| r.0).collect();
+    for (got, want) in fr.iter().zip([0.2, 0.4, 0.6, 0.8, 1.0]) {
+        assert!((got - want).abs() < 1e-4, "{fr:?}");
+    }
+    // Quadratic keeps strength further out: 1 - x² = 0.8 at x ≈ 0.447.
+    let q = iso_rings(&Falloff::Quadratic, 10.0);
+    assert!((q[0].0 - 0.2f32.sqrt()).abs() < 1e-3, "{q:?}");
+}

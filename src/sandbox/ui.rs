@@ -637,7 +637,7 @@ impl SandboxUi {
                     .on_hover_text("deformation at the centre, as a fraction of MaxBoneOffset");
                 falloff_combo(ui, "explosion falloff", &mut p.explosion_falloff);
                 falloff_plot(ui, "tool_falloff", &mut p.explosion_falloff, p.explosion_radius);
-                ui.label("rings on the grid: where the falloff is 75, 50, 25 % and the edge");
+                ui.label("rings on the grid: iso-strength at 80, 60, 40, 20 % and the outer edge");
             }
             Tool::Impact => {
                 ui.add(
@@ -952,6 +952,21 @@ impl SandboxUi {
             }
         }
         ui.separator();
+        ui.heading("Grids");
+        for (id, e) in self.session.grids() {
+            let grid = self.session.built.sim.grid(e);
+            let (blocks, grid_bytes) = (grid.len(), grid.memory_bytes());
+            let bones = self.session.built.sim.bones(e);
+            let moved = bones.iter_nonzero().count();
+            ui.monospace(format!(
+                "grid {}: {blocks} blocks, {} bones stored ({moved} off rest), {:.1} MiB bones + {:.1} MiB cells",
+                id.0,
+                bones.stored_bones(),
+                (bones.memory_bytes() + bones.attribution_bytes()) as f64 / (1 << 20) as f64,
+                grid_bytes as f64 / (1 << 20) as f64
+            ));
+        }
+        ui.separator();
         ui.heading("Cost per trigger");
         let recent: Vec<_> = self.session.costs.iter().rev().take(60).collect();
         ui.label(format!("the last {} ticks", recent.len()));
@@ -1109,10 +1124,9 @@ impl SandboxUi {
             if self.tool == Tool::Explosion {
                 let f = &self.params.explosion_falloff;
                 let r = self.params.explosion_radius;
-                for frac in [0.25f32, 0.5, 0.75, 1.0] {
-                    let strength = f.eval(frac * 0.999, r);
-                    let col = heat(strength);
-                    ring(&painter, &to_screen, h.point, h.normal, r * frac, Stroke::new(1.5, col));
+                for (frac, level) in iso_rings(f, r) {
+                    let stroke = Stroke::new(if level == 0.0 { 2.0 } else { 1.5 }, heat(level));
+                    ring(&painter, &to_screen, h.point, h.normal, r * frac, stroke);
                 }
             }
             if self.tool == Tool::Inspect {
@@ -1213,6 +1227,29 @@ fn next_view(v: View) -> View {
 fn heat(t: f32) -> Color32 {
     let [r, g, b] = crate::render::legend::heat_colour(t.clamp(0.0, 1.0));
     Color32::from_rgb(r, g, b)
+}
+
+/// The explosion's rings: for strengths 80, 60, 40 and 20 % the fraction of the radius where
+/// the falloff drops to it (bisection: falloffs never increase), then the edge (strength 0).
+pub fn iso_rings(f: &Falloff, radius_m: f32) -> Vec<(f32, f32)> {
+    let mut out = Vec::new();
+    for level in [0.8f32, 0.6, 0.4, 0.2] {
+        if f.eval(0.0, radius_m) < level {
+            continue;
+        }
+        let (mut lo, mut hi) = (0.0f32, 1.0f32);
+        for _ in 0..24 {
+            let mid = (lo + hi) * 0.5;
+            if f.eval(mid, radius_m) >= level {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        out.push((lo, level));
+    }
+    out.push((1.0, 0.0));
+    out
 }
 
 /// A circle of `radius` about `centre` in the plane of `normal`, projected.
