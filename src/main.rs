@@ -50,6 +50,9 @@ enum Command {
         /// The right panel's tab at the start (tuning, calibration, inspect, ab, help).
         #[arg(long, value_name = "TAB")]
         tab: Option<String>,
+        /// Start an A/B compare: the same inputs under this configuration file (RON) as B.
+        #[arg(long, value_name = "CONFIG")]
+        compare: Option<PathBuf>,
     },
     /// Run the built-in headless demo: hit a small hull with every trigger, print what moved.
     Demo {
@@ -198,6 +201,7 @@ fn main() -> ExitCode {
         play: false,
         tool: None,
         tab: None,
+        compare: None,
     };
     match cli.command.unwrap_or(default) {
         Command::Sandbox {
@@ -210,6 +214,7 @@ fn main() -> ExitCode {
             play,
             tool,
             tab,
+            compare,
         } => dentlab::sandbox::run(&dentlab::sandbox::SandboxOptions {
             input,
             journal,
@@ -220,6 +225,7 @@ fn main() -> ExitCode {
             play,
             tool,
             tab,
+            compare,
         }),
         Command::Demo { seed } => {
             print!("{}", run_demo(seed));

@@ -48,6 +48,8 @@ pub struct SandboxOptions {
     pub tool: Option<String>,
     /// The right panel's tab at the start (its label, any case; `ab` for A/B).
     pub tab: Option<String>,
+    /// Start an A/B compare with this configuration file as B.
+    pub compare: Option<PathBuf>,
 }
 
 /// The default journal folder.
@@ -111,6 +113,26 @@ pub fn run(opts: &SandboxOptions) -> std::process::ExitCode {
         match tools::Tool::ALL.iter().find(|t| t.label().eq_ignore_ascii_case(name)) {
             Some(t) => ui.tool = *t,
             None => eprintln!("warning: no tool {name:?}; see --help"),
+        }
+    }
+    if let Some(path) = &opts.compare {
+        let cfg = std::fs::read_to_string(path).map_err(|e| e.to_string()).and_then(|t| {
+            dentlab_components::config::SimulationConfiguration::from_ron_str(&t)
+                .map_err(|e| e.to_string())
+        });
+        match cfg {
+            Ok(c) => {
+                ui.start_compare();
+                if let Some(cmp) = &mut ui.compare {
+                    cmp.config = c;
+                }
+                ui.rerun_compare();
+                ui.tab = ui::Tab::Compare;
+            }
+            Err(e) => {
+                eprintln!("error: {}: {e}", path.display());
+                return ExitCode::from(2);
+            }
         }
     }
     if let Some(name) = &opts.tab {

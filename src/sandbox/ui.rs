@@ -49,7 +49,7 @@ pub struct Compare {
     pub config: SimulationConfiguration,
     /// The B session, re-run to A's tick.
     pub session: Option<Session>,
-    /// Per bone (rest position, |A − B| in metres), largest first.
+    /// Per bone (position in A, |A − B| in metres), largest first.
     pub deltas: Vec<(Vec3, f32)>,
     /// Side by side pictures instead of the delta overlay.
     pub side_by_side: bool,
@@ -1145,6 +1145,13 @@ impl SandboxUi {
             && !c.side_by_side
         {
             let max = c.deltas.first().map_or(0.0, |d| d.1).max(1e-4);
+            painter.text(
+                view_rect.left_top() + Vec2::splat(8.0),
+                egui::Align2::LEFT_TOP,
+                format!("|A − B| per bone: blue 0 to red {max:.3} m"),
+                egui::FontId::proportional(14.0),
+                Color32::WHITE,
+            );
             for (p, d) in c.deltas.iter().take(4000) {
                 if *d <= 1e-6 {
                     break;
@@ -1173,7 +1180,7 @@ impl Session {
     }
 }
 
-/// Per bone, |A − B| (rest position of the bone, metres), largest first.
+/// Per bone still used by a block of A: (its position in A, |A − B| in metres), largest first.
 pub fn deltas(a: &mut Session, b: &mut Session) -> Vec<(Vec3, f32)> {
     let mut out = Vec::new();
     let ga = a.grids();
@@ -1182,11 +1189,13 @@ pub fn deltas(a: &mut Session, b: &mut Session) -> Vec<(Vec3, f32)> {
         let _ = ida;
         let ba = a.built.sim.bones(*ea);
         let bb = b.built.sim.bones(*eb);
+        let grid = a.built.sim.grid(*ea);
         let mut seen = std::collections::BTreeSet::new();
         for (bone, _) in ba.iter_nonzero().chain(bb.iter_nonzero()) {
-            if seen.insert(bone.to_array()) {
+            // Only bones a block of A still uses; each drawn where A's mesh has it.
+            if grid.bone_owners(bone) > 0 && seen.insert(bone.to_array()) {
                 let d = (ba.get(bone) - bb.get(bone)).length();
-                out.push((bone.as_vec3(), d));
+                out.push((bone.as_vec3() + ba.get(bone), d));
             }
         }
     }
