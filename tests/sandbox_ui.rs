@@ -405,3 +405,16 @@ fn explosion_rings_sit_where_the_falloff_reaches_each_level() {
     let q = iso_rings(&Falloff::Quadratic, 10.0);
     assert!((q[0].0 - 0.2f32.sqrt()).abs() < 1e-3, "{q:?}");
 }
+
+#[test]
+fn dragging_a_curve_point_keeps_the_falloff_valid() {
+    use dentlab::sandbox::ui::drag_curve_point;
+    let mut p = vec![(0.0, 1.0), (0.25, 0.75), (0.5, 0.5), (0.75, 0.25), (1.0, 0.0)];
+    drag_curve_point(&mut p, 0.52, 0.9);
+    assert_eq!(p[2], (0.5, 0.75), "clamped under its left neighbour");
+    drag_curve_point(&mut p, 0.01, 0.0);
+    assert_eq!(p[0], (0.0, 1.0), "the ends stay");
+    let mut cfg = SimulationConfiguration::standard();
+    cfg.explosion.types[0].falloff = Falloff::Curve(p);
+    assert!(cfg.validate().is_ok());
+}

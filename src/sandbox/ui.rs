@@ -1361,6 +1361,22 @@ fn falloff_combo(ui: &mut egui::Ui, label: &str, f: &mut Falloff) {
     }
 }
 
+/// A drag on a `Curve` falloff's plot at `(x, y)`: the inner point nearest along x follows
+/// the pointer vertically, kept between its neighbours (the curve stays non-increasing; the
+/// end points stay at 1 and 0).
+pub fn drag_curve_point(points: &mut [(f32, f32)], x: f32, y: f32) {
+    let n = points.len();
+    let nearest =
+        (0..n).min_by(|a, b| (points[*a].0 - x).abs().total_cmp(&(points[*b].0 - x).abs()));
+    if let Some(i) = nearest
+        && i > 0
+        && i + 1 < n
+    {
+        let (hi, lo) = (points[i - 1].1, points[i + 1].1);
+        points[i].1 = y.clamp(lo, hi);
+    }
+}
+
 /// The falloff as a plot; a `Curve` falloff's points can be dragged up and down.
 fn falloff_plot(ui: &mut egui::Ui, id: &str, f: &mut Falloff, radius_m: f32) {
     use egui_plot::{Line, Plot, PlotPoints, Points};
@@ -1395,17 +1411,7 @@ fn falloff_plot(ui: &mut egui::Ui, id: &str, f: &mut Falloff, radius_m: f32) {
         });
     let (pointer, dragged) = resp.inner;
     if let (Falloff::Curve(points), Some(at), true) = (f, pointer, dragged) {
-        // The point nearest the pointer along x follows it vertically, staying monotone.
-        let n = points.len();
-        if let Some(i) = (0..n).min_by(|a, b| {
-            (points[*a].0 as f64 - at.x).abs().total_cmp(&(points[*b].0 as f64 - at.x).abs())
-        }) && i > 0
-            && i + 1 < n
-        {
-            let hi = points[i - 1].1;
-            let lo = points[i + 1].1;
-            points[i].1 = (at.y as f32).clamp(lo, hi);
-        }
+        drag_curve_point(points, at.x as f32, at.y as f32);
     }
     ui.weak(if editable {
         "drag a point up or down (x: d / R, y: strength)"
