@@ -24,6 +24,7 @@ fn without_a_display_the_sandbox_runs_headless_and_says_how_to_open_the_window()
     assert!(out.status.success(), "{stdout}\n{stderr}");
     assert!(stderr.contains("no display") && stderr.contains("xvfb-run"), "{stderr}");
     assert!(stdout.contains("sandbox hull: 60 ticks"), "{stdout}");
+    assert!(stderr.contains("scenarios/explosion_near_hull.ron --png"), "{stderr}");
     if std::env::var_os("DENTLAB_REQUIRE_ADAPTER").is_some() || stdout.contains("picture:") {
         assert!(stdout.contains("picture:") && png.exists(), "{stdout}\n{stderr}");
     }

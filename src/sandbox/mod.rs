@@ -200,5 +200,12 @@ pub fn headless_fallback(opts: &SandboxOptions) -> std::process::ExitCode {
     eprintln!(
         "To open the window, run on a desktop, or under a virtual display:\n  xvfb-run -a -s \"-screen 0 1280x720x24\" dentlab sandbox"
     );
+    if opts.input.is_none() {
+        // The built-in hull starts untouched (the window is where it gets hit): show a
+        // newcomer where damage can be seen without one.
+        eprintln!(
+            "The built-in hull starts undamaged. To see damage without a window:\n  dentlab run scenarios/explosion_near_hull.ron --png hull.png --view heatmap"
+        );
+    }
     ExitCode::SUCCESS
 }
