@@ -226,15 +226,6 @@ pub fn replay_scenario_text(loaded: &LoadedScenario) -> String {
     s.events.clear();
     s.expect.clear();
     s.config_file = None;
-    let c = &loaded.config;
-    s.config = Some(crate::scenario::ConfigSections {
-        cube_grid_deformation: Some(c.cube_grid_deformation.clone()),
-        bone_deformation: Some(c.bone_deformation.clone()),
-        random_deformation: Some(c.random_deformation.clone()),
-        explosion: Some(c.explosion.clone()),
-        projectiles: Some(c.projectiles.clone()),
-        grid_impact_damage_settings: Some(c.grid_impact_damage_settings.clone()),
-        blocks: Some(c.blocks.clone()),
-    });
+    s.config = Some(crate::scenario::ConfigSections::all_of(&loaded.config));
     ron::ser::to_string_pretty(&s, ron::ser::PrettyConfig::default()).expect("scenarios serialise")
 }

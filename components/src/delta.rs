@@ -95,6 +95,19 @@ impl BoneDelta {
         (r.z * self.dims.y + r.y) as usize * DELTA_ROW + (b.x - self.x0) as usize
     }
 
+    /// `lo..=hi` relative to the box's first bone.
+    ///
+    /// # Panics
+    /// When the box leaves the delta's box.
+    fn relative_box(&self, lo: IVec3, hi: IVec3) -> (IVec3, IVec3) {
+        let (r0, r1) = (lo - self.lo, hi - self.lo);
+        assert!(
+            r0.cmpge(IVec3::ZERO).all() && r1.cmplt(self.dims).all(),
+            "box {lo}..={hi} outside the delta box"
+        );
+        (r0, r1)
+    }
+
     /// Index steps of one bone along x, y and z.
     #[inline(always)]
     fn strides(&self) -> [isize; 3] {
@@ -144,11 +157,7 @@ impl BoneDelta {
     /// (z, y, x) order, `f` giving a push and its length.
     #[inline]
     pub fn add_each(&mut self, lo: IVec3, hi: IVec3, mut f: impl FnMut() -> (Vec3, f32)) {
-        let (r0, r1) = (lo - self.lo, hi - self.lo);
-        assert!(
-            r0.cmpge(IVec3::ZERO).all() && r1.cmplt(self.dims).all(),
-            "box {lo}..={hi} outside the delta box"
-        );
+        let (r0, r1) = self.relative_box(lo, hi);
         let w = (r1.x - r0.x + 1) as usize;
         let xs = (lo.x - self.x0) as usize;
         let [px, py, pz, pl] = &mut *self.planes;
@@ -175,11 +184,7 @@ impl BoneDelta {
     #[inline(always)]
     pub fn add_rows_with(&mut self, lo: IVec3, hi: IVec3, mut f: impl FnMut(usize) -> [Vec4; 4]) {
         const LANE: Vec4 = Vec4::new(0.0, 1.0, 2.0, 3.0);
-        let (r0, r1) = (lo - self.lo, hi - self.lo);
-        assert!(
-            r0.cmpge(IVec3::ZERO).all() && r1.cmplt(self.dims).all(),
-            "box {lo}..={hi} outside the delta box"
-        );
+        let (r0, r1) = self.relative_box(lo, hi);
         let w = (r1.x - r0.x + 1) as usize;
         let xs = (lo.x - self.x0) as usize;
         let mut j = 0;

@@ -363,25 +363,16 @@ impl Session {
     pub fn export_scenario(&self) -> String {
         use crate::scenario::{ConfigSections, Expectation, TimedEvent};
         let mut s = self.loaded.scenario.clone();
-        let c = &self.loaded.config;
         s.seed = self.seed;
         s.config_file = None;
-        s.config = Some(ConfigSections {
-            cube_grid_deformation: Some(c.cube_grid_deformation.clone()),
-            bone_deformation: Some(c.bone_deformation.clone()),
-            random_deformation: Some(c.random_deformation.clone()),
-            explosion: Some(c.explosion.clone()),
-            projectiles: Some(c.projectiles.clone()),
-            grid_impact_damage_settings: Some(c.grid_impact_damage_settings.clone()),
-            blocks: Some(c.blocks.clone()),
-        });
+        s.config = Some(ConfigSections::all_of(&self.loaded.config));
         s.events = self
             .recorded
             .iter()
             .flat_map(|t| {
                 t.events.iter().map(move |e| TimedEvent {
                     tick: t.tick - 1,
-                    event: super::tools::to_scenario_event(e, c),
+                    event: super::tools::to_scenario_event(e, &self.loaded.config),
                 })
             })
             .collect();

@@ -88,6 +88,21 @@ pub struct ConfigSections {
 }
 
 impl ConfigSections {
+    /// Every section of a resolved configuration: a scenario carrying these needs no file.
+    pub fn all_of(c: &SimulationConfiguration) -> Self {
+        Self {
+            cube_grid_deformation: Some(c.cube_grid_deformation.clone()),
+            bone_deformation: Some(c.bone_deformation.clone()),
+            random_deformation: Some(c.random_deformation.clone()),
+            explosion: Some(c.explosion.clone()),
+            projectiles: Some(c.projectiles.clone()),
+            grid_impact_damage_settings: Some(c.grid_impact_damage_settings.clone()),
+            blocks: Some(c.blocks.clone()),
+        }
+    }
+}
+
+impl ConfigSections {
     /// Writes the given sections over `cfg`.
     pub fn apply(&self, cfg: &mut SimulationConfiguration) {
         macro_rules! take {
