@@ -399,22 +399,27 @@ fn add_clamped8(
     max: f32,
     max2: f32,
 ) {
-    // Copies, so the compiler sees that they alias nothing it writes.
+    // Everything is read into local arrays, computed lane by lane and stored whole: with no
+    // store left conditional the compiler uses plain 8-lane loads and stores (a `select`
+    // that writes the old value back became a masked store, several times slower).
     let [sx, sy, sz, sl] = [*s[0], *s[1], *s[2], *s[3]];
     for p in s {
         *p = [0.0; 8];
     }
+    let (ox, oy, oz, om, ol) = (*x, *y, *z, *moved, *last);
+    let mut out = [[0.0f32; 8]; 5];
     for i in 0..8 {
-        let (nx, ny, nz) = (x[i] + sx[i], y[i] + sy[i], z[i] + sz[i]);
+        let (nx, ny, nz) = (ox[i] + sx[i], oy[i] + sy[i], oz[i] + sz[i]);
         let l2 = nx * nx + ny * ny + nz * nz;
         let scale = if l2 > max2 { max / l2.sqrt() } else { 1.0 };
         let active = sl[i] > 0.0;
-        x[i] = if active { nx * scale } else { x[i] };
-        y[i] = if active { ny * scale } else { y[i] };
-        z[i] = if active { nz * scale } else { z[i] };
-        moved[i] += if active { sl[i] } else { 0.0 };
-        last[i] = if active { code } else { last[i] };
+        out[0][i] = if active { nx * scale } else { ox[i] };
+        out[1][i] = if active { ny * scale } else { oy[i] };
+        out[2][i] = if active { nz * scale } else { oz[i] };
+        out[3][i] = om[i] + if active { sl[i] } else { 0.0 };
+        out[4][i] = if active { code } else { ol[i] };
     }
+    [*x, *y, *z, *moved, *last] = out;
 }
 
 #[cfg(test)]

@@ -330,6 +330,50 @@ impl Neighbourhood<'_> {
             self.bits[(o.x + 2 * o.y + 4 * o.z) as usize]
         })
     }
+
+    /// The runs of `len` cells along the constant axis `A` that start at coordinate `start`
+    /// on that axis: they all split into the same one or two chunk pieces, worked out once
+    /// here, so that each [`RunsAlong::occupied`] is one or two word tests.
+    #[inline(always)]
+    pub fn runs_along<const A: usize>(&self, start: i32, len: i32) -> RunsAlong<'_, A> {
+        debug_assert!((1..=16).contains(&len), "a run of {len} cells");
+        let at = start & 15;
+        let take = len.min(16 - at);
+        let want = [((1u32 << take) - 1) << at, (1u32 << (len - take)) - 1];
+        let o = (start >> 4) - self.base[A];
+        debug_assert!((0..=1).contains(&o) && (take == len || o == 0), "run leaves the view");
+        RunsAlong { around: self, want, step: (o as usize) << A }
+    }
+}
+
+/// Runs along axis `A` of one length from one start, in a [`Neighbourhood`] (see
+/// [`Neighbourhood::runs_along`]).
+pub struct RunsAlong<'a, const A: usize> {
+    around: &'a Neighbourhood<'a>,
+    /// The bits each of the (up to) two chunk pieces must have set.
+    want: [u32; 2],
+    /// Offset of the first piece's chunk along `A` in the view's chunk numbering.
+    step: usize,
+}
+
+impl<const A: usize> RunsAlong<'_, A> {
+    /// Whether the run through the cells with coordinate `cp` on the first other axis and
+    /// `cq` on the second (axis order) is all occupied. Both must lie in the view.
+    #[inline(always)]
+    pub fn occupied(&self, cp: i32, cq: i32) -> bool {
+        let (p, q) = [(1, 2), (0, 2), (0, 1)][A];
+        let nb = self.around;
+        let (op, oq) = ((cp >> 4) - nb.base[p], (cq >> 4) - nb.base[q]);
+        debug_assert!((0..=1).contains(&op) && (0..=1).contains(&oq), "run outside the view");
+        let chunk = self.step + ((op as usize) << p) + ((oq as usize) << q);
+        // Rows along A are numbered (slower other axis · 16 + faster one): q is the slower.
+        let r = ((cq & 15) * 16 + (cp & 15)) as usize;
+        let first = u32::from(nb.bits[chunk].0[A][r]);
+        // The next chunk along A (when the run starts in the second, `want[1]` is 0 and this
+        // reads the first again).
+        let second = u32::from(nb.bits[chunk | (1 << A)].0[A][r]);
+        first & self.want[0] == self.want[0] && second & self.want[1] == self.want[1]
+    }
 }
 
 #[cfg(test)]

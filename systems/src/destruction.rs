@@ -196,21 +196,16 @@ impl EdgePass<'_> {
     fn along<const A: usize>(&mut self) {
         let (p, q) = [(1, 2), (0, 2), (0, 1)][A];
         let planes = self.own.1[A] - self.own.0[A] + 1;
+        let runs = self.around.runs_along::<A>(self.min[A], self.n);
         for (k, (sp, sq)) in [(1, 1), (1, -1), (-1, 1), (-1, -1)].into_iter().enumerate() {
             let (sp_i, sq_i) = ((sp < 0) as usize, (sq < 0) as usize);
             let sides = &self.sides;
             // Corner test (spec §3.2): the three other quadrants, each a run of n cells
             // along the edge.
-            let cell = |cp: i32, cq: i32| {
-                let mut c = self.min;
-                c[p] = cp;
-                c[q] = cq;
-                c
-            };
             let (inp, outp) = (sides.in_cell[p][sp_i], sides.out_cell[p][sp_i]);
             let (inq, outq) = (sides.in_cell[q][sq_i], sides.out_cell[q][sq_i]);
-            let run = |c: IVec3| self.around.run_occupied::<A>(c, self.n);
-            if !(run(cell(outp, inq)) && run(cell(inp, outq)) && run(cell(outp, outq))) {
+            if !(runs.occupied(outp, inq) && runs.occupied(inp, outq) && runs.occupied(outp, outq))
+            {
                 continue;
             }
             self.mask |= 1 << (A * 4 + k);
