@@ -158,6 +158,10 @@ impl BoneStorage {
     /// Sets bone `b` and marks it touched (no attribution: see [`Self::push`]).
     #[inline]
     pub fn set(&mut self, b: IVec3, value: Vec3) -> Result<(), VolumeTooLarge> {
+        if self.bones.chunk_number(b >> 3i32).is_none() {
+            // Both volumes allocate together, so chunk numbers agree (see `update_chunks`).
+            self.ensure_box(b, b)?;
+        }
         self.bones.set_lanes(b, value.to_array())?;
         self.touched.push((b, b));
         Ok(())
@@ -203,26 +207,45 @@ impl BoneStorage {
         lo: IVec3,
         hi: IVec3,
         trigger: Trigger,
-        mut f: impl FnMut(IVec3, IVec3, IVec3, &mut BoneChunkMut<'_>),
+        f: impl FnMut(IVec3, IVec3, IVec3, &mut BoneChunkMut<'_>),
     ) {
+        let _ = self.update_chunks_with(lo, hi, trigger, false, f);
+    }
+
+    /// [`Self::update_chunks`], allocating the box's missing chunks first when `allocate`.
+    #[inline(always)]
+    fn update_chunks_with(
+        &mut self,
+        lo: IVec3,
+        hi: IVec3,
+        trigger: Trigger,
+        allocate: bool,
+        mut f: impl FnMut(IVec3, IVec3, IVec3, &mut BoneChunkMut<'_>),
+    ) -> Result<(), VolumeTooLarge> {
         let causes = &mut self.causes;
-        self.bones.for_each_chunk_in_box_mut(lo, hi, |base, l0, l1, d| {
-            let (x, rest) = d.split_at_mut(Self::CHUNK_LEN);
-            let (y, z) = rest.split_at_mut(Self::CHUNK_LEN);
-            // Attribution chunks are allocated with the bone chunks.
-            let chunk = base / Self::CHUNK_EDGE;
-            if causes.chunk_mut(chunk).is_none() {
-                let _ = causes.ensure_box(base, base);
-            }
-            let Some(c) = causes.chunk_mut(chunk) else {
-                return;
-            };
-            let (moved, last) = c.split_at_mut(LAST_LANE * Self::CHUNK_LEN);
-            let moved = &mut moved[trigger.lane() * Self::CHUNK_LEN..][..Self::CHUNK_LEN];
-            let code = trigger.code();
-            f(base, l0, l1, &mut BoneChunkMut { x, y, z, moved, last, code });
-        });
+        let result = self.bones.for_each_numbered_chunk_in_box_mut(
+            lo,
+            hi,
+            allocate,
+            |base, l0, l1, n, d| {
+                let (x, rest) = d.split_at_mut(Self::CHUNK_LEN);
+                let (y, z) = rest.split_at_mut(Self::CHUNK_LEN);
+                // Attribution chunks are allocated with the bone chunks and in the same order, so
+                // a chunk has the same number in both volumes.
+                let chunk = base / Self::CHUNK_EDGE;
+                if n >= causes.chunk_count() {
+                    let _ = causes.ensure_chunk(chunk);
+                }
+                debug_assert_eq!(causes.chunk_number(chunk), Some(n), "attribution out of step");
+                let c = causes.chunk_by_number_mut(n);
+                let (moved, last) = c.split_at_mut(LAST_LANE * Self::CHUNK_LEN);
+                let moved = &mut moved[trigger.lane() * Self::CHUNK_LEN..][..Self::CHUNK_LEN];
+                let code = trigger.code();
+                f(base, l0, l1, &mut BoneChunkMut { x, y, z, moved, last, code });
+            },
+        );
         self.touched.push((lo, hi));
+        result
     }
 
     /// Calls `f(bone, &mut offset)` for every stored bone in the box `lo..=hi` and marks the
@@ -260,13 +283,12 @@ impl BoneStorage {
     /// bone.
     pub fn apply_delta(&mut self, delta: &mut BoneDelta, trigger: Trigger, max_len: f32) {
         let (lo, hi) = delta.bounds();
-        // Storage can only be refused for grids far past any placeable size. (Attribution
-        // chunks are allocated by `update_chunks` beside the bone chunks.)
-        let _ = self.bones.ensure_box(lo, hi);
         let max2 = max_len * max_len;
         let (dlo, dims, x0, rows) = delta.geometry();
         let mut sums = delta.planes8_mut();
-        self.update_chunks(lo, hi, trigger, |base, l0, l1, c| {
+        // Missing chunks are allocated as the pass reaches them. Storage can only be refused
+        // for grids far past any placeable size.
+        let _ = self.update_chunks_with(lo, hi, trigger, true, |base, l0, l1, c| {
             fn row8(p: &mut [f32]) -> &mut [[f32; 8]] {
                 p.as_chunks_mut().0
             }
@@ -299,8 +321,19 @@ impl BoneStorage {
 
     /// Allocates storage for every bone in the inclusive box `lo..=hi`.
     pub fn ensure_box(&mut self, lo: IVec3, hi: IVec3) -> Result<(), VolumeTooLarge> {
-        self.bones.ensure_box(lo, hi)?;
-        self.causes.ensure_box(lo, hi)
+        // Chunk by chunk in both volumes, so that they number their chunks alike.
+        let (clo, chi) = (lo >> 3i32, hi >> 3i32);
+        for z in clo.z..=chi.z {
+            for y in clo.y..=chi.y {
+                for x in clo.x..=chi.x {
+                    let c = IVec3::new(x, y, z);
+                    let n = self.bones.ensure_chunk(c)?;
+                    let m = self.causes.ensure_chunk(c)?;
+                    debug_assert_eq!(n, m, "attribution out of step");
+                }
+            }
+        }
+        Ok(())
     }
 
     /// Allocates storage for every bone of `block` (spec §1: storage keeps every bone a block
@@ -528,6 +561,34 @@ mod tests {
         // Applying consumed the delta.
         let (lo, hi) = delta.bounds();
         assert!((lo.x..=hi.x).all(|x| delta.get(IVec3::new(x, lo.y, lo.z)) == Vec3::ZERO));
+    }
+
+    #[test]
+    fn attribution_follows_its_bone_whichever_write_allocated_the_chunk() {
+        // Chunks are allocated by plain writes, by pushes, by boxes and by applying a delta,
+        // in any order; each bone's causes must stay its own (the two volumes number their
+        // chunks alike).
+        let mut s = BoneStorage::new();
+        s.set(IVec3::new(20, 0, 0), Vec3::X * 0.1).unwrap();
+        s.push(IVec3::new(-9, 3, 0), Vec3::Y * 0.2, 1.0, Trigger::Impact).unwrap();
+        s.ensure_box(IVec3::new(0, 0, 30), IVec3::new(1, 1, 33)).unwrap();
+        let mut delta = BoneDelta::default();
+        delta.reset(IVec3::new(6, -2, 7), IVec3::new(10, 2, 9));
+        delta.add_each(IVec3::new(6, -2, 7), IVec3::new(10, 2, 9), || (Vec3::Z * 0.25, 0.25));
+        s.apply_delta(&mut delta, Trigger::Destruction, 1.0);
+        s.push(IVec3::new(7, 1, 8), Vec3::X * 0.5, 1.0, Trigger::Explosion).unwrap();
+        let at = |b: IVec3| s.cause(b);
+        assert_eq!(at(IVec3::new(-9, 3, 0)).last, Some(Trigger::Impact));
+        assert_eq!(at(IVec3::new(-9, 3, 0)).moved_m[Trigger::Impact.lane()], 0.2);
+        assert_eq!(at(IVec3::new(20, 0, 0)).last, None, "a plain write attributes nothing");
+        assert_eq!(at(IVec3::new(10, -2, 9)).last, Some(Trigger::Destruction));
+        assert_eq!(at(IVec3::new(10, -2, 9)).moved_m[Trigger::Destruction.lane()], 0.25);
+        let both = at(IVec3::new(7, 1, 8));
+        assert_eq!(both.last, Some(Trigger::Explosion));
+        assert_eq!(both.moved_m[Trigger::Destruction.lane()], 0.25);
+        assert_eq!(both.moved_m[Trigger::Explosion.lane()], 0.5);
+        assert_eq!(at(IVec3::new(11, 2, 9)).last, None, "outside the delta's box");
+        assert_eq!(s.get(IVec3::new(8, 0, 8)), Vec3::Z * 0.25);
     }
 
     #[test]

@@ -239,26 +239,68 @@ impl<T: Copy + Default, const LOG2: u32, const LANES: usize> ChunkedVolume<T, LO
         hi: IVec3,
         mut f: impl FnMut(IVec3, IVec3, IVec3, &mut [T]),
     ) {
+        let _ = self.for_each_numbered_chunk_in_box_mut(lo, hi, false, |base, l0, l1, _, d| {
+            f(base, l0, l1, d)
+        });
+    }
+
+    /// As [`Self::for_each_chunk_in_box_mut`], also passing each chunk's number (see
+    /// [`Self::chunk_number`]); with `allocate`, chunks of the box not yet allocated are
+    /// allocated (zeroed) as they are reached, so every chunk of the box is visited.
+    ///
+    /// # Errors
+    /// When allocating would take the index past its size limit (the chunks before it were
+    /// visited).
+    #[inline]
+    pub fn for_each_numbered_chunk_in_box_mut(
+        &mut self,
+        lo: IVec3,
+        hi: IVec3,
+        allocate: bool,
+        mut f: impl FnMut(IVec3, IVec3, IVec3, usize, &mut [T]),
+    ) -> Result<(), VolumeTooLarge> {
         if lo.cmpgt(hi).any() {
-            return;
+            return Ok(());
         }
         let (clo, chi) = (Self::chunk_of(lo), Self::chunk_of(hi));
         for cz in clo.z..=chi.z {
             for cy in clo.y..=chi.y {
                 for cx in clo.x..=chi.x {
                     let c = IVec3::new(cx, cy, cz);
-                    let Some(n) =
-                        self.index_slot(c).map(|s| self.index[s]).filter(|&n| n != NO_CHUNK)
-                    else {
-                        continue;
+                    let n = match self.chunk_number(c) {
+                        Some(n) => n,
+                        None if allocate => self.allocate(c << LOG2)?,
+                        None => continue,
                     };
                     let base = c << LOG2;
                     let l0 = (lo - base).max(IVec3::ZERO);
                     let l1 = (hi - base).min(IVec3::splat(Self::MASK));
-                    f(base, l0, l1, &mut self.data[n as usize]);
+                    f(base, l0, l1, n, &mut self.data[n]);
                 }
             }
         }
+        Ok(())
+    }
+
+    /// Allocates (zeroed) chunk `chunk` (chunk coordinates) if it is not, returning its
+    /// number.
+    ///
+    /// # Errors
+    /// When the index would grow past its size limit.
+    pub fn ensure_chunk(&mut self, chunk: IVec3) -> Result<usize, VolumeTooLarge> {
+        match self.chunk_number(chunk) {
+            Some(n) => Ok(n),
+            None => self.allocate(chunk << LOG2),
+        }
+    }
+
+    /// The whole entry array of the chunk numbered `n` (lane by lane).
+    ///
+    /// # Panics
+    /// When no chunk has that number.
+    #[inline(always)]
+    pub fn chunk_by_number_mut(&mut self, n: usize) -> &mut [T] {
+        &mut self.data[n]
     }
 
     /// Number of allocated chunks.
