@@ -3,10 +3,15 @@
 //!
 //! The format is line-oriented so it can be written as the session goes and survive being cut
 //! off: version line, `scenario BYTES` and the scenario's RON, then per tick
-//! `tick N HASH EVENTS` followed by one `event RON` line per input. A reader stops at the last
-//! whole tick and says so.
+//! `tick N HASH EVENTS` followed by one `event RON` line per input. A configuration changed
+//! before tick N (a sandbox's tuning mid-run, a scenario's `Configure`) is a `config RON` line
+//! (every section) just before that tick's header. A reader stops at the last whole tick and
+//! says so.
 
-use crate::scenario::{LoadedScenario, ScenarioError, build_simulation, parse_scenario};
+use crate::scenario::{
+    ConfigSections, LoadedScenario, ScenarioError, build_simulation, parse_scenario,
+};
+use dentlab_components::config::SimulationConfiguration;
 use dentlab_systems::prelude::*;
 use std::io::{BufRead, BufWriter, Write};
 use std::path::{Path, PathBuf};
@@ -32,6 +37,14 @@ impl<W: Write> ReplayWriter<W> {
         writeln!(out)?;
         out.flush()?;
         Ok(Self { out, last_flush: Instant::now() })
+    }
+
+    /// Records that the configuration is `config` from the next tick on (call just before
+    /// that tick's [`Self::tick`]).
+    pub fn configure(&mut self, config: &SimulationConfiguration) -> std::io::Result<()> {
+        let line =
+            ron::to_string(&ConfigSections::all_of(config)).map_err(std::io::Error::other)?;
+        writeln!(self.out, "config {line}")
     }
 
     /// Records one tick: the inputs given before it and the hash after it.
@@ -63,6 +76,9 @@ pub struct RecordedTick {
     pub hash: u64,
     /// Inputs given before it.
     pub events: Vec<SimEvent>,
+    /// The configuration in force from this tick on, when it changed just before it (the
+    /// whole configuration, resolved).
+    pub config: Option<SimulationConfiguration>,
 }
 
 /// A loaded replay.
@@ -114,20 +130,51 @@ pub fn load_replay(path: &Path) -> Result<Replay, ScenarioError> {
         return Err(bad(3, "the replay ends inside its scenario".into()));
     }
     let scenario_text = &rest[..len];
-    let mut line_no = 3 + scenario_text.lines().count();
+    // The scenario takes lines 3 ..= 2 + its line count; `line_no` is the last line read.
+    let mut line_no = 2 + scenario_text.lines().count();
     rest = rest[len..].strip_prefix('\n').unwrap_or(&rest[len..]);
     let scenario =
         parse_scenario(&PathBuf::from(format!("{}#scenario", path.display())), scenario_text)?;
     let mut ticks = Vec::new();
     let mut truncated = None;
+    // The configuration in force, and a change read for the next tick.
+    let mut in_force = scenario.config.clone();
+    let mut pending: Option<SimulationConfiguration> = None;
     'ticks: loop {
         let Some(line) = take_line(&mut rest) else {
             if !rest.is_empty() {
                 truncated = Some(format!("line {}: incomplete last line {rest:?}", line_no + 1));
+            } else if pending.is_some() {
+                truncated = Some(format!("line {line_no}: a configuration change with no tick"));
             }
             break;
         };
         line_no += 1;
+        if let Some(r) = line.strip_prefix("config ") {
+            let mut c = in_force.clone();
+            match crate::scenario::ron_options().from_str::<ConfigSections>(r) {
+                Ok(sections) => sections.apply(&mut c),
+                Err(e) => {
+                    truncated = Some(format!(
+                        "line {line_no}:{}: unreadable configuration: {}",
+                        e.span.start.col + "config ".len(),
+                        e.code
+                    ));
+                    break;
+                }
+            }
+            if let Err(e) = c.validate() {
+                let first = e.0.first().map(|i| format!("{}: {}", i.path, i.message));
+                truncated = Some(format!(
+                    "line {line_no}: invalid configuration: {}",
+                    first.unwrap_or_default()
+                ));
+                break;
+            }
+            in_force = c.clone();
+            pending = Some(c);
+            continue;
+        }
         let parts: Vec<&str> = line.split_whitespace().collect();
         let parsed = match parts.as_slice() {
             ["tick", t, h, n] => t
@@ -161,7 +208,7 @@ pub fn load_replay(path: &Path) -> Result<Replay, ScenarioError> {
                 }
             }
         }
-        ticks.push(RecordedTick { tick, hash, events });
+        ticks.push(RecordedTick { tick, hash, events, config: pending.take() });
     }
     Ok(Replay { scenario, ticks, truncated })
 }
@@ -181,6 +228,9 @@ pub fn check_replay(replay: &Replay) -> Result<ReplayCheck, ScenarioError> {
     let sim = &mut built.sim;
     let mut check = ReplayCheck::default();
     for t in &replay.ticks {
+        if let Some(c) = &t.config {
+            sim.world.insert_resource(c.clone());
+        }
         for e in &t.events {
             sim.push_event(e.clone());
         }
@@ -202,7 +252,11 @@ pub fn record_scenario(loaded: &LoadedScenario, out: impl Write) -> Result<u64, 
     let mut built = build_simulation(loaded, None)?;
     let mut writer = ReplayWriter::new(out, &replay_scenario_text(loaded)).map_err(io)?;
     let mut next = 0;
+    let mut next_config = 0;
     for t in 0..loaded.scenario.ticks {
+        if let Some(c) = built.configure(t, &mut next_config) {
+            writer.configure(&c).map_err(io)?;
+        }
         let mut given = Vec::new();
         while next < built.timeline.len() && built.timeline[next].0 == t {
             given.push(built.timeline[next].1.clone());

@@ -418,3 +418,78 @@ fn dragging_a_curve_point_keeps_the_falloff_valid() {
     cfg.explosion.types[0].falloff = Falloff::Curve(p);
     assert!(cfg.validate().is_ok());
 }
+
+/// Plays a UI session: a destruction, ticks, a tuning change through the Tuning draft (the
+/// path the panel takes), another destruction, more ticks. Returns the ticks' hashes.
+fn tuned_mid_run(ui: &mut SandboxUi, offset_m: Option<f32>) -> Vec<(u64, u64)> {
+    ui.tool = Tool::Destroy;
+    ui.click(&hit_at(IVec3::new(12, 8, 25)));
+    for _ in 0..4 {
+        ui.session.step();
+    }
+    if let Some(m) = offset_m {
+        ui.draft.bone_deformation.max_bone_offset_m = m;
+        ui.draft.random_deformation.max_intensity = 0.1;
+    }
+    ui.logic(0.0, 0.0);
+    ui.click(&hit_at(IVec3::new(20, 8, 25)));
+    ui.session.playing = true;
+    for _ in 0..6 {
+        ui.logic(1.0 / 60.0, 0.0);
+    }
+    ui.session.playing = false;
+    ui.session.recorded.iter().map(|t| (t.tick, t.hash)).collect()
+}
+
+#[test]
+fn a_configuration_changed_mid_run_is_journalled_and_replays_at_every_tick() {
+    let journal = temp("tuned.replay");
+    let s = Session::new(default_scenario(), None, Some(journal.clone())).unwrap();
+    let mut ui = SandboxUi::new(s, None);
+    let tuned = tuned_mid_run(&mut ui, Some(0.08));
+    assert_eq!(ui.session.config().bone_deformation.max_bone_offset_m, 0.08);
+    // The run without the change differs from the tick of the second click on, and not before.
+    let mut plain_ui = SandboxUi::new(Session::new(default_scenario(), None, None).unwrap(), None);
+    let plain = tuned_mid_run(&mut plain_ui, None);
+    assert_eq!(tuned.len(), plain.len());
+    assert!(tuned.len() >= 11);
+    assert_eq!(tuned[..5], plain[..5]);
+    assert_ne!(tuned[5].1, plain[5].1, "the change must matter");
+    // The configuration change is recorded on the tick after it, and only there.
+    let changed: Vec<u64> =
+        ui.session.recorded.iter().filter(|t| t.config.is_some()).map(|t| t.tick).collect();
+    assert_eq!(changed, vec![6]);
+    let export = ui.session.export_scenario();
+    drop(ui); // flushes the journal
+    // The journal replayed headless gives the session's hash at every tick.
+    let r = load_replay(&journal).unwrap();
+    assert!(r.truncated.is_none(), "{:?}", r.truncated);
+    let replayed: Vec<(u64, u64)> = r.ticks.iter().map(|t| (t.tick, t.hash)).collect();
+    assert_eq!(replayed, tuned);
+    let c = check_replay(&r).unwrap();
+    assert_eq!((c.ticks, c.first_divergence), (tuned.len() as u64, None));
+    // `dentlab run JOURNAL` agrees (the CLI's replay check).
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_dentlab"))
+        .arg("run")
+        .arg(&journal)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    // Reopened in the sandbox, the journal plays the change again at its tick.
+    let mut again = Session::from_replay(load_replay(&journal).unwrap(), None).unwrap();
+    assert_eq!(*again.config(), default_scenario().config, "it starts from the start");
+    for (tick, hash) in &tuned {
+        again.step();
+        assert_eq!((again.tick(), again.hash), (*tick, *hash));
+    }
+    assert_eq!(again.config().bone_deformation.max_bone_offset_m, 0.08);
+    // The export carries the change as a Configure event and verifies: its hash expectation
+    // holds, and every tick's hash is the session's.
+    assert!(export.contains("Configure("), "{export}");
+    let path = temp("tuned-export.ron");
+    std::fs::write(&path, &export).unwrap();
+    let l = dentlab::scenario::load_scenario(&path).unwrap();
+    let run = run_scenario(&l, &RunOptions { hash_every: Some(1), ..Default::default() }).unwrap();
+    assert!(run.failures.is_empty(), "{:?}", run.failures);
+    assert_eq!(run.hashes[1..], tuned[..], "after tick 0");
+}

@@ -5,7 +5,9 @@
 
 use crate::replay::{RecordedTick, Replay, ReplayWriter, replay_scenario_text};
 use crate::runner::{PHASES, PhaseClock, add_phase_clock, tick_counts};
-use crate::scenario::{BuiltScenario, LoadedScenario, ScenarioError, build_simulation};
+use crate::scenario::{
+    BuiltScenario, ConfigSections, LoadedScenario, ScenarioError, build_simulation,
+};
 use bevy_ecs::prelude::*;
 use dentlab_components::config::SimulationConfiguration;
 use dentlab_systems::prelude::*;
@@ -34,17 +36,22 @@ pub struct TickCost {
     pub time: [Duration; 7],
 }
 
+/// A replay's inputs as a session timeline: events and configuration changes per tick (0-based).
+type ReplayTimeline = (Vec<(u64, SimEvent)>, Vec<(u64, ConfigSections)>);
+
 /// A scenario running under the user's hands.
 pub struct Session {
-    /// The scenario as loaded (its configuration is the session's starting one).
+    /// The scenario as loaded; its configuration is the one the current run started from
+    /// (the live one, [`Self::config`], may have changed since: every change is journalled).
     pub loaded: LoadedScenario,
     /// The seed (the scenario's unless changed; a change resets).
     pub seed: u64,
     /// The simulation and the scenario's own timeline.
     pub built: BuiltScenario,
     next_scripted: usize,
-    /// A replay's inputs, the timeline again after every reset.
-    replay_timeline: Option<Vec<(u64, SimEvent)>>,
+    next_config: usize,
+    /// A replay's inputs and configuration changes, the timeline again after every reset.
+    replay_timeline: Option<ReplayTimeline>,
     queued: Vec<SimEvent>,
     /// Every tick run since the last reset, with the inputs it got: the session as a replay.
     pub recorded: Vec<RecordedTick>,
@@ -56,13 +63,14 @@ pub struct Session {
     pub playing: bool,
     /// Ticks per second of wall time, as a multiple of the scenario's tick rate.
     pub speed: f32,
-    accumulator: f64,
+    /// Ticks owed (fractional), or `None` while paused: playing starts a whole tick ahead,
+    /// so the picture goes on from the paused tick rather than stepping back.
+    accumulator: Option<f64>,
     /// Recent ticks' costs, oldest first.
     pub costs: VecDeque<TickCost>,
     last_spent: [Duration; 7],
-    /// Set when the configuration was changed since the last reset: the journal no longer
-    /// reproduces the session (a replay carries one configuration); reset to start a clean one.
-    pub config_changed_mid_run: bool,
+    /// The configuration the last tick ran under (a change is journalled with the next tick).
+    last_config: SimulationConfiguration,
     /// The last tick's state hash.
     pub hash: u64,
 }
@@ -76,11 +84,13 @@ impl Session {
     ) -> Result<Self, ScenarioError> {
         let seed = seed.unwrap_or(loaded.scenario.seed);
         let built = Self::build(&loaded, seed)?;
+        let last_config = loaded.config.clone();
         let mut s = Self {
             loaded,
             seed,
             built,
             next_scripted: 0,
+            next_config: 0,
             replay_timeline: None,
             queued: Vec::new(),
             recorded: Vec::new(),
@@ -89,10 +99,10 @@ impl Session {
             journal_count: 0,
             playing: false,
             speed: 1.0,
-            accumulator: 0.0,
+            accumulator: None,
             costs: VecDeque::new(),
             last_spent: [Duration::ZERO; 7],
-            config_changed_mid_run: false,
+            last_config,
             hash: 0,
         };
         s.hash = s.built.sim.state_hash();
@@ -109,8 +119,16 @@ impl Session {
             .iter()
             .flat_map(|t| t.events.iter().map(move |e| (t.tick.saturating_sub(1), e.clone())))
             .collect();
+        let configs: Vec<(u64, ConfigSections)> = replay
+            .ticks
+            .iter()
+            .filter_map(|t| {
+                t.config.as_ref().map(|c| (t.tick.saturating_sub(1), ConfigSections::all_of(c)))
+            })
+            .collect();
         s.built.timeline = timeline.clone();
-        s.replay_timeline = Some(timeline);
+        s.built.configs = configs.clone();
+        s.replay_timeline = Some((timeline, configs));
         s.loaded.scenario.ticks = replay.ticks.last().map_or(0, |t| t.tick);
         Ok(s)
     }
@@ -189,23 +207,23 @@ impl Session {
         self.built.sim.world.resource::<SimulationConfiguration>()
     }
 
-    /// Replaces the configuration from the next tick on. Also the start configuration of the
-    /// next reset.
+    /// Replaces the configuration from the next tick on (and so the start configuration of
+    /// the next reset). After tick 0 the change is journalled with the next tick (a `config`
+    /// line of the replay, a `Configure` event of an export), so the journal still replays
+    /// the session.
     pub fn set_config(&mut self, config: SimulationConfiguration) {
         if *self.config() == config {
             return;
         }
-        if self.tick() > 0 {
-            self.config_changed_mid_run = true;
-        } else {
-            // At tick 0 nothing has run: the journal starts over, in the same file, with the
-            // new configuration.
+        if self.tick() == 0 {
+            // Nothing has run: the journal starts over, in the same file, with the new
+            // configuration as the start.
             self.loaded.config = config.clone();
+            self.last_config = config.clone();
             self.built.sim.world.insert_resource(config);
             self.open_journal_file(true);
             return;
         }
-        self.loaded.config = config.clone();
         self.built.sim.world.insert_resource(config);
     }
 
@@ -222,6 +240,13 @@ impl Session {
     /// Runs one tick: the scenario's events for it, then the queued ones.
     pub fn step(&mut self) {
         let t = self.tick();
+        // The timeline's configuration changes for this tick go over the live configuration
+        // (the user's tuning included); whatever differs from the last tick's is journalled.
+        self.built.configure(t, &mut self.next_config);
+        let config = (*self.config() != self.last_config).then(|| self.config().clone());
+        if let Some(c) = &config {
+            self.last_config = c.clone();
+        }
         let mut given = Vec::new();
         let tl = &self.built.timeline;
         while self.next_scripted < tl.len() && tl[self.next_scripted].0 <= t {
@@ -239,11 +264,15 @@ impl Session {
         self.hash = hash;
         let tick = t + 1;
         if let Some(j) = &mut self.journal
-            && j.tick(tick, hash, &given).is_err()
+            && config
+                .as_ref()
+                .map_or(Ok(()), |c| j.configure(c))
+                .and_then(|()| j.tick(tick, hash, &given))
+                .is_err()
         {
             self.journal = None;
         }
-        self.recorded.push(RecordedTick { tick, hash, events: given });
+        self.recorded.push(RecordedTick { tick, hash, events: given, config });
         let w = &self.built.sim.world;
         let counts = tick_counts(w);
         let spent = w.resource::<PhaseClock>().spent;
@@ -262,37 +291,53 @@ impl Session {
 
     /// Advances by `dt` seconds of wall time when playing: fixed ticks at the scenario's rate
     /// times `speed`, whatever the frame rate, at most [`MAX_TICKS_PER_FRAME`] a call.
-    /// Returns the ticks run and the fraction (0..1) of the next tick already elapsed.
+    /// Returns the ticks run and `alpha`, where the picture stands between the tick before
+    /// the last and the last (see [`tick_alpha`]).
     pub fn advance(&mut self, dt: f64) -> (u32, f32) {
+        self.advance_with(dt, |_| {})
+    }
+
+    /// [`Self::advance`], calling `after_tick` after every tick it runs (the sandbox syncs its
+    /// renderer there, so the renderer's previous tick really is the tick before).
+    pub fn advance_with(&mut self, dt: f64, mut after_tick: impl FnMut(&mut Self)) -> (u32, f32) {
         if !self.playing {
-            self.accumulator = 0.0;
-            return (0, 0.0);
+            self.accumulator = None;
+            return (0, 1.0);
         }
-        let step =
-            1.0 / (self.loaded.scenario.tick_rate.max(1) as f64 * self.speed.max(0.01) as f64);
-        self.accumulator = (self.accumulator + dt.max(0.0)).min(step * MAX_TICKS_PER_FRAME as f64);
+        let rate = self.loaded.scenario.tick_rate.max(1) as f64 * self.speed.max(0.01) as f64;
+        let (due, owed) = ticks_due(self.accumulator.unwrap_or(1.0), dt * rate);
         let mut n = 0;
-        while self.accumulator >= step && n < MAX_TICKS_PER_FRAME {
-            self.accumulator -= step;
+        for _ in 0..due {
             self.step();
+            after_tick(self);
             n += 1;
         }
-        (n, (self.accumulator / step) as f32)
+        self.accumulator = Some(owed);
+        (n, tick_alpha(owed))
     }
 
     /// Back to the scenario's start (with the current configuration and seed); a new journal.
     pub fn reset(&mut self) -> Result<(), ScenarioError> {
+        let live = self.config().clone();
+        self.loaded.config = live;
+        self.restart()
+    }
+
+    /// Back to the start of [`Self::loaded`] as it is; a new journal.
+    fn restart(&mut self) -> Result<(), ScenarioError> {
         self.built = Self::build(&self.loaded, self.seed)?;
-        if let Some(t) = &self.replay_timeline {
+        if let Some((t, c)) = &self.replay_timeline {
             self.built.timeline = t.clone();
+            self.built.configs = c.clone();
         }
         self.next_scripted = 0;
+        self.next_config = 0;
         self.queued.clear();
         self.recorded.clear();
         self.costs.clear();
         self.last_spent = [Duration::ZERO; 7];
-        self.accumulator = 0.0;
-        self.config_changed_mid_run = false;
+        self.accumulator = None;
+        self.last_config = self.loaded.config.clone();
         self.hash = self.built.sim.state_hash();
         self.open_journal();
         Ok(())
@@ -305,8 +350,9 @@ impl Session {
     }
 
     /// Replaces the scenario (a file edited on disk, a block placed) and re-runs the session
-    /// up to the tick it had reached, with the same inputs: the picture follows the edit and
-    /// the journal stays a faithful replay.
+    /// up to the tick it had reached, from `loaded`'s configuration, with the same inputs and
+    /// configuration changes: the picture follows the edit and the journal stays a faithful
+    /// replay.
     pub fn replace_scenario(&mut self, loaded: LoadedScenario) -> Result<(), ScenarioError> {
         let inputs: Vec<RecordedTick> = std::mem::take(&mut self.recorded);
         let queued = std::mem::take(&mut self.queued);
@@ -315,7 +361,7 @@ impl Session {
         if seed_was_scenario {
             self.seed = self.loaded.scenario.seed;
         }
-        if let Err(e) = self.reset() {
+        if let Err(e) = self.restart() {
             self.loaded = old;
             self.recorded = inputs;
             self.queued = queued;
@@ -325,6 +371,9 @@ impl Session {
         // queued inputs on their ticks.
         let scripted: Vec<(u64, SimEvent)> = self.built.timeline.clone();
         for rec in &inputs {
+            if let Some(c) = &rec.config {
+                self.built.sim.world.insert_resource(c.clone());
+            }
             let t = rec.tick - 1;
             let mut own: Vec<SimEvent> =
                 scripted.iter().filter(|(st, _)| *st == t).map(|(_, e)| e.clone()).collect();
@@ -361,29 +410,51 @@ impl Session {
     /// its timeline, the ticks run, and the final hash as an expectation (so `dentlab verify`
     /// checks the export reproduces the session).
     pub fn export_scenario(&self) -> String {
-        use crate::scenario::{ConfigSections, Expectation, TimedEvent};
+        use crate::scenario::{Expectation, ScenarioEvent, TimedEvent};
         let mut s = self.loaded.scenario.clone();
         s.seed = self.seed;
         s.config_file = None;
         s.config = Some(ConfigSections::all_of(&self.loaded.config));
-        s.events = self
-            .recorded
-            .iter()
-            .flat_map(|t| {
-                t.events.iter().map(move |e| TimedEvent {
+        s.events.clear();
+        let mut config = &self.loaded.config;
+        for t in &self.recorded {
+            // A change of configuration first: every event of its tick runs under it.
+            if let Some(c) = &t.config {
+                config = c;
+                s.events.push(TimedEvent {
                     tick: t.tick - 1,
-                    event: super::tools::to_scenario_event(e, &self.loaded.config),
-                })
-            })
-            .collect();
+                    event: ScenarioEvent::Configure { config: ConfigSections::all_of(c) },
+                });
+            }
+            for e in &t.events {
+                s.events.push(TimedEvent {
+                    tick: t.tick - 1,
+                    event: super::tools::to_scenario_event(e, config),
+                });
+            }
+        }
         s.ticks = self.tick();
-        s.expect = if self.config_changed_mid_run {
-            Vec::new()
-        } else {
-            vec![Expectation::Hash { tick: self.tick(), hash: format!("{:#018x}", self.hash) }]
-        };
+        s.expect =
+            vec![Expectation::Hash { tick: self.tick(), hash: format!("{:#018x}", self.hash) }];
         let text = ron::ser::to_string_pretty(&s, ron::ser::PrettyConfig::default())
             .expect("scenarios serialise");
         format!("// Exported from a dentlab sandbox session ({} ticks).\n{text}\n", self.tick())
     }
+}
+
+/// Whole ticks due and the fraction left: `owed` ticks carried from the last frame plus
+/// `elapsed` ticks of wall time (frame time × tick rate × speed), clamped so a slow frame runs
+/// at most [`MAX_TICKS_PER_FRAME`] and falls behind rather than spiralling.
+pub fn ticks_due(owed: f64, elapsed: f64) -> (u32, f64) {
+    let acc = (owed + elapsed.max(0.0)).clamp(0.0, MAX_TICKS_PER_FRAME as f64);
+    let due = (acc.floor() as u32).min(MAX_TICKS_PER_FRAME);
+    (due, acc - due as f64)
+}
+
+/// Where the picture stands between the tick before the last (0) and the last (1), for a
+/// fraction `owed` of the next tick elapsed: the renderer draws bones at
+/// `mix(previous, last, alpha)`, so motion is smooth whatever the frame rate, one tick behind.
+/// Paused, [`Session::advance`] gives 1: the last tick as it is.
+pub fn tick_alpha(owed: f64) -> f32 {
+    (owed as f32).clamp(0.0, 1.0)
 }

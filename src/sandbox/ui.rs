@@ -109,7 +109,8 @@ pub struct SandboxUi {
     pub seed_field: u64,
     /// Bumped whenever the world is rebuilt (the renderer must forget what it uploaded).
     pub generation: u64,
-    /// Fraction of the next tick elapsed at the last frame (for the status line).
+    /// Where the picture stands between the tick before the last (0) and the last (1): the
+    /// fraction of the next tick elapsed at the last frame while playing, 1 when paused.
     pub tick_fraction: f32,
     /// Where screenshots go.
     pub screenshot_dir: PathBuf,
@@ -148,7 +149,7 @@ impl SandboxUi {
             requests: Requests::default(),
             seed_field,
             generation: 0,
-            tick_fraction: 0.0,
+            tick_fraction: 1.0,
             screenshot_dir: PathBuf::from("."),
         }
     }
@@ -195,9 +196,20 @@ impl SandboxUi {
 
     /// Per-frame logic: runs ticks for `dt` seconds, applies the draft, polls files.
     pub fn logic(&mut self, dt: f64, now: f64) {
+        self.logic_with(dt, now, |_| {});
+    }
+
+    /// [`Self::logic`], calling `after_tick` with the world after every tick played (the
+    /// window syncs its renderer there, for the picture's interpolation between ticks).
+    pub fn logic_with(
+        &mut self,
+        dt: f64,
+        now: f64,
+        mut after_tick: impl FnMut(&mut bevy_ecs::world::World),
+    ) {
         self.apply_draft();
-        let (_, frac) = self.session.advance(dt);
-        self.tick_fraction = frac;
+        let (_, alpha) = self.session.advance_with(dt, |s| after_tick(&mut s.built.sim.world));
+        self.tick_fraction = alpha;
         if now - self.last_poll >= 1.0 {
             self.last_poll = now;
             self.poll_files();
@@ -261,6 +273,8 @@ impl SandboxUi {
                         self.draft = l.config.clone();
                         match self.session.replace_scenario(l) {
                             Ok(()) => {
+                                // The file's configuration, then the session's changes again.
+                                self.draft = self.session.config().clone();
                                 self.generation += 1;
                                 self.requests.rebuild = true;
                                 self.status = format!(
@@ -572,12 +586,6 @@ impl SandboxUi {
                 self.export();
             }
         });
-        if self.session.config_changed_mid_run {
-            ui.colored_label(
-                Color32::from_rgb(230, 180, 60),
-                "configuration changed mid-run: the journal no longer replays this session; Reset starts a clean one",
-            );
-        }
     }
 
     fn tools_ui(&mut self, ui: &mut egui::Ui) {

@@ -12,6 +12,9 @@ pub struct BuiltScenario {
     pub sim: Simulation,
     /// Events per tick, in order.
     pub timeline: Vec<(u64, SimEvent)>,
+    /// The timeline's configuration changes (`Configure` events), in order: each applied
+    /// over the configuration in force before the systems of its tick run.
+    pub configs: Vec<(u64, ConfigSections)>,
 }
 
 fn v3(m: Metres) -> Vec3 {
@@ -80,12 +83,14 @@ fn expand(spec: &BlockSpec) -> (String, BlockSize, Vec<IVec3>) {
     }
 }
 
-/// The event a timeline entry makes.
-pub fn to_sim_event(e: &ScenarioEvent, config: &SimulationConfiguration) -> SimEvent {
+/// The event a timeline entry makes (`None` for `Configure`, which changes the configuration
+/// rather than making an event; see [`BuiltScenario::configs`]).
+pub fn to_sim_event(e: &ScenarioEvent, config: &SimulationConfiguration) -> Option<SimEvent> {
     let block = |grid: u32, cell: Cell, action| {
         SimEvent::Block(BlockEvent { grid: GridId(grid), cell: c3(cell), action })
     };
-    match e.clone() {
+    Some(match e.clone() {
+        ScenarioEvent::Configure { .. } => return None,
         ScenarioEvent::DestroyByDamage { grid, cell } => {
             block(grid, cell, BlockAction::DestroyByDamage)
         }
@@ -151,7 +156,7 @@ pub fn to_sim_event(e: &ScenarioEvent, config: &SimulationConfiguration) -> SimE
                 restitution,
             })
         }
-    }
+    })
 }
 
 /// Builds the simulation; overlapping blocks are all reported, with their field paths.
@@ -187,16 +192,35 @@ pub fn build_simulation(
     if !issues.is_empty() {
         return Err(ScenarioError::Invalid { path: loaded.path.clone(), issues });
     }
-    let timeline =
-        s.events.iter().map(|e| (e.tick, to_sim_event(&e.event, &loaded.config))).collect();
-    Ok(BuiltScenario { sim, timeline })
+    // Each event is resolved (types to their values) under the configuration in force at its
+    // tick.
+    let schedule = s.configurations(&loaded.config);
+    let timeline = s
+        .events
+        .iter()
+        .filter_map(|e| {
+            to_sim_event(&e.event, config_at(&schedule, &loaded.config, e.tick))
+                .map(|x| (e.tick, x))
+        })
+        .collect();
+    let configs = s
+        .events
+        .iter()
+        .filter_map(|e| match &e.event {
+            ScenarioEvent::Configure { config } => Some((e.tick, config.clone())),
+            _ => None,
+        })
+        .collect();
+    Ok(BuiltScenario { sim, timeline, configs })
 }
 
 impl BuiltScenario {
     /// Runs `ticks` ticks, feeding the timeline; calls `each(tick_done, sim)` after every tick.
     pub fn run(&mut self, ticks: u64, mut each: impl FnMut(u64, &mut Simulation)) {
         let mut next = 0;
+        let mut next_config = 0;
         for t in 0..ticks {
+            self.configure(t, &mut next_config);
             while next < self.timeline.len() && self.timeline[next].0 == t {
                 self.sim.push_event(self.timeline[next].1.clone());
                 next += 1;
@@ -204,5 +228,27 @@ impl BuiltScenario {
             self.sim.step();
             each(t + 1, &mut self.sim);
         }
+    }
+
+    /// Applies the configuration changes of tick `t` (0-based, about to run), from `*next`
+    /// on in [`Self::configs`] (advanced past them), over the simulation's configuration.
+    /// Returns the configuration now in force if it changed (it is replaced only then).
+    pub fn configure(&mut self, t: u64, next: &mut usize) -> Option<SimulationConfiguration> {
+        let mut changed: Option<SimulationConfiguration> = None;
+        while *next < self.configs.len() && self.configs[*next].0 <= t {
+            if self.configs[*next].0 == t {
+                let c = changed.get_or_insert_with(|| {
+                    self.sim.world.resource::<SimulationConfiguration>().clone()
+                });
+                self.configs[*next].1.apply(c);
+            }
+            *next += 1;
+        }
+        let c = changed?;
+        if *self.sim.world.resource::<SimulationConfiguration>() == c {
+            return None;
+        }
+        self.sim.world.insert_resource(c.clone());
+        Some(c)
     }
 }

@@ -331,6 +331,13 @@ pub enum ScenarioEvent {
         /// Impulse, N·s.
         impulse: f32,
     },
+    /// A configuration change: from this tick on (before any of the tick's systems run, so
+    /// every event of the tick sees it), each section given replaces that section of the
+    /// configuration in force, as the scenario's top-level `config` does for the start.
+    Configure {
+        /// The sections to replace.
+        config: ConfigSections,
+    },
     /// A thrown body.
     Throw {
         /// Grid id.
@@ -395,6 +402,39 @@ pub enum Expectation {
         /// Cell.
         cell: Cell,
     },
+}
+
+/// The configuration in force at tick `tick` (0-based, the tick about to run) given a
+/// scenario's [`Scenario::configurations`] and its start configuration.
+pub fn config_at<'a>(
+    schedule: &'a [(u64, SimulationConfiguration)],
+    start: &'a SimulationConfiguration,
+    tick: u64,
+) -> &'a SimulationConfiguration {
+    let n = schedule.partition_point(|(t, _)| *t <= tick);
+    n.checked_sub(1).map_or(start, |i| &schedule[i].1)
+}
+
+impl Scenario {
+    /// Where the timeline's `Configure` events change the configuration: per tick with at
+    /// least one, in tick order, the configuration in force from that tick on (`start` with
+    /// every `Configure` up to and including that tick applied, in order).
+    pub fn configurations(
+        &self,
+        start: &SimulationConfiguration,
+    ) -> Vec<(u64, SimulationConfiguration)> {
+        let mut out: Vec<(u64, SimulationConfiguration)> = Vec::new();
+        for e in &self.events {
+            let ScenarioEvent::Configure { config } = &e.event else { continue };
+            let mut c = out.last().map_or_else(|| start.clone(), |(_, c)| c.clone());
+            config.apply(&mut c);
+            match out.last_mut() {
+                Some((t, last)) if *t == e.tick => *last = c,
+                _ => out.push((e.tick, c)),
+            }
+        }
+        out
+    }
 }
 
 /// Parses `0x…` (or plain) 64-bit hex.
@@ -514,6 +554,11 @@ impl Scenario {
             }
         }
         let mut last_tick = 0;
+        let schedule = self.configurations(config);
+        let start = config;
+        // The configuration after each `Configure` event so far, in file order (validated at
+        // the event that makes it).
+        let mut running: Option<SimulationConfiguration> = None;
         for (i, e) in self.events.iter().enumerate() {
             let p = format!("events[{i}]");
             if e.tick < last_tick {
@@ -532,7 +577,20 @@ impl Scenario {
                     format!("tick {} is not before the run's end ({})", e.tick, self.ticks),
                 );
             }
+            // Events of a tick see the configuration every `Configure` up to it made.
+            let config = config_at(&schedule, start, e.tick);
             let grid = match &e.event {
+                ScenarioEvent::Configure { config: sections } => {
+                    let mut cfg = running.take().unwrap_or_else(|| start.clone());
+                    sections.apply(&mut cfg);
+                    if let Err(errs) = cfg.validate() {
+                        for issue in errs.0 {
+                            c.err(format!("{p}.event.config.{}", issue.path), issue.message);
+                        }
+                    }
+                    running = Some(cfg);
+                    continue;
+                }
                 ScenarioEvent::DestroyByDamage { grid, cell }
                 | ScenarioEvent::Remove { grid, cell } => {
                     c.cell(&format!("{p}.event.cell"), *cell);
