@@ -152,11 +152,20 @@ pub struct GpuBones {
     pub info: wgpu::Buffer,
     /// The bones.
     pub buffer: wgpu::Buffer,
+    /// The bones as they were at the previous tick synced (same layout), for drawing between
+    /// two ticks; `None` unless asked for ([`Self::with_previous`]).
+    pub previous: Option<wgpu::Buffer>,
 }
 
 impl GpuBones {
     /// Buffers for `chunk_box`, all bones at rest.
     pub fn new(device: &wgpu::Device, chunk_box: ChunkBox) -> Self {
+        Self::with_previous(device, chunk_box, false)
+    }
+
+    /// Buffers for `chunk_box`, all bones at rest, with a second bone buffer for the previous
+    /// tick if `previous`.
+    pub fn with_previous(device: &wgpu::Device, chunk_box: ChunkBox, previous: bool) -> Self {
         let info = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("grid info"),
             size: 32,
@@ -166,10 +175,68 @@ impl GpuBones {
         let buffer = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("bones"),
             size: chunk_box.len() as u64 * CHUNK_BYTES,
-            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+            usage: wgpu::BufferUsages::STORAGE
+                | wgpu::BufferUsages::COPY_DST
+                | wgpu::BufferUsages::COPY_SRC,
             mapped_at_creation: false,
         });
-        Self { chunk_box, info, buffer }
+        let previous = previous.then(|| {
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("previous bones"),
+                size: chunk_box.len() as u64 * CHUNK_BYTES,
+                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            })
+        });
+        Self { chunk_box, info, buffer, previous }
+    }
+
+    /// The buffer the shader reads as the previous tick's bones: [`Self::previous`], or the
+    /// current bones when there is none (drawing between two ticks then draws the last).
+    pub fn previous_or_current(&self) -> &wgpu::Buffer {
+        self.previous.as_ref().unwrap_or(&self.buffer)
+    }
+
+    /// Copies the chunks keyed in `chunks` from the current bones to the previous ones, in a
+    /// submission of its own, and returns how many it copied. wgpu runs every
+    /// `queue.write_buffer` made before a submission ahead of that submission's commands, so
+    /// the copy sees every upload made before this call and none made after it: call it just
+    /// before uploading a new tick's chunks, and the previous buffer holds the tick before.
+    pub fn keep_previous(
+        &self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        chunks: &BTreeSet<[i32; 3]>,
+    ) -> u64 {
+        let Some(previous) = &self.previous else { return 0 };
+        let mut enc = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+            label: Some("keep previous bones"),
+        });
+        let mut copied = 0;
+        let mut run: Option<(usize, usize)> = None;
+        let mut flush = |(start, n): (usize, usize)| {
+            let at = start as u64 * CHUNK_BYTES;
+            enc.copy_buffer_to_buffer(&self.buffer, at, previous, at, n as u64 * CHUNK_BYTES);
+        };
+        for k in chunks {
+            let Some(i) = self.chunk_box.index(IVec3::new(k[2], k[1], k[0])) else { continue };
+            copied += 1;
+            run = match run {
+                Some((s, n)) if s + n == i => Some((s, n + 1)),
+                Some(r) => {
+                    flush(r);
+                    Some((i, 1))
+                }
+                None => Some((i, 1)),
+            };
+        }
+        if let Some(r) = run {
+            flush(r);
+        }
+        if copied > 0 {
+            queue.submit([enc.finish()]);
+        }
+        copied
     }
 
     /// Uploads the chunks keyed in `chunks` (see [`chunk_key`]); returns the bytes written.

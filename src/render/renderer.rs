@@ -53,6 +53,9 @@ struct GridGpu {
     plain_count: u32,
     bones: GpuBones,
     bind_group: wgpu::BindGroup,
+    /// Chunks uploaded at the last tick synced: the previous bones must catch up there at the
+    /// next tick (they are the current ones everywhere else).
+    last_dirty: BTreeSet<[i32; 3]>,
 }
 
 struct Targets {
@@ -104,6 +107,10 @@ pub struct Renderer {
     pub last_upload: UploadStats,
     /// Why the last [`Self::sync`] left a grid out (its bones would not fit a GPU buffer).
     refused: Option<String>,
+    /// Whether grids keep the previous tick's bones too ([`Self::keep_previous_tick`]).
+    keep_previous: bool,
+    /// The simulation tick of the last [`Self::sync`].
+    synced_tick: Option<u64>,
 }
 
 /// The distinct type names of a configuration's block definitions, in first-seen order, and
@@ -126,11 +133,7 @@ impl Renderer {
     pub fn new(gpu: Gpu, config: &SimulationConfiguration, assets: &RenderAssets) -> Self {
         let (_, layer_of_kind) = type_layers(config);
         let device = &gpu.device;
-        let src = format!(
-            "{}\n{}",
-            include_str!("shaders/bones.wgsl"),
-            include_str!("shaders/draw.wgsl")
-        );
+        let src = draw_shader_source();
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("draw"),
             source: wgpu::ShaderSource::Wgsl(src.into()),
@@ -182,6 +185,17 @@ impl Renderer {
                 },
                 wgpu::BindGroupLayoutEntry {
                     binding: 1,
+                    visibility: wgpu::ShaderStages::VERTEX,
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Storage { read_only: true },
+                        has_dynamic_offset: false,
+                        min_binding_size: None,
+                    },
+                    count: None,
+                },
+                // The previous tick's bones (the current ones when not kept).
+                wgpu::BindGroupLayoutEntry {
+                    binding: 2,
                     visibility: wgpu::ShaderStages::VERTEX,
                     ty: wgpu::BindingType::Buffer {
                         ty: wgpu::BufferBindingType::Storage { read_only: true },
@@ -330,6 +344,18 @@ impl Renderer {
             uploaded: UploadStats::default(),
             last_upload: UploadStats::default(),
             refused: None,
+            keep_previous: false,
+            synced_tick: None,
+        }
+    }
+
+    /// Whether to keep each grid's bones of the previous tick on the GPU too (a second bone
+    /// buffer), so that [`Self::draw_between`] can draw between two ticks. Off by default:
+    /// pictures of one tick need no second buffer. A change starts every grid over.
+    pub fn keep_previous_tick(&mut self, on: bool) {
+        if self.keep_previous != on {
+            self.keep_previous = on;
+            self.forget();
         }
     }
 
@@ -356,9 +382,18 @@ impl Renderer {
 
     /// Brings the GPU copy up to date with `world`: face lists of grids whose blocks changed,
     /// bone chunks written since the last call (every chunk, without [`super::bones::attach`]).
+    ///
+    /// With [`Self::keep_previous_tick`], a sync at a later tick than the last first copies
+    /// the chunks about to change (and those that changed at the last one) to the previous
+    /// bones, so they hold the bones of the last tick synced: sync after every tick and they
+    /// are the tick before. Blocks are not kept: a block added or removed at the last tick
+    /// appears or disappears whole.
     pub fn sync(&mut self, world: &mut World) -> UploadStats {
         let mut stats = UploadStats::default();
         self.refused = None;
+        let tick = world.get_resource::<dentlab_systems::prelude::SimulationTick>().map(|t| t.0);
+        let advanced = tick.is_none() || tick != self.synced_tick;
+        self.synced_tick = tick;
         let dirty = world.get_resource_mut::<RenderDirty>().map(|mut d| std::mem::take(&mut d.0));
         let mut grids: Vec<(GridId, Entity)> =
             world.query::<(Entity, &GridId)>().iter(world).map(|(e, id)| (*id, e)).collect();
@@ -397,7 +432,8 @@ impl Renderer {
                         ));
                         continue;
                     }
-                    let gb = GpuBones::new(&self.gpu.device, chunk_box);
+                    let gb =
+                        GpuBones::with_previous(&self.gpu.device, chunk_box, self.keep_previous);
                     let bind_group =
                         self.gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
                             label: Some("grid"),
@@ -411,11 +447,17 @@ impl Renderer {
                                     binding: 1,
                                     resource: gb.buffer.as_entire_binding(),
                                 },
+                                wgpu::BindGroupEntry {
+                                    binding: 2,
+                                    resource: gb.previous_or_current().as_entire_binding(),
+                                },
                             ],
                         });
                     let all = gb.all_chunks();
                     stats.bone_bytes += gb.upload(&self.gpu.queue, bones, &all);
                     stats.bone_chunks += all.len() as u64;
+                    // A grid new to the renderer has no previous tick: it is this one.
+                    gb.keep_previous(&self.gpu.device, &self.gpu.queue, &all);
                     self.grids.push(GridGpu {
                         entity,
                         id,
@@ -426,6 +468,7 @@ impl Renderer {
                         plain_count: 0,
                         bones: gb,
                         bind_group,
+                        last_dirty: BTreeSet::new(),
                     });
                     self.grids.sort_by_key(|g| g.id);
                     self.grids.iter().position(|g| g.entity == entity).expect("just added")
@@ -464,6 +507,18 @@ impl Renderer {
                         .collect(),
                     None => g.bones.all_chunks(),
                 };
+                if g.bones.previous.is_some() {
+                    if advanced {
+                        // The previous bones catch up with the current ones (the last tick)
+                        // where they differ or are about to.
+                        let keep: BTreeSet<[i32; 3]> =
+                            g.last_dirty.union(&chunks).copied().collect();
+                        g.bones.keep_previous(&self.gpu.device, &self.gpu.queue, &keep);
+                        g.last_dirty = chunks.clone();
+                    } else {
+                        g.last_dirty.extend(chunks.iter().copied());
+                    }
+                }
                 stats.bone_chunks += chunks.len() as u64;
                 stats.bone_bytes += g.bones.upload(&self.gpu.queue, bones, &chunks);
             }
@@ -519,6 +574,24 @@ impl Renderer {
         heat_full_scale_m: f32,
         lines: &[LineVertex],
     ) {
+        self.draw_between(camera, view, size, heat_full_scale_m, lines, 1.0);
+    }
+
+    /// [`Self::draw`] with every bone at `mix(previous, last, alpha)`: `alpha` 1 (or more) is
+    /// the last tick synced, exactly as [`Self::draw`]; 0 (or less) the tick before, exactly
+    /// as it was drawn then (with [`Self::keep_previous_tick`]; without, the last tick).
+    /// Blocks, gizmo lines, causes and the heatmap's scale are the last tick's.
+    pub fn draw_between(
+        &mut self,
+        camera: &Camera,
+        view: View,
+        size: (u32, u32),
+        heat_full_scale_m: f32,
+        lines: &[LineVertex],
+        alpha: f32,
+    ) {
+        // The shader reads how far back to go: 0 is the last tick, as the uniform always was.
+        let back = if alpha.is_nan() { 0.0 } else { 1.0 - alpha.clamp(0.0, 1.0) };
         let aspect = size.0 as f32 / size.1.max(1) as f32;
         let vp = camera.view_proj(aspect);
         let light = Vec3::new(0.35, -0.55, 0.76).normalize();
@@ -526,7 +599,7 @@ impl Renderer {
             view_proj: vp.to_cols_array_2d(),
             eye: camera.eye.extend(1.0).to_array(),
             light_dir: light.extend(0.0).to_array(),
-            params: [view.code() as f32, heat_full_scale_m, 0.0, 0.0],
+            params: [view.code() as f32, heat_full_scale_m, back, 0.0],
             face_uv: self.face_uv,
         };
         self.gpu.queue.write_buffer(&self.globals, 0, bytemuck::bytes_of(&g));
@@ -644,17 +717,47 @@ impl Renderer {
         view: View,
         size: (u32, u32),
     ) -> image::RgbaImage {
+        self.frame_between(world, camera, view, size, 1.0)
+    }
+
+    /// [`Self::frame`] drawn at `alpha` between the previous tick synced and this one (see
+    /// [`Self::draw_between`]).
+    pub fn frame_between(
+        &mut self,
+        world: &mut World,
+        camera: &Camera,
+        view: View,
+        size: (u32, u32),
+        alpha: f32,
+    ) -> image::RgbaImage {
         self.sync(world);
         let largest = if view == View::Heatmap { largest_offset(world) } else { 0.0 };
         let scale = heat_scale(largest);
         let lines = if view == View::Gizmos { gizmo_lines(world) } else { Vec::new() };
-        self.draw(camera, view, size, scale, &lines);
+        self.draw_between(camera, view, size, scale, &lines, alpha);
         let mut img = self.read_back();
         if view == View::Heatmap {
             super::legend::draw_heat_legend(&mut img, scale);
         }
         img
     }
+}
+
+/// The face shader: the lattice functions of `bones.wgsl`, their twins reading the previous
+/// tick's bones (the same text with `bones` read as `previous`, so the two sample bit for bit
+/// alike), and `draw.wgsl`.
+pub fn draw_shader_source() -> String {
+    let lattice = include_str!("shaders/bones.wgsl");
+    let from = lattice.find("fn bone_at(").expect("bones.wgsl defines bone_at");
+    let to = lattice.find("// Per-vertex colour").expect("bones.wgsl: sample_cause_colour");
+    let twin = lattice[from..to]
+        .replace("bones[", "previous[")
+        .replace("bone_at(", "previous_at(")
+        .replace("fn sample_offset(", "fn sample_previous_offset(");
+    format!(
+        "{lattice}\n// Generated: the functions above reading the previous tick's bones.\n{twin}\n{}",
+        include_str!("shaders/draw.wgsl")
+    )
 }
 
 /// The heatmap's full scale for a largest offset: that offset, at least 1 cm.

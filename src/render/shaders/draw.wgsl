@@ -13,7 +13,8 @@ struct Globals {
     eye: vec4<f32>,
     // Direction towards the light (xyz).
     light_dir: vec4<f32>,
-    // x: view mode, y: heatmap full-scale offset in metres.
+    // x: view mode, y: heatmap full-scale offset in metres, z: how far back towards the
+    // previous tick the bones are drawn (0: the last tick, 1: the one before; 1 - alpha).
     params: vec4<f32>,
     // UVs of the armour mesh's faces: face f, corner (u, v) in (0,0) (1,0) (0,1) (1,1) order,
     // two corners per vec4.
@@ -23,6 +24,9 @@ struct Globals {
 @group(0) @binding(0) var<uniform> globals: Globals;
 @group(0) @binding(1) var armour: texture_2d_array<f32>;
 @group(0) @binding(2) var armour_sampler: sampler;
+// The previous tick's bones, laid out as `bones` (the same buffer when none are kept); read by
+// `sample_previous_offset`, generated from `sample_offset` (renderer.rs, draw_shader_source).
+@group(1) @binding(2) var<storage, read> previous: array<vec4<f32>>;
 
 struct QuadIn {
     @location(0) origin: vec3<i32>,
@@ -132,7 +136,14 @@ fn vs_face(@builtin(vertex_index) vi: u32, q: QuadIn) -> FaceOut {
     nominal[axis] = select(-1.0, 1.0, positive);
 
     let rest = cell * CELL_SIZE_M;
-    let offset = sample_offset(rest);
+    var offset = sample_offset(rest);
+    // Between two ticks: the last at back = 0 (exactly, as if there were no previous), the
+    // one before at back = 1 (exactly), a mix between.
+    let back = globals.params.z;
+    if back > 0.0 {
+        let before = sample_previous_offset(rest);
+        offset = select(mix(offset, before, back), before, back >= 1.0);
+    }
     let world = rest + offset;
 
     // Texture coordinates: where the vertex sits on the block face, mapped through the
