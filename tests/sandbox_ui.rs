@@ -493,3 +493,52 @@ fn a_configuration_changed_mid_run_is_journalled_and_replays_at_every_tick() {
     assert!(run.failures.is_empty(), "{:?}", run.failures);
     assert_eq!(run.hashes[1..], tuned[..], "after tick 0");
 }
+
+#[test]
+fn the_picture_alpha_is_the_accumulators_fraction_clamped_and_1_when_paused() {
+    use dentlab::sandbox::session::{MAX_TICKS_PER_FRAME, tick_alpha, ticks_due};
+    let near = |a: f32, b: f32| (a - b).abs() < 1e-4;
+    // Whole ticks due and what is left, in ticks.
+    assert_eq!(ticks_due(0.0, 0.25), (0, 0.25));
+    assert_eq!(ticks_due(0.75, 0.5), (1, 0.25));
+    assert_eq!(ticks_due(0.5, -3.0), (0, 0.5), "time never runs backwards");
+    // A slow frame: at most the clamp, and nothing carried (it falls behind, no spiral).
+    assert_eq!(ticks_due(0.5, 1000.0), (MAX_TICKS_PER_FRAME, 0.0));
+    assert_eq!((tick_alpha(-0.5), tick_alpha(0.25), tick_alpha(3.0)), (0.0, 0.25, 1.0));
+
+    let mut s = Session::new(default_scenario(), None, None).unwrap();
+    let rate = s.loaded.scenario.tick_rate as f64;
+    // Paused: nothing runs and the picture is the last tick as it is.
+    assert_eq!(s.advance(1.0), (0, 1.0));
+    // Playing starts a whole tick ahead: the first frame runs a tick at once and draws a
+    // quarter of the way from the paused tick to it (no step back to the tick before).
+    s.playing = true;
+    let (n, a) = s.advance(0.25 / rate);
+    assert!(n == 1 && near(a, 0.25), "{n} {a}");
+    let (n, a) = s.advance(0.5 / rate);
+    assert!(n == 0 && near(a, 0.75), "{n} {a}");
+    let (n, a) = s.advance(0.5 / rate);
+    assert!(n == 1 && near(a, 0.25), "{n} {a}");
+    // Speed scales wall time into ticks.
+    s.speed = 2.0;
+    let (n, a) = s.advance(0.25 / rate);
+    assert!(n == 0 && near(a, 0.75), "{n} {a}");
+    s.speed = 1.0;
+    // A single step while paused: one tick, and the picture holds it (alpha 1).
+    s.playing = false;
+    let t = s.tick();
+    s.step();
+    assert_eq!((s.tick(), s.advance(0.3 / rate)), (t + 1, (0, 1.0)));
+    // The UI keeps the alpha for the renderer and calls back after every tick it plays.
+    let mut ui = SandboxUi::new(s, None);
+    ui.logic(0.1, 0.0);
+    assert_eq!(ui.tick_fraction, 1.0);
+    ui.session.playing = true;
+    let before = ui.session.tick();
+    let mut synced = Vec::new();
+    ui.logic_with(2.5 / rate, 0.0, |w| {
+        synced.push(w.resource::<dentlab_components::SimulationTick>().0)
+    });
+    assert_eq!(synced, vec![before + 1, before + 2, before + 3]);
+    assert!(near(ui.tick_fraction, 0.5), "{}", ui.tick_fraction);
+}

@@ -2,8 +2,9 @@
 //! the same [`Renderer`] as `dentlab run --png`, read back and shown as an egui texture, so
 //! the window and the headless pictures share every line of the renderer.
 //!
-//! The picture shows the latest tick: bones are not interpolated between ticks (at the
-//! default 60 ticks/s a frame rarely falls between two different ticks by more than one).
+//! While playing, the picture is drawn between the last two ticks: the renderer keeps the
+//! previous tick's bones (it is synced after every tick the frame runs) and draws them at
+//! `mix(previous, last, alpha)`, alpha being how far the accumulator is into the next tick.
 
 use super::ui::SandboxUi;
 use crate::render::headless::load_assets;
@@ -19,6 +20,8 @@ struct Shown {
     camera: crate::render::Camera,
     view: View,
     size: (u32, u32),
+    /// Where the picture stands between the last two ticks (1 when paused).
+    alpha: f32,
 }
 
 /// One renderer and the texture it fills.
@@ -78,7 +81,9 @@ impl SandboxApp {
         if vp.renderer.is_none() {
             let gpu = Gpu::new().map_err(|e| e.to_string())?;
             let assets = load_assets(config, None).map_err(|e| e.to_string())?;
-            vp.renderer = Some(Renderer::new(gpu, config, &assets));
+            let mut r = Renderer::new(gpu, config, &assets);
+            r.keep_previous_tick(true);
+            vp.renderer = Some(r);
         }
         Ok(())
     }
@@ -99,7 +104,7 @@ impl SandboxApp {
         if vp.shown.as_ref().is_none_or(|s| s.generation != shown.generation) {
             r.forget();
         }
-        let img = r.frame(world, &shown.camera, shown.view, shown.size);
+        let img = r.frame_between(world, &shown.camera, shown.view, shown.size, shown.alpha);
         let ci = ColorImage::from_rgba_unmultiplied(
             [img.width() as usize, img.height() as usize],
             img.as_raw(),
@@ -131,6 +136,7 @@ impl SandboxApp {
             camera,
             view: self.ui.view,
             size: px,
+            alpha: self.ui.tick_fraction,
         };
         let config = self.ui.session.config().clone();
         if let Err(e) = Self::render(
@@ -151,8 +157,12 @@ impl SandboxApp {
             && let Some(b) = &mut c.session
         {
             let cfg = b.config().clone();
-            let shown_b =
-                Shown { generation: shown.generation + (b.tick() << 32), ..shown.clone() };
+            // B follows A in whole ticks (several a frame at times, synced once): its last.
+            let shown_b = Shown {
+                generation: shown.generation + (b.tick() << 32),
+                alpha: 1.0,
+                ..shown.clone()
+            };
             let _ =
                 Self::render(&mut self.b, ctx, "viewport-b", &mut b.built.sim.world, &cfg, shown_b);
         }
@@ -189,7 +199,18 @@ impl eframe::App for SandboxApp {
         let now = ctx.input(|i| i.time);
         let dt = self.last_time.map_or(0.0, |t| now - t);
         self.last_time = Some(now);
-        self.ui.logic(dt, now);
+        // The renderer follows every tick, so that its previous tick is the one before the
+        // last (for drawing between the two). A world rebuilt since it last drew is
+        // forgotten there first.
+        let generation = self.ui.generation;
+        let a = &mut self.a;
+        self.ui.logic_with(dt, now, |world| {
+            if let Some(r) = &mut a.renderer
+                && a.shown.as_ref().is_some_and(|s| s.generation == generation)
+            {
+                r.sync(world);
+            }
+        });
         let tex = self.a.texture.as_ref().map(|t| t.id());
         let tex_b = self.b.texture.as_ref().map(|t| t.id());
         let sheet = self.sheet.as_ref().map(|t| t.id());
