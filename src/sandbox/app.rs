@@ -11,6 +11,7 @@ use crate::render::headless::load_assets;
 use crate::render::{Gpu, Renderer, View};
 use egui::{ColorImage, TextureHandle, TextureOptions};
 use std::path::PathBuf;
+use std::time::{Duration, Instant};
 
 /// What the last picture showed (re-rendered only when this changes).
 #[derive(Clone, Debug, PartialEq)]
@@ -22,6 +23,37 @@ struct Shown {
     size: (u32, u32),
     /// Where the picture stands between the last two ticks (1 when paused).
     alpha: f32,
+}
+
+/// Where a window's frames go (printed when a `--frames N` run ends).
+#[derive(Clone, Debug, Default)]
+pub struct FrameStats {
+    /// Frames drawn.
+    pub frames: u64,
+    /// Wall time from the first frame's start to the last's.
+    pub span: Duration,
+    /// Time in our code per frame (logic, panels, viewport), summed.
+    pub ours: Duration,
+    /// Viewport pictures rendered (offscreen draw, read-back, texture upload).
+    pub renders: u64,
+    /// Time spent in them, summed.
+    pub render_time: Duration,
+}
+
+impl FrameStats {
+    /// One line: frames, mean frame period, our share, pictures and their mean cost.
+    pub fn summary(&self) -> String {
+        let ms = |d: Duration, n: u64| d.as_secs_f64() * 1e3 / n.max(1) as f64;
+        format!(
+            "{} frames, {:.1} ms a frame ({:.1} ms in the sandbox's code); {} viewport pictures, \
+             {:.1} ms each",
+            self.frames,
+            ms(self.span, self.frames.saturating_sub(1)),
+            ms(self.ours, self.frames),
+            self.renders,
+            ms(self.render_time, self.renders)
+        )
+    }
 }
 
 /// One renderer and the texture it fills.
@@ -54,6 +86,9 @@ pub struct SandboxApp {
     screenshot_asked: bool,
     shot: Option<std::sync::mpsc::Receiver<std::sync::Arc<ColorImage>>>,
     last_time: Option<f64>,
+    /// Frame timing (printed at the end of a `--frames` run).
+    pub stats: FrameStats,
+    first_frame: Option<Instant>,
 }
 
 impl SandboxApp {
@@ -71,6 +106,8 @@ impl SandboxApp {
             screenshot_asked: false,
             shot: None,
             last_time: None,
+            stats: FrameStats::default(),
+            first_frame: None,
         }
     }
 
@@ -95,10 +132,12 @@ impl SandboxApp {
         world: &mut bevy_ecs::world::World,
         config: &dentlab_components::config::SimulationConfiguration,
         shown: Shown,
+        stats: &mut FrameStats,
     ) -> Result<(), String> {
         if vp.shown.as_ref() == Some(&shown) && vp.texture.is_some() {
             return Ok(());
         }
+        let start = Instant::now();
         Self::renderer_for(vp, config)?;
         let r = vp.renderer.as_mut().expect("made above");
         if vp.shown.as_ref().is_none_or(|s| s.generation != shown.generation) {
@@ -115,6 +154,8 @@ impl SandboxApp {
         }
         vp.last_image = Some(img);
         vp.shown = Some(shown);
+        stats.renders += 1;
+        stats.render_time += start.elapsed();
         Ok(())
     }
 
@@ -146,6 +187,7 @@ impl SandboxApp {
             &mut self.ui.session.built.sim.world,
             &config,
             shown.clone(),
+            &mut self.stats,
         ) {
             if self.gpu_error.is_none() {
                 self.ui.status = format!("no picture: {e}");
@@ -163,8 +205,9 @@ impl SandboxApp {
                 alpha: 1.0,
                 ..shown.clone()
             };
+            let world = &mut b.built.sim.world;
             let _ =
-                Self::render(&mut self.b, ctx, "viewport-b", &mut b.built.sim.world, &cfg, shown_b);
+                Self::render(&mut self.b, ctx, "viewport-b", world, &cfg, shown_b, &mut self.stats);
         }
         if let Some(path) = req.screenshot {
             match &self.a.last_image {
@@ -195,6 +238,9 @@ impl SandboxApp {
 
 impl eframe::App for SandboxApp {
     fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
+        let started = Instant::now();
+        let first = *self.first_frame.get_or_insert(started);
+        self.stats.span = started - first;
         let ctx = ui.ctx().clone();
         let now = ctx.input(|i| i.time);
         let dt = self.last_time.map_or(0.0, |t| now - t);
@@ -217,6 +263,8 @@ impl eframe::App for SandboxApp {
         let size = self.ui.show(ui, tex, tex_b, sheet);
         self.after_frame(&ctx, size);
         self.frames += 1;
+        self.stats.frames = self.frames;
+        self.stats.ours += started.elapsed();
         // Smoke tests: after N frames, ask for a screenshot of the window, then close.
         if let Some(n) = self.exit_after {
             if self.frames >= n && !self.screenshot_asked {
@@ -228,6 +276,7 @@ impl eframe::App for SandboxApp {
                         let _ = tx.send(img);
                     });
                 } else {
+                    println!("frame timing: {}", self.stats.summary());
                     ctx.send_viewport_cmd(egui::ViewportCommand::Close);
                 }
             }
@@ -244,6 +293,7 @@ impl eframe::App for SandboxApp {
                         None => eprintln!("error: screenshot of unexpected size"),
                     }
                 }
+                println!("frame timing: {}", self.stats.summary());
                 ctx.send_viewport_cmd(egui::ViewportCommand::Close);
             }
             // Keep frames coming until done.
