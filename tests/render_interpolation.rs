@@ -126,3 +126,28 @@ fn rendering_between_ticks_never_changes_the_state_hash() {
     });
     assert_eq!(plain_hashes, drawn_hashes);
 }
+
+#[test]
+fn the_content_version_changes_only_when_what_is_drawn_changes() {
+    let Some(gpu) = gpu_or_skip("the_content_version_changes_only_when_what_is_drawn_changes")
+    else {
+        return;
+    };
+    // Dents at ticks 0, 1, 2 (SLAB), then quiet ticks.
+    let (mut built, config) = scene(&SLAB.replace("ticks: 3", "ticks: 6"));
+    let mut r = renderer(gpu, &config);
+    r.keep_previous_tick(true);
+    r.sync(&mut built.sim.world);
+    let first = r.content_version();
+    r.sync(&mut built.sim.world);
+    assert_eq!(r.content_version(), first, "nothing happened, nothing changed");
+    assert!(!r.between_ticks_differ());
+    let mut seen = Vec::new();
+    built.run(5, |_, sim| {
+        let v = r.content_version();
+        r.sync(&mut sim.world);
+        seen.push((r.content_version() != v, r.between_ticks_differ()));
+    });
+    // Ticks 1–3 dent; tick 4 moves nothing but the previous bones catch up; tick 5 is quiet.
+    assert_eq!(seen, vec![(true, true), (true, true), (true, true), (true, false), (false, false)]);
+}

@@ -111,6 +111,8 @@ pub struct Renderer {
     keep_previous: bool,
     /// The simulation tick of the last [`Self::sync`].
     synced_tick: Option<u64>,
+    /// Bumped whenever a sync changes what the GPU holds ([`Self::content_version`]).
+    content_version: u64,
 }
 
 /// The distinct type names of a configuration's block definitions, in first-seen order, and
@@ -346,6 +348,7 @@ impl Renderer {
             refused: None,
             keep_previous: false,
             synced_tick: None,
+            content_version: 0,
         }
     }
 
@@ -378,6 +381,7 @@ impl Renderer {
     /// bone writes made outside the tick schedule (which [`RenderDirty`] does not see).
     pub fn forget(&mut self) {
         self.grids.clear();
+        self.content_version += 1;
     }
 
     /// Brings the GPU copy up to date with `world`: face lists of grids whose blocks changed,
@@ -398,7 +402,9 @@ impl Renderer {
         let mut grids: Vec<(GridId, Entity)> =
             world.query::<(Entity, &GridId)>().iter(world).map(|(e, id)| (*id, e)).collect();
         grids.sort();
+        let held = self.grids.len();
         self.grids.retain(|g| grids.iter().any(|(_, e)| *e == g.entity));
+        let mut changed = held != self.grids.len();
         for (id, entity) in grids {
             let (Some(grid), Some(bones)) =
                 (world.get::<BlockGrid>(entity), world.get::<BoneStorage>(entity))
@@ -412,6 +418,7 @@ impl Renderer {
                 && !self.grids[i].bones.chunk_box.contains(&ChunkBox::of_grid(grid))
             {
                 self.grids.remove(i);
+                changed = true;
                 known = None;
             }
             let i = match known {
@@ -513,7 +520,8 @@ impl Renderer {
                         // where they differ or are about to.
                         let keep: BTreeSet<[i32; 3]> =
                             g.last_dirty.union(&chunks).copied().collect();
-                        g.bones.keep_previous(&self.gpu.device, &self.gpu.queue, &keep);
+                        changed |=
+                            g.bones.keep_previous(&self.gpu.device, &self.gpu.queue, &keep) > 0;
                         g.last_dirty = chunks.clone();
                     } else {
                         g.last_dirty.extend(chunks.iter().copied());
@@ -522,6 +530,9 @@ impl Renderer {
                 stats.bone_chunks += chunks.len() as u64;
                 stats.bone_bytes += g.bones.upload(&self.gpu.queue, bones, &chunks);
             }
+        }
+        if changed || stats != UploadStats::default() {
+            self.content_version += 1;
         }
         self.uploaded += stats;
         self.last_upload = stats;
@@ -700,6 +711,19 @@ impl Renderer {
             pixels.extend_from_slice(&row[..(w * 4) as usize]);
         }
         image::RgbaImage::from_raw(w, h, pixels).expect("size matches")
+    }
+
+    /// A number that changes whenever a [`Self::sync`] changes what is drawn (bones, previous
+    /// bones, faces, grids): the same number, camera, view, size and alpha give the same
+    /// picture, so a caller can skip drawing it again.
+    pub fn content_version(&self) -> u64 {
+        self.content_version
+    }
+
+    /// Whether the previous tick's bones differ from the last tick's anywhere, i.e. whether
+    /// alpha changes the picture (with [`Self::keep_previous_tick`]; never without).
+    pub fn between_ticks_differ(&self) -> bool {
+        self.grids.iter().any(|g| g.bones.previous.is_some() && !g.last_dirty.is_empty())
     }
 
     /// Why the last [`Self::sync`] left a grid out, if it did: its bones would not fit one GPU

@@ -16,7 +16,9 @@ use std::time::{Duration, Instant};
 /// What the last picture showed (re-rendered only when this changes).
 #[derive(Clone, Debug, PartialEq)]
 struct Shown {
-    tick: u64,
+    /// The renderer's [`Renderer::content_version`] (filled in by `render`): a tick that
+    /// changes nothing drawn draws nothing.
+    content: u64,
     generation: u64,
     camera: crate::render::Camera,
     view: View,
@@ -134,14 +136,23 @@ impl SandboxApp {
         shown: Shown,
         stats: &mut FrameStats,
     ) -> Result<(), String> {
-        if vp.shown.as_ref() == Some(&shown) && vp.texture.is_some() {
-            return Ok(());
-        }
         let start = Instant::now();
         Self::renderer_for(vp, config)?;
         let r = vp.renderer.as_mut().expect("made above");
         if vp.shown.as_ref().is_none_or(|s| s.generation != shown.generation) {
             r.forget();
+        }
+        // What would be drawn: unchanged content (a tick that moved nothing, a paused world),
+        // camera, view and size draw the same picture, and alpha matters only where the last
+        // two ticks differ.
+        r.sync(world);
+        let mut shown = shown;
+        shown.content = r.content_version();
+        if !r.between_ticks_differ() {
+            shown.alpha = 1.0;
+        }
+        if vp.shown.as_ref() == Some(&shown) && vp.texture.is_some() {
+            return Ok(());
         }
         let img = r.frame_between(world, &shown.camera, shown.view, shown.size, shown.alpha);
         let ci = ColorImage::from_rgba_unmultiplied(
@@ -172,7 +183,7 @@ impl SandboxApp {
         }
         let camera = self.ui.orbit.camera();
         let shown = Shown {
-            tick: self.ui.session.tick(),
+            content: 0,
             generation: self.ui.generation,
             camera,
             view: self.ui.view,
@@ -200,8 +211,9 @@ impl SandboxApp {
         {
             let cfg = b.config().clone();
             // B follows A in whole ticks (several a frame at times, synced once): its last.
+            // A new B (re-run) is a new world.
             let shown_b = Shown {
-                generation: shown.generation + (b.tick() << 32),
+                generation: shown.generation + (c.generation << 32),
                 alpha: 1.0,
                 ..shown.clone()
             };

@@ -53,6 +53,8 @@ pub struct Compare {
     pub deltas: Vec<(Vec3, f32)>,
     /// Side by side pictures instead of the delta overlay.
     pub side_by_side: bool,
+    /// Bumped whenever B is re-run (a new world: its renderer must forget the old one).
+    pub generation: u64,
 }
 
 /// What the GPU layer is asked to do after the frame.
@@ -369,6 +371,7 @@ impl SandboxUi {
             session: None,
             deltas: Vec::new(),
             side_by_side: false,
+            generation: 0,
         });
         self.rerun_compare();
     }
@@ -389,6 +392,7 @@ impl SandboxUi {
                 }
                 c.deltas = deltas(&mut self.session, &mut b);
                 c.session = Some(b);
+                c.generation += 1;
             }
             Err(e) => self.status = format!("compare failed: {e}"),
         }
