@@ -542,3 +542,49 @@ fn the_picture_alpha_is_the_accumulators_fraction_clamped_and_1_when_paused() {
     assert_eq!(synced, vec![before + 1, before + 2, before + 3]);
     assert!(near(ui.tick_fraction, 0.5), "{}", ui.tick_fraction);
 }
+
+#[test]
+fn tuning_through_the_panel_mid_run_keeps_the_journal_a_replay() {
+    let journal = temp("panel-tuned.replay");
+    let mut s = Session::new(default_scenario(), None, Some(journal.clone())).unwrap();
+    // Start from a tuned configuration (at tick 0: the journal's start), then restore the
+    // shipped one with the panel's Defaults button after three ticks.
+    let mut c = s.config().clone();
+    c.bone_deformation.max_bone_offset_m = 0.3;
+    s.set_config(c);
+    s.queue(SimEvent::Block(BlockEvent {
+        grid: GridId(0),
+        cell: IVec3::new(12, 8, 25),
+        action: BlockAction::DestroyByDamage,
+    }));
+    let mut ui = SandboxUi::new(s, None);
+    ui.tab = Tab::Tuning;
+    let mut h = harness(ui);
+    h.run_steps(2);
+    for _ in 0..3 {
+        h.get_by_label("Step").click();
+        h.run_steps(1);
+    }
+    assert_eq!(h.state().session.tick(), 3);
+    h.get_by_label("Defaults").click();
+    h.run_steps(2);
+    h.state_mut().session.queue(SimEvent::Block(BlockEvent {
+        grid: GridId(0),
+        cell: IVec3::new(20, 8, 25),
+        action: BlockAction::DestroyByDamage,
+    }));
+    for _ in 0..3 {
+        h.get_by_label("Step").click();
+        h.run_steps(1);
+    }
+    let session = &h.state().session;
+    assert_eq!(*session.config(), SimulationConfiguration::standard());
+    let hashes: Vec<(u64, u64)> = session.recorded.iter().map(|t| (t.tick, t.hash)).collect();
+    assert_eq!(hashes.len(), 6);
+    assert_eq!(session.recorded[3].config.as_ref(), Some(&SimulationConfiguration::standard()));
+    drop(h); // flushes the journal
+    let r = load_replay(&journal).unwrap();
+    let replayed: Vec<(u64, u64)> = r.ticks.iter().map(|t| (t.tick, t.hash)).collect();
+    assert_eq!(replayed, hashes);
+    assert_eq!(check_replay(&r).unwrap().first_divergence, None);
+}
