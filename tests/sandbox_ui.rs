@@ -588,3 +588,45 @@ fn tuning_through_the_panel_mid_run_keeps_the_journal_a_replay() {
     assert_eq!(replayed, hashes);
     assert_eq!(check_replay(&r).unwrap().first_divergence, None);
 }
+
+#[test]
+fn a_scenarios_configure_event_plays_in_the_sandbox_and_the_draft_follows_it() {
+    // The built-in hull with a Configure event at tick 2 (0-based) and a destruction after it.
+    let mut loaded = default_scenario();
+    let mut sections = dentlab::scenario::ConfigSections::default();
+    let mut bones = loaded.config.bone_deformation.clone();
+    bones.max_bone_offset_m = 0.15;
+    sections.bone_deformation = Some(bones);
+    loaded.scenario.events.push(dentlab::scenario::TimedEvent {
+        tick: 2,
+        event: dentlab::scenario::ScenarioEvent::Configure { config: sections },
+    });
+    let journal = temp("scripted.replay");
+    let s = Session::new(loaded.clone(), None, Some(journal.clone())).unwrap();
+    let mut ui = SandboxUi::new(s, None);
+    ui.session.playing = true;
+    for _ in 0..5 {
+        ui.logic(1.0 / 60.0, 0.0);
+    }
+    ui.session.playing = false;
+    assert!(ui.session.tick() >= 4);
+    // The scripted change held (the draft followed it instead of undoing it).
+    assert_eq!(ui.session.config().bone_deformation.max_bone_offset_m, 0.15);
+    assert_eq!(ui.draft.bone_deformation.max_bone_offset_m, 0.15);
+    let hashes: Vec<(u64, u64)> = ui.session.recorded.iter().map(|t| (t.tick, t.hash)).collect();
+    // The headless run of the scenario agrees at every tick, and so does the journal.
+    let run = run_scenario(
+        &loaded,
+        &RunOptions { ticks: Some(ui.session.tick()), hash_every: Some(1), ..Default::default() },
+    )
+    .unwrap();
+    assert_eq!(run.hashes[1..], hashes[..]);
+    // Reset (nothing tuned): the scenario's own start again, its change on its tick.
+    ui.reset();
+    assert_eq!(*ui.session.config(), loaded.config);
+    drop(ui);
+    let r = load_replay(&journal).unwrap();
+    let replayed: Vec<(u64, u64)> = r.ticks.iter().map(|t| (t.tick, t.hash)).collect();
+    assert_eq!(replayed, hashes);
+    assert_eq!(check_replay(&r).unwrap().first_divergence, None);
+}

@@ -64,11 +64,13 @@ struct Viewport {
     texture: Option<TextureHandle>,
     shown: Option<Shown>,
     last_image: Option<image::RgbaImage>,
+    /// What was asked when making a renderer last failed: tried again only when that changes.
+    failed: Option<Shown>,
 }
 
 impl Viewport {
     fn new() -> Self {
-        Self { renderer: None, texture: None, shown: None, last_image: None }
+        Self { renderer: None, texture: None, shown: None, last_image: None, failed: None }
     }
 }
 
@@ -137,7 +139,13 @@ impl SandboxApp {
         stats: &mut FrameStats,
     ) -> Result<(), String> {
         let start = Instant::now();
-        Self::renderer_for(vp, config)?;
+        if vp.renderer.is_none() && vp.failed.as_ref() == Some(&shown) {
+            return Ok(());
+        }
+        if let Err(e) = Self::renderer_for(vp, config) {
+            vp.failed = Some(shown);
+            return Err(e);
+        }
         let r = vp.renderer.as_mut().expect("made above");
         if vp.shown.as_ref().is_none_or(|s| s.generation != shown.generation) {
             r.forget();

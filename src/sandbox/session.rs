@@ -71,6 +71,10 @@ pub struct Session {
     last_spent: [Duration; 7],
     /// The configuration the last tick ran under (a change is journalled with the next tick).
     last_config: SimulationConfiguration,
+    /// Whether [`Self::set_config`] changed the configuration since the run started (then a
+    /// reset starts from the live configuration; otherwise from the scenario's, its own
+    /// `Configure` events coming again on their ticks).
+    tuned: bool,
     /// The last tick's state hash.
     pub hash: u64,
 }
@@ -103,6 +107,7 @@ impl Session {
             costs: VecDeque::new(),
             last_spent: [Duration::ZERO; 7],
             last_config,
+            tuned: false,
             hash: 0,
         };
         s.hash = s.built.sim.state_hash();
@@ -224,6 +229,7 @@ impl Session {
             self.open_journal_file(true);
             return;
         }
+        self.tuned = true;
         self.built.sim.world.insert_resource(config);
     }
 
@@ -316,10 +322,13 @@ impl Session {
         (n, tick_alpha(owed))
     }
 
-    /// Back to the scenario's start (with the current configuration and seed); a new journal.
+    /// Back to the scenario's start (with the current configuration if it was tuned since
+    /// the run started, and the current seed); a new journal.
     pub fn reset(&mut self) -> Result<(), ScenarioError> {
-        let live = self.config().clone();
-        self.loaded.config = live;
+        if self.tuned {
+            let live = self.config().clone();
+            self.loaded.config = live;
+        }
         self.restart()
     }
 
@@ -338,6 +347,7 @@ impl Session {
         self.last_spent = [Duration::ZERO; 7];
         self.accumulator = None;
         self.last_config = self.loaded.config.clone();
+        self.tuned = false;
         self.hash = self.built.sim.state_hash();
         self.open_journal();
         Ok(())
@@ -356,6 +366,7 @@ impl Session {
     pub fn replace_scenario(&mut self, loaded: LoadedScenario) -> Result<(), ScenarioError> {
         let inputs: Vec<RecordedTick> = std::mem::take(&mut self.recorded);
         let queued = std::mem::take(&mut self.queued);
+        let tuned = self.tuned;
         let old = std::mem::replace(&mut self.loaded, loaded);
         let seed_was_scenario = self.seed == old.scenario.seed;
         if seed_was_scenario {
@@ -387,6 +398,7 @@ impl Session {
             self.step();
         }
         self.queued = queued;
+        self.tuned = tuned;
         Ok(())
     }
 

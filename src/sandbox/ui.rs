@@ -84,6 +84,9 @@ pub struct SandboxUi {
     pub draft: SimulationConfiguration,
     /// Why the draft is not applied (validation), if so.
     pub draft_error: Option<String>,
+    /// The live configuration the draft started from: when the live one changes otherwise
+    /// (a scenario's `Configure` event, a replay's change), the draft follows it.
+    draft_of: SimulationConfiguration,
     /// The bone inspected.
     pub inspected: Option<(GridId, IVec3)>,
     /// The right panel's tab.
@@ -133,6 +136,7 @@ impl SandboxUi {
             params,
             orbit: OrbitCamera::from_camera(&cam),
             view: View::Shaded,
+            draft_of: draft.clone(),
             draft,
             draft_error: None,
             inspected: None,
@@ -233,6 +237,17 @@ impl SandboxUi {
     }
 
     fn apply_draft(&mut self) {
+        if *self.session.config() != self.draft_of {
+            // Changed under the draft, not by it: the draft follows (it would undo it).
+            let live = self.session.config().clone();
+            if live.blocks != self.draft_of.blocks {
+                self.requests.rebuild = true;
+            }
+            self.draft = live.clone();
+            self.draft_of = live;
+            self.draft_error = None;
+            return;
+        }
         if self.draft == *self.session.config() {
             self.draft_error = None;
             return;
@@ -241,6 +256,7 @@ impl SandboxUi {
             Ok(()) => {
                 let blocks_changed = self.draft.blocks != self.session.config().blocks;
                 self.session.set_config(self.draft.clone());
+                self.draft_of = self.draft.clone();
                 self.draft_error = None;
                 if blocks_changed {
                     self.requests.rebuild = true;
