@@ -173,6 +173,22 @@ fn events_after_a_configure_event_resolve_their_types_under_it() {
         _ => None,
     });
     assert_eq!(radius, Some(9.0));
+    // An event of the same tick listed before the change runs under it too (the change
+    // applies at the start of its tick).
+    let before = format!(
+        "        (tick: 5, event: Explosion(at: (3.0, 3.0, 4.0), kind: \"grenade\")),\n{bigger}"
+    );
+    let loaded = parse_scenario(Path::new("configure.ron"), &scenario(&before)).unwrap();
+    let built = dentlab::scenario::build_simulation(&loaded, None).unwrap();
+    let radii: Vec<(u64, f32)> = built
+        .timeline
+        .iter()
+        .filter_map(|(t, e)| match e {
+            dentlab_systems::prelude::SimEvent::Explosion(x) => Some((*t, x.radius_m)),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(radii, vec![(5, 9.0), (7, 9.0)]);
     // And an unknown explosion type after a change that removes it is an error at that event.
     let none = r#"        (tick: 5, event: Configure(config: (explosion: (types: [
             (name: "mine", radius_m: 2.0, damage: 10.0, deformation_intensity: 0.2, falloff: Linear),

@@ -194,14 +194,11 @@ pub fn build_simulation(
     }
     // Each event is resolved (types to their values) under the configuration in force at its
     // tick.
-    let schedule = s.configurations(&loaded.config);
+    let mut in_force = ConfigCursor::new(s, &loaded.config);
     let timeline = s
         .events
         .iter()
-        .filter_map(|e| {
-            to_sim_event(&e.event, config_at(&schedule, &loaded.config, e.tick))
-                .map(|x| (e.tick, x))
-        })
+        .filter_map(|e| to_sim_event(&e.event, in_force.at(e.tick)).map(|x| (e.tick, x)))
         .collect();
     let configs = s
         .events

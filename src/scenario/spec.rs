@@ -404,36 +404,32 @@ pub enum Expectation {
     },
 }
 
-/// The configuration in force at tick `tick` (0-based, the tick about to run) given a
-/// scenario's [`Scenario::configurations`] and its start configuration.
-pub fn config_at<'a>(
-    schedule: &'a [(u64, SimulationConfiguration)],
-    start: &'a SimulationConfiguration,
-    tick: u64,
-) -> &'a SimulationConfiguration {
-    let n = schedule.partition_point(|(t, _)| *t <= tick);
-    n.checked_sub(1).map_or(start, |i| &schedule[i].1)
+/// Walks a timeline in tick order, giving each tick the configuration in force there: the
+/// start configuration with every `Configure` event up to and including that tick applied, in
+/// order. Holds one configuration whatever the number of changes.
+pub struct ConfigCursor<'a> {
+    events: &'a [TimedEvent],
+    next: usize,
+    current: SimulationConfiguration,
 }
 
-impl Scenario {
-    /// Where the timeline's `Configure` events change the configuration: per tick with at
-    /// least one, in tick order, the configuration in force from that tick on (`start` with
-    /// every `Configure` up to and including that tick applied, in order).
-    pub fn configurations(
-        &self,
-        start: &SimulationConfiguration,
-    ) -> Vec<(u64, SimulationConfiguration)> {
-        let mut out: Vec<(u64, SimulationConfiguration)> = Vec::new();
-        for e in &self.events {
-            let ScenarioEvent::Configure { config } = &e.event else { continue };
-            let mut c = out.last().map_or_else(|| start.clone(), |(_, c)| c.clone());
-            config.apply(&mut c);
-            match out.last_mut() {
-                Some((t, last)) if *t == e.tick => *last = c,
-                _ => out.push((e.tick, c)),
+impl<'a> ConfigCursor<'a> {
+    /// A cursor over `scenario`'s timeline from `start`.
+    pub fn new(scenario: &'a Scenario, start: &SimulationConfiguration) -> Self {
+        Self { events: &scenario.events, next: 0, current: start.clone() }
+    }
+
+    /// The configuration in force at `tick` (0-based, the tick about to run); ask in
+    /// non-decreasing tick order (a timeline out of order is an error reported by
+    /// [`Scenario::check`]).
+    pub fn at(&mut self, tick: u64) -> &SimulationConfiguration {
+        while let Some(e) = self.events.get(self.next).filter(|e| e.tick <= tick) {
+            if let ScenarioEvent::Configure { config } = &e.event {
+                config.apply(&mut self.current);
             }
+            self.next += 1;
         }
-        out
+        &self.current
     }
 }
 
@@ -554,8 +550,8 @@ impl Scenario {
             }
         }
         let mut last_tick = 0;
-        let schedule = self.configurations(config);
         let start = config;
+        let mut in_force = ConfigCursor::new(self, start);
         // The configuration after each `Configure` event so far, in file order (validated at
         // the event that makes it).
         let mut running: Option<SimulationConfiguration> = None;
@@ -578,7 +574,7 @@ impl Scenario {
                 );
             }
             // Events of a tick see the configuration every `Configure` up to it made.
-            let config = config_at(&schedule, start, e.tick);
+            let config = in_force.at(e.tick);
             let grid = match &e.event {
                 ScenarioEvent::Configure { config: sections } => {
                     let mut cfg = running.take().unwrap_or_else(|| start.clone());
