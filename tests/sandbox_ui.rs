@@ -418,3 +418,215 @@ fn dragging_a_curve_point_keeps_the_falloff_valid() {
     cfg.explosion.types[0].falloff = Falloff::Curve(p);
     assert!(cfg.validate().is_ok());
 }
+
+/// Plays a UI session: a destruction, ticks, a tuning change through the Tuning draft (the
+/// path the panel takes), another destruction, more ticks. Returns the ticks' hashes.
+fn tuned_mid_run(ui: &mut SandboxUi, offset_m: Option<f32>) -> Vec<(u64, u64)> {
+    ui.tool = Tool::Destroy;
+    ui.click(&hit_at(IVec3::new(12, 8, 25)));
+    for _ in 0..4 {
+        ui.session.step();
+    }
+    if let Some(m) = offset_m {
+        ui.draft.bone_deformation.max_bone_offset_m = m;
+        ui.draft.random_deformation.max_intensity = 0.1;
+    }
+    ui.logic(0.0, 0.0);
+    ui.click(&hit_at(IVec3::new(20, 8, 25)));
+    ui.session.playing = true;
+    for _ in 0..6 {
+        ui.logic(1.0 / 60.0, 0.0);
+    }
+    ui.session.playing = false;
+    ui.session.recorded.iter().map(|t| (t.tick, t.hash)).collect()
+}
+
+#[test]
+fn a_configuration_changed_mid_run_is_journalled_and_replays_at_every_tick() {
+    let journal = temp("tuned.replay");
+    let s = Session::new(default_scenario(), None, Some(journal.clone())).unwrap();
+    let mut ui = SandboxUi::new(s, None);
+    let tuned = tuned_mid_run(&mut ui, Some(0.08));
+    assert_eq!(ui.session.config().bone_deformation.max_bone_offset_m, 0.08);
+    // The run without the change differs from the tick of the second click on, and not before.
+    let mut plain_ui = SandboxUi::new(Session::new(default_scenario(), None, None).unwrap(), None);
+    let plain = tuned_mid_run(&mut plain_ui, None);
+    assert_eq!(tuned.len(), plain.len());
+    assert!(tuned.len() >= 11);
+    assert_eq!(tuned[..5], plain[..5]);
+    assert_ne!(tuned[5].1, plain[5].1, "the change must matter");
+    // The configuration change is recorded on the tick after it, and only there.
+    let changed: Vec<u64> =
+        ui.session.recorded.iter().filter(|t| t.config.is_some()).map(|t| t.tick).collect();
+    assert_eq!(changed, vec![6]);
+    let export = ui.session.export_scenario();
+    drop(ui); // flushes the journal
+    // The journal replayed headless gives the session's hash at every tick.
+    let r = load_replay(&journal).unwrap();
+    assert!(r.truncated.is_none(), "{:?}", r.truncated);
+    let replayed: Vec<(u64, u64)> = r.ticks.iter().map(|t| (t.tick, t.hash)).collect();
+    assert_eq!(replayed, tuned);
+    let c = check_replay(&r).unwrap();
+    assert_eq!((c.ticks, c.first_divergence), (tuned.len() as u64, None));
+    // `dentlab run JOURNAL` agrees (the CLI's replay check).
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_dentlab"))
+        .arg("run")
+        .arg(&journal)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    // Reopened in the sandbox, the journal plays the change again at its tick.
+    let mut again = Session::from_replay(load_replay(&journal).unwrap(), None).unwrap();
+    assert_eq!(*again.config(), default_scenario().config, "it starts from the start");
+    for (tick, hash) in &tuned {
+        again.step();
+        assert_eq!((again.tick(), again.hash), (*tick, *hash));
+    }
+    assert_eq!(again.config().bone_deformation.max_bone_offset_m, 0.08);
+    // The export carries the change as a Configure event and verifies: its hash expectation
+    // holds, and every tick's hash is the session's.
+    assert!(export.contains("Configure("), "{export}");
+    let path = temp("tuned-export.ron");
+    std::fs::write(&path, &export).unwrap();
+    let l = dentlab::scenario::load_scenario(&path).unwrap();
+    let run = run_scenario(&l, &RunOptions { hash_every: Some(1), ..Default::default() }).unwrap();
+    assert!(run.failures.is_empty(), "{:?}", run.failures);
+    assert_eq!(run.hashes[1..], tuned[..], "after tick 0");
+}
+
+#[test]
+fn the_picture_alpha_is_the_accumulators_fraction_clamped_and_1_when_paused() {
+    use dentlab::sandbox::session::{MAX_TICKS_PER_FRAME, tick_alpha, ticks_due};
+    let near = |a: f32, b: f32| (a - b).abs() < 1e-4;
+    // Whole ticks due and what is left, in ticks.
+    assert_eq!(ticks_due(0.0, 0.25), (0, 0.25));
+    assert_eq!(ticks_due(0.75, 0.5), (1, 0.25));
+    assert_eq!(ticks_due(0.5, -3.0), (0, 0.5), "time never runs backwards");
+    // A slow frame: at most the clamp, and nothing carried (it falls behind, no spiral).
+    assert_eq!(ticks_due(0.5, 1000.0), (MAX_TICKS_PER_FRAME, 0.0));
+    assert_eq!((tick_alpha(-0.5), tick_alpha(0.25), tick_alpha(3.0)), (0.0, 0.25, 1.0));
+
+    let mut s = Session::new(default_scenario(), None, None).unwrap();
+    let rate = s.loaded.scenario.tick_rate as f64;
+    // Paused: nothing runs and the picture is the last tick as it is.
+    assert_eq!(s.advance(1.0), (0, 1.0));
+    // Playing starts a whole tick ahead: the first frame runs a tick at once and draws a
+    // quarter of the way from the paused tick to it (no step back to the tick before).
+    s.playing = true;
+    let (n, a) = s.advance(0.25 / rate);
+    assert!(n == 1 && near(a, 0.25), "{n} {a}");
+    let (n, a) = s.advance(0.5 / rate);
+    assert!(n == 0 && near(a, 0.75), "{n} {a}");
+    let (n, a) = s.advance(0.5 / rate);
+    assert!(n == 1 && near(a, 0.25), "{n} {a}");
+    // Speed scales wall time into ticks.
+    s.speed = 2.0;
+    let (n, a) = s.advance(0.25 / rate);
+    assert!(n == 0 && near(a, 0.75), "{n} {a}");
+    s.speed = 1.0;
+    // A single step while paused: one tick, and the picture holds it (alpha 1).
+    s.playing = false;
+    let t = s.tick();
+    s.step();
+    assert_eq!((s.tick(), s.advance(0.3 / rate)), (t + 1, (0, 1.0)));
+    // The UI keeps the alpha for the renderer and calls back after every tick it plays.
+    let mut ui = SandboxUi::new(s, None);
+    ui.logic(0.1, 0.0);
+    assert_eq!(ui.tick_fraction, 1.0);
+    ui.session.playing = true;
+    let before = ui.session.tick();
+    let mut synced = Vec::new();
+    ui.logic_with(2.5 / rate, 0.0, |w| {
+        synced.push(w.resource::<dentlab_components::SimulationTick>().0)
+    });
+    assert_eq!(synced, vec![before + 1, before + 2, before + 3]);
+    assert!(near(ui.tick_fraction, 0.5), "{}", ui.tick_fraction);
+}
+
+#[test]
+fn tuning_through_the_panel_mid_run_keeps_the_journal_a_replay() {
+    let journal = temp("panel-tuned.replay");
+    let mut s = Session::new(default_scenario(), None, Some(journal.clone())).unwrap();
+    // Start from a tuned configuration (at tick 0: the journal's start), then restore the
+    // shipped one with the panel's Defaults button after three ticks.
+    let mut c = s.config().clone();
+    c.bone_deformation.max_bone_offset_m = 0.3;
+    s.set_config(c);
+    s.queue(SimEvent::Block(BlockEvent {
+        grid: GridId(0),
+        cell: IVec3::new(12, 8, 25),
+        action: BlockAction::DestroyByDamage,
+    }));
+    let mut ui = SandboxUi::new(s, None);
+    ui.tab = Tab::Tuning;
+    let mut h = harness(ui);
+    h.run_steps(2);
+    for _ in 0..3 {
+        h.get_by_label("Step").click();
+        h.run_steps(1);
+    }
+    assert_eq!(h.state().session.tick(), 3);
+    h.get_by_label("Defaults").click();
+    h.run_steps(2);
+    h.state_mut().session.queue(SimEvent::Block(BlockEvent {
+        grid: GridId(0),
+        cell: IVec3::new(20, 8, 25),
+        action: BlockAction::DestroyByDamage,
+    }));
+    for _ in 0..3 {
+        h.get_by_label("Step").click();
+        h.run_steps(1);
+    }
+    let session = &h.state().session;
+    assert_eq!(*session.config(), SimulationConfiguration::standard());
+    let hashes: Vec<(u64, u64)> = session.recorded.iter().map(|t| (t.tick, t.hash)).collect();
+    assert_eq!(hashes.len(), 6);
+    assert_eq!(session.recorded[3].config.as_ref(), Some(&SimulationConfiguration::standard()));
+    drop(h); // flushes the journal
+    let r = load_replay(&journal).unwrap();
+    let replayed: Vec<(u64, u64)> = r.ticks.iter().map(|t| (t.tick, t.hash)).collect();
+    assert_eq!(replayed, hashes);
+    assert_eq!(check_replay(&r).unwrap().first_divergence, None);
+}
+
+#[test]
+fn a_scenarios_configure_event_plays_in_the_sandbox_and_the_draft_follows_it() {
+    // The built-in hull with a Configure event at tick 2 (0-based) and a destruction after it.
+    let mut loaded = default_scenario();
+    let mut sections = dentlab::scenario::ConfigSections::default();
+    let mut bones = loaded.config.bone_deformation.clone();
+    bones.max_bone_offset_m = 0.15;
+    sections.bone_deformation = Some(bones);
+    loaded.scenario.events.push(dentlab::scenario::TimedEvent {
+        tick: 2,
+        event: dentlab::scenario::ScenarioEvent::Configure { config: sections },
+    });
+    let journal = temp("scripted.replay");
+    let s = Session::new(loaded.clone(), None, Some(journal.clone())).unwrap();
+    let mut ui = SandboxUi::new(s, None);
+    ui.session.playing = true;
+    for _ in 0..5 {
+        ui.logic(1.0 / 60.0, 0.0);
+    }
+    ui.session.playing = false;
+    assert!(ui.session.tick() >= 4);
+    // The scripted change held (the draft followed it instead of undoing it).
+    assert_eq!(ui.session.config().bone_deformation.max_bone_offset_m, 0.15);
+    assert_eq!(ui.draft.bone_deformation.max_bone_offset_m, 0.15);
+    let hashes: Vec<(u64, u64)> = ui.session.recorded.iter().map(|t| (t.tick, t.hash)).collect();
+    // The headless run of the scenario agrees at every tick, and so does the journal.
+    let run = run_scenario(
+        &loaded,
+        &RunOptions { ticks: Some(ui.session.tick()), hash_every: Some(1), ..Default::default() },
+    )
+    .unwrap();
+    assert_eq!(run.hashes[1..], hashes[..]);
+    // Reset (nothing tuned): the scenario's own start again, its change on its tick.
+    ui.reset();
+    assert_eq!(*ui.session.config(), loaded.config);
+    drop(ui);
+    let r = load_replay(&journal).unwrap();
+    let replayed: Vec<(u64, u64)> = r.ticks.iter().map(|t| (t.tick, t.hash)).collect();
+    assert_eq!(replayed, hashes);
+    assert_eq!(check_replay(&r).unwrap().first_divergence, None);
+}

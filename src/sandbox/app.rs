@@ -2,23 +2,60 @@
 //! the same [`Renderer`] as `dentlab run --png`, read back and shown as an egui texture, so
 //! the window and the headless pictures share every line of the renderer.
 //!
-//! The picture shows the latest tick: bones are not interpolated between ticks (at the
-//! default 60 ticks/s a frame rarely falls between two different ticks by more than one).
+//! While playing, the picture is drawn between the last two ticks: the renderer keeps the
+//! previous tick's bones (it is synced after every tick the frame runs) and draws them at
+//! `mix(previous, last, alpha)`, alpha being how far the accumulator is into the next tick.
 
 use super::ui::SandboxUi;
 use crate::render::headless::load_assets;
 use crate::render::{Gpu, Renderer, View};
 use egui::{ColorImage, TextureHandle, TextureOptions};
 use std::path::PathBuf;
+use std::time::{Duration, Instant};
 
 /// What the last picture showed (re-rendered only when this changes).
 #[derive(Clone, Debug, PartialEq)]
 struct Shown {
-    tick: u64,
+    /// The renderer's [`Renderer::content_version`] (filled in by `render`): a tick that
+    /// changes nothing drawn draws nothing.
+    content: u64,
     generation: u64,
     camera: crate::render::Camera,
     view: View,
     size: (u32, u32),
+    /// Where the picture stands between the last two ticks (1 when paused).
+    alpha: f32,
+}
+
+/// Where a window's frames go (printed when a `--frames N` run ends).
+#[derive(Clone, Debug, Default)]
+pub struct FrameStats {
+    /// Frames drawn.
+    pub frames: u64,
+    /// Wall time from the first frame's start to the last's.
+    pub span: Duration,
+    /// Time in our code per frame (logic, panels, viewport), summed.
+    pub ours: Duration,
+    /// Viewport pictures rendered (offscreen draw, read-back, texture upload).
+    pub renders: u64,
+    /// Time spent in them, summed.
+    pub render_time: Duration,
+}
+
+impl FrameStats {
+    /// One line: frames, mean frame period, our share, pictures and their mean cost.
+    pub fn summary(&self) -> String {
+        let ms = |d: Duration, n: u64| d.as_secs_f64() * 1e3 / n.max(1) as f64;
+        format!(
+            "{} frames, {:.1} ms a frame ({:.1} ms in the sandbox's code); {} viewport pictures, \
+             {:.1} ms each",
+            self.frames,
+            ms(self.span, self.frames.saturating_sub(1)),
+            ms(self.ours, self.frames),
+            self.renders,
+            ms(self.render_time, self.renders)
+        )
+    }
 }
 
 /// One renderer and the texture it fills.
@@ -27,11 +64,13 @@ struct Viewport {
     texture: Option<TextureHandle>,
     shown: Option<Shown>,
     last_image: Option<image::RgbaImage>,
+    /// What was asked when making a renderer last failed: tried again only when that changes.
+    failed: Option<Shown>,
 }
 
 impl Viewport {
     fn new() -> Self {
-        Self { renderer: None, texture: None, shown: None, last_image: None }
+        Self { renderer: None, texture: None, shown: None, last_image: None, failed: None }
     }
 }
 
@@ -51,6 +90,9 @@ pub struct SandboxApp {
     screenshot_asked: bool,
     shot: Option<std::sync::mpsc::Receiver<std::sync::Arc<ColorImage>>>,
     last_time: Option<f64>,
+    /// Frame timing (printed at the end of a `--frames` run).
+    pub stats: FrameStats,
+    first_frame: Option<Instant>,
 }
 
 impl SandboxApp {
@@ -68,6 +110,8 @@ impl SandboxApp {
             screenshot_asked: false,
             shot: None,
             last_time: None,
+            stats: FrameStats::default(),
+            first_frame: None,
         }
     }
 
@@ -78,7 +122,9 @@ impl SandboxApp {
         if vp.renderer.is_none() {
             let gpu = Gpu::new().map_err(|e| e.to_string())?;
             let assets = load_assets(config, None).map_err(|e| e.to_string())?;
-            vp.renderer = Some(Renderer::new(gpu, config, &assets));
+            let mut r = Renderer::new(gpu, config, &assets);
+            r.keep_previous_tick(true);
+            vp.renderer = Some(r);
         }
         Ok(())
     }
@@ -90,16 +136,33 @@ impl SandboxApp {
         world: &mut bevy_ecs::world::World,
         config: &dentlab_components::config::SimulationConfiguration,
         shown: Shown,
+        stats: &mut FrameStats,
     ) -> Result<(), String> {
-        if vp.shown.as_ref() == Some(&shown) && vp.texture.is_some() {
+        let start = Instant::now();
+        if vp.renderer.is_none() && vp.failed.as_ref() == Some(&shown) {
             return Ok(());
         }
-        Self::renderer_for(vp, config)?;
+        if let Err(e) = Self::renderer_for(vp, config) {
+            vp.failed = Some(shown);
+            return Err(e);
+        }
         let r = vp.renderer.as_mut().expect("made above");
         if vp.shown.as_ref().is_none_or(|s| s.generation != shown.generation) {
             r.forget();
         }
-        let img = r.frame(world, &shown.camera, shown.view, shown.size);
+        // What would be drawn: unchanged content (a tick that moved nothing, a paused world),
+        // camera, view and size draw the same picture, and alpha matters only where the last
+        // two ticks differ.
+        r.sync(world);
+        let mut shown = shown;
+        shown.content = r.content_version();
+        if !r.between_ticks_differ() {
+            shown.alpha = 1.0;
+        }
+        if vp.shown.as_ref() == Some(&shown) && vp.texture.is_some() {
+            return Ok(());
+        }
+        let img = r.frame_between(world, &shown.camera, shown.view, shown.size, shown.alpha);
         let ci = ColorImage::from_rgba_unmultiplied(
             [img.width() as usize, img.height() as usize],
             img.as_raw(),
@@ -110,6 +173,8 @@ impl SandboxApp {
         }
         vp.last_image = Some(img);
         vp.shown = Some(shown);
+        stats.renders += 1;
+        stats.render_time += start.elapsed();
         Ok(())
     }
 
@@ -126,11 +191,12 @@ impl SandboxApp {
         }
         let camera = self.ui.orbit.camera();
         let shown = Shown {
-            tick: self.ui.session.tick(),
+            content: 0,
             generation: self.ui.generation,
             camera,
             view: self.ui.view,
             size: px,
+            alpha: self.ui.tick_fraction,
         };
         let config = self.ui.session.config().clone();
         if let Err(e) = Self::render(
@@ -140,6 +206,7 @@ impl SandboxApp {
             &mut self.ui.session.built.sim.world,
             &config,
             shown.clone(),
+            &mut self.stats,
         ) {
             if self.gpu_error.is_none() {
                 self.ui.status = format!("no picture: {e}");
@@ -151,10 +218,16 @@ impl SandboxApp {
             && let Some(b) = &mut c.session
         {
             let cfg = b.config().clone();
-            let shown_b =
-                Shown { generation: shown.generation + (b.tick() << 32), ..shown.clone() };
+            // B follows A in whole ticks (several a frame at times, synced once): its last.
+            // A new B (re-run) is a new world.
+            let shown_b = Shown {
+                generation: shown.generation + (c.generation << 32),
+                alpha: 1.0,
+                ..shown.clone()
+            };
+            let world = &mut b.built.sim.world;
             let _ =
-                Self::render(&mut self.b, ctx, "viewport-b", &mut b.built.sim.world, &cfg, shown_b);
+                Self::render(&mut self.b, ctx, "viewport-b", world, &cfg, shown_b, &mut self.stats);
         }
         if let Some(path) = req.screenshot {
             match &self.a.last_image {
@@ -185,17 +258,33 @@ impl SandboxApp {
 
 impl eframe::App for SandboxApp {
     fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
+        let started = Instant::now();
+        let first = *self.first_frame.get_or_insert(started);
+        self.stats.span = started - first;
         let ctx = ui.ctx().clone();
         let now = ctx.input(|i| i.time);
         let dt = self.last_time.map_or(0.0, |t| now - t);
         self.last_time = Some(now);
-        self.ui.logic(dt, now);
+        // The renderer follows every tick, so that its previous tick is the one before the
+        // last (for drawing between the two). A world rebuilt since it last drew is
+        // forgotten there first.
+        let generation = self.ui.generation;
+        let a = &mut self.a;
+        self.ui.logic_with(dt, now, |world| {
+            if let Some(r) = &mut a.renderer
+                && a.shown.as_ref().is_some_and(|s| s.generation == generation)
+            {
+                r.sync(world);
+            }
+        });
         let tex = self.a.texture.as_ref().map(|t| t.id());
         let tex_b = self.b.texture.as_ref().map(|t| t.id());
         let sheet = self.sheet.as_ref().map(|t| t.id());
         let size = self.ui.show(ui, tex, tex_b, sheet);
         self.after_frame(&ctx, size);
         self.frames += 1;
+        self.stats.frames = self.frames;
+        self.stats.ours += started.elapsed();
         // Smoke tests: after N frames, ask for a screenshot of the window, then close.
         if let Some(n) = self.exit_after {
             if self.frames >= n && !self.screenshot_asked {
@@ -207,6 +296,7 @@ impl eframe::App for SandboxApp {
                         let _ = tx.send(img);
                     });
                 } else {
+                    println!("frame timing: {}", self.stats.summary());
                     ctx.send_viewport_cmd(egui::ViewportCommand::Close);
                 }
             }
@@ -223,6 +313,7 @@ impl eframe::App for SandboxApp {
                         None => eprintln!("error: screenshot of unexpected size"),
                     }
                 }
+                println!("frame timing: {}", self.stats.summary());
                 ctx.send_viewport_cmd(egui::ViewportCommand::Close);
             }
             // Keep frames coming until done.

@@ -53,6 +53,8 @@ pub struct Compare {
     pub deltas: Vec<(Vec3, f32)>,
     /// Side by side pictures instead of the delta overlay.
     pub side_by_side: bool,
+    /// Bumped whenever B is re-run (a new world: its renderer must forget the old one).
+    pub generation: u64,
 }
 
 /// What the GPU layer is asked to do after the frame.
@@ -82,6 +84,9 @@ pub struct SandboxUi {
     pub draft: SimulationConfiguration,
     /// Why the draft is not applied (validation), if so.
     pub draft_error: Option<String>,
+    /// The live configuration the draft started from: when the live one changes otherwise
+    /// (a scenario's `Configure` event, a replay's change), the draft follows it.
+    draft_of: SimulationConfiguration,
     /// The bone inspected.
     pub inspected: Option<(GridId, IVec3)>,
     /// The right panel's tab.
@@ -109,7 +114,8 @@ pub struct SandboxUi {
     pub seed_field: u64,
     /// Bumped whenever the world is rebuilt (the renderer must forget what it uploaded).
     pub generation: u64,
-    /// Fraction of the next tick elapsed at the last frame (for the status line).
+    /// Where the picture stands between the tick before the last (0) and the last (1): the
+    /// fraction of the next tick elapsed at the last frame while playing, 1 when paused.
     pub tick_fraction: f32,
     /// Where screenshots go.
     pub screenshot_dir: PathBuf,
@@ -130,6 +136,7 @@ impl SandboxUi {
             params,
             orbit: OrbitCamera::from_camera(&cam),
             view: View::Shaded,
+            draft_of: draft.clone(),
             draft,
             draft_error: None,
             inspected: None,
@@ -148,7 +155,7 @@ impl SandboxUi {
             requests: Requests::default(),
             seed_field,
             generation: 0,
-            tick_fraction: 0.0,
+            tick_fraction: 1.0,
             screenshot_dir: PathBuf::from("."),
         }
     }
@@ -195,9 +202,20 @@ impl SandboxUi {
 
     /// Per-frame logic: runs ticks for `dt` seconds, applies the draft, polls files.
     pub fn logic(&mut self, dt: f64, now: f64) {
+        self.logic_with(dt, now, |_| {});
+    }
+
+    /// [`Self::logic`], calling `after_tick` with the world after every tick played (the
+    /// window syncs its renderer there, for the picture's interpolation between ticks).
+    pub fn logic_with(
+        &mut self,
+        dt: f64,
+        now: f64,
+        mut after_tick: impl FnMut(&mut bevy_ecs::world::World),
+    ) {
         self.apply_draft();
-        let (_, frac) = self.session.advance(dt);
-        self.tick_fraction = frac;
+        let (_, alpha) = self.session.advance_with(dt, |s| after_tick(&mut s.built.sim.world));
+        self.tick_fraction = alpha;
         if now - self.last_poll >= 1.0 {
             self.last_poll = now;
             self.poll_files();
@@ -219,6 +237,17 @@ impl SandboxUi {
     }
 
     fn apply_draft(&mut self) {
+        if *self.session.config() != self.draft_of {
+            // Changed under the draft, not by it: the draft follows (it would undo it).
+            let live = self.session.config().clone();
+            if live.blocks != self.draft_of.blocks {
+                self.requests.rebuild = true;
+            }
+            self.draft = live.clone();
+            self.draft_of = live;
+            self.draft_error = None;
+            return;
+        }
         if self.draft == *self.session.config() {
             self.draft_error = None;
             return;
@@ -227,6 +256,7 @@ impl SandboxUi {
             Ok(()) => {
                 let blocks_changed = self.draft.blocks != self.session.config().blocks;
                 self.session.set_config(self.draft.clone());
+                self.draft_of = self.draft.clone();
                 self.draft_error = None;
                 if blocks_changed {
                     self.requests.rebuild = true;
@@ -261,6 +291,8 @@ impl SandboxUi {
                         self.draft = l.config.clone();
                         match self.session.replace_scenario(l) {
                             Ok(()) => {
+                                // The file's configuration, then the session's changes again.
+                                self.draft = self.session.config().clone();
                                 self.generation += 1;
                                 self.requests.rebuild = true;
                                 self.status = format!(
@@ -355,6 +387,7 @@ impl SandboxUi {
             session: None,
             deltas: Vec::new(),
             side_by_side: false,
+            generation: 0,
         });
         self.rerun_compare();
     }
@@ -375,6 +408,7 @@ impl SandboxUi {
                 }
                 c.deltas = deltas(&mut self.session, &mut b);
                 c.session = Some(b);
+                c.generation += 1;
             }
             Err(e) => self.status = format!("compare failed: {e}"),
         }
@@ -572,12 +606,6 @@ impl SandboxUi {
                 self.export();
             }
         });
-        if self.session.config_changed_mid_run {
-            ui.colored_label(
-                Color32::from_rgb(230, 180, 60),
-                "configuration changed mid-run: the journal no longer replays this session; Reset starts a clean one",
-            );
-        }
     }
 
     fn tools_ui(&mut self, ui: &mut egui::Ui) {

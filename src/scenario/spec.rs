@@ -331,6 +331,13 @@ pub enum ScenarioEvent {
         /// Impulse, N·s.
         impulse: f32,
     },
+    /// A configuration change: from this tick on (before any of the tick's systems run, so
+    /// every event of the tick sees it), each section given replaces that section of the
+    /// configuration in force, as the scenario's top-level `config` does for the start.
+    Configure {
+        /// The sections to replace.
+        config: ConfigSections,
+    },
     /// A thrown body.
     Throw {
         /// Grid id.
@@ -395,6 +402,35 @@ pub enum Expectation {
         /// Cell.
         cell: Cell,
     },
+}
+
+/// Walks a timeline in tick order, giving each tick the configuration in force there: the
+/// start configuration with every `Configure` event up to and including that tick applied, in
+/// order. Holds one configuration whatever the number of changes.
+pub struct ConfigCursor<'a> {
+    events: &'a [TimedEvent],
+    next: usize,
+    current: SimulationConfiguration,
+}
+
+impl<'a> ConfigCursor<'a> {
+    /// A cursor over `scenario`'s timeline from `start`.
+    pub fn new(scenario: &'a Scenario, start: &SimulationConfiguration) -> Self {
+        Self { events: &scenario.events, next: 0, current: start.clone() }
+    }
+
+    /// The configuration in force at `tick` (0-based, the tick about to run); ask in
+    /// non-decreasing tick order (a timeline out of order is an error reported by
+    /// [`Scenario::check`]).
+    pub fn at(&mut self, tick: u64) -> &SimulationConfiguration {
+        while let Some(e) = self.events.get(self.next).filter(|e| e.tick <= tick) {
+            if let ScenarioEvent::Configure { config } = &e.event {
+                config.apply(&mut self.current);
+            }
+            self.next += 1;
+        }
+        &self.current
+    }
 }
 
 /// Parses `0x…` (or plain) 64-bit hex.
@@ -514,6 +550,11 @@ impl Scenario {
             }
         }
         let mut last_tick = 0;
+        let start = config;
+        let mut in_force = ConfigCursor::new(self, start);
+        // The configuration after each `Configure` event so far, in file order (validated at
+        // the event that makes it).
+        let mut running: Option<SimulationConfiguration> = None;
         for (i, e) in self.events.iter().enumerate() {
             let p = format!("events[{i}]");
             if e.tick < last_tick {
@@ -532,7 +573,20 @@ impl Scenario {
                     format!("tick {} is not before the run's end ({})", e.tick, self.ticks),
                 );
             }
+            // Events of a tick see the configuration every `Configure` up to it made.
+            let config = in_force.at(e.tick);
             let grid = match &e.event {
+                ScenarioEvent::Configure { config: sections } => {
+                    let mut cfg = running.take().unwrap_or_else(|| start.clone());
+                    sections.apply(&mut cfg);
+                    if let Err(errs) = cfg.validate() {
+                        for issue in errs.0 {
+                            c.err(format!("{p}.event.config.{}", issue.path), issue.message);
+                        }
+                    }
+                    running = Some(cfg);
+                    continue;
+                }
                 ScenarioEvent::DestroyByDamage { grid, cell }
                 | ScenarioEvent::Remove { grid, cell } => {
                     c.cell(&format!("{p}.event.cell"), *cell);
