@@ -2,7 +2,7 @@
 
 use crate::block::{Block, CELL_SIZE_M};
 use crate::chunked::{ChunkedVolume, VolumeTooLarge};
-use crate::delta::BoneDelta;
+use crate::delta::{BoneDelta, PLANE_GROUPS};
 use bevy_ecs::prelude::*;
 use glam::{IVec3, Vec3};
 
@@ -289,8 +289,11 @@ impl BoneStorage {
         // Missing chunks are allocated as the pass reaches them. Storage can only be refused
         // for grids far past any placeable size.
         let _ = self.update_chunks_with(lo, hi, trigger, true, |base, l0, l1, c| {
-            fn row8(p: &mut [f32]) -> &mut [[f32; 8]] {
-                p.as_chunks_mut().0
+            // Fixed-size views, and indices masked to their size, so that the row loop has
+            // no bounds checks.
+            fn row8(p: &mut [f32]) -> &mut [[f32; 8]; 64] {
+                let groups: &mut [[f32; 8]] = p.as_chunks_mut().0;
+                groups.try_into().expect("a chunk plane is 64 rows of 8")
             }
             let code = c.code;
             let [x, y, z, moved, last] =
@@ -305,7 +308,8 @@ impl BoneStorage {
                     if rows & (1 << r) == 0 {
                         continue;
                     }
-                    let (d, g) = ((lz * 8 + ly) as usize, 2 * r + half);
+                    let d = (lz * 8 + ly) as usize & 63;
+                    let g = (2 * r + half) & (PLANE_GROUPS - 1);
                     add_clamped8(
                         [&mut x[d], &mut y[d], &mut z[d], &mut moved[d], &mut last[d]],
                         code,

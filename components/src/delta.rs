@@ -17,7 +17,11 @@ pub const DELTA_ROW: usize = 16;
 /// widened by one bone on each side.
 pub const DELTA_MAX_DIM: i32 = 7;
 const MAX_ROWS: usize = (DELTA_MAX_DIM * DELTA_MAX_DIM) as usize;
-const PLANE: usize = MAX_ROWS * DELTA_ROW;
+/// Entries of one plane: the rows, padded to a power of two of 8-lane groups so that the
+/// applying pass indexes groups with a mask instead of a bounds check.
+const PLANE: usize = (MAX_ROWS * DELTA_ROW).next_power_of_two();
+/// 8-lane groups in a plane.
+pub(crate) const PLANE_GROUPS: usize = PLANE / 8;
 
 /// Summed pushes for the bones of a box of at most 7³, in rows along x.
 ///
@@ -238,9 +242,11 @@ impl BoneDelta {
     /// The four planes as groups of 8 lanes, for the applying pass (which zeroes what it
     /// takes).
     #[inline(always)]
-    pub(crate) fn planes8_mut(&mut self) -> [&mut [[f32; 8]]; 4] {
-        let [px, py, pz, pl] = &mut *self.planes;
-        [px.as_chunks_mut().0, py.as_chunks_mut().0, pz.as_chunks_mut().0, pl.as_chunks_mut().0]
+    pub(crate) fn planes8_mut(&mut self) -> [&mut [[f32; 8]; PLANE_GROUPS]; 4] {
+        self.planes.each_mut().map(|p| {
+            let groups: &mut [[f32; 8]] = p.as_chunks_mut().0;
+            groups.try_into().expect("a plane is PLANE_GROUPS groups")
+        })
     }
 
     /// Forgets the row marks once every row was taken.
