@@ -157,6 +157,62 @@ impl BoneDelta {
         }
     }
 
+    /// Adds one edge's three lines along axis `A`, each of `count` bones: C from `c`, P from
+    /// `c` moved one bone against `sp` along the first other axis, Q from `c` moved one bone
+    /// against `sq` along the second (axis order). `pushes` and `lens` are C's, P's and Q's.
+    /// The sums are those of three [`Self::add_line`] calls in that order (the three lines
+    /// are different bones); as there, every push must be zero along `A`.
+    ///
+    /// # Panics
+    /// When a bone of the lines lies outside the box.
+    #[inline(always)]
+    pub fn add_edge_lines<const A: usize>(
+        &mut self,
+        c: IVec3,
+        (sp, sq): (i32, i32),
+        count: i32,
+        pushes: [Vec3; 3],
+        lens: [f32; 3],
+    ) {
+        if count <= 0 {
+            return;
+        }
+        let (p, q) = [(1, 2), (0, 2), (0, 1)][A];
+        let strides = self.strides();
+        // One check of the box around all three lines.
+        let (mut lo, mut hi) = (c - self.lo, c - self.lo);
+        hi[A] += count - 1;
+        for (axis, s) in [(p, sp), (q, sq)] {
+            lo[axis] -= s.max(0);
+            hi[axis] -= s.min(0);
+        }
+        assert!(
+            lo.cmpge(IVec3::ZERO).all() && hi.cmplt(self.dims).all(),
+            "edge lines from {c} outside the delta box"
+        );
+        let kc = self.index(c) as isize;
+        let k = [kc, kc - sp as isize * strides[p], kc - sq as isize * strides[q]];
+        let step = strides[A];
+        let [px, py, pz, pl] = &mut *self.planes;
+        let (pp, pq) = match A {
+            0 => (py, pz),
+            1 => (px, pz),
+            _ => (px, py),
+        };
+        // Inside the box every index is below PLANE (checked above); the mask only lets the
+        // compiler drop its own checks.
+        let m = |i: isize| i as usize & (PLANE - 1);
+        for i in 0..count as isize {
+            let o = i * step;
+            for l in 0..3 {
+                let at = m(k[l] + o);
+                pp[at] += pushes[l][p];
+                pq[at] += pushes[l][q];
+                pl[at] += lens[l];
+            }
+        }
+    }
+
     /// Adds `f(k)` for `k = 0, 1, …` to the bones `lo..=hi` (inclusive, in the box) in
     /// (z, y, x) order, `f` giving a push and its length.
     #[inline]

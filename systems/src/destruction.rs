@@ -219,10 +219,13 @@ impl EdgePass<'_> {
             let mut c = self.own.0;
             c[p] = sides.bone[p][sp_i];
             c[q] = sides.bone[q][sq_i];
-            let d = &mut *self.delta;
-            d.add_line::<A>(c, planes, push * ic, amount * ic);
-            d.add_line::<A>(c - axis(p) * sp, planes, push * ip, amount * ip);
-            d.add_line::<A>(c - axis(q) * sq, planes, push * iq, amount * iq);
+            self.delta.add_edge_lines::<A>(
+                c,
+                (sp, sq),
+                planes,
+                [push * ic, push * ip, push * iq],
+                [amount * ic, amount * ip, amount * iq],
+            );
             self.pushes += 3 * planes as u32;
         }
     }
