@@ -356,7 +356,40 @@ pub struct RunsAlong<'a, const A: usize> {
     step: usize,
 }
 
+/// A cell coordinate along one axis as a [`Neighbourhood`] addresses it (see
+/// [`Neighbourhood::cell_at`]): worked out once per coordinate, used by many runs.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct CellAt {
+    /// The chunk step along the axis (0 or 1), at the axis' bit of the view's chunk number.
+    chunk: u8,
+    /// The coordinate within its chunk.
+    local: u8,
+}
+
+impl Neighbourhood<'_> {
+    /// Cell coordinate `c` along `axis`, which must lie in the view.
+    #[inline(always)]
+    pub fn cell_at(&self, axis: usize, c: i32) -> CellAt {
+        let o = (c >> 4) - self.base[axis];
+        debug_assert!((0..=1).contains(&o), "cell {c} outside the view along {axis}");
+        CellAt { chunk: ((o & 1) << axis) as u8, local: (c & 15) as u8 }
+    }
+}
+
 impl<const A: usize> RunsAlong<'_, A> {
+    /// [`Self::occupied`] for cell coordinates already worked out by
+    /// [`Neighbourhood::cell_at`] (`p` along the first other axis, `q` the second).
+    #[inline(always)]
+    pub fn occupied_at(&self, p: CellAt, q: CellAt) -> bool {
+        let chunk = (self.step | usize::from(p.chunk) | usize::from(q.chunk)) & 7;
+        // Rows along A are numbered (slower other axis · 16 + faster one): q is the slower.
+        let r = usize::from(q.local) * 16 + usize::from(p.local);
+        let bits = &self.around.bits;
+        let first = u32::from(bits[chunk].0[A][r]);
+        let second = u32::from(bits[chunk | (1 << A)].0[A][r]);
+        first & self.want[0] == self.want[0] && second & self.want[1] == self.want[1]
+    }
+
     /// Whether the run through the cells with coordinate `cp` on the first other axis and
     /// `cq` on the second (axis order) is all occupied. Both must lie in the view.
     #[inline(always)]

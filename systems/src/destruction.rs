@@ -157,8 +157,16 @@ pub fn corner_pattern(
     let sides = AxisSides::of(block);
     scratch.reset(own, &sides);
     let n = block.size.cells();
+    let around = grid.neighbourhood(block.min - IVec3::ONE, block.min + IVec3::splat(n));
+    // The cells just inside and just outside each face, as the view addresses them.
+    let cells = core::array::from_fn(|i| {
+        core::array::from_fn(|side| {
+            [around.cell_at(i, sides.in_cell[i][side]), around.cell_at(i, sides.out_cell[i][side])]
+        })
+    });
     let mut edges = EdgePass {
-        around: grid.neighbourhood(block.min - IVec3::ONE, block.min + IVec3::splat(n)),
+        around: &around,
+        cells,
         sides,
         min: block.min,
         n,
@@ -178,7 +186,9 @@ pub fn corner_pattern(
 
 /// The state of [`corner_pattern`] while it walks the edges.
 struct EdgePass<'a> {
-    around: Neighbourhood<'a>,
+    around: &'a Neighbourhood<'a>,
+    /// Per axis and side, the cell just inside the block and the one just outside.
+    cells: [[[CellAt; 2]; 2]; 3],
     sides: AxisSides,
     min: IVec3,
     n: i32,
@@ -194,40 +204,51 @@ impl EdgePass<'_> {
     /// The four edges along axis `A` (in [`EDGES`] order).
     #[inline(always)]
     fn along<const A: usize>(&mut self) {
+        let around = self.around;
+        let runs = around.runs_along::<A>(self.min[A], self.n);
+        self.edge::<A, 0>(&runs);
+        self.edge::<A, 1>(&runs);
+        self.edge::<A, 2>(&runs);
+        self.edge::<A, 3>(&runs);
+    }
+
+    /// Edge `K` (in [`EDGES`] order) of the four along axis `A`: its signs are constants.
+    #[inline(always)]
+    fn edge<const A: usize, const K: usize>(&mut self, runs: &RunsAlong<'_, A>) {
         let (p, q) = [(1, 2), (0, 2), (0, 1)][A];
-        let planes = self.own.1[A] - self.own.0[A] + 1;
-        let runs = self.around.runs_along::<A>(self.min[A], self.n);
-        for (k, (sp, sq)) in [(1, 1), (1, -1), (-1, 1), (-1, -1)].into_iter().enumerate() {
-            let (sp_i, sq_i) = ((sp < 0) as usize, (sq < 0) as usize);
-            let sides = &self.sides;
-            // Corner test (spec §3.2): the three other quadrants, each a run of n cells
-            // along the edge.
-            let (inp, outp) = (sides.in_cell[p][sp_i], sides.out_cell[p][sp_i]);
-            let (inq, outq) = (sides.in_cell[q][sq_i], sides.out_cell[q][sq_i]);
-            if !(runs.occupied(outp, inq) && runs.occupied(inp, outq) && runs.occupied(outp, outq))
-            {
-                continue;
-            }
-            self.mask |= 1 << (A * 4 + k);
-            let position = (sides.offset[p][sp_i], sides.offset[q][sq_i]);
-            let [ic, ip, iq] =
-                bone_intensities(self.table.0[position.0 as usize][position.1 as usize], position);
-            let amount = self.amount_m;
-            let push = edge_direction(p, q, sp, sq) * amount;
-            // C on every lattice plane of the block along the edge; P and Q one bone
-            // outwards along p and q.
-            let mut c = self.own.0;
-            c[p] = sides.bone[p][sp_i];
-            c[q] = sides.bone[q][sq_i];
-            self.delta.add_edge_lines::<A>(
-                c,
-                (sp, sq),
-                planes,
-                [push * ic, push * ip, push * iq],
-                [amount * ic, amount * ip, amount * iq],
-            );
-            self.pushes += 3 * planes as u32;
+        let (sp_i, sq_i) = (K >> 1, K & 1);
+        let (sp, sq) = (1 - 2 * sp_i as i32, 1 - 2 * sq_i as i32);
+        // Corner test (spec §3.2): the three other quadrants, each a run of n cells along
+        // the edge.
+        let [inp, outp] = self.cells[p][sp_i];
+        let [inq, outq] = self.cells[q][sq_i];
+        if !(runs.occupied_at(outp, inq)
+            && runs.occupied_at(inp, outq)
+            && runs.occupied_at(outp, outq))
+        {
+            return;
         }
+        self.mask |= 1 << (A * 4 + K);
+        let sides = &self.sides;
+        let position = (sides.offset[p][sp_i], sides.offset[q][sq_i]);
+        let [ic, ip, iq] =
+            bone_intensities(self.table.0[position.0 as usize][position.1 as usize], position);
+        let amount = self.amount_m;
+        let push = edge_direction(p, q, sp, sq) * amount;
+        // C on every lattice plane of the block along the edge; P and Q one bone outwards
+        // along p and q.
+        let planes = self.own.1[A] - self.own.0[A] + 1;
+        let mut c = self.own.0;
+        c[p] = sides.bone[p][sp_i];
+        c[q] = sides.bone[q][sq_i];
+        self.delta.add_edge_lines::<A>(
+            c,
+            (sp, sq),
+            planes,
+            [push * ic, push * ip, push * iq],
+            [amount * ic, amount * ip, amount * iq],
+        );
+        self.pushes += 3 * planes as u32;
     }
 }
 
