@@ -2,13 +2,24 @@
 //! a falloff. Explosions (spec §5) are built on this.
 
 use dentlab_components::prelude::*;
-use glam::{BVec4A, IVec3, Vec3, Vec4};
+use glam::{IVec3, Vec3};
+use wide::{CmpGe, CmpGt, CmpLt, f32x8};
 
 /// Bones along a chunk row.
 const EDGE: usize = BoneStorage::CHUNK_EDGE as usize;
 
-/// Lane indices of the two halves of a chunk row.
-const LANES: [Vec4; 2] = [Vec4::new(0.0, 1.0, 2.0, 3.0), Vec4::new(4.0, 5.0, 6.0, 7.0)];
+/// Lane indices of a chunk row.
+const LANES: f32x8 = f32x8::new([0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0]);
+
+/// Lane masks of a row's halves, by (first half written, second half written).
+const HALVES: [[f32x8; 2]; 2] = {
+    const fn half(lo: bool, hi: bool) -> f32x8 {
+        let on = f32::from_bits(u32::MAX);
+        let (a, b) = (if lo { on } else { 0.0 }, if hi { on } else { 0.0 });
+        f32x8::new([a, a, a, a, b, b, b, b])
+    }
+    [[half(false, false), half(false, true)], [half(true, false), half(true, true)]]
+};
 
 /// A radial push: every bone within `radius_m` of `centre_m` (grid metres) moves by
 /// `normalize(bone − centre) · amount_m · f(d / R)`, away from the centre; touched bones are
@@ -41,17 +52,17 @@ pub fn radial_push(
     match falloff {
         Falloff::Linear => {
             radial_push_with(bones, centre_m, radius_m, amount_m, max_len, trigger, owners, |x| {
-                Vec4::ONE - x
+                f32x8::ONE - x
             })
         }
         Falloff::Quadratic => {
             radial_push_with(bones, centre_m, radius_m, amount_m, max_len, trigger, owners, |x| {
-                Vec4::ONE - x * x
+                f32x8::ONE - x * x
             })
         }
         other => {
             radial_push_with(bones, centre_m, radius_m, amount_m, max_len, trigger, owners, |x| {
-                Vec4::from_array(x.to_array().map(|v| other.eval(v, radius_m)))
+                f32x8::from(x.to_array().map(|v| other.eval(v, radius_m)))
             })
         }
     }
@@ -66,7 +77,7 @@ fn radial_push_with(
     max_len: f32,
     trigger: Trigger,
     owners: Option<&BlockGrid>,
-    f: impl Fn(Vec4) -> Vec4,
+    f: impl Fn(f32x8) -> f32x8,
 ) -> u32 {
     let lo = ((centre_m - Vec3::splat(radius_m)) / BONE_SPACING_M).ceil().as_ivec3();
     let hi = ((centre_m + Vec3::splat(radius_m)) / BONE_SPACING_M).floor().as_ivec3();
@@ -116,65 +127,60 @@ fn radial_push_with(
                     continue;
                 }
                 let row0 = ((z * edge + y) * edge) as usize;
-                let (dy, dz, dyz2) = (r.dy, r.dz, r.dyz2);
-                // The push factor of all eight bones of the chunk row at once: fixed width
-                // and branch-free, so it compiles to SIMD (sqrt and ÷ round exactly there
-                // too); bones outside the run or the sphere get 0.
-                let x0 = base.x as f32 * BONE_SPACING_M - centre_m.x;
-                // Four lanes at a time in SIMD (glam's Vec4: + − × ÷ sqrt round exactly there,
-                // as in scalar code), bones outside the run or the sphere masked to factor 0.
-                let own: Option<&[u16]> = own.map(|o| &o[row0..row0 + EDGE]);
-                let code = chunk.code;
-                for half in 0..2 {
-                    // Halves the run does not reach cost nothing.
-                    if first >= 4 * half as i32 + 4 || last <= 4 * half as i32 {
-                        continue;
-                    }
-                    let lane = LANES[half];
-                    let at = row0 + 4 * half;
-                    let dx = Vec4::splat(x0) + lane * BONE_SPACING_M;
-                    let d2 = dx * dx + Vec4::splat(dyz2);
-                    let len = d2.sqrt();
-                    let pushed = f(len * inv_r) * amount_m;
-                    let k = pushed / len;
-                    let mut mask = lane.cmpge(Vec4::splat(first as f32))
-                        & lane.cmplt(Vec4::splat(last as f32))
-                        & d2.cmplt(Vec4::splat(r2))
-                        & d2.cmpgt(Vec4::ZERO)
-                        & k.cmpgt(Vec4::ZERO);
-                    if let Some(o) = own {
-                        let o = &o[4 * half..4 * half + 4];
-                        mask &= BVec4A::new(o[0] > 0, o[1] > 0, o[2] > 0, o[3] > 0);
-                    }
-                    if !mask.any() {
-                        continue;
-                    }
-                    moved += mask.bitmask().count_ones();
-                    let k = Vec4::select(mask, k, Vec4::ZERO);
-                    let xs = Vec4::from_slice(&chunk.x[at..at + 4]) + dx * k;
-                    let ys = Vec4::from_slice(&chunk.y[at..at + 4]) + k * dy;
-                    let zs = Vec4::from_slice(&chunk.z[at..at + 4]) + k * dz;
-                    let l2 = xs * xs + ys * ys + zs * zs;
-                    let over = l2.cmpgt(Vec4::splat(max2));
-                    // The clamp is rare: its square root only where a bone is over the limit.
-                    let scale = if over.any() {
-                        Vec4::select(over, Vec4::splat(max_len) / l2.sqrt(), Vec4::ONE)
-                    } else {
-                        Vec4::ONE
-                    };
-                    (xs * scale).write_to_slice(&mut chunk.x[at..at + 4]);
-                    (ys * scale).write_to_slice(&mut chunk.y[at..at + 4]);
-                    (zs * scale).write_to_slice(&mut chunk.z[at..at + 4]);
-                    let moved_len = Vec4::from_slice(&chunk.moved[at..at + 4])
-                        + Vec4::select(mask, pushed, Vec4::ZERO);
-                    moved_len.write_to_slice(&mut chunk.moved[at..at + 4]);
-                    let last = Vec4::select(
-                        mask,
-                        Vec4::splat(code),
-                        Vec4::from_slice(&chunk.last[at..at + 4]),
-                    );
-                    last.write_to_slice(&mut chunk.last[at..at + 4]);
+                let at = row0..row0 + EDGE;
+                let (dy, dz) = (f32x8::splat(r.dy), f32x8::splat(r.dz));
+                // All eight bones of the chunk row at once (AVX where the build has it; + − ×
+                // ÷ sqrt round exactly in SIMD as in scalar code), bones outside the run or
+                // the sphere masked to factor 0.
+                let dx = f32x8::splat(base.x as f32 * BONE_SPACING_M - centre_m.x)
+                    + LANES * BONE_SPACING_M;
+                let d2 = dx * dx + f32x8::splat(r.dyz2);
+                let len = d2.sqrt();
+                let pushed = f(len * inv_r) * amount_m;
+                let k = pushed / len;
+                let mut mask = LANES.cmp_ge(f32x8::splat(first as f32))
+                    & LANES.cmp_lt(f32x8::splat(last as f32))
+                    & d2.cmp_lt(f32x8::splat(r2))
+                    & d2.cmp_gt(f32x8::ZERO)
+                    & k.cmp_gt(f32x8::ZERO);
+                if let Some(o) = own {
+                    let o = &o[at.clone()];
+                    mask &= f32x8::from(core::array::from_fn::<f32, EDGE, _>(|i| {
+                        f32::from_bits(if o[i] > 0 { u32::MAX } else { 0 })
+                    }));
                 }
+                let bits = mask.move_mask();
+                if bits == 0 {
+                    continue;
+                }
+                moved += bits.count_ones();
+                // Bones are written in the 4-bone halves that have one to move (the rest of
+                // the row is left as it is, not rewritten with factor 0), as the 4-lane
+                // kernel this replaced did: its results, bit for bit.
+                let written = HALVES[(bits & 0xf != 0) as usize][(bits & 0xf0 != 0) as usize];
+                let k = mask.blend(k, f32x8::ZERO);
+                let load =
+                    |p: &[f32]| f32x8::from(<[f32; EDGE]>::try_from(&p[at.clone()]).expect("row"));
+                let (x, y, zc) = (load(chunk.x), load(chunk.y), load(chunk.z));
+                let xs = x + dx * k;
+                let ys = y + k * dy;
+                let zs = zc + k * dz;
+                let l2 = xs * xs + ys * ys + zs * zs;
+                let over = l2.cmp_gt(f32x8::splat(max2));
+                // The clamp is rare: its square root only where a bone is over the limit.
+                let scale = if over.any() {
+                    over.blend(f32x8::splat(max_len) / l2.sqrt(), f32x8::ONE)
+                } else {
+                    f32x8::ONE
+                };
+                let store = |p: &mut [f32], v: f32x8| p[at.clone()].copy_from_slice(&v.to_array());
+                store(chunk.x, written.blend(xs * scale, x));
+                store(chunk.y, written.blend(ys * scale, y));
+                store(chunk.z, written.blend(zs * scale, zc));
+                let m = load(chunk.moved);
+                store(chunk.moved, written.blend(m + mask.blend(pushed, f32x8::ZERO), m));
+                let last_codes = load(chunk.last);
+                store(chunk.last, mask.blend(f32x8::splat(chunk.code), last_codes));
             }
         }
     });
@@ -193,6 +199,246 @@ struct RowSpan {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use glam::{BVec4A, Vec4};
+
+    // The 4-lane kernel the 8-lane one replaced, kept as the oracle it must equal bit for bit.
+    const LANES: [Vec4; 2] = [Vec4::new(0.0, 1.0, 2.0, 3.0), Vec4::new(4.0, 5.0, 6.0, 7.0)];
+
+    fn reference_push(
+        bones: &mut BoneStorage,
+        push: &RadialPush<'_>,
+        owners: Option<&BlockGrid>,
+    ) -> u32 {
+        let RadialPush { centre_m, radius_m, amount_m, falloff, max_len, trigger } = *push;
+        // One monomorphised loop per common curve, so the falloff is inlined in the hot loop.
+        match falloff {
+            Falloff::Linear => reference_push_with(
+                bones,
+                centre_m,
+                radius_m,
+                amount_m,
+                max_len,
+                trigger,
+                owners,
+                |x| Vec4::ONE - x,
+            ),
+            Falloff::Quadratic => reference_push_with(
+                bones,
+                centre_m,
+                radius_m,
+                amount_m,
+                max_len,
+                trigger,
+                owners,
+                |x| Vec4::ONE - x * x,
+            ),
+            other => reference_push_with(
+                bones,
+                centre_m,
+                radius_m,
+                amount_m,
+                max_len,
+                trigger,
+                owners,
+                |x| Vec4::from_array(x.to_array().map(|v| other.eval(v, radius_m))),
+            ),
+        }
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn reference_push_with(
+        bones: &mut BoneStorage,
+        centre_m: Vec3,
+        radius_m: f32,
+        amount_m: f32,
+        max_len: f32,
+        trigger: Trigger,
+        owners: Option<&BlockGrid>,
+        f: impl Fn(Vec4) -> Vec4,
+    ) -> u32 {
+        let lo = ((centre_m - Vec3::splat(radius_m)) / BONE_SPACING_M).ceil().as_ivec3();
+        let hi = ((centre_m + Vec3::splat(radius_m)) / BONE_SPACING_M).floor().as_ivec3();
+        if lo.cmpgt(hi).any() {
+            return 0;
+        }
+        let r2 = radius_m * radius_m;
+        let inv_r = 1.0 / radius_m;
+        let max2 = max_len * max_len;
+        // Per (y, z) row of the box, once: its offsets from the centre and the x-range of bones
+        // strictly inside the sphere (|dx| < sqrt(r² − dy² − dz²)).
+        let dims = hi - lo + IVec3::ONE;
+        let cx = centre_m.x / BONE_SPACING_M;
+        let mut rows = Vec::with_capacity((dims.y * dims.z) as usize);
+        for z in lo.z..=hi.z {
+            for y in lo.y..=hi.y {
+                let dy = y as f32 * BONE_SPACING_M - centre_m.y;
+                let dz = z as f32 * BONE_SPACING_M - centre_m.z;
+                let dyz2 = dy * dy + dz * dz;
+                let (first, last) = if dyz2 < r2 {
+                    let half = (r2 - dyz2).sqrt() / BONE_SPACING_M;
+                    ((cx - half).floor() as i32 + 1, (cx + half).ceil() as i32)
+                } else {
+                    (0, 0)
+                };
+                rows.push(RowSpan { dy, dz, dyz2, first, last });
+            }
+        }
+        let mut moved = 0;
+        let edge = BoneStorage::CHUNK_EDGE;
+        bones.update_chunks(lo, hi, trigger, |base, l0, l1, chunk| {
+            // Owner counts of this chunk (all owned when no grid is given; none when the grid has
+            // no block there).
+            let own: Option<&[u16]> = match owners {
+                None => None,
+                Some(g) => match g.owner_chunk(base / BoneStorage::CHUNK_EDGE) {
+                    Some(c) => Some(c),
+                    None => return,
+                },
+            };
+            for z in l0.z..=l1.z {
+                for y in l0.y..=l1.y {
+                    let r = &rows[((base.z + z - lo.z) * dims.y + (base.y + y - lo.y)) as usize];
+                    let first = (r.first - base.x).max(l0.x);
+                    let last = (r.last - base.x).min(l1.x + 1);
+                    if first >= last {
+                        continue;
+                    }
+                    let row0 = ((z * edge + y) * edge) as usize;
+                    let (dy, dz, dyz2) = (r.dy, r.dz, r.dyz2);
+                    // The push factor of all eight bones of the chunk row at once: fixed width
+                    // and branch-free, so it compiles to SIMD (sqrt and ÷ round exactly there
+                    // too); bones outside the run or the sphere get 0.
+                    let x0 = base.x as f32 * BONE_SPACING_M - centre_m.x;
+                    // Four lanes at a time in SIMD (glam's Vec4: + − × ÷ sqrt round exactly there,
+                    // as in scalar code), bones outside the run or the sphere masked to factor 0.
+                    let own: Option<&[u16]> = own.map(|o| &o[row0..row0 + EDGE]);
+                    let code = chunk.code;
+                    for half in 0..2 {
+                        // Halves the run does not reach cost nothing.
+                        if first >= 4 * half as i32 + 4 || last <= 4 * half as i32 {
+                            continue;
+                        }
+                        let lane = LANES[half];
+                        let at = row0 + 4 * half;
+                        let dx = Vec4::splat(x0) + lane * BONE_SPACING_M;
+                        let d2 = dx * dx + Vec4::splat(dyz2);
+                        let len = d2.sqrt();
+                        let pushed = f(len * inv_r) * amount_m;
+                        let k = pushed / len;
+                        let mut mask = lane.cmpge(Vec4::splat(first as f32))
+                            & lane.cmplt(Vec4::splat(last as f32))
+                            & d2.cmplt(Vec4::splat(r2))
+                            & d2.cmpgt(Vec4::ZERO)
+                            & k.cmpgt(Vec4::ZERO);
+                        if let Some(o) = own {
+                            let o = &o[4 * half..4 * half + 4];
+                            mask &= BVec4A::new(o[0] > 0, o[1] > 0, o[2] > 0, o[3] > 0);
+                        }
+                        if !mask.any() {
+                            continue;
+                        }
+                        moved += mask.bitmask().count_ones();
+                        let k = Vec4::select(mask, k, Vec4::ZERO);
+                        let xs = Vec4::from_slice(&chunk.x[at..at + 4]) + dx * k;
+                        let ys = Vec4::from_slice(&chunk.y[at..at + 4]) + k * dy;
+                        let zs = Vec4::from_slice(&chunk.z[at..at + 4]) + k * dz;
+                        let l2 = xs * xs + ys * ys + zs * zs;
+                        let over = l2.cmpgt(Vec4::splat(max2));
+                        // The clamp is rare: its square root only where a bone is over the limit.
+                        let scale = if over.any() {
+                            Vec4::select(over, Vec4::splat(max_len) / l2.sqrt(), Vec4::ONE)
+                        } else {
+                            Vec4::ONE
+                        };
+                        (xs * scale).write_to_slice(&mut chunk.x[at..at + 4]);
+                        (ys * scale).write_to_slice(&mut chunk.y[at..at + 4]);
+                        (zs * scale).write_to_slice(&mut chunk.z[at..at + 4]);
+                        let moved_len = Vec4::from_slice(&chunk.moved[at..at + 4])
+                            + Vec4::select(mask, pushed, Vec4::ZERO);
+                        moved_len.write_to_slice(&mut chunk.moved[at..at + 4]);
+                        let last = Vec4::select(
+                            mask,
+                            Vec4::splat(code),
+                            Vec4::from_slice(&chunk.last[at..at + 4]),
+                        );
+                        last.write_to_slice(&mut chunk.last[at..at + 4]);
+                    }
+                }
+            }
+        });
+        moved
+    }
+
+    #[test]
+    fn the_eight_lane_kernel_gives_the_four_lane_results_bit_for_bit() {
+        // Bones with offsets already (some −0.0, some near the clamp), pushes of every falloff
+        // kind at off-lattice centres, with and without owners (a grid with holes), a tight
+        // clamp: positions, zero signs and attribution must all agree.
+        let mut grid = BlockGrid::new();
+        let mut base = BoneStorage::new();
+        let mut id = 1;
+        for z in -3i32..3 {
+            for y in -3i32..3 {
+                for x in -3i32..3 {
+                    if (x * 7 + y * 3 + z * 5).rem_euclid(4) == 0 {
+                        continue;
+                    }
+                    let b = Block {
+                        min: IVec3::new(x, y, z) * 4,
+                        size: BlockSize::One,
+                        kind: BlockKindId(0),
+                    };
+                    grid.insert(bevy_ecs::entity::Entity::from_raw_u32(id).unwrap(), b).unwrap();
+                    base.ensure_block(&b).unwrap();
+                    id += 1;
+                }
+            }
+        }
+        let mut n = 0u32;
+        for b in base.iter_stored().map(|(b, _)| b).collect::<Vec<_>>() {
+            n = n.wrapping_mul(1_103_515_245).wrapping_add(12_345);
+            let v = match n % 4 {
+                0 => Vec3::new(-0.0, 0.0, -0.0),
+                1 => Vec3::new(0.1, -0.2, 0.05),
+                2 => Vec3::new(0.0, 0.19, -0.01),
+                _ => Vec3::ZERO,
+            };
+            base.set(b, v).unwrap();
+        }
+        let curves = [
+            Falloff::Linear,
+            Falloff::Quadratic,
+            Falloff::Smoothstep,
+            Falloff::InverseSquare { min_radius_m: 0.5 },
+        ];
+        let bits = |s: &BoneStorage| {
+            s.iter_stored()
+                .map(|(b, v)| {
+                    let c = s.cause(b);
+                    (b, v.to_array().map(f32::to_bits), c.moved_m.map(f32::to_bits), c.last)
+                })
+                .collect::<Vec<_>>()
+        };
+        for (i, curve) in curves.iter().enumerate() {
+            for owners in [None, Some(&grid)] {
+                let (mut fast, mut slow) = (base.clone(), base.clone());
+                for j in 0..3 {
+                    let push = RadialPush {
+                        centre_m: Vec3::new(0.3 + j as f32, -1.7 + i as f32 * 0.4, 0.55),
+                        radius_m: 4.5 + j as f32 * 3.1,
+                        amount_m: 0.07 + 0.05 * j as f32,
+                        falloff: curve,
+                        max_len: 0.2,
+                        trigger: Trigger::Explosion,
+                    };
+                    let moved = radial_push(&mut fast, &push, owners);
+                    assert_eq!(moved, reference_push(&mut slow, &push, owners), "{curve:?}");
+                    assert!(moved > 0);
+                }
+                assert_eq!(bits(&fast), bits(&slow), "{curve:?}, owners {}", owners.is_some());
+            }
+        }
+    }
 
     #[test]
     fn bones_inside_the_radius_move_away_from_the_centre_by_the_falloff() {
