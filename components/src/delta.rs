@@ -202,6 +202,32 @@ impl BoneDelta {
         // Inside the box every index is below PLANE (checked above); the mask only lets the
         // compiler drop its own checks.
         let m = |i: isize| i as usize & (PLANE - 1);
+        if A == 0 {
+            // Lines along x are contiguous lanes of one row: four at a time. Lanes past the
+            // line (still in the row: it starts at most 8 lanes in and is at most 7 long, so
+            // the last group of four ends by lane 16) get +0.0, which changes no sum (a sum
+            // that starts at +0.0 is never −0.0).
+            const LANE: Vec4 = Vec4::new(0.0, 1.0, 2.0, 3.0);
+            let mut i = 0;
+            while i < count {
+                let on = LANE.cmplt(Vec4::splat((count - i) as f32));
+                for l in 0..3 {
+                    let at = m(k[l] + i as isize);
+                    let add = |plane: &mut [f32; PLANE], v: f32| {
+                        let four: &mut [f32; 4] =
+                            (&mut plane[at..at + 4]).try_into().expect("4 lanes in the plane");
+                        let sum =
+                            Vec4::from_array(*four) + Vec4::select(on, Vec4::splat(v), Vec4::ZERO);
+                        *four = sum.to_array();
+                    };
+                    add(pp, pushes[l][p]);
+                    add(pq, pushes[l][q]);
+                    add(pl, lens[l]);
+                }
+                i += 4;
+            }
+            return;
+        }
         for i in 0..count as isize {
             let o = i * step;
             for l in 0..3 {
@@ -335,6 +361,78 @@ mod tests {
         // (z, y, x) order: (0,0,3) got 1, (1,0,3) 2, (0,0,4) 3, (1,0,4) 4.
         assert_eq!(d.get(IVec3::new(1, 0, 3)), Vec3::splat(2.0));
         assert_eq!(d.get(IVec3::new(0, 0, 4)), Vec3::splat(3.0));
+    }
+
+    #[test]
+    fn an_edges_three_lines_sum_as_three_separate_lines() {
+        // Every axis and sign pair, counts 1..=5, boxes starting at every lane offset of a
+        // chunk row, negative coordinates; sums bit for bit those of `add_line`.
+        fn edge<const A: usize>(lo: IVec3, c: IVec3, s: (i32, i32), n: i32, k: f32) {
+            let (p, q) = [(1, 2), (0, 2), (0, 1)][A];
+            let unit = |a: usize| IVec3::from_array(core::array::from_fn(|i| (i == a) as i32));
+            let push = |f: f32| {
+                let mut v = Vec3::ZERO;
+                v[p] = 0.3 * f + k;
+                v[q] = -0.7 * f;
+                v
+            };
+            let (mut one, mut three) = (BoneDelta::default(), BoneDelta::default());
+            for d in [&mut one, &mut three] {
+                d.reset(lo, lo + IVec3::splat(6));
+                // Something there already, as after earlier edges.
+                d.add_each(lo, lo + IVec3::splat(6), || (Vec3::splat(0.125), 0.1));
+            }
+            let starts = [c, c - unit(p) * s.0, c - unit(q) * s.1];
+            let (pushes, lens) = ([push(1.0), push(0.5), push(0.25)], [0.9 + k, 0.4, 0.2]);
+            one.add_edge_lines::<A>(c, s, n, pushes, lens);
+            for i in 0..3 {
+                three.add_line::<A>(starts[i], n, pushes[i], lens[i]);
+            }
+            let bits = |d: &BoneDelta| -> Vec<[u32; 4]> {
+                let (lo, hi) = d.bounds();
+                let mut v = Vec::new();
+                for z in lo.z..=hi.z {
+                    for y in lo.y..=hi.y {
+                        for x in lo.x..=hi.x {
+                            let b = IVec3::new(x, y, z);
+                            let g = d.get(b);
+                            v.push([g.x, g.y, g.z, d.len_at(b)].map(f32::to_bits));
+                        }
+                    }
+                }
+                v
+            };
+            assert_eq!(bits(&one), bits(&three), "axis {A}, lo {lo}, c {c}, signs {s:?}, n {n}");
+        }
+        for x0 in -9..-1 {
+            let lo = IVec3::new(x0, -3, 2);
+            for n in 1..=5 {
+                for s in [(1, 1), (1, -1), (-1, 1), (-1, -1)] {
+                    let k = x0 as f32 * 0.01;
+                    edge::<0>(
+                        lo,
+                        lo + IVec3::new(0, 1 + (s.0 > 0) as i32, 1 + (s.1 > 0) as i32),
+                        s,
+                        n,
+                        k,
+                    );
+                    edge::<1>(
+                        lo,
+                        lo + IVec3::new(1 + (s.0 > 0) as i32, 0, 1 + (s.1 > 0) as i32),
+                        s,
+                        n,
+                        k,
+                    );
+                    edge::<2>(
+                        lo,
+                        lo + IVec3::new(1 + (s.0 > 0) as i32, 1 + (s.1 > 0) as i32, 0),
+                        s,
+                        n,
+                        k,
+                    );
+                }
+            }
+        }
     }
 
     #[test]
