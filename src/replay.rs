@@ -163,7 +163,7 @@ pub fn load_replay(path: &Path) -> Result<Replay, ScenarioError> {
                     break;
                 }
             }
-            if let Err(e) = c.validate() {
+            if let Err(e) = c.validate().and_then(|()| c.keeps_block_kinds_of(&in_force)) {
                 let first = e.0.first().map(|i| format!("{}: {}", i.path, i.message));
                 truncated = Some(format!(
                     "line {line_no}: invalid configuration: {}",

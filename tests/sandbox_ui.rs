@@ -366,9 +366,9 @@ fn a_reopened_journal_plays_its_inputs_again_after_a_reset_and_tuning_at_tick_0_
     // Tuning before the first tick rewrites the same journal with the new configuration.
     let mut c = s.config().clone();
     c.bone_deformation.max_bone_offset_m = 0.4;
-    s.set_config(c.clone());
+    s.set_config(c.clone()).unwrap();
     c.bone_deformation.max_bone_offset_m = 0.5;
-    s.set_config(c);
+    s.set_config(c).unwrap();
     assert_eq!(s.current_journal().as_ref(), Some(&journal));
     s.queue(SimEvent::Block(BlockEvent {
         grid: GridId(0),
@@ -551,7 +551,7 @@ fn tuning_through_the_panel_mid_run_keeps_the_journal_a_replay() {
     // shipped one with the panel's Defaults button after three ticks.
     let mut c = s.config().clone();
     c.bone_deformation.max_bone_offset_m = 0.3;
-    s.set_config(c);
+    s.set_config(c).unwrap();
     s.queue(SimEvent::Block(BlockEvent {
         grid: GridId(0),
         cell: IVec3::new(12, 8, 25),

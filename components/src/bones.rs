@@ -155,7 +155,9 @@ impl BoneStorage {
         self.set(b, v)
     }
 
-    /// Sets bone `b` and marks it touched (no attribution: see [`Self::push`]).
+    /// Sets bone `b` and marks it touched (no attribution: see [`Self::push`]). Storage for
+    /// a bone not yet stored is allocated with its chunk's attribution (about twice the bone
+    /// data again), as every write path does, so that both are numbered alike.
     #[inline]
     pub fn set(&mut self, b: IVec3, value: Vec3) -> Result<(), VolumeTooLarge> {
         if self.bones.chunk_number(b >> 3i32).is_none() {
@@ -278,7 +280,7 @@ impl BoneStorage {
     /// Adds every non-zero sum of `delta` to its bone, clamps each bone it moved to
     /// `max_len` once, attributes the summed push lengths to `trigger`, allocates the box's
     /// storage if needed and leaves `delta` zeroed. Bones whose summed length is 0 are not
-    /// written. Four bones at a time: `+ − × ÷ sqrt` round the same in SIMD lanes as in scalar
+    /// written. Eight bones at a time: `+ − × ÷ sqrt` round the same in SIMD lanes as in scalar
     /// code, so the result is the one of `v + s`, then `v · (max / |v|)` if `|v| > max`, per
     /// bone.
     pub fn apply_delta(&mut self, delta: &mut BoneDelta, trigger: Trigger, max_len: f32) {

@@ -352,6 +352,32 @@ impl SimulationConfiguration {
             .expect("configuration always serialises")
     }
 
+    /// Whether `self` may replace `before` during a run: placed blocks name their type by its
+    /// place in `blocks` ([`BlockKindId`]), so every type of `before` must keep its place
+    /// (name and size); its values may change and new types may follow. One issue per type
+    /// that moved or went, with its field path (`blocks[i]`).
+    pub fn keeps_block_kinds_of(&self, before: &Self) -> Result<(), ValidationErrors> {
+        let issues: Vec<FieldIssue> = before
+            .blocks
+            .iter()
+            .enumerate()
+            .filter(|(i, old)| {
+                self.blocks.get(*i).is_none_or(|new| new.name != old.name || new.size != old.size)
+            })
+            .map(|(i, old)| FieldIssue {
+                path: format!("blocks[{i}]"),
+                message: format!(
+                    "was {} at {} m: during a run every block type must keep its place in the \
+                     list (placed blocks refer to it by place); change its values, or add new \
+                     types at the end",
+                    old.name,
+                    f32::from(old.size)
+                ),
+            })
+            .collect();
+        if issues.is_empty() { Ok(()) } else { Err(ValidationErrors(issues)) }
+    }
+
     /// Every problem with the values, each with its field path; empty means valid.
     pub fn validate(&self) -> Result<(), ValidationErrors> {
         let mut v = Validator::default();

@@ -4,7 +4,7 @@
 //! A destruction sums a dozen edges' pushes and a random pass per bone before it clamps each
 //! bone once (spec §2: the clamp applies to the event's result). [`BoneDelta`] holds those
 //! sums in structure-of-arrays rows that line up with the rows of a bone chunk, so
-//! [`crate::BoneStorage::apply_delta`] adds and clamps four bones per instruction. Applying it
+//! [`crate::BoneStorage::apply_delta`] adds and clamps eight bones per instruction. Applying it
 //! leaves it zeroed, ready for the next event, so no event pays to clear what it did not use.
 
 use glam::{IVec3, Vec3, Vec4};

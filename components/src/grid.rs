@@ -367,7 +367,8 @@ pub struct CellAt {
 }
 
 impl Neighbourhood<'_> {
-    /// Cell coordinate `c` along `axis`, which must lie in the view.
+    /// Cell coordinate `c` along `axis`, which must lie in the view (outside it, runs that use
+    /// the result test unspecified cells; debug builds panic).
     #[inline(always)]
     pub fn cell_at(&self, axis: usize, c: i32) -> CellAt {
         let o = (c >> 4) - self.base[axis];
@@ -391,21 +392,12 @@ impl<const A: usize> RunsAlong<'_, A> {
     }
 
     /// Whether the run through the cells with coordinate `cp` on the first other axis and
-    /// `cq` on the second (axis order) is all occupied. Both must lie in the view.
+    /// `cq` on the second (axis order) is all occupied. Both must lie in the view: outside it
+    /// the answer is unspecified (debug builds panic).
     #[inline(always)]
     pub fn occupied(&self, cp: i32, cq: i32) -> bool {
         let (p, q) = [(1, 2), (0, 2), (0, 1)][A];
-        let nb = self.around;
-        let (op, oq) = ((cp >> 4) - nb.base[p], (cq >> 4) - nb.base[q]);
-        debug_assert!((0..=1).contains(&op) && (0..=1).contains(&oq), "run outside the view");
-        let chunk = self.step + ((op as usize) << p) + ((oq as usize) << q);
-        // Rows along A are numbered (slower other axis · 16 + faster one): q is the slower.
-        let r = ((cq & 15) * 16 + (cp & 15)) as usize;
-        let first = u32::from(nb.bits[chunk].0[A][r]);
-        // The next chunk along A (when the run starts in the second, `want[1]` is 0 and this
-        // reads the first again).
-        let second = u32::from(nb.bits[chunk | (1 << A)].0[A][r]);
-        first & self.want[0] == self.want[0] && second & self.want[1] == self.want[1]
+        self.occupied_at(self.around.cell_at(p, cp), self.around.cell_at(q, cq))
     }
 }
 
@@ -416,6 +408,63 @@ mod tests {
 
     fn block(min: IVec3, size: BlockSize) -> Block {
         Block { min, size, kind: BlockKindId(0) }
+    }
+
+    #[test]
+    fn runs_in_a_neighbourhood_answer_as_the_grid_does() {
+        // A scattered grid of mixed sizes around chunk corners (negative ones too); every run
+        // a block's corner test can ask, along each axis, both ways.
+        let mut g = BlockGrid::new();
+        let mut n = 7u32;
+        let mut id = 1;
+        for z in -20..20 {
+            for y in -20..20 {
+                for x in -20..20 {
+                    n = n.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+                    if n >> 29 < 7 {
+                        let e = Entity::from_raw_u32(id).unwrap();
+                        id += 1;
+                        let _ = g.insert(e, block(IVec3::new(x, y, z), BlockSize::Quarter));
+                    }
+                }
+            }
+        }
+        for (i, min) in [IVec3::new(-17, -1, 14), IVec3::new(6, -12, -3), IVec3::splat(-8)]
+            .into_iter()
+            .enumerate()
+        {
+            for size in [BlockSize::Quarter, BlockSize::Half, BlockSize::One, BlockSize::TwoAndHalf]
+            {
+                let len = size.cells();
+                let min = min + IVec3::splat(i as i32);
+                let nb = g.neighbourhood(min - IVec3::ONE, min + IVec3::splat(len));
+                let around = |a: usize| [min[a] - 1, min[a], min[a] + len - 1, min[a] + len];
+                fn check<const A: usize>(
+                    g: &BlockGrid,
+                    nb: &Neighbourhood<'_>,
+                    min: IVec3,
+                    len: i32,
+                    around: &dyn Fn(usize) -> [i32; 4],
+                ) {
+                    let (p, q) = [(1, 2), (0, 2), (0, 1)][A];
+                    let runs = nb.runs_along::<A>(min[A], len);
+                    for cp in around(p) {
+                        for cq in around(q) {
+                            let mut start = min;
+                            start[p] = cp;
+                            start[q] = cq;
+                            let want = g.run_occupied(start, A, len);
+                            assert_eq!(runs.occupied(cp, cq), want, "along {A} from {start}");
+                            let at = runs.occupied_at(nb.cell_at(p, cp), nb.cell_at(q, cq));
+                            assert_eq!(at, want, "along {A} from {start}");
+                        }
+                    }
+                }
+                check::<0>(&g, &nb, min, len, &around);
+                check::<1>(&g, &nb, min, len, &around);
+                check::<2>(&g, &nb, min, len, &around);
+            }
+        }
     }
 
     #[test]

@@ -71,10 +71,11 @@ pub struct Session {
     last_spent: [Duration; 7],
     /// The configuration the last tick ran under (a change is journalled with the next tick).
     last_config: SimulationConfiguration,
-    /// Whether [`Self::set_config`] changed the configuration since the run started (then a
-    /// reset starts from the live configuration; otherwise from the scenario's, its own
-    /// `Configure` events coming again on their ticks).
-    tuned: bool,
+    /// What [`Self::set_config`] changed since the run started, by tick and section (a reset
+    /// starts from the run's start configuration with these applied, and a re-run after an
+    /// edit makes them again on their ticks; the scenario's own `Configure` events come from
+    /// its timeline either way).
+    tuned: Vec<(u64, ConfigSections)>,
     /// The last tick's state hash.
     pub hash: u64,
 }
@@ -107,7 +108,7 @@ impl Session {
             costs: VecDeque::new(),
             last_spent: [Duration::ZERO; 7],
             last_config,
-            tuned: false,
+            tuned: Vec::new(),
             hash: 0,
         };
         s.hash = s.built.sim.state_hash();
@@ -216,9 +217,16 @@ impl Session {
     /// the next reset). After tick 0 the change is journalled with the next tick (a `config`
     /// line of the replay, a `Configure` event of an export), so the journal still replays
     /// the session.
-    pub fn set_config(&mut self, config: SimulationConfiguration) {
+    ///
+    /// # Errors
+    /// After tick 0, when `config` does not keep every block type of the live configuration
+    /// at its place (placed blocks refer to their type by place); nothing changes then.
+    pub fn set_config(
+        &mut self,
+        config: SimulationConfiguration,
+    ) -> Result<(), dentlab_components::config::ValidationErrors> {
         if *self.config() == config {
-            return;
+            return Ok(());
         }
         if self.tick() == 0 {
             // Nothing has run: the journal starts over, in the same file, with the new
@@ -227,10 +235,12 @@ impl Session {
             self.last_config = config.clone();
             self.built.sim.world.insert_resource(config);
             self.open_journal_file(true);
-            return;
+            return Ok(());
         }
-        self.tuned = true;
+        config.keeps_block_kinds_of(self.config())?;
+        self.tuned.push((self.tick(), ConfigSections::changed(self.config(), &config)));
         self.built.sim.world.insert_resource(config);
+        Ok(())
     }
 
     /// Queues an input for the next tick (what every tool does).
@@ -322,12 +332,12 @@ impl Session {
         (n, tick_alpha(owed))
     }
 
-    /// Back to the scenario's start (with the current configuration if it was tuned since
-    /// the run started, and the current seed); a new journal.
+    /// Back to the scenario's start (with the current seed, and the run's start configuration
+    /// with every section tuned since then, so tuning survives a reset while the scenario's
+    /// own `Configure` events come again on their ticks); a new journal.
     pub fn reset(&mut self) -> Result<(), ScenarioError> {
-        if self.tuned {
-            let live = self.config().clone();
-            self.loaded.config = live;
+        for (_, sections) in std::mem::take(&mut self.tuned) {
+            sections.apply(&mut self.loaded.config);
         }
         self.restart()
     }
@@ -347,7 +357,7 @@ impl Session {
         self.last_spent = [Duration::ZERO; 7];
         self.accumulator = None;
         self.last_config = self.loaded.config.clone();
-        self.tuned = false;
+        self.tuned.clear();
         self.hash = self.built.sim.state_hash();
         self.open_journal();
         Ok(())
@@ -366,7 +376,7 @@ impl Session {
     pub fn replace_scenario(&mut self, loaded: LoadedScenario) -> Result<(), ScenarioError> {
         let inputs: Vec<RecordedTick> = std::mem::take(&mut self.recorded);
         let queued = std::mem::take(&mut self.queued);
-        let tuned = self.tuned;
+        let tuned = std::mem::take(&mut self.tuned);
         let old = std::mem::replace(&mut self.loaded, loaded);
         let seed_was_scenario = self.seed == old.scenario.seed;
         if seed_was_scenario {
@@ -376,16 +386,21 @@ impl Session {
             self.loaded = old;
             self.recorded = inputs;
             self.queued = queued;
+            self.tuned = tuned;
             return Err(e);
         }
         // The scenario's own events come from its timeline again; the user's come back as
         // queued inputs on their ticks.
         let scripted: Vec<(u64, SimEvent)> = self.built.timeline.clone();
         for rec in &inputs {
-            if let Some(c) = &rec.config {
-                self.built.sim.world.insert_resource(c.clone());
-            }
             let t = rec.tick - 1;
+            // The user's tuning on its tick, section by section over what the new scenario
+            // has in force (a change that no longer fits its block types is dropped).
+            for (_, sections) in tuned.iter().filter(|(at, _)| *at == t) {
+                let mut c = self.config().clone();
+                sections.apply(&mut c);
+                let _ = self.set_config(c);
+            }
             let mut own: Vec<SimEvent> =
                 scripted.iter().filter(|(st, _)| *st == t).map(|(_, e)| e.clone()).collect();
             for e in &rec.events {
@@ -397,8 +412,14 @@ impl Session {
             }
             self.step();
         }
+        // Tuning made after the last whole tick (still waiting for the next one).
+        let now = self.tick();
+        for (_, sections) in tuned.iter().filter(|(at, _)| *at >= now) {
+            let mut c = self.config().clone();
+            sections.apply(&mut c);
+            let _ = self.set_config(c);
+        }
         self.queued = queued;
-        self.tuned = tuned;
         Ok(())
     }
 

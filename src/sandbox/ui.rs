@@ -255,21 +255,20 @@ impl SandboxUi {
         match self.draft.validate() {
             Ok(()) => {
                 let blocks_changed = self.draft.blocks != self.session.config().blocks;
-                self.session.set_config(self.draft.clone());
-                self.draft_of = self.draft.clone();
-                self.draft_error = None;
-                if blocks_changed {
-                    self.requests.rebuild = true;
+                match self.session.set_config(self.draft.clone()) {
+                    Ok(()) => {
+                        self.draft_of = self.draft.clone();
+                        self.draft_error = None;
+                        if blocks_changed {
+                            self.requests.rebuild = true;
+                        }
+                    }
+                    // A change the running world cannot take (block types moved): shown, and
+                    // the draft kept for the user to fix or reset.
+                    Err(e) => self.draft_error = Some(issues_text(&e)),
                 }
             }
-            Err(e) => {
-                self.draft_error = Some(
-                    e.0.iter()
-                        .map(|i| format!("{}: {}", i.path, i.message))
-                        .collect::<Vec<_>>()
-                        .join("\n"),
-                )
-            }
+            Err(e) => self.draft_error = Some(issues_text(&e)),
         }
     }
 
@@ -1517,3 +1516,8 @@ pub const HELP: &[(&str, &str)] = &[
     ("arrows", "orbit"),
     ("F1 or H", "this help"),
 ];
+
+/// Validation issues, one `path: message` a line.
+fn issues_text(e: &dentlab_components::config::ValidationErrors) -> String {
+    e.0.iter().map(|i| format!("{}: {}", i.path, i.message)).collect::<Vec<_>>().join("\n")
+}

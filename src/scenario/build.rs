@@ -212,7 +212,8 @@ pub fn build_simulation(
 }
 
 impl BuiltScenario {
-    /// Runs `ticks` ticks, feeding the timeline; calls `each(tick_done, sim)` after every tick.
+    /// Runs `ticks` ticks, feeding the timeline (its `Configure` changes at the start of their
+    /// ticks, before any system runs); calls `each(tick_done, sim)` after every tick.
     pub fn run(&mut self, ticks: u64, mut each: impl FnMut(u64, &mut Simulation)) {
         let mut next = 0;
         let mut next_config = 0;

@@ -103,6 +103,24 @@ impl ConfigSections {
 }
 
 impl ConfigSections {
+    /// The sections of `after` that differ from `before` (the others `None`).
+    pub fn changed(before: &SimulationConfiguration, after: &SimulationConfiguration) -> Self {
+        macro_rules! diff {
+            ($($f:ident),*) => {
+                Self { $( $f: (before.$f != after.$f).then(|| after.$f.clone()), )* }
+            };
+        }
+        diff!(
+            cube_grid_deformation,
+            bone_deformation,
+            random_deformation,
+            explosion,
+            projectiles,
+            grid_impact_damage_settings,
+            blocks
+        )
+    }
+
     /// Writes the given sections over `cfg`.
     pub fn apply(&self, cfg: &mut SimulationConfiguration) {
         macro_rules! take {
@@ -578,8 +596,10 @@ impl Scenario {
             let grid = match &e.event {
                 ScenarioEvent::Configure { config: sections } => {
                     let mut cfg = running.take().unwrap_or_else(|| start.clone());
+                    let before = cfg.clone();
                     sections.apply(&mut cfg);
-                    if let Err(errs) = cfg.validate() {
+                    let checks = [cfg.validate(), cfg.keeps_block_kinds_of(&before)];
+                    for errs in checks.into_iter().filter_map(Result::err) {
                         for issue in errs.0 {
                             c.err(format!("{p}.event.config.{}", issue.path), issue.message);
                         }
