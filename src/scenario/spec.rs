@@ -102,15 +102,10 @@ impl ConfigSections {
     }
 }
 
-impl ConfigSections {
-    /// The sections of `after` that differ from `before` (the others `None`).
-    pub fn changed(before: &SimulationConfiguration, after: &SimulationConfiguration) -> Self {
-        macro_rules! diff {
-            ($($f:ident),*) => {
-                Self { $( $f: (before.$f != after.$f).then(|| after.$f.clone()), )* }
-            };
-        }
-        diff!(
+/// Calls the macro `$m` with the names of every configuration section.
+macro_rules! config_sections {
+    ($m:ident) => {
+        $m!(
             cube_grid_deformation,
             bone_deformation,
             random_deformation,
@@ -119,6 +114,18 @@ impl ConfigSections {
             grid_impact_damage_settings,
             blocks
         )
+    };
+}
+
+impl ConfigSections {
+    /// The sections of `after` that differ from `before` (the others `None`).
+    pub fn changed(before: &SimulationConfiguration, after: &SimulationConfiguration) -> Self {
+        macro_rules! diff {
+            ($($f:ident),*) => {
+                Self { $( $f: (before.$f != after.$f).then(|| after.$f.clone()), )* }
+            };
+        }
+        config_sections!(diff)
     }
 
     /// Writes the given sections over `cfg`.
@@ -126,15 +133,7 @@ impl ConfigSections {
         macro_rules! take {
             ($($f:ident),*) => {$( if let Some(v) = &self.$f { cfg.$f = v.clone(); } )*};
         }
-        take!(
-            cube_grid_deformation,
-            bone_deformation,
-            random_deformation,
-            explosion,
-            projectiles,
-            grid_impact_damage_settings,
-            blocks
-        );
+        config_sections!(take);
     }
 }
 
