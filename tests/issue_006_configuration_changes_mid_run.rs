@@ -164,3 +164,41 @@ fn a_reset_after_tuning_keeps_the_scenarios_later_changes_on_their_ticks() {
     }
     assert_eq!(s.config().bone_deformation.max_bone_offset_m, 0.05);
 }
+
+#[test]
+fn at_tick_0_moving_block_types_places_the_blocks_again_by_name() {
+    // Before any tick the world is rebuilt under the new list, so placed blocks keep their
+    // armour: the same as a scenario that starts with that list.
+    let mut swapped = dentlab_components::config::SimulationConfiguration::standard();
+    swapped.blocks.swap(0, 2);
+    swapped.blocks.truncate(6);
+    let mut s = Session::new(load(&scenario("", "")), None, None).unwrap();
+    s.set_config(swapped.clone()).unwrap();
+    // Every placed block is still light armour of 1 m under the new list.
+    let (_, g) = s.grids()[0];
+    let kinds: Vec<_> = s.built.sim.grid(g).blocks().map(|(_, b)| b.kind).collect();
+    assert!(!kinds.is_empty());
+    for k in kinds {
+        let d = s.config().block(k);
+        assert_eq!((d.name.as_str(), f32::from(d.size)), ("light_armor", 1.0));
+    }
+    let blocks = ron::to_string(&swapped.blocks).unwrap();
+    let mut fresh =
+        Session::new(load(&scenario(&format!("config: (blocks: {blocks}),"), "")), None, None)
+            .unwrap();
+    assert_eq!(s.hash, fresh.hash);
+    for _ in 0..8 {
+        s.step();
+        fresh.step();
+    }
+    assert_eq!(s.hash, fresh.hash);
+    // A list the scenario's blocks are not in is refused, and nothing changes.
+    let mut none = swapped;
+    none.blocks.retain(|b| b.name != "light_armor");
+    let mut t = Session::new(load(&scenario("", "")), None, None).unwrap();
+    let before = t.hash;
+    let err = t.set_config(none).unwrap_err();
+    assert_eq!(err.0[0].path, "blocks");
+    assert_eq!(t.hash, before);
+    assert_eq!(t.config().blocks.len(), 8);
+}

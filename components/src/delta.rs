@@ -120,12 +120,13 @@ impl BoneDelta {
 
     /// Adds `push` (length `len`) to `count` bones from `start` along axis `A`, all in the
     /// box. `push` must be zero along `A` (an edge pushes across itself, never along it),
-    /// which lets the loop skip that component.
+    /// which lets the loop skip that component. The plain one-line walk that
+    /// [`Self::add_edge_lines`] is tested against (patterns use that).
     ///
     /// # Panics
     /// When a bone of the line lies outside the box.
-    #[inline(always)]
-    pub fn add_line<const A: usize>(&mut self, start: IVec3, count: i32, push: Vec3, len: f32) {
+    #[cfg(test)]
+    fn add_line<const A: usize>(&mut self, start: IVec3, count: i32, push: Vec3, len: f32) {
         if count <= 0 {
             return;
         }
@@ -160,8 +161,9 @@ impl BoneDelta {
     /// Adds one edge's three lines along axis `A`, each of `count` bones: C from `c`, P from
     /// `c` moved one bone against `sp` along the first other axis, Q from `c` moved one bone
     /// against `sq` along the second (axis order). `pushes` and `lens` are C's, P's and Q's.
-    /// The sums are those of three [`Self::add_line`] calls in that order (the three lines
-    /// are different bones); as there, every push must be zero along `A`.
+    /// The sums are those of three one-line walks in that order (the three lines are
+    /// different bones, tested); every push must be zero along `A` (an edge pushes across
+    /// itself), which lets the walk skip that component.
     ///
     /// # Panics
     /// When a bone of the lines lies outside the box.

@@ -9,7 +9,7 @@ use crate::scenario::{
     BuiltScenario, ConfigSections, LoadedScenario, ScenarioError, build_simulation,
 };
 use bevy_ecs::prelude::*;
-use dentlab_components::config::SimulationConfiguration;
+use dentlab_components::config::{FieldIssue, SimulationConfiguration, ValidationErrors};
 use dentlab_systems::prelude::*;
 use std::collections::VecDeque;
 use std::io::Write;
@@ -220,17 +220,28 @@ impl Session {
     ///
     /// # Errors
     /// After tick 0, when `config` does not keep every block type of the live configuration
-    /// at its place (placed blocks refer to their type by place); nothing changes then.
-    pub fn set_config(
-        &mut self,
-        config: SimulationConfiguration,
-    ) -> Result<(), dentlab_components::config::ValidationErrors> {
+    /// at its place (placed blocks refer to their type by place); at tick 0 such a change
+    /// rebuilds the world from the scenario (types found by name and size again), and fails
+    /// when the scenario cannot be built under it. Nothing changes on an error.
+    pub fn set_config(&mut self, config: SimulationConfiguration) -> Result<(), ValidationErrors> {
         if *self.config() == config {
             return Ok(());
         }
         if self.tick() == 0 {
             // Nothing has run: the journal starts over, in the same file, with the new
             // configuration as the start.
+            if config.keeps_block_kinds_of(self.config()).is_err() {
+                // Placed blocks name their type by place: place them again.
+                let old = std::mem::replace(&mut self.loaded.config, config);
+                if let Err(e) = self.restart_with(true) {
+                    self.loaded.config = old;
+                    return Err(ValidationErrors(vec![FieldIssue {
+                        path: "blocks".into(),
+                        message: format!("the scenario cannot be built with these blocks: {e}"),
+                    }]));
+                }
+                return Ok(());
+            }
             self.loaded.config = config.clone();
             self.last_config = config.clone();
             self.built.sim.world.insert_resource(config);
@@ -344,6 +355,11 @@ impl Session {
 
     /// Back to the start of [`Self::loaded`] as it is; a new journal.
     fn restart(&mut self) -> Result<(), ScenarioError> {
+        self.restart_with(false)
+    }
+
+    /// [`Self::restart`]; with `same_journal` the journal starts over in its current file.
+    fn restart_with(&mut self, same_journal: bool) -> Result<(), ScenarioError> {
         self.built = Self::build(&self.loaded, self.seed)?;
         if let Some((t, c)) = &self.replay_timeline {
             self.built.timeline = t.clone();
@@ -359,7 +375,7 @@ impl Session {
         self.last_config = self.loaded.config.clone();
         self.tuned.clear();
         self.hash = self.built.sim.state_hash();
-        self.open_journal();
+        self.open_journal_file(same_journal);
         Ok(())
     }
 
