@@ -212,6 +212,7 @@ fn solid_blocks(count: i32, size: BlockSize) -> Vec<Block> {
 fn bench_destruction(
     count: i32,
     spaced: bool,
+    reuse: bool,
     samples: usize,
     cfg: &SimulationConfiguration,
     table: &CornerLookup,
@@ -233,6 +234,9 @@ fn bench_destruction(
             let mut bones = bones.borrow_mut();
             for b in &victims {
                 let mut rng = destruction_rng(1, 0, GridId(0), b);
+                if !reuse {
+                    scratch.forget_templates();
+                }
                 black_box(destroy_block_bones(
                     &grid,
                     &mut bones,
@@ -279,22 +283,30 @@ fn main() {
     //    - separate: every other interior block of a 14³ solid grid, so each destruction
     //      meets bones no other destruction of the sample moved (what a game sees);
     //    - crowded: every interior block of a 10³ grid in turn, so each bone collects up to
-    //      eight patterns and most writes hit the clamp (worst case).
-    for (label, count, spaced) in [
-        ("destruction patterns, 2.5 m, separate", 14, true),
-        ("destruction patterns, 2.5 m, crowded", 10, false),
+    //      eight patterns and most writes hit the clamp (worst case);
+    //    - each a new kind: *separate* with the kept pattern templates forgotten before every
+    //      destruction, so each pattern is summed edge by edge (the cost of a kind of
+    //      destruction met for the first time; reported, not a target).
+    for (label, count, spaced, reuse) in [
+        ("destruction patterns, 2.5 m, separate", 14, true, true),
+        ("destruction patterns, 2.5 m, crowded", 10, false, true),
+        ("destruction patterns, 2.5 m, each a new kind", 14, true, false),
     ] {
         if !want(label) {
             continue;
         }
-        let (ours, base) = bench_destruction(count, spaced, samples, &cfg, &table);
+        let (ours, base) = bench_destruction(count, spaced, reuse, samples, &cfg, &table);
+        let status = match (reuse, 1.0 / ours >= 500_000.0) {
+            (false, _) => "(report)",
+            (true, true) => "≥ 500,000 /s: met",
+            (true, false) => "≥ 500,000 /s: MISSED",
+        };
         println!(
-            "{:<44} {:>11.0} /s {:>11.0} /s {:>7.1}×  ≥ 500,000 /s: {}",
+            "{:<44} {:>11.0} /s {:>11.0} /s {:>7.1}×  {status}",
             label,
             1.0 / ours,
             1.0 / base,
             base / ours,
-            if 1.0 / ours >= 500_000.0 { "met" } else { "MISSED" }
         );
     }
 

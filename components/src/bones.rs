@@ -2,7 +2,7 @@
 
 use crate::block::{Block, CELL_SIZE_M};
 use crate::chunked::{ChunkedVolume, VolumeTooLarge};
-use crate::delta::{BoneDelta, PLANE_GROUPS};
+use crate::delta::BoneDelta;
 use bevy_ecs::prelude::*;
 use glam::{IVec3, Vec3};
 
@@ -250,6 +250,58 @@ impl BoneStorage {
         result
     }
 
+    /// Every stored chunk that intersects the box `lo..=hi`, all at once, for writers that walk
+    /// the box row by row across chunks: one entry per chunk of the chunk box
+    /// `lo >> 3 ..= hi >> 3`, in (z, y, x) order, `None` where no chunk is stored (as in
+    /// [`Self::update_chunks`], nothing is allocated). Marks the box touched.
+    pub fn box_chunks_mut(
+        &mut self,
+        lo: IVec3,
+        hi: IVec3,
+        trigger: Trigger,
+    ) -> Vec<Option<BoneChunkMut<'_>>> {
+        if lo.cmpgt(hi).any() {
+            return Vec::new();
+        }
+        self.touched.push((lo, hi));
+        let (clo, chi) = (lo >> 3i32, hi >> 3i32);
+        let mut stored = Vec::new();
+        let mut count = 0;
+        for z in clo.z..=chi.z {
+            for y in clo.y..=chi.y {
+                for x in clo.x..=chi.x {
+                    let c = IVec3::new(x, y, z);
+                    if let Some(n) = self.bones.chunk_number(c) {
+                        // Attribution chunks are allocated with the bone chunks and in the
+                        // same order, so a chunk has the same number in both volumes.
+                        if n >= self.causes.chunk_count() {
+                            let _ = self.causes.ensure_chunk(c);
+                        }
+                        debug_assert_eq!(self.causes.chunk_number(c), Some(n), "attribution");
+                        stored.push((n, count));
+                    }
+                    count += 1;
+                }
+            }
+        }
+        // Borrowed in chunk-number order, handed out in box order.
+        stored.sort_unstable();
+        let mut out: Vec<Option<BoneChunkMut<'_>>> =
+            core::iter::repeat_with(|| None).take(count).collect();
+        let numbers = || stored.iter().map(|&(n, _)| n);
+        let bones = self.bones.sorted_chunks_mut(numbers());
+        let causes = self.causes.sorted_chunks_mut(numbers());
+        let (lane, code) = (trigger.lane(), trigger.code());
+        for ((d, c), &(_, at)) in bones.zip(causes).zip(&stored) {
+            let (x, rest) = d.split_at_mut(Self::CHUNK_LEN);
+            let (y, z) = rest.split_at_mut(Self::CHUNK_LEN);
+            let (moved, last) = c.split_at_mut(LAST_LANE * Self::CHUNK_LEN);
+            let moved = &mut moved[lane * Self::CHUNK_LEN..][..Self::CHUNK_LEN];
+            out[at] = Some(BoneChunkMut { x, y, z, moved, last, code });
+        }
+        out
+    }
+
     /// Calls `f(bone, &mut offset)` for every stored bone in the box `lo..=hi` and marks the
     /// box touched.
     pub fn update_box(
@@ -285,9 +337,24 @@ impl BoneStorage {
     /// bone.
     pub fn apply_delta(&mut self, delta: &mut BoneDelta, trigger: Trigger, max_len: f32) {
         let (lo, hi) = delta.bounds();
+        self.apply_sums(lo, hi, delta, trigger, max_len);
+        delta.forget_rows();
+    }
+
+    /// [`Self::apply_delta`] for sums that `sums` makes row by row (see [`RowSums`]) over the
+    /// inclusive bone box `lo..=hi` (at most [`crate::DELTA_MAX_DIM`] bones an axis).
+    #[inline]
+    pub fn apply_sums(
+        &mut self,
+        lo: IVec3,
+        hi: IVec3,
+        sums: &mut impl RowSums,
+        trigger: Trigger,
+        max_len: f32,
+    ) {
         let max2 = max_len * max_len;
-        let (dlo, dims, x0, rows) = delta.geometry();
-        let mut sums = delta.planes8_mut();
+        let dims = hi - lo + IVec3::ONE;
+        let x0 = lo.x & !7;
         // Missing chunks are allocated as the pass reaches them. Storage can only be refused
         // for grids far past any placeable size.
         let _ = self.update_chunks_with(lo, hi, trigger, true, |base, l0, l1, c| {
@@ -300,29 +367,23 @@ impl BoneStorage {
             let code = c.code;
             let [x, y, z, moved, last] =
                 [row8(c.x), row8(c.y), row8(c.z), row8(c.moved), row8(c.last)];
-            let [sx, sy, sz, sl] = &mut sums;
-            // This chunk's half of each 16-lane delta row.
+            // Which 8 lanes of the box's 16-lane rows this chunk holds.
             let half = ((base.x - x0) >> 3) as usize;
             for lz in l0.z..l1.z + 1 {
-                let rz = (base.z + lz - dlo.z) * dims.y + base.y - dlo.y;
+                let rz = (base.z + lz - lo.z) * dims.y + base.y - lo.y;
                 for ly in l0.y..l1.y + 1 {
                     let r = (rz + ly) as usize;
-                    if rows & (1 << r) == 0 {
-                        continue;
-                    }
                     let d = (lz * 8 + ly) as usize & 63;
-                    let g = (2 * r + half) & (PLANE_GROUPS - 1);
                     add_clamped8(
                         [&mut x[d], &mut y[d], &mut z[d], &mut moved[d], &mut last[d]],
                         code,
-                        [&mut sx[g], &mut sy[g], &mut sz[g], &mut sl[g]],
+                        sums.row8(r, half),
                         max_len,
                         max2,
                     );
                 }
             }
         });
-        delta.forget_rows();
     }
 
     /// Allocates storage for every bone in the inclusive box `lo..=hi`.
@@ -434,17 +495,13 @@ impl BoneStorage {
 fn add_clamped8(
     [x, y, z, moved, last]: [&mut [f32; 8]; 5],
     code: f32,
-    s: [&mut [f32; 8]; 4],
+    [sx, sy, sz, sl]: [[f32; 8]; 4],
     max: f32,
     max2: f32,
 ) {
     // Everything is read into local arrays, computed lane by lane and stored whole: with no
     // store left conditional the compiler uses plain 8-lane loads and stores (a `select`
     // that writes the old value back became a masked store, several times slower).
-    let [sx, sy, sz, sl] = [*s[0], *s[1], *s[2], *s[3]];
-    for p in s {
-        *p = [0.0; 8];
-    }
     let (ox, oy, oz, om, ol) = (*x, *y, *z, *moved, *last);
     let mut out = [[0.0f32; 8]; 5];
     for i in 0..8 {
@@ -459,6 +516,15 @@ fn add_clamped8(
         out[4][i] = if active { code } else { ol[i] };
     }
     [*x, *y, *z, *moved, *last] = out;
+}
+
+/// Sums for [`BoneStorage::apply_sums`], made one chunk row at a time.
+pub trait RowSums {
+    /// The sums for row `r` of the box (`r = (z − lo.z) · dims.y + (y − lo.y)`), bones
+    /// `x0 + 8 · half + i` for lanes `i` in 0..8, where `x0` is the box's first bone x rounded
+    /// down to a multiple of 8: planes x, y, z and the summed push length. A bone whose summed
+    /// length is not above 0 is left as it is (lanes outside the box must be so).
+    fn row8(&mut self, r: usize, half: usize) -> [[f32; 8]; 4];
 }
 
 #[cfg(test)]

@@ -303,6 +303,26 @@ impl<T: Copy + Default, const LOG2: u32, const LANES: usize> ChunkedVolume<T, LO
         &mut self.data[n]
     }
 
+    /// The entry arrays of several chunks at once, by number: one for each of `numbers`, which
+    /// must be strictly increasing (see [`Self::chunk_number`]).
+    ///
+    /// # Panics
+    /// When a number is not greater than the one before it, or no chunk has it.
+    pub fn sorted_chunks_mut<'a>(
+        &'a mut self,
+        numbers: impl IntoIterator<Item = usize>,
+    ) -> impl Iterator<Item = &'a mut [T]> {
+        let mut rest: &'a mut [Box<[T]>] = &mut self.data;
+        let mut next = 0;
+        numbers.into_iter().map(move |n| {
+            let (_, tail) = core::mem::take(&mut rest).split_at_mut(n - next);
+            let (chunk, tail) = tail.split_first_mut().expect("a chunk with this number");
+            rest = tail;
+            next = n + 1;
+            &mut chunk[..]
+        })
+    }
+
     /// Number of allocated chunks.
     pub fn chunk_count(&self) -> usize {
         self.chunk_coords.len()

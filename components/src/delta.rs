@@ -20,8 +20,18 @@ const MAX_ROWS: usize = (DELTA_MAX_DIM * DELTA_MAX_DIM) as usize;
 /// Entries of one plane: the rows, padded to a power of two of 8-lane groups so that the
 /// applying pass indexes groups with a mask instead of a bounds check.
 const PLANE: usize = (MAX_ROWS * DELTA_ROW).next_power_of_two();
-/// 8-lane groups in a plane.
-pub(crate) const PLANE_GROUPS: usize = PLANE / 8;
+
+/// Lanes of a [`DeltaSnapshot`] row: the box's lanes start at lane 8, so that a row can be
+/// put back at any lane offset of a delta row with two plain 8-lane copies.
+const SNAPSHOT_ROW: usize = 8 + DELTA_ROW;
+
+/// The sums of a [`BoneDelta`] relative to its box (see [`BoneDelta::snapshot_into`]).
+#[derive(Clone, Debug, Default)]
+pub struct DeltaSnapshot {
+    dims: IVec3,
+    /// Per row of the box, its four planes.
+    rows: Vec<[[f32; SNAPSHOT_ROW]; 4]>,
+}
 
 /// Summed pushes for the bones of a box of at most 7³, in rows along x.
 ///
@@ -315,27 +325,68 @@ impl BoneDelta {
         self.planes[3][self.index(b)]
     }
 
-    /// The box's first bone and size, the bone x of lane 0 of every row (a multiple of 8),
-    /// and the row marks; row `r` of the box is groups `2r` and `2r + 1` of
-    /// [`Self::planes8_mut`].
-    #[inline(always)]
-    pub(crate) fn geometry(&self) -> (IVec3, IVec3, i32, u64) {
-        (self.lo, self.dims, self.x0, self.rows)
+    /// Copies the sums into `out`, relative to the box, to be read back for another box of
+    /// the same size (see [`DeltaSnapshot::row8`]).
+    pub fn snapshot_into(&self, out: &mut DeltaSnapshot) {
+        let rows = (self.dims.y * self.dims.z) as usize;
+        let off = self.lane_offset();
+        out.dims = self.dims;
+        out.rows.clear();
+        out.rows.resize(rows, [[0.0; SNAPSHOT_ROW]; 4]);
+        for (r, row) in out.rows.iter_mut().enumerate() {
+            for (plane, saved) in self.planes.iter().zip(row.iter_mut()) {
+                // Lane `off` (the box's first bone) goes to lane 8; the lanes before the box
+                // are zero, so the snapshot's lanes below 8 are too.
+                saved[8 - off..SNAPSHOT_ROW - off]
+                    .copy_from_slice(&plane[r * DELTA_ROW..(r + 1) * DELTA_ROW]);
+            }
+        }
     }
 
-    /// The four planes as groups of 8 lanes, for the applying pass (which zeroes what it
-    /// takes).
+    /// Lane of the box's first bone in every row (0..8).
     #[inline(always)]
-    pub(crate) fn planes8_mut(&mut self) -> [&mut [[f32; 8]; PLANE_GROUPS]; 4] {
-        self.planes.each_mut().map(|p| {
-            let groups: &mut [[f32; 8]] = p.as_chunks_mut().0;
-            groups.try_into().expect("a plane is PLANE_GROUPS groups")
-        })
+    pub fn lane_offset(&self) -> usize {
+        (self.lo.x - self.x0) as usize & 7
     }
 
     /// Forgets the row marks once every row was taken.
     pub(crate) fn forget_rows(&mut self) {
         self.rows = 0;
+    }
+}
+
+impl crate::bones::RowSums for BoneDelta {
+    /// Takes the row's sums, leaving zeros.
+    #[inline(always)]
+    fn row8(&mut self, r: usize, half: usize) -> [[f32; 8]; 4] {
+        // Rows past the box read as zero; the mask only lets the compiler drop its checks.
+        let at = (r * DELTA_ROW + 8 * half) & (PLANE - 1) & !7;
+        self.planes.each_mut().map(|p| {
+            let lanes: &mut [f32; 8] = (&mut p[at..at + 8]).try_into().expect("8 lanes");
+            core::mem::take(lanes)
+        })
+    }
+}
+
+impl DeltaSnapshot {
+    /// Lanes `8 · half .. 8 · half + 8` of row `r` of the four planes, as they lie in a delta
+    /// row whose box starts at lane `off` (0..8).
+    #[inline(always)]
+    pub fn row8(&self, r: usize, half: usize, off: usize) -> [[f32; 8]; 4] {
+        let from = 8 * (half & 1) + 8 - (off & 7);
+        let row = &self.rows[r];
+        core::array::from_fn(|p| row[p][from..from + 8].try_into().expect("8 lanes"))
+    }
+
+    /// The sum and the summed length at `rel` (relative to the box's first bone; zero
+    /// outside the box).
+    pub fn get(&self, rel: IVec3) -> (Vec3, f32) {
+        if rel.cmplt(IVec3::ZERO).any() || rel.cmpge(self.dims).any() {
+            return (Vec3::ZERO, 0.0);
+        }
+        let row = &self.rows[(rel.z * self.dims.y + rel.y) as usize];
+        let i = 8 + rel.x as usize;
+        (Vec3::new(row[0][i], row[1][i], row[2][i]), row[3][i])
     }
 }
 

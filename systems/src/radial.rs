@@ -3,7 +3,7 @@
 
 use dentlab_components::prelude::*;
 use glam::{IVec3, Vec3};
-use wide::{CmpGe, CmpGt, CmpLt, f32x8};
+use wide::{CmpGe, CmpGt, CmpLt, f32x8, i32x8, u16x8};
 
 /// Bones along a chunk row.
 const EDGE: usize = BoneStorage::CHUNK_EDGE as usize;
@@ -87,113 +87,151 @@ fn radial_push_with(
     let r2 = radius_m * radius_m;
     let inv_r = 1.0 / radius_m;
     let max2 = max_len * max_len;
-    // Per (y, z) row of the box, once: its offsets from the centre and the x-range of bones
-    // strictly inside the sphere (|dx| < sqrt(r² − dy² − dz²)).
-    let dims = hi - lo + IVec3::ONE;
     let cx = centre_m.x / BONE_SPACING_M;
-    let mut rows = Vec::with_capacity((dims.y * dims.z) as usize);
+    // The box's chunks at once, as fixed-size rows (no bounds checks in the row loop), each
+    // with its owner counts; `None` where no bone can move (no storage, or no block there).
+    let edge = BoneStorage::CHUNK_EDGE;
+    let (clo, chi) = (lo >> 3i32, hi >> 3i32);
+    let cdims = chi - clo + IVec3::ONE;
+    let mut chunks = Vec::with_capacity((cdims.x * cdims.y * cdims.z) as usize);
+    let mut stored = bones.box_chunks_mut(lo, hi, trigger).into_iter();
+    for z in clo.z..=chi.z {
+        for y in clo.y..=chi.y {
+            for x in clo.x..=chi.x {
+                let chunk = stored.next().flatten().and_then(|c| {
+                    let own = match owners {
+                        None => None,
+                        Some(g) => Some(rows(g.owner_chunk(IVec3::new(x, y, z))?)),
+                    };
+                    Some(ChunkRows {
+                        x: rows_mut(c.x),
+                        y: rows_mut(c.y),
+                        z: rows_mut(c.z),
+                        moved: rows_mut(c.moved),
+                        last: rows_mut(c.last),
+                        own,
+                    })
+                });
+                chunks.push(chunk);
+            }
+        }
+    }
+    // Per chunk column: the bones' x indices from the box's first (as floats: exact for any
+    // box under 2²⁴ bones across), offsets from the centre, and the offsets' squares.
+    let columns: Vec<[f32x8; 3]> = (clo.x..=chi.x)
+        .map(|c| {
+            let at = f32x8::splat((c * edge - lo.x) as f32) + LANES;
+            let dx = f32x8::splat((c * edge) as f32 * BONE_SPACING_M - centre_m.x)
+                + LANES * BONE_SPACING_M;
+            [at, dx, dx * dx]
+        })
+        .collect();
+    let code = f32x8::splat(trigger.code());
+    let (r2v, max2v) = (f32x8::splat(r2), f32x8::splat(max2));
+    let mut moved = 0;
+    // Row by row of the box: each (y, z) row's run of bones strictly inside the sphere
+    // (|dx| < sqrt(r² − dy² − dz²)), then only the chunk rows that run reaches.
     for z in lo.z..=hi.z {
+        let dz = z as f32 * BONE_SPACING_M - centre_m.z;
         for y in lo.y..=hi.y {
             let dy = y as f32 * BONE_SPACING_M - centre_m.y;
-            let dz = z as f32 * BONE_SPACING_M - centre_m.z;
             let dyz2 = dy * dy + dz * dz;
             let (first, last) = if dyz2 < r2 {
                 let half = (r2 - dyz2).sqrt() / BONE_SPACING_M;
                 ((cx - half).floor() as i32 + 1, (cx + half).ceil() as i32)
             } else {
-                (0, 0)
+                continue;
             };
-            rows.push(RowSpan { dy, dz, dyz2, first, last });
-        }
-    }
-    let mut moved = 0;
-    let edge = BoneStorage::CHUNK_EDGE;
-    bones.update_chunks(lo, hi, trigger, |base, l0, l1, chunk| {
-        // Owner counts of this chunk (all owned when no grid is given; none when the grid has
-        // no block there).
-        let own: Option<&[u16]> = match owners {
-            None => None,
-            Some(g) => match g.owner_chunk(base / BoneStorage::CHUNK_EDGE) {
-                Some(c) => Some(c),
-                None => return,
-            },
-        };
-        for z in l0.z..=l1.z {
-            for y in l0.y..=l1.y {
-                let r = &rows[((base.z + z - lo.z) * dims.y + (base.y + y - lo.y)) as usize];
-                let first = (r.first - base.x).max(l0.x);
-                let last = (r.last - base.x).min(l1.x + 1);
-                if first >= last {
+            let (first, last) = (first.max(lo.x), last.min(hi.x + 1));
+            if first >= last {
+                continue;
+            }
+            let row = (((z & 7) * edge + (y & 7)) & 63) as usize;
+            let slab = ((((z >> 3) - clo.z) * cdims.y + (y >> 3) - clo.y) * cdims.x) as usize;
+            // The chunk columns the run reaches.
+            let (c0, c1) = (((first >> 3) - clo.x) as usize, (((last - 1) >> 3) - clo.x) as usize);
+            let (dy, dz, dyz2) = (f32x8::splat(dy), f32x8::splat(dz), f32x8::splat(dyz2));
+            let (first, last) = (first - lo.x, last - lo.x);
+            let (first, last) = (f32x8::splat(first as f32), f32x8::splat(last as f32));
+            for (ch, &[at, dx, dx2]) in
+                chunks[slab + c0..=slab + c1].iter_mut().zip(&columns[c0..=c1])
+            {
+                let Some(ch) = ch else {
                     continue;
-                }
-                let row0 = ((z * edge + y) * edge) as usize;
-                let at = row0..row0 + EDGE;
-                let (dy, dz) = (f32x8::splat(r.dy), f32x8::splat(r.dz));
+                };
+                let span = at.cmp_ge(first) & at.cmp_lt(last);
                 // All eight bones of the chunk row at once (AVX where the build has it; + − ×
-                // ÷ sqrt round exactly in SIMD as in scalar code), bones outside the run or
-                // the sphere masked to factor 0.
-                let dx = f32x8::splat(base.x as f32 * BONE_SPACING_M - centre_m.x)
-                    + LANES * BONE_SPACING_M;
-                let d2 = dx * dx + f32x8::splat(r.dyz2);
+                // ÷ sqrt round exactly in SIMD as in scalar code), bones outside the run, the
+                // sphere or the grid's blocks masked to factor 0.
+                let d2 = dx2 + dyz2;
                 let len = d2.sqrt();
                 let pushed = f(len * inv_r) * amount_m;
                 let k = pushed / len;
-                let mut mask = LANES.cmp_ge(f32x8::splat(first as f32))
-                    & LANES.cmp_lt(f32x8::splat(last as f32))
-                    & d2.cmp_lt(f32x8::splat(r2))
-                    & d2.cmp_gt(f32x8::ZERO)
-                    & k.cmp_gt(f32x8::ZERO);
-                if let Some(o) = own {
-                    let o = &o[at.clone()];
-                    mask &= f32x8::from(core::array::from_fn::<f32, EDGE, _>(|i| {
-                        f32::from_bits(if o[i] > 0 { u32::MAX } else { 0 })
-                    }));
+                let mut mask =
+                    span & d2.cmp_lt(r2v) & d2.cmp_gt(f32x8::ZERO) & k.cmp_gt(f32x8::ZERO);
+                if let Some(o) = ch.own {
+                    mask &= f32x8::from_i32x8(i32x8::from_u16x8(u16x8::new(o[row])))
+                        .cmp_gt(f32x8::ZERO);
                 }
                 let bits = mask.move_mask();
                 if bits == 0 {
                     continue;
                 }
                 moved += bits.count_ones();
-                // Bones are written in the 4-bone halves that have one to move (the rest of
-                // the row is left as it is, not rewritten with factor 0), as the 4-lane
-                // kernel this replaced did: its results, bit for bit.
-                let written = HALVES[(bits & 0xf != 0) as usize][(bits & 0xf0 != 0) as usize];
-                let k = mask.blend(k, f32x8::ZERO);
-                let load =
-                    |p: &[f32]| f32x8::from(<[f32; EDGE]>::try_from(&p[at.clone()]).expect("row"));
-                let (x, y, zc) = (load(chunk.x), load(chunk.y), load(chunk.z));
+                let k = k & mask;
+                let (x, y, zc) =
+                    (f32x8::from(ch.x[row]), f32x8::from(ch.y[row]), f32x8::from(ch.z[row]));
                 let xs = x + dx * k;
                 let ys = y + k * dy;
                 let zs = zc + k * dz;
                 let l2 = xs * xs + ys * ys + zs * zs;
-                let over = l2.cmp_gt(f32x8::splat(max2));
+                let over = l2.cmp_gt(max2v);
                 // The clamp is rare: its square root only where a bone is over the limit.
-                let scale = if over.any() {
-                    over.blend(f32x8::splat(max_len) / l2.sqrt(), f32x8::ONE)
+                let (xs, ys, zs) = if over.any() {
+                    let scale = over.blend(f32x8::splat(max_len) / l2.sqrt(), f32x8::ONE);
+                    (xs * scale, ys * scale, zs * scale)
                 } else {
-                    f32x8::ONE
+                    (xs, ys, zs)
                 };
-                let store = |p: &mut [f32], v: f32x8| p[at.clone()].copy_from_slice(&v.to_array());
-                store(chunk.x, written.blend(xs * scale, x));
-                store(chunk.y, written.blend(ys * scale, y));
-                store(chunk.z, written.blend(zs * scale, zc));
-                let m = load(chunk.moved);
-                store(chunk.moved, written.blend(m + mask.blend(pushed, f32x8::ZERO), m));
-                let last_codes = load(chunk.last);
-                store(chunk.last, mask.blend(f32x8::splat(chunk.code), last_codes));
+                let m = f32x8::from(ch.moved[row]);
+                let ms = m + (pushed & mask);
+                let lasts = mask.blend(code, f32x8::from(ch.last[row]));
+                // Bones are written in the 4-bone halves that have one to move (the rest of
+                // the row is left as it is, not rewritten with factor 0), as the 4-lane
+                // kernel this replaced did: its results, bit for bit.
+                let (xs, ys, zs, ms) = if bits & 0xf == 0 || bits & 0xf0 == 0 {
+                    let w = HALVES[(bits & 0xf != 0) as usize][(bits & 0xf0 != 0) as usize];
+                    (w.blend(xs, x), w.blend(ys, y), w.blend(zs, zc), w.blend(ms, m))
+                } else {
+                    (xs, ys, zs, ms)
+                };
+                ch.x[row] = xs.to_array();
+                ch.y[row] = ys.to_array();
+                ch.z[row] = zs.to_array();
+                ch.moved[row] = ms.to_array();
+                ch.last[row] = lasts.to_array();
             }
         }
-    });
+    }
     moved
 }
 
-/// One (y, z) row of a radial update's box.
-struct RowSpan {
-    dy: f32,
-    dz: f32,
-    dyz2: f32,
-    first: i32,
-    last: i32,
+/// A bone chunk's planes as 64 rows of 8, and its owner counts.
+struct ChunkRows<'a> {
+    x: &'a mut [[f32; EDGE]; 64],
+    y: &'a mut [[f32; EDGE]; 64],
+    z: &'a mut [[f32; EDGE]; 64],
+    moved: &'a mut [[f32; EDGE]; 64],
+    last: &'a mut [[f32; EDGE]; 64],
+    own: Option<&'a [[u16; EDGE]; 64]>,
+}
+
+fn rows_mut(p: &mut [f32]) -> &mut [[f32; EDGE]; 64] {
+    p.as_chunks_mut().0.try_into().expect("a chunk plane is 64 rows of 8")
+}
+
+fn rows(p: &[u16]) -> &[[u16; EDGE]; 64] {
+    p.as_chunks().0.try_into().expect("a chunk plane is 64 rows of 8")
 }
 
 #[cfg(test)]
@@ -367,6 +405,15 @@ mod tests {
             }
         });
         moved
+    }
+
+    /// One (y, z) row of a radial update's box.
+    struct RowSpan {
+        dy: f32,
+        dz: f32,
+        dyz2: f32,
+        first: i32,
+        last: i32,
     }
 
     #[test]

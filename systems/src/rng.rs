@@ -9,6 +9,7 @@
 use glam::{IVec4, Vec3, Vec4};
 use rand_core::Rng;
 use rand_pcg::Pcg64Mcg;
+use wide::{f32x8, i32x8};
 use xxhash_rust::xxh3::xxh3_128_with_seed;
 
 /// The most identity words a stream takes (more are ignored).
@@ -67,36 +68,81 @@ impl EventRng {
     }
 
     /// The draws that the next `n` calls of [`Self::direction_and_unit`] would keep (those
-    /// whose point lies in the disc), in order, into `out`, followed by at least four more
-    /// entries of padding; [`directions4`] turns them into the same results. The acceptance
-    /// test is the scalar one, lane for lane. It may draw up to three more numbers from the
-    /// stream than `n` calls would, so use it for an event's last draws only (the random pass
-    /// is).
-    pub fn accepted_draws(&mut self, n: usize, out: &mut Vec<u64>) {
-        out.clear();
-        out.resize(n + 8, 0);
-        let mut kept = 0;
-        while kept < n {
+    /// whose point lies in the disc), in order, into `out`; [`KeptDraws::lanes8`] and
+    /// [`directions8`] turn them into the same results. The acceptance test is the scalar
+    /// one, lane for lane. It may draw up to three more numbers from the stream than `n`
+    /// calls would, so use it for an event's last draws only (the random pass is).
+    ///
+    /// # Panics
+    /// When `n` is over [`KeptDraws::MAX`].
+    pub fn accepted_draws(&mut self, n: usize, out: &mut KeptDraws) {
+        assert!(n <= KeptDraws::MAX, "{n} draws, more than KeptDraws::MAX");
+        let kept_draws = &mut *out.draws;
+        let mut kept = KeptDraws::PAD;
+        while kept < KeptDraws::PAD + n {
             let r: [u64; 4] = core::array::from_fn(|_| self.0.next_u64());
             let (a, b) = coords4(r);
             let inside = (a * a + b * b).cmplt(Vec4::ONE).bitmask();
             for (i, &ri) in r.iter().enumerate() {
-                out[kept] = ri;
+                // Every draw is stored where the next kept one goes and stays only if it is
+                // kept (no branch). The index never reaches the end (PAD + MAX + 3 < SLOTS):
+                // the mask only lets the compiler drop its bounds check.
+                kept_draws[kept & (KeptDraws::SLOTS - 1)] = ri;
                 kept += (inside >> i) as usize & 1;
             }
         }
     }
 }
 
-/// [`EventRng::direction_and_unit`]'s result for each of four kept draws: the planes of the
-/// directions' x, y and z, and `u`.
+/// The kept draws of [`EventRng::accepted_draws`], at [`KeptDraws::PAD`] entries from the
+/// start, in a fixed buffer. Entries around them (padding) hold draws of earlier events or
+/// zeros: whoever reads them must not use them.
+#[derive(Clone, Debug)]
+pub struct KeptDraws {
+    draws: Box<[u64; KeptDraws::SLOTS]>,
+}
+
+impl Default for KeptDraws {
+    fn default() -> Self {
+        KeptDraws { draws: Box::new([0; KeptDraws::SLOTS]) }
+    }
+}
+
+impl KeptDraws {
+    /// Entries before the draws that [`Self::lanes8`] may read.
+    pub const PAD: usize = 8;
+    /// The most draws one call keeps: a 2.5 m block's 5 × 5 × 5 bones fit.
+    pub const MAX: usize = 128;
+    /// Entries in the buffer, a power of two.
+    const SLOTS: usize = 256;
+
+    /// Kept draws `j..j + 8` (`−PAD ≤ j ≤ n + PAD` for `n` kept; entries outside the draws
+    /// are padding) as their low and high 32 bits.
+    #[inline(always)]
+    pub fn lanes8(&self, j: isize) -> (i32x8, i32x8) {
+        let at = ((j + Self::PAD as isize) as usize).min(Self::SLOTS - 8);
+        let d: [u64; 8] = self.draws[at..at + 8].try_into().expect("8 draws");
+        (i32x8::new(d.map(|x| x as i32)), i32x8::new(d.map(|x| (x >> 32) as i32)))
+    }
+}
+
+const _: () = assert!(KeptDraws::PAD + KeptDraws::MAX + 2 * KeptDraws::PAD < KeptDraws::SLOTS);
+
+/// [`EventRng::direction_and_unit`]'s result for each of eight kept draws (their low and
+/// high halves, see [`KeptDraws::lanes8`]): the planes of the directions' x, y and z, and
+/// `u`, bit for bit. Lanes of padding hold garbage, possibly NaN.
 #[inline(always)]
-pub fn directions4(r: [u64; 4]) -> [Vec4; 4] {
-    let (a, b) = coords4(r);
+pub fn directions8((lo, hi): (i32x8, i32x8)) -> [f32x8; 4] {
+    let m24 = i32x8::splat(0xff_ffff);
+    let a_bits = lo & m24;
+    let b_bits = ((lo >> 24) & i32x8::splat(0xff)) | ((hi & i32x8::splat(0xffff)) << 8);
+    let u_bits = (hi >> 16) & i32x8::splat(0xffff);
+    let c = |v: i32x8| f32x8::from_i32x8(v) * STEP + f32x8::splat(0.5 * STEP - 1.0);
+    let (a, b) = (c(a_bits), c(b_bits));
     let s = a * a + b * b;
-    let k = Vec4::splat(2.0) * (Vec4::ONE - s).sqrt();
-    let top = IVec4::from_array(r.map(|r| (r >> 48) as i32)).as_vec4();
-    [a * k, b * k, Vec4::ONE - Vec4::splat(2.0) * s, top * (1.0 / 65_536.0)]
+    let k = f32x8::splat(2.0) * (f32x8::ONE - s).sqrt();
+    let u = f32x8::from_i32x8(u_bits) * (1.0 / 65_536.0);
+    [a * k, b * k, f32x8::ONE - f32x8::splat(2.0) * s, u]
 }
 
 /// Spacing of the 24-bit coordinates of a Marsaglia point: `2 / 2²⁴`.
@@ -153,24 +199,39 @@ mod tests {
 
     #[test]
     fn the_batched_draws_are_the_scalar_draws() {
-        for (seed, n) in [(1, 0), (2, 1), (3, 5), (4, 64), (5, 125), (6, 1000)] {
+        // One buffer for all: the longest first, so that the shorter ones see its draws in
+        // their padding.
+        let mut kept = KeptDraws::default();
+        for (seed, n) in [(6, KeptDraws::MAX), (1, 0), (2, 1), (3, 5), (4, 64), (5, 125)] {
             let id = [seed as i64, n as i64];
             let mut one = EventRng::new(seed, StreamKind::DestructionRandomPass, &id);
             let mut many = EventRng::new(seed, StreamKind::DestructionRandomPass, &id);
-            let mut kept = Vec::new();
             many.accepted_draws(n, &mut kept);
-            assert!(kept.len() >= n + 4);
-            for i in 0..n {
-                let (d, u) = one.direction_and_unit();
-                let [x, y, z, w] = directions4(kept[i..i + 4].try_into().unwrap());
-                let got = [x.x, y.x, z.x, w.x];
-                assert_eq!(
-                    [d.x, d.y, d.z, u].map(f32::to_bits),
-                    got.map(f32::to_bits),
-                    "seed {seed}, draw {i} of {n}"
-                );
+            let scalar: Vec<[u32; 4]> = (0..n)
+                .map(|_| {
+                    let (d, u) = one.direction_and_unit();
+                    [d.x, d.y, d.z, u].map(f32::to_bits)
+                })
+                .collect();
+            // Every start the random pass may read from, padding before and after included.
+            for j in -(KeptDraws::PAD as isize)..=(n + KeptDraws::PAD) as isize {
+                let planes = directions8(kept.lanes8(j)).map(|p| p.to_array());
+                for lane in 0..8 {
+                    let i = j + lane as isize;
+                    if (0..n as isize).contains(&i) {
+                        let got = planes.map(|p| p[lane].to_bits());
+                        assert_eq!(scalar[i as usize], got, "seed {seed}, draw {i} of {n}");
+                    }
+                }
             }
         }
+    }
+
+    #[test]
+    #[should_panic(expected = "more than KeptDraws::MAX")]
+    fn more_batched_draws_than_the_buffer_holds_are_refused() {
+        let mut rng = EventRng::new(1, StreamKind::DestructionRandomPass, &[]);
+        rng.accepted_draws(KeptDraws::MAX + 1, &mut KeptDraws::default());
     }
 
     #[test]
