@@ -109,6 +109,16 @@ pub struct BoneChunkMut<'a> {
     pub code: f32,
 }
 
+/// The chunks of a box, from [`BoneStorage::box_chunks_mut`].
+pub struct BoxChunks<'a> {
+    /// Chunk coordinate of the first entry.
+    pub min: IVec3,
+    /// Chunks along each axis (all zero when the box holds none storage could have).
+    pub dims: IVec3,
+    /// One entry per chunk in (z, y, x) order; `None` where no chunk is stored.
+    pub chunks: Vec<Option<BoneChunkMut<'a>>>,
+}
+
 impl BoneChunkMut<'_> {
     /// The offset at local index `i`.
     #[inline(always)]
@@ -251,20 +261,24 @@ impl BoneStorage {
     }
 
     /// Every stored chunk that intersects the box `lo..=hi`, all at once, for writers that walk
-    /// the box row by row across chunks: one entry per chunk of the chunk box
-    /// `lo >> 3 ..= hi >> 3`, in (z, y, x) order, `None` where no chunk is stored (as in
-    /// [`Self::update_chunks`], nothing is allocated). Marks the box touched.
-    pub fn box_chunks_mut(
-        &mut self,
-        lo: IVec3,
-        hi: IVec3,
-        trigger: Trigger,
-    ) -> Vec<Option<BoneChunkMut<'_>>> {
+    /// the box row by row across chunks. Marks the whole box touched, but hands out only the
+    /// part of its chunk box `lo >> 3 ..= hi >> 3` that storage could hold (the chunk index's
+    /// box), so a box far larger than the grid costs no more than the grid: one entry per
+    /// chunk of [`BoxChunks::min`]` .. + `[`BoxChunks::dims`] in (z, y, x) order, `None` where
+    /// no chunk is stored (as in [`Self::update_chunks`], nothing is allocated).
+    pub fn box_chunks_mut(&mut self, lo: IVec3, hi: IVec3, trigger: Trigger) -> BoxChunks<'_> {
+        let none = BoxChunks { min: lo >> 3i32, dims: IVec3::ZERO, chunks: Vec::new() };
         if lo.cmpgt(hi).any() {
-            return Vec::new();
+            return none;
         }
         self.touched.push((lo, hi));
-        let (clo, chi) = (lo >> 3i32, hi >> 3i32);
+        let Some((ilo, ihi)) = self.bones.index_box() else {
+            return none;
+        };
+        let (clo, chi) = ((lo >> 3i32).max(ilo), (hi >> 3i32).min(ihi));
+        if clo.cmpgt(chi).any() {
+            return none;
+        }
         let mut stored = Vec::new();
         let mut count = 0;
         for z in clo.z..=chi.z {
@@ -299,7 +313,7 @@ impl BoneStorage {
             let moved = &mut moved[lane * Self::CHUNK_LEN..][..Self::CHUNK_LEN];
             out[at] = Some(BoneChunkMut { x, y, z, moved, last, code });
         }
-        out
+        BoxChunks { min: clo, dims: chi - clo + IVec3::ONE, chunks: out }
     }
 
     /// Calls `f(bone, &mut offset)` for every stored bone in the box `lo..=hi` and marks the
@@ -489,7 +503,7 @@ impl BoneStorage {
 
 /// One chunk row of 8 bones (x, y, z, the trigger's pushed lengths, last-trigger codes): adds
 /// the sums `s` (x, y, z, lengths) where the length is positive, clamps to `max` and
-/// attributes to `code`; zeroes `s`. Written lane by lane
+/// attributes to `code`. Written lane by lane
 /// without branches on fixed-size arrays so the compiler keeps all eight lanes in one vector.
 #[inline(always)]
 fn add_clamped8(

@@ -323,6 +323,15 @@ impl<T: Copy + Default, const LOG2: u32, const LANES: usize> ChunkedVolume<T, LO
         })
     }
 
+    /// The inclusive box of chunk coordinates the index covers (every allocated chunk lies in
+    /// it), or `None` before the first chunk.
+    pub fn index_box(&self) -> Option<(IVec3, IVec3)> {
+        if self.index_dims.cmple(IVec3::ZERO).any() {
+            return None;
+        }
+        Some((self.index_min, self.index_min + self.index_dims - IVec3::ONE))
+    }
+
     /// Number of allocated chunks.
     pub fn chunk_count(&self) -> usize {
         self.chunk_coords.len()

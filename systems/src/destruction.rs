@@ -115,10 +115,10 @@ fn edge_qualifies_at(grid: &BlockGrid, block: &Block, edge: usize, (cp, cq): (i3
 /// Every bone the pattern moves lies in the block's bone range, widened by one bone on each
 /// side where the block's face lies on a lattice plane (there C is on the face and P or Q one
 /// bone outwards; elsewhere they fall inside the range), so a [`BoneDelta`] over that box (at
-/// most 7³) holds them all; the random pass adds to the same sums, and one clamped pass writes
-/// them back.
+/// most 7³) holds them all. The sums are kept as a template (see [`PatternTemplates`]); the
+/// write-back adds a template row and the random pass's row together, then clamps.
 ///
-/// The scratch also remembers the pattern sums of the last few kinds of destruction it ran
+/// The scratch also remembers the pattern sums of the kinds of destruction it met most recently for the first time
 /// (see [`PatternTemplates`]).
 #[derive(Clone, Debug, Default)]
 pub struct PatternScratch {
@@ -142,9 +142,13 @@ impl PatternScratch {
         self.bounds = (own.0 - widen(0), own.1 + widen(1));
     }
 
-    /// The summed pattern offset of bone `b` (zero outside the box).
+    /// The summed pattern offset of bone `b` in the last pattern (zero outside its box, and
+    /// before any pattern ran or after [`Self::forget_templates`]).
     pub fn get(&self, b: IVec3) -> Vec3 {
-        self.templates.entries[self.current].sums.get(b - self.bounds.0).0
+        self.templates
+            .entries
+            .get(self.current)
+            .map_or(Vec3::ZERO, |t| t.sums.get(b - self.bounds.0).0)
     }
 
     /// The inclusive bone box the scratch covers.
@@ -161,13 +165,28 @@ impl PatternScratch {
 /// How many kinds of destruction a [`PatternScratch`] remembers.
 const TEMPLATES: usize = 8;
 
-/// The pattern sums of recent kinds of destruction.
+// Every block's own bones fit the random pass's draw buffer, and its widened box a
+// `BoneDelta`: at most ((n + 6) >> 2) + 1 bones an axis for a block of n cells (its minimum
+// corner 3 cells past a lattice plane), two more widened.
+const _: () = {
+    let mut i = 0;
+    while i < BlockSize::ALL.len() {
+        let own = ((BlockSize::ALL[i].cells() + 6) >> 2) + 1;
+        assert!((own * own * own) as usize <= KeptDraws::MAX);
+        assert!(own + 2 <= DELTA_MAX_DIM);
+        i += 1;
+    }
+};
+
+/// The pattern sums of the last kinds of destruction met for the first time.
 ///
 /// A block's pattern, relative to its bone box, depends only on its size, its cell position
 /// modulo the 4 cells between bones (which fixes its corner positions, lattice planes and
 /// box), which edges qualify, `s(n) · MaxBoneOffset` and the table: blocks alike in all of
 /// that — most of a grid's blocks, destroyed together — get the same sums, bit for bit. The
-/// first of a kind is computed edge by edge and kept; the next ones copy it.
+/// first of a kind is computed edge by edge and kept; the next ones copy it. A new kind
+/// replaces the kept ones in turn (the oldest first met goes first; a copy does not renew
+/// an entry).
 #[derive(Clone, Debug, Default)]
 pub struct PatternTemplates {
     /// The table the kept patterns were made with, as bits.
@@ -727,11 +746,38 @@ mod tests {
                 place(&mut grid, min, BlockSize::One);
             }
         }
-        // Every large block, and a quarter of the others, in a shuffled order.
+        // Beyond them, a solid region: every size at random cells (every alignment modulo 4,
+        // boxes starting in either half of a chunk row), largest first where they fit, the
+        // rest filled with 0.25 m blocks.
+        let (region, side) = (IVec3::new(40, -60, -20), 28);
+        for (size, tries) in
+            [(BlockSize::TwoAndHalf, 40), (BlockSize::One, 100), (BlockSize::Half, 400)]
+        {
+            for _ in 0..tries {
+                let r =
+                    |rand: &mut Pcg32| (rand.next_u32() % (side - size.cells() + 1) as u32) as i32;
+                let min = region + IVec3::new(r(&mut rand), r(&mut rand), r(&mut rand));
+                if grid.check_free(&Block { min, size, kind: BlockKindId(0) }).is_ok() {
+                    place(&mut grid, min, size);
+                }
+            }
+        }
+        for c in 0..side * side * side {
+            let min = region + IVec3::new(c % side, c / side % side, c / (side * side));
+            if !grid.is_occupied(min) {
+                place(&mut grid, min, BlockSize::Quarter);
+            }
+        }
+        // Every large block, a quarter of the slots' 0.5 m ones, all of the region's and a 16th
+        // of its 0.25 m ones, in a shuffled order.
         let mut victims: Vec<Block> = blocks
             .iter()
             .copied()
-            .filter(|b| b.size != BlockSize::Half || rand.next_u32().is_multiple_of(4))
+            .filter(|b| match b.size {
+                BlockSize::Half => b.min.x >= 40 || rand.next_u32().is_multiple_of(4),
+                BlockSize::Quarter => rand.next_u32().is_multiple_of(16),
+                _ => true,
+            })
             .collect();
         for i in (1..victims.len()).rev() {
             victims.swap(i, rand.next_u32() as usize % (i + 1));
@@ -784,5 +830,14 @@ mod tests {
         assert!(moved.len() > 1000, "{}", moved.len());
         assert!(kinds.len() > 3 * TEMPLATES, "{} kinds", kinds.len());
         assert!(kinds.iter().filter(|k| k.2 != 0 && k.2 != 0xfff).count() > TEMPLATES);
+        let missing: Vec<_> = BlockSize::ALL
+            .into_iter()
+            .flat_map(|size| (0..4).map(move |a| (size, a)))
+            .filter(|&(size, a)| !kinds.iter().any(|k| k.0 == size && k.1.x == a && k.2 != 0))
+            .collect();
+        assert!(
+            missing.is_empty(),
+            "no edge qualified for (size, cells mod 4 along x): {missing:?}"
+        );
     }
 }

@@ -90,11 +90,16 @@ fn radial_push_with(
     let cx = centre_m.x / BONE_SPACING_M;
     // The box's chunks at once, as fixed-size rows (no bounds checks in the row loop), each
     // with its owner counts; `None` where no bone can move (no storage, or no block there).
+    // Only the part of the box storage could hold is walked.
     let edge = BoneStorage::CHUNK_EDGE;
-    let (clo, chi) = (lo >> 3i32, hi >> 3i32);
-    let cdims = chi - clo + IVec3::ONE;
-    let mut chunks = Vec::with_capacity((cdims.x * cdims.y * cdims.z) as usize);
-    let mut stored = bones.box_chunks_mut(lo, hi, trigger).into_iter();
+    let BoxChunks { min: clo, dims: cdims, chunks: stored } = bones.box_chunks_mut(lo, hi, trigger);
+    if cdims.cmple(IVec3::ZERO).any() {
+        return 0;
+    }
+    let chi = clo + cdims - IVec3::ONE;
+    let (lo, hi) = (lo.max(clo * edge), hi.min(chi * edge + IVec3::splat(edge - 1)));
+    let mut chunks = Vec::with_capacity(stored.len());
+    let mut stored = stored.into_iter();
     for z in clo.z..=chi.z {
         for y in clo.y..=chi.y {
             for x in clo.x..=chi.x {
@@ -534,5 +539,29 @@ mod tests {
         assert_eq!(s.cause(IVec3::new(3, 0, 0)).last, None);
         // The pushed box is marked touched for the no-inversion pass.
         assert_eq!(s.touched().last(), Some(&(IVec3::splat(-3), IVec3::splat(3))));
+    }
+
+    #[test]
+    fn a_radius_far_beyond_the_grid_walks_only_the_storage() {
+        // Stored bones -8..=7 on each axis (two chunks along each axis). A sphere of 100 km
+        // covers them all; its box (200,000 bones across) must cost no more than the grid.
+        let mut s = BoneStorage::new();
+        s.ensure_box(IVec3::splat(-8), IVec3::splat(7)).unwrap();
+        let push = RadialPush {
+            centre_m: Vec3::new(0.5, 0.25, 0.125),
+            radius_m: 100_000.0,
+            amount_m: 0.1,
+            falloff: &Falloff::Linear,
+            max_len: 0.5,
+            trigger: Trigger::Explosion,
+        };
+        let n = radial_push(&mut s, &push, None);
+        assert_eq!(n, 16 * 16 * 16, "every stored bone moves (none is at the centre)");
+        let b = IVec3::new(7, -8, 3);
+        let away = (bone_rest_position_m(b) - push.centre_m).normalize();
+        assert!(s.get(b).normalize().dot(away) > 0.999_99);
+        // The whole sphere's box is marked touched, as for any push.
+        let (lo, hi) = (IVec3::splat(-99_999), IVec3::splat(100_000));
+        assert_eq!(s.touched().last(), Some(&(lo, hi)));
     }
 }
