@@ -273,39 +273,6 @@ impl BoneDelta {
         }
     }
 
-    /// Adds to the bones `lo..=hi` (inclusive, in the box), in (z, y, x) order, four at a
-    /// time: `f(j)` gives the x, y, z and length planes of bones `j..j + 4` of that order
-    /// (lanes past the end of a row are ignored).
-    ///
-    /// # Panics
-    /// When the box leaves the delta's box.
-    #[inline(always)]
-    pub fn add_rows_with(&mut self, lo: IVec3, hi: IVec3, mut f: impl FnMut(usize) -> [Vec4; 4]) {
-        const LANE: Vec4 = Vec4::new(0.0, 1.0, 2.0, 3.0);
-        let (r0, r1) = self.relative_box(lo, hi);
-        let w = (r1.x - r0.x + 1) as usize;
-        let xs = (lo.x - self.x0) as usize;
-        let mut j = 0;
-        for z in r0.z..r1.z + 1 {
-            for y in r0.y..r1.y + 1 {
-                let k0 = (z * self.dims.y + y) as usize * DELTA_ROW + xs;
-                let mut i = 0;
-                while i < w {
-                    let lanes = LANE.cmplt(Vec4::splat((w - i) as f32));
-                    let k = k0 + i;
-                    for (plane, add) in self.planes.iter_mut().zip(f(j + i)) {
-                        let lanes4: &mut [f32; 4] =
-                            (&mut plane[k..k + 4]).try_into().expect("4 lanes");
-                        let sum = Vec4::from_array(*lanes4) + Vec4::select(lanes, add, Vec4::ZERO);
-                        *lanes4 = sum.to_array();
-                    }
-                    i += 4;
-                }
-                j += w;
-            }
-        }
-    }
-
     /// The summed offset of bone `b` (zero outside the box).
     pub fn get(&self, b: IVec3) -> Vec3 {
         let r = b - self.lo;
@@ -345,7 +312,7 @@ impl BoneDelta {
 
     /// Lane of the box's first bone in every row (0..8).
     #[inline(always)]
-    pub fn lane_offset(&self) -> usize {
+    fn lane_offset(&self) -> usize {
         (self.lo.x - self.x0) as usize & 7
     }
 

@@ -117,9 +117,6 @@ fn edge_qualifies_at(grid: &BlockGrid, block: &Block, edge: usize, (cp, cq): (i3
 /// bone outwards; elsewhere they fall inside the range), so a [`BoneDelta`] over that box (at
 /// most 7³) holds them all. The sums are kept as a template (see [`PatternTemplates`]); the
 /// write-back adds a template row and the random pass's row together, then clamps.
-///
-/// The scratch also remembers the pattern sums of the kinds of destruction it met most recently for the first time
-/// (see [`PatternTemplates`]).
 #[derive(Clone, Debug, Default)]
 pub struct PatternScratch {
     own: (IVec3, IVec3),
@@ -437,7 +434,6 @@ pub fn apply_corner_pattern(
     let (lo, hi) = scratch.bounds();
     let _ = bones.ensure_box(lo, hi);
     bones.update_box(lo, hi, Trigger::Destruction, |b, v| *v += scratch.get(b));
-    scratch.delta.clear();
     result
 }
 
@@ -825,7 +821,11 @@ mod tests {
             let c = fast.cause(b);
             let want = moved.get(&b.to_array()).copied();
             assert_eq!(c.last, want.map(|_| Trigger::Destruction), "{b}");
-            assert_eq!(c.moved_m[0].to_bits(), want.unwrap_or(0.0).to_bits(), "{b}");
+            assert_eq!(
+                c.moved_m[Trigger::Destruction.lane()].to_bits(),
+                want.unwrap_or(0.0).to_bits(),
+                "{b}"
+            );
         }
         assert!(moved.len() > 1000, "{}", moved.len());
         assert!(kinds.len() > 3 * TEMPLATES, "{} kinds", kinds.len());
