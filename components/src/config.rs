@@ -5,6 +5,7 @@
 
 use crate::block::{BlockDefinition, BlockKindId, BlockSize, default_block_definitions};
 use crate::falloff::Falloff;
+use crate::limits;
 use bevy_ecs::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -378,11 +379,12 @@ impl SimulationConfiguration {
         if issues.is_empty() { Ok(()) } else { Err(ValidationErrors(issues)) }
     }
 
-    /// Every problem with the values, each with its field path; empty means valid.
+    /// Every problem with the values, each with its field path; empty means valid. Every
+    /// value is bounded by the same checks ([`crate::limits`]) as the events that use it.
     pub fn validate(&self) -> Result<(), ValidationErrors> {
-        let mut v = Validator::default();
+        let mut v = Vec::new();
         self.check(&mut v);
-        if v.errors.is_empty() { Ok(()) } else { Err(ValidationErrors(v.errors)) }
+        if v.is_empty() { Ok(()) } else { Err(ValidationErrors(v)) }
     }
 
     /// Things that are valid but probably not what a designer wants (the UI shows them).
@@ -403,59 +405,84 @@ impl SimulationConfiguration {
         out
     }
 
-    fn check(&self, v: &mut Validator) {
+    fn check(&self, v: &mut Vec<FieldIssue>) {
+        let err = |v: &mut Vec<FieldIssue>, path: String, message: String| {
+            v.push(FieldIssue { path, message });
+        };
         let cg = &self.cube_grid_deformation;
         let table = "cube_grid_deformation.corner_deformation_intensities";
-        for (i, e) in cg.corner_deformation_intensities.iter().enumerate() {
-            let p = format!("{table}[{i}]");
-            let (a, b) = e.offset;
-            if a > 3 || b > 3 {
-                v.err(
-                    format!("{p}.offset"),
-                    format!("{:?}: each coordinate must be 0..=3", e.offset),
-                );
-            } else if a > b {
-                v.err(
-                    format!("{p}.offset"),
-                    format!("{:?} is the mirror of ({b}, {a}): write the smaller first", e.offset),
-                );
+        // More entries than the 16 corner positions cannot be right: say so once.
+        if limits::count(v, table, cg.corner_deformation_intensities.len(), 16) {
+            for (i, e) in cg.corner_deformation_intensities.iter().enumerate() {
+                let p = format!("{table}[{i}]");
+                let (a, b) = e.offset;
+                if a > 3 || b > 3 {
+                    err(
+                        v,
+                        format!("{p}.offset"),
+                        format!("{:?}: each coordinate must be 0..=3", e.offset),
+                    );
+                } else if a > b {
+                    err(
+                        v,
+                        format!("{p}.offset"),
+                        format!(
+                            "{:?} is the mirror of ({b}, {a}): write the smaller first",
+                            e.offset
+                        ),
+                    );
+                }
+                if cg.corner_deformation_intensities[..i].iter().any(|o| o.offset == e.offset) {
+                    err(v, format!("{p}.offset"), format!("{:?} appears more than once", e.offset));
+                }
+                let c = e.intensities;
+                for (name, x) in [
+                    ("corner_bone_intensity", c.corner_bone_intensity),
+                    ("closer_bone_intensity", c.closer_bone_intensity),
+                    ("further_bone_intensity", c.further_bone_intensity),
+                ] {
+                    limits::unit(v, &format!("{p}.intensities.{name}"), x);
+                }
             }
-            if cg.corner_deformation_intensities[..i].iter().any(|o| o.offset == e.offset) {
-                v.err(format!("{p}.offset"), format!("{:?} appears more than once", e.offset));
-            }
-            let c = e.intensities;
-            for (name, x) in [
-                ("corner_bone_intensity", c.corner_bone_intensity),
-                ("closer_bone_intensity", c.closer_bone_intensity),
-                ("further_bone_intensity", c.further_bone_intensity),
-            ] {
-                v.unit(format!("{p}.intensities.{name}"), x);
+            for key in CORNER_TABLE_KEYS {
+                if cg.entry(key).is_none() {
+                    err(
+                        v,
+                        table.to_string(),
+                        format!("no entry for offset {key:?} (the table needs all ten)"),
+                    );
+                }
             }
         }
-        for key in CORNER_TABLE_KEYS {
-            if cg.entry(key).is_none() {
-                v.err(
-                    table.to_string(),
-                    format!("no entry for offset {key:?} (the table needs all ten)"),
-                );
-            }
-        }
-        v.positive("cube_grid_deformation.calibration_block_size_m", cg.calibration_block_size_m);
+        limits::in_range(
+            v,
+            "cube_grid_deformation.calibration_block_size_m",
+            cg.calibration_block_size_m,
+            limits::MIN_CALIBRATION_BLOCK_M,
+            limits::MAX_CALIBRATION_BLOCK_M,
+        );
 
         let bd = &self.bone_deformation;
-        v.positive("bone_deformation.max_bone_offset_m", bd.max_bone_offset_m);
+        limits::positive_up_to(
+            v,
+            "bone_deformation.max_bone_offset_m",
+            bd.max_bone_offset_m,
+            limits::MAX_BONE_OFFSET_M,
+        );
         if !(bd.min_bone_gap_m.is_finite() && (0.0..1.0).contains(&bd.min_bone_gap_m)) {
-            v.err(
+            err(
+                v,
                 "bone_deformation.min_bone_gap_m".into(),
-                format!("{} must be in 0..1 m (the bone spacing)", bd.min_bone_gap_m),
+                format!("{:?} must be in 0..1 m (the bone spacing)", bd.min_bone_gap_m),
             );
         }
 
         let rd = &self.random_deformation;
-        v.unit("random_deformation.min_intensity".into(), rd.min_intensity);
-        v.unit("random_deformation.max_intensity".into(), rd.max_intensity);
+        limits::unit(v, "random_deformation.min_intensity", rd.min_intensity);
+        limits::unit(v, "random_deformation.max_intensity", rd.max_intensity);
         if rd.min_intensity > rd.max_intensity {
-            v.err(
+            err(
+                v,
                 "random_deformation".into(),
                 format!(
                     "min_intensity {} exceeds max_intensity {}",
@@ -464,38 +491,47 @@ impl SimulationConfiguration {
             );
         }
 
-        for (i, t) in self.explosion.types.iter().enumerate() {
-            let p = format!("explosion.types[{i}]");
-            v.unique(&p, &t.name, self.explosion.types[..i].iter().map(|o| &o.name));
-            v.positive(&format!("{p}.radius_m"), t.radius_m);
-            v.non_negative(&format!("{p}.damage"), t.damage);
-            v.unit(format!("{p}.deformation_intensity"), t.deformation_intensity);
-            v.falloff(&format!("{p}.falloff"), &t.falloff);
+        let types = &self.explosion.types;
+        if limits::count(v, "explosion.types", types.len(), limits::MAX_TYPES) {
+            for (i, t) in types.iter().enumerate() {
+                let p = format!("explosion.types[{i}]");
+                unique(v, &p, &t.name, types[..i].iter().map(|o| &o.name));
+                limits::explosion_radius(v, &format!("{p}.radius_m"), t.radius_m);
+                limits::amount(v, &format!("{p}.damage"), t.damage);
+                limits::unit(v, &format!("{p}.deformation_intensity"), t.deformation_intensity);
+                limits::falloff(v, &format!("{p}.falloff"), &t.falloff);
+            }
         }
-        for (i, d) in self.projectiles.definitions.iter().enumerate() {
-            let p = format!("projectiles.definitions[{i}]");
-            v.unique(&p, &d.name, self.projectiles.definitions[..i].iter().map(|o| &o.name));
-            v.non_negative(&format!("{p}.damage"), d.damage);
-            v.positive(&format!("{p}.speed_mps"), d.speed_mps);
-            v.unit(format!("{p}.deformation_coefficient"), d.deformation_coefficient);
-            v.positive(&format!("{p}.soft_radius_m"), d.soft_radius_m);
-            v.positive(&format!("{p}.max_range_m"), d.max_range_m);
-            v.falloff(&format!("{p}.falloff"), &d.falloff);
+        let defs = &self.projectiles.definitions;
+        if limits::count(v, "projectiles.definitions", defs.len(), limits::MAX_TYPES) {
+            for (i, d) in defs.iter().enumerate() {
+                let p = format!("projectiles.definitions[{i}]");
+                unique(v, &p, &d.name, defs[..i].iter().map(|o| &o.name));
+                limits::amount(v, &format!("{p}.damage"), d.damage);
+                limits::speed(v, &format!("{p}.speed_mps"), d.speed_mps);
+                limits::unit(v, &format!("{p}.deformation_coefficient"), d.deformation_coefficient);
+                limits::dent_radius(v, &format!("{p}.soft_radius_m"), d.soft_radius_m);
+                limits::range(v, &format!("{p}.max_range_m"), d.max_range_m);
+                limits::falloff(v, &format!("{p}.falloff"), &d.falloff);
+            }
         }
 
         let gi = &self.grid_impact_damage_settings;
         let p = "grid_impact_damage_settings";
-        v.non_negative(
+        limits::impulse(
+            v,
             &format!("{p}.min_cosmetic_deformation_impulse"),
             gi.min_cosmetic_deformation_impulse,
         );
-        v.non_negative(
+        limits::impulse(
+            v,
             &format!("{p}.max_cosmetic_deformation_impulse"),
             gi.max_cosmetic_deformation_impulse,
         );
-        v.non_negative(&format!("{p}.damage_impulse_threshold"), gi.damage_impulse_threshold);
+        limits::impulse(v, &format!("{p}.damage_impulse_threshold"), gi.damage_impulse_threshold);
         if gi.min_cosmetic_deformation_impulse >= gi.max_cosmetic_deformation_impulse {
-            v.err(
+            err(
+                v,
                 format!("{p}.max_cosmetic_deformation_impulse"),
                 format!(
                     "{} must exceed min_cosmetic_deformation_impulse {}",
@@ -504,7 +540,8 @@ impl SimulationConfiguration {
             );
         }
         if gi.damage_impulse_threshold < gi.max_cosmetic_deformation_impulse {
-            v.err(
+            err(
+                v,
                 format!("{p}.damage_impulse_threshold"),
                 format!(
                     "{} must be at least max_cosmetic_deformation_impulse {}",
@@ -512,20 +549,50 @@ impl SimulationConfiguration {
                 ),
             );
         }
-        v.non_negative(&format!("{p}.damage_per_impulse"), gi.damage_per_impulse);
-        v.positive(&format!("{p}.cosmetic_radius_m"), gi.cosmetic_radius_m);
-        v.unit(format!("{p}.cosmetic_max"), gi.cosmetic_max);
-        v.falloff(&format!("{p}.falloff"), &gi.falloff);
+        limits::in_range(
+            v,
+            &format!("{p}.damage_per_impulse"),
+            gi.damage_per_impulse,
+            0.0,
+            limits::MAX_DAMAGE_PER_IMPULSE,
+        );
+        limits::dent_radius(v, &format!("{p}.cosmetic_radius_m"), gi.cosmetic_radius_m);
+        limits::unit(v, &format!("{p}.cosmetic_max"), gi.cosmetic_max);
+        limits::falloff(v, &format!("{p}.falloff"), &gi.falloff);
 
-        for (i, b) in self.blocks.iter().enumerate() {
-            let p = format!("blocks[{i}]");
-            if self.blocks[..i].iter().any(|o| o.name == b.name && o.size == b.size) {
-                v.err(p.to_string(), format!("{} at {} is defined twice", b.name, b.size));
+        if limits::count(v, "blocks", self.blocks.len(), limits::MAX_TYPES) {
+            for (i, b) in self.blocks.iter().enumerate() {
+                let p = format!("blocks[{i}]");
+                if self.blocks[..i].iter().any(|o| o.name == b.name && o.size == b.size) {
+                    err(v, p.to_string(), format!("{} at {} is defined twice", b.name, b.size));
+                }
+                limits::integrity(v, &format!("{p}.integrity"), b.integrity);
+                limits::in_range(
+                    v,
+                    &format!("{p}.deformation_ratio"),
+                    b.deformation_ratio,
+                    0.0,
+                    limits::MAX_DEFORMATION_RATIO,
+                );
+                limits::unit(v, &format!("{p}.deformation_resistance"), b.deformation_resistance);
             }
-            v.positive(&format!("{p}.integrity"), b.integrity);
-            v.non_negative(&format!("{p}.deformation_ratio"), b.deformation_ratio);
-            v.unit(format!("{p}.deformation_resistance"), b.deformation_resistance);
         }
+    }
+}
+
+fn unique<'a>(
+    v: &mut Vec<FieldIssue>,
+    path: &str,
+    name: &str,
+    mut before: impl Iterator<Item = &'a String>,
+) {
+    if name.is_empty() {
+        v.push(FieldIssue { path: format!("{path}.name"), message: "must not be empty".into() });
+    } else if before.any(|o| o == name) {
+        v.push(FieldIssue {
+            path: format!("{path}.name"),
+            message: format!("{name:?} is defined twice"),
+        });
     }
 }
 
@@ -558,44 +625,6 @@ pub enum ConfigError {
     /// Parsed, but with values out of range.
     #[error("{0}")]
     Invalid(ValidationErrors),
-}
-
-#[derive(Default)]
-struct Validator {
-    errors: Vec<FieldIssue>,
-}
-
-impl Validator {
-    fn err(&mut self, path: String, message: String) {
-        self.errors.push(FieldIssue { path, message });
-    }
-    fn unit(&mut self, path: String, x: f32) {
-        if !(x.is_finite() && (0.0..=1.0).contains(&x)) {
-            self.err(path, format!("{x} must be in 0..=1"));
-        }
-    }
-    fn positive(&mut self, path: &str, x: f32) {
-        if !(x.is_finite() && x > 0.0) {
-            self.err(path.into(), format!("{x} must be finite and > 0"));
-        }
-    }
-    fn non_negative(&mut self, path: &str, x: f32) {
-        if !(x.is_finite() && x >= 0.0) {
-            self.err(path.into(), format!("{x} must be finite and ≥ 0"));
-        }
-    }
-    fn falloff(&mut self, path: &str, f: &Falloff) {
-        for m in f.problems() {
-            self.err(path.into(), m);
-        }
-    }
-    fn unique<'a>(&mut self, path: &str, name: &str, mut before: impl Iterator<Item = &'a String>) {
-        if name.is_empty() {
-            self.err(format!("{path}.name"), "must not be empty".into());
-        } else if before.any(|o| o == name) {
-            self.err(format!("{path}.name"), format!("{name:?} is defined twice"));
-        }
-    }
 }
 
 #[cfg(test)]
@@ -655,6 +684,52 @@ mod tests {
         ] {
             assert!(paths.contains(&want), "missing {want} in {paths:?}");
         }
+    }
+
+    #[test]
+    fn every_config_type_is_bounded_like_the_events_that_use_it() {
+        let mut cfg = SimulationConfiguration::standard();
+        cfg.explosion.types[0].radius_m = 1e30;
+        cfg.explosion.types[1].damage = -1.0;
+        cfg.projectiles.definitions[0].speed_mps = 1e9;
+        cfg.projectiles.definitions[0].soft_radius_m = 1e6;
+        cfg.projectiles.definitions[1].max_range_m = f32::INFINITY;
+        cfg.grid_impact_damage_settings.cosmetic_radius_m = 500.0;
+        cfg.blocks[0].integrity = 1e30;
+        cfg.blocks[1].deformation_ratio = 1e30;
+        cfg.bone_deformation.max_bone_offset_m = 1e30;
+        cfg.cube_grid_deformation.calibration_block_size_m = 1e-30;
+        let errs = cfg.validate().unwrap_err().0;
+        let paths: Vec<&str> = errs.iter().map(|e| e.path.as_str()).collect();
+        assert_eq!(
+            paths,
+            [
+                "cube_grid_deformation.calibration_block_size_m",
+                "bone_deformation.max_bone_offset_m",
+                "explosion.types[0].radius_m",
+                "explosion.types[1].damage",
+                "projectiles.definitions[0].speed_mps",
+                "projectiles.definitions[0].soft_radius_m",
+                "projectiles.definitions[1].max_range_m",
+                "grid_impact_damage_settings.cosmetic_radius_m",
+                "blocks[0].integrity",
+                "blocks[1].deformation_ratio",
+            ]
+        );
+        assert_eq!(errs[2].message, "1e30 must be a finite number in (0, 1000]");
+        assert_eq!(errs[4].message, "1000000000.0 must be a finite number in (0, 100000]");
+    }
+
+    #[test]
+    fn long_lists_are_refused_once_not_checked_pairwise() {
+        let mut cfg = SimulationConfiguration::standard();
+        let t = cfg.explosion.types[0].clone();
+        cfg.explosion.types =
+            (0..300).map(|i| ExplosionType { name: i.to_string(), ..t.clone() }).collect();
+        let errs = cfg.validate().unwrap_err().0;
+        assert_eq!(errs.len(), 1);
+        assert_eq!(errs[0].path, "explosion.types");
+        assert_eq!(errs[0].message, "300 entries is over the limit of 256");
     }
 
     #[test]

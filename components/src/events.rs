@@ -4,8 +4,10 @@ use bevy_ecs::prelude::*;
 use glam::{IVec3, Vec3};
 use serde::{Deserialize, Serialize};
 
+use crate::config::{FieldIssue, SimulationConfiguration, ValidationErrors};
 use crate::falloff::Falloff;
 use crate::grid::GridId;
+use crate::limits;
 
 /// What happens to the block covering a cell.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -108,6 +110,81 @@ pub enum SimEvent {
     FireProjectile(FireProjectile),
     /// A body is thrown.
     ThrowImpactor(ThrowImpactor),
+}
+
+impl SimEvent {
+    /// Appends every problem with this event to `issues`, each value bounded by the same check
+    /// ([`crate::limits`]) as in a scenario file: cells within ±[`limits::MAX_COORD`],
+    /// positions within 1000 km, amounts not negative, radii, speeds, masses and impulses
+    /// within their limits, a projectile type that `config` (the configuration in force when
+    /// the event is given) defines. Field paths are this type's field names after `path`
+    /// (`line 12: event.radius_m`; nothing before them when `path` is empty). The grid is not
+    /// checked: an event for a grid that does not exist does nothing.
+    pub fn check(
+        &self,
+        config: &SimulationConfiguration,
+        path: &str,
+        issues: &mut Vec<FieldIssue>,
+    ) {
+        let f = |name: &str| limits::join(path, name);
+        match self {
+            SimEvent::Block(b) => {
+                limits::cell(issues, &f("cell"), b.cell.to_array());
+                match b.action {
+                    BlockAction::Damage(x) | BlockAction::Grind(x) => {
+                        limits::amount(issues, &f("action"), x);
+                    }
+                    BlockAction::Repair(x) => {
+                        limits::unit(issues, &f("action"), x);
+                    }
+                    BlockAction::DestroyByDamage | BlockAction::Remove => {}
+                }
+            }
+            SimEvent::Explosion(e) => {
+                limits::metres(issues, &f("centre_m"), e.centre_m.to_array());
+                limits::explosion_radius(issues, &f("radius_m"), e.radius_m);
+                limits::amount(issues, &f("damage"), e.damage);
+                limits::unit(issues, &f("deformation_intensity"), e.deformation_intensity);
+                limits::falloff(issues, &f("falloff"), &e.falloff);
+            }
+            SimEvent::Impact(i) => {
+                limits::metres(issues, &f("point_m"), i.point_m.to_array());
+                limits::unit_vector(issues, &f("normal"), i.normal.to_array());
+                limits::impulse(issues, &f("impulse"), i.impulse);
+            }
+            SimEvent::FireProjectile(p) => {
+                limits::metres(issues, &f("origin_m"), p.origin_m.to_array());
+                limits::direction(issues, &f("direction"), p.direction.to_array());
+                if !config.projectiles.definitions.iter().any(|d| d.name == p.kind) {
+                    issues.push(FieldIssue {
+                        path: f("kind"),
+                        message: format!("no projectile type {:?}", p.kind),
+                    });
+                }
+                if let Some(v) = p.speed_mps {
+                    limits::speed(issues, &f("speed_mps"), v);
+                }
+            }
+            SimEvent::ThrowImpactor(t) => {
+                limits::metres(issues, &f("origin_m"), t.origin_m.to_array());
+                limits::throw_velocity(issues, &f("velocity_mps"), t.velocity_mps.to_array());
+                limits::mass(issues, &f("mass_kg"), t.mass_kg);
+                limits::throw_radius(issues, &f("radius_m"), t.radius_m);
+                limits::unit(issues, &f("restitution"), t.restitution);
+            }
+        }
+    }
+
+    /// [`Self::check`] as a result: every problem at once, with field paths after `path`.
+    pub fn validate(
+        &self,
+        config: &SimulationConfiguration,
+        path: &str,
+    ) -> Result<(), ValidationErrors> {
+        let mut issues = Vec::new();
+        self.check(config, path, &mut issues);
+        if issues.is_empty() { Ok(()) } else { Err(ValidationErrors(issues)) }
+    }
 }
 
 impl From<BlockEvent> for SimEvent {
@@ -245,3 +322,95 @@ pub struct DestructionRecord {
 /// The log of this tick's destructions (cleared at the start of each tick).
 #[derive(Resource, Default, Debug)]
 pub struct DestructionLog(pub Vec<DestructionRecord>);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::{IVec3, Vec3};
+
+    fn problems(e: SimEvent) -> Vec<String> {
+        let mut v = Vec::new();
+        e.check(&SimulationConfiguration::standard(), "event", &mut v);
+        v.into_iter().map(|i| i.path).collect()
+    }
+
+    fn explosion(radius_m: f32, damage: f32) -> SimEvent {
+        SimEvent::Explosion(Explosion {
+            grid: GridId(0),
+            centre_m: Vec3::ZERO,
+            radius_m,
+            damage,
+            deformation_intensity: 0.5,
+            falloff: Falloff::Linear,
+        })
+    }
+
+    #[test]
+    fn a_negative_grind_and_a_cell_at_i32_min_are_refused() {
+        let grind = |cell, x| {
+            SimEvent::Block(BlockEvent { grid: GridId(0), cell, action: BlockAction::Grind(x) })
+        };
+        assert!(problems(grind(IVec3::ZERO, 50.0)).is_empty());
+        assert_eq!(problems(grind(IVec3::ZERO, -1e30)), ["event.action"]);
+        assert_eq!(problems(grind(IVec3::new(i32::MIN, 0, 0), 1.0)), ["event.cell"]);
+    }
+
+    #[test]
+    fn explosions_with_an_infinite_or_huge_radius_are_refused() {
+        assert!(problems(explosion(10.0, 5000.0)).is_empty());
+        assert_eq!(problems(explosion(f32::INFINITY, 0.0)), ["event.radius_m"]);
+        assert_eq!(problems(explosion(1e30, f32::NAN)), ["event.radius_m", "event.damage"]);
+    }
+
+    #[test]
+    fn projectiles_too_fast_or_of_no_type_are_refused() {
+        let fire = |kind: &str, speed| {
+            SimEvent::FireProjectile(FireProjectile {
+                grid: GridId(0),
+                origin_m: Vec3::ZERO,
+                direction: Vec3::X,
+                kind: kind.into(),
+                speed_mps: speed,
+            })
+        };
+        assert!(problems(fire("small_caliber", None)).is_empty());
+        assert!(problems(fire("small_caliber", Some(100_000.0))).is_empty());
+        assert_eq!(problems(fire("small_caliber", Some(1e30))), ["event.speed_mps"]);
+        assert_eq!(problems(fire("small_caliber", Some(f32::NAN))), ["event.speed_mps"]);
+        assert_eq!(problems(fire("railgun", None)), ["event.kind"]);
+    }
+
+    #[test]
+    fn a_throw_of_radius_1000_m_is_refused() {
+        let throw = |radius_m, v: f32| {
+            SimEvent::ThrowImpactor(ThrowImpactor {
+                grid: GridId(0),
+                origin_m: Vec3::ZERO,
+                velocity_mps: Vec3::new(v, 0.0, 0.0),
+                mass_kg: 200.0,
+                radius_m,
+                restitution: 0.2,
+            })
+        };
+        assert!(problems(throw(0.5, 20.0)).is_empty());
+        assert_eq!(problems(throw(1000.0, 20.0)), ["event.radius_m"]);
+        assert_eq!(problems(throw(0.5, f32::INFINITY)), ["event.velocity_mps"]);
+    }
+
+    #[test]
+    fn impacts_need_a_unit_normal_and_a_bounded_impulse() {
+        let impact = |normal, impulse| {
+            SimEvent::Impact(Impact { grid: GridId(0), point_m: Vec3::ZERO, normal, impulse })
+        };
+        assert!(problems(impact(Vec3::Z, 3000.0)).is_empty());
+        assert_eq!(problems(impact(Vec3::ZERO, 3000.0)), ["event.normal"]);
+        assert_eq!(problems(impact(Vec3::Z, f32::NAN)), ["event.impulse"]);
+    }
+
+    #[test]
+    fn an_empty_path_leaves_the_field_names_alone() {
+        let mut v = Vec::new();
+        explosion(0.0, 1.0).check(&SimulationConfiguration::standard(), "", &mut v);
+        assert_eq!(v[0].path, "radius_m");
+    }
+}

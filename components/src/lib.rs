@@ -9,6 +9,7 @@ pub mod events;
 pub mod falloff;
 pub mod grid;
 pub mod hash;
+pub mod limits;
 pub mod world;
 
 pub use block::*;
