@@ -4,7 +4,9 @@ use clap::{Parser, Subcommand};
 use dentlab::render::View;
 use dentlab::render::headless::{PngOptions, render_scenario};
 use dentlab::runner::{RunOptions, dump_bones_json, format_report, run_scenario};
-use dentlab::scenario::{ScenarioError, find_scenarios, load_scenario};
+use dentlab::scenario::{
+    ScenarioError, check_regular_file, find_scenarios, load_config, load_scenario,
+};
 use dentlab::{calibrate::calibration_report, demo::run_demo};
 use dentlab_components::config::SimulationConfiguration;
 use std::path::PathBuf;
@@ -107,7 +109,7 @@ enum Command {
     Sweep {
         /// The scenario file (RON).
         scenario: PathBuf,
-        /// How many seeds, from the scenario's own.
+        /// How many seeds, from the scenario's own (1 to 1,000,000).
         #[arg(long, default_value_t = 16)]
         seeds: u64,
         /// Write every bone's statistics as JSON.
@@ -245,6 +247,10 @@ fn main() -> ExitCode {
             camera_eye,
             camera_target,
         } => {
+            // A directory, a device or a FIFO is refused before anything reads it.
+            if let Err(e) = check_regular_file(&scenario) {
+                return input_error(e);
+            }
             if dentlab::replay::is_replay(&scenario) {
                 if png.is_some() {
                     eprintln!(
@@ -260,6 +266,9 @@ fn main() -> ExitCode {
                 Err(e) => return input_error(e),
             };
             let opts = RunOptions { ticks, seed, hash_every: hash };
+            if let Err(e) = opts.validate(&loaded) {
+                return input_error(e);
+            }
             let report = match run_scenario(&loaded, &opts) {
                 Ok(r) => r,
                 Err(e) => return input_error(e),
@@ -384,7 +393,18 @@ fn main() -> ExitCode {
                 Ok(l) => l,
                 Err(e) => return input_error(e),
             };
-            let stats = match dentlab::runner::sweep(&loaded, seeds) {
+            if let Err(e) = dentlab::runner::sweep_seeds(&loaded, seeds) {
+                return input_error(e);
+            }
+            // Shown only on a terminal.
+            let bar = indicatif::ProgressBar::new(seeds);
+            if !std::io::IsTerminal::is_terminal(&std::io::stderr()) {
+                bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+            }
+            let stats =
+                dentlab::runner::sweep_with_progress(&loaded, seeds, |n| bar.set_position(n));
+            bar.finish_and_clear();
+            let stats = match stats {
                 Ok(s) => s,
                 Err(e) => return input_error(e),
             };
@@ -419,22 +439,10 @@ fn main() -> ExitCode {
         }
         Command::Calibrate { config, png } => {
             let cfg = match config {
-                Some(path) => {
-                    let text = match std::fs::read_to_string(&path) {
-                        Ok(t) => t,
-                        Err(e) => {
-                            eprintln!("error: {}: {e}", path.display());
-                            return ExitCode::from(2);
-                        }
-                    };
-                    match SimulationConfiguration::from_ron_str(&text) {
-                        Ok(c) => c,
-                        Err(e) => {
-                            eprintln!("error: {}: {e}", path.display());
-                            return ExitCode::from(2);
-                        }
-                    }
-                }
+                Some(path) => match load_config(&path) {
+                    Ok(c) => c,
+                    Err(e) => return input_error(e),
+                },
                 None => SimulationConfiguration::standard(),
             };
             print!("{}", calibration_report(&cfg.cube_grid_deformation));

@@ -1,7 +1,12 @@
 //! Running a scenario headless: hashes, expectations, a per-trigger summary, bone dumps.
 
-use crate::scenario::{Expectation, LoadedScenario, ScenarioError, build_simulation, parse_hash};
+use crate::scenario::{
+    Expectation, LoadedScenario, MAX_FILE_BYTES, ScenarioError, build_simulation, parse_hash,
+    read_text_file,
+};
 use bevy_ecs::prelude::*;
+use dentlab_components::config::FieldIssue;
+use dentlab_components::limits::{self, MAX_SWEEP_SEEDS};
 use dentlab_systems::prelude::*;
 use glam::IVec3;
 use std::fmt::Write as _;
@@ -16,6 +21,27 @@ pub struct RunOptions {
     pub seed: Option<u64>,
     /// Record the state hash every this many ticks (expectation ticks are always recorded).
     pub hash_every: Option<u64>,
+}
+
+impl RunOptions {
+    /// Appends every problem with the options to `issues`, each under the command-line flag
+    /// that sets it (`--ticks`: at most [`limits::MAX_TICKS`], like a scenario's `ticks`).
+    pub fn check(&self, issues: &mut Vec<FieldIssue>) {
+        if let Some(t) = self.ticks {
+            limits::ticks(issues, "--ticks", t);
+        }
+    }
+
+    /// [`Self::check`] as an input error naming the scenario they were given with.
+    pub fn validate(&self, loaded: &LoadedScenario) -> Result<(), ScenarioError> {
+        let mut issues = Vec::new();
+        self.check(&mut issues);
+        if issues.is_empty() {
+            Ok(())
+        } else {
+            Err(ScenarioError::Invalid { path: loaded.path.clone(), issues })
+        }
+    }
 }
 
 /// Per trigger: events, bones moved, time spent.
@@ -126,6 +152,7 @@ pub fn run_scenario(
     loaded: &LoadedScenario,
     opts: &RunOptions,
 ) -> Result<RunReport, ScenarioError> {
+    opts.validate(loaded)?;
     let mut built = build_simulation(loaded, opts.seed)?;
     add_phase_clock(&mut built.sim);
     let s = &loaded.scenario;
@@ -138,9 +165,11 @@ pub fn run_scenario(
             _ => None,
         })
         .collect();
+    // The ticks whose hash an expectation checks, for a lookup per tick whatever their number.
+    let expected_ticks: std::collections::BTreeSet<u64> = expected.iter().map(|e| e.0).collect();
     let mut report = RunReport { ticks, ..Default::default() };
     let mut counts = [(0u64, 0u64); 7];
-    if expected.iter().any(|(t, _)| *t == 0) || opts.hash_every.is_some() {
+    if expected_ticks.contains(&0) || opts.hash_every.is_some() {
         report.hashes.push((0, built.sim.state_hash()));
     }
     let start = Instant::now();
@@ -150,7 +179,7 @@ pub fn run_scenario(
             c.1 += t.1;
         }
         let every = opts.hash_every.is_some_and(|n| n > 0 && tick % n == 0);
-        if every || expected.iter().any(|(t, _)| *t == tick) {
+        if every || expected_ticks.contains(&tick) {
             report.hashes.push((tick, sim.state_hash()));
         }
     });
@@ -183,8 +212,8 @@ pub fn run_scenario(
         .fold(0.0, f32::max);
     // Expectations.
     for (tick, want) in &expected {
-        if let Some((_, got)) = report.hashes.iter().find(|(t, _)| t == tick)
-            && got != want
+        if let Some(got) = hash_after(&report.hashes, *tick)
+            && got != *want
         {
             report
                 .failures
@@ -232,11 +261,17 @@ pub fn run_scenario(
     Ok(report)
 }
 
+/// The hash recorded after `tick` (the hashes are in tick order).
+fn hash_after(hashes: &[(u64, u64)], tick: u64) -> Option<u64> {
+    hashes.binary_search_by_key(&tick, |(t, _)| *t).ok().map(|i| hashes[i].1)
+}
+
 /// Every non-zero bone of every grid, as JSON.
 pub fn dump_bones_json(
     loaded: &LoadedScenario,
     opts: &RunOptions,
 ) -> Result<String, ScenarioError> {
+    opts.validate(loaded)?;
     let mut built = build_simulation(loaded, opts.seed)?;
     built.run(opts.ticks.unwrap_or(loaded.scenario.ticks), |_, _| {});
     let sim = &mut built.sim;
@@ -308,15 +343,53 @@ pub struct BoneSpread {
     pub spread_m: f32,
 }
 
+/// The seeds a sweep of `seeds` runs from the scenario's own: `seeds` in
+/// `1..=MAX_SWEEP_SEEDS`, and the last one (`first + seeds − 1`) within `u64`. An input error
+/// naming the scenario (and the `seed` or `--seeds` at fault) otherwise.
+pub fn sweep_seeds(
+    loaded: &LoadedScenario,
+    seeds: u64,
+) -> Result<std::ops::RangeInclusive<u64>, ScenarioError> {
+    let first = loaded.scenario.seed;
+    let bad = |path: &str, message: String| ScenarioError::Invalid {
+        path: loaded.path.clone(),
+        issues: vec![FieldIssue { path: path.into(), message }],
+    };
+    if !(1..=MAX_SWEEP_SEEDS).contains(&seeds) {
+        return Err(bad("--seeds", format!("{seeds} must be in 1..={MAX_SWEEP_SEEDS}")));
+    }
+    match first.checked_add(seeds - 1) {
+        Some(last) => Ok(first..=last),
+        None => Err(bad(
+            "seed",
+            format!(
+                "{first} and the {} seeds after it go past the largest seed, {}",
+                seeds - 1,
+                u64::MAX
+            ),
+        )),
+    }
+}
+
 /// Runs the scenario under `seeds` consecutive seeds from its own and reports, for every bone
 /// that moved in any run, the mean and spread of its final offset: what the random pass adds.
 pub fn sweep(loaded: &LoadedScenario, seeds: u64) -> Result<Vec<BoneSpread>, ScenarioError> {
+    sweep_with_progress(loaded, seeds, |_| {})
+}
+
+/// [`sweep`], calling `done(runs)` after each run. Memory is one accumulator per bone that
+/// moved, whatever the number of seeds (at most [`MAX_SWEEP_SEEDS`], see [`sweep_seeds`]).
+pub fn sweep_with_progress(
+    loaded: &LoadedScenario,
+    seeds: u64,
+    mut done: impl FnMut(u64),
+) -> Result<Vec<BoneSpread>, ScenarioError> {
     use std::collections::BTreeMap;
-    // Every run's offset per bone (a bone at rest in a run counts as zero there); the
-    // BTreeMap keeps a canonical order.
-    let mut samples: BTreeMap<(u32, [i32; 3]), Vec<glam::Vec3>> = BTreeMap::new();
-    let first = loaded.scenario.seed;
-    for (run, seed) in (first..first + seeds).enumerate() {
+    let range = sweep_seeds(loaded, seeds)?;
+    // Per bone, the sum of its offsets and of their squared lengths over the runs (a bone
+    // at rest in a run adds zero there); the BTreeMap keeps a canonical order.
+    let mut sums: BTreeMap<(u32, [i32; 3]), ([f64; 3], f64)> = BTreeMap::new();
+    for (run, seed) in range.enumerate() {
         let mut built = build_simulation(loaded, Some(seed))?;
         built.run(loaded.scenario.ticks, |_, _| {});
         let sim = &mut built.sim;
@@ -328,25 +401,30 @@ pub fn sweep(loaded: &LoadedScenario, seeds: u64) -> Result<Vec<BoneSpread>, Sce
             .collect();
         for (id, e) in grids {
             for (b, v) in sim.bones(e).iter_nonzero() {
-                let entry = samples.entry((id.0, b.to_array())).or_default();
-                entry.resize(run, glam::Vec3::ZERO);
-                entry.push(v);
+                let (s, q) = sums.entry((id.0, b.to_array())).or_insert(([0.0; 3], 0.0));
+                let v = [f64::from(v.x), f64::from(v.y), f64::from(v.z)];
+                for (s, v) in s.iter_mut().zip(v) {
+                    *s += v;
+                }
+                *q += v.iter().map(|c| c * c).sum::<f64>();
             }
         }
+        done(run as u64 + 1);
     }
-    let n = seeds.max(1) as usize;
-    Ok(samples
+    let n = seeds as f64;
+    Ok(sums
         .into_iter()
-        .map(|((grid, bone), mut v)| {
-            v.resize(n, glam::Vec3::ZERO);
-            let mean = v.iter().copied().sum::<glam::Vec3>() / n as f32;
-            let var = v.iter().map(|x| (*x - mean).length_squared()).sum::<f32>() / n as f32;
+        .map(|((grid, bone), (s, q))| {
+            let mean = s.map(|c| c / n);
+            let mean_sq: f64 = mean.iter().map(|c| c * c).sum();
+            // E|x − mean|² = E|x|² − |mean|².
+            let var = (q / n - mean_sq).max(0.0);
             BoneSpread {
                 grid,
                 bone,
-                mean_m: mean.to_array(),
-                mean_len_m: mean.length(),
-                spread_m: var.sqrt(),
+                mean_m: mean.map(|c| c as f32),
+                mean_len_m: mean_sq.sqrt() as f32,
+                spread_m: var.sqrt() as f32,
             }
         })
         .collect())
@@ -367,15 +445,24 @@ pub fn check_golden_ticks(scenario: &std::path::Path, seed: u64, report: &mut Ru
         .unwrap_or(std::path::Path::new("."))
         .join("golden")
         .join(format!("{}.seed{seed}.golden", stem.to_string_lossy()));
-    let Ok(text) = std::fs::read_to_string(&path) else { return };
+    if std::fs::symlink_metadata(&path).is_err() {
+        return;
+    }
+    let text = match read_text_file(&path, MAX_FILE_BYTES) {
+        Ok(t) => t,
+        Err(e) => {
+            report.failures.push(format!("golden: {e}"));
+            return;
+        }
+    };
     for line in text.lines().skip(1) {
         let mut parts = line.split_whitespace();
         let (Some("tick"), Some(t), Some(h)) = (parts.next(), parts.next(), parts.next()) else {
             continue;
         };
         let (Ok(t), Some(want)) = (t.parse::<u64>(), parse_hash(h)) else { continue };
-        if let Some((_, got)) = report.hashes.iter().find(|(tick, _)| *tick == t)
-            && *got != want
+        if let Some(got) = hash_after(&report.hashes, t)
+            && got != want
         {
             report.failures.push(format!(
                 "hash after tick {t}: golden {want:#018x}, got {got:#018x} ({})",

@@ -47,6 +47,18 @@ pub const MAX_CURVE_POINTS: usize = 256;
 /// The most entries of each configuration list (explosion types, projectile types, block
 /// types).
 pub const MAX_TYPES: usize = 256;
+/// The most blocks a scenario may place.
+pub const MAX_BLOCKS: u64 = 2_000_000;
+/// The most 0.25 m cells a scenario's blocks may cover (4 bytes of occupancy each: 256 MiB).
+pub const MAX_CELLS: u64 = 1 << 26;
+/// The most grids a scenario may have.
+pub const MAX_GRIDS: usize = 1024;
+/// The most timeline events a scenario may have.
+pub const MAX_EVENTS: usize = 1_000_000;
+/// The most `Configure` events a scenario may have (each one is validated whole).
+pub const MAX_CONFIGURE_EVENTS: usize = 10_000;
+/// The most expectations a scenario may have.
+pub const MAX_EXPECTATIONS: usize = 100_000;
 /// The most ticks a run may last (a scenario's `ticks`, `--ticks`).
 pub const MAX_TICKS: u64 = 10_000_000;
 /// The most seeds one `dentlab sweep` runs.
@@ -242,9 +254,9 @@ pub fn falloff(issues: &mut Vec<FieldIssue>, path: &str, f: &Falloff) -> bool {
 }
 
 /// A block spec's extent: `count` blocks of `cells` cells along each axis from `from`, each
-/// count not negative, the product (the blocks it iterates over) counted in checked `u64`,
-/// and every cell it covers within ±[`MAX_COORD`]. Returns the number of blocks (`None` when
-/// the counts are negative or the product does not fit in 64 bits: over any limit).
+/// count not negative, the product (the blocks it iterates over) counted in checked `u64`
+/// and at most [`MAX_BLOCKS`], and every cell it covers within ±[`MAX_COORD`]. Returns the
+/// number of blocks, `None` after pushing the problem.
 pub fn extent(
     issues: &mut Vec<FieldIssue>,
     path: &str,
@@ -259,8 +271,9 @@ pub fn extent(
         return None;
     }
     let product = counts.iter().try_fold(1u64, |acc, &(_, n)| acc.checked_mul(n as u64));
-    let Some(product) = product else {
-        push(issues, &count_path, "the product of the counts does not fit in 64 bits".into());
+    let Some(product) = product.filter(|&p| p <= MAX_BLOCKS) else {
+        let shown = product.map_or("more than 2^64".to_string(), |p| p.to_string());
+        push(issues, path, format!("{shown} blocks is over the limit of {MAX_BLOCKS}"));
         return None;
     };
     if product > 0 {
@@ -389,12 +402,19 @@ mod tests {
         // 2^31-1 cubed overflows 64 bits.
         let big = [(0, i32::MAX), (1, i32::MAX), (2, i32::MAX)];
         assert_eq!(extent(&mut v, "b", [0, 0, 0], &big, 1), None);
+        assert_eq!(extent(&mut v, "b2", [0, 0, 0], &[(0, 2000), (1, 2000), (2, 2000)], 1), None);
         assert_eq!(extent(&mut v, "c", [0, 0, 0], &[(0, -1)], 1), None);
         // 1048576 - 3 + 1·4 - 1 = 1048576: the last cell is in; one more is out.
         assert_eq!(extent(&mut v, "d", [1_048_573, 0, 0], &[(0, 1)], 4), Some(1));
         assert_eq!(extent(&mut v, "e", [1_048_574, 0, 0], &[(0, 1)], 4), None);
-        assert_eq!(paths(&v), ["b.count", "c.count", "e.count"]);
-        assert_eq!(v[1].message, "(-1) must not be negative");
+        assert_eq!(paths(&v), ["b", "b2", "c.count", "e.count"]);
+        assert_eq!(v[0].message, "more than 2^64 blocks is over the limit of 2000000");
+        assert_eq!(v[1].message, "8000000000 blocks is over the limit of 2000000");
+        assert_eq!(v[2].message, "(-1) must not be negative");
+        assert_eq!(
+            v[3].message,
+            "1 blocks of 4 cells from 1048574 end at cell 1048577 along x, beyond 1048576"
+        );
     }
 
     #[test]

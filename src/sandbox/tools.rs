@@ -183,12 +183,44 @@ pub enum ToolAction {
     Place(BlockSpec),
     /// Inspect this bone of this grid.
     Inspect(GridId, IVec3),
+    /// Nothing: the parameters make an input the checks refuse (what was expected, for the
+    /// status line).
+    Refused(String),
     /// Nothing.
     None,
 }
 
-/// What `tool` does on `hit`, seen from `eye`.
-pub fn act(tool: Tool, p: &ToolParams, hit: &Hit, eye: Vec3) -> ToolAction {
+/// What `tool` does on `hit`, seen from `eye`, under `config` (the configuration in force):
+/// the events it makes pass the checks every input passes ([`SimEvent::check`]), a block to
+/// place lies within the coordinate limit, or nothing happens and [`ToolAction::Refused`]
+/// says why.
+pub fn act(
+    tool: Tool,
+    p: &ToolParams,
+    hit: &Hit,
+    eye: Vec3,
+    config: &SimulationConfiguration,
+) -> ToolAction {
+    let action = make(tool, p, hit, eye);
+    let mut issues = Vec::new();
+    match &action {
+        ToolAction::Events(events) => {
+            for e in events {
+                e.check(config, tool.label(), &mut issues);
+            }
+        }
+        ToolAction::Place(BlockSpec::Block { at, .. }) => {
+            dentlab_components::limits::cell(&mut issues, "place", [at.0, at.1, at.2]);
+        }
+        _ => {}
+    }
+    match issues.first() {
+        None => action,
+        Some(i) => ToolAction::Refused(format!("not done: {i}")),
+    }
+}
+
+fn make(tool: Tool, p: &ToolParams, hit: &Hit, eye: Vec3) -> ToolAction {
     let block = |action| {
         ToolAction::Events(vec![SimEvent::Block(BlockEvent {
             grid: hit.grid,

@@ -163,7 +163,7 @@ impl SandboxUi {
     /// Does what a click with the current tool on `hit` does.
     pub fn click(&mut self, hit: &Hit) {
         let eye = self.orbit.camera().eye;
-        match act(self.tool, &self.params, hit, eye) {
+        match act(self.tool, &self.params, hit, eye, self.session.config()) {
             ToolAction::Events(events) => {
                 let n = events.len();
                 for e in events {
@@ -196,6 +196,7 @@ impl SandboxUi {
                 self.tab = Tab::Inspect;
                 self.status = format!("inspecting bone {:?} of grid {}", b.to_array(), g.0);
             }
+            ToolAction::Refused(why) => self.status = why,
             ToolAction::None => {}
         }
     }

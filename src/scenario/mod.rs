@@ -13,18 +13,14 @@ pub use spec::*;
 use dentlab_components::config::{FieldIssue, SimulationConfiguration};
 use std::path::{Path, PathBuf};
 
-/// The most blocks a scenario may place.
-pub const MAX_BLOCKS: u64 = 2_000_000;
-/// The most 0.25 m cells a scenario's blocks may cover (4 bytes of occupancy each: 256 MiB).
-pub const MAX_CELLS: u64 = 1 << 26;
-/// The most ticks a scenario may run.
-pub const MAX_TICKS: u64 = 10_000_000;
-/// The most timeline events.
-pub const MAX_EVENTS: usize = 1_000_000;
-/// Coordinates (cells) must lie within ±this.
-pub const MAX_COORD: i32 = 1 << 20;
-/// The largest scenario file read.
+pub use dentlab_components::limits::{
+    MAX_BLOCKS, MAX_CELLS, MAX_CONFIGURE_EVENTS, MAX_COORD, MAX_EVENTS, MAX_EXPECTATIONS,
+    MAX_GRIDS, MAX_TICKS,
+};
+/// The largest scenario or configuration file read.
 pub const MAX_FILE_BYTES: u64 = 64 << 20;
+/// The largest replay or journal read (1 GiB).
+pub const MAX_REPLAY_BYTES: u64 = 1 << 30;
 
 /// Why a scenario could not be loaded.
 #[derive(Debug, thiserror::Error)]
@@ -70,17 +66,107 @@ pub struct LoadedScenario {
     pub config: SimulationConfiguration,
 }
 
-fn read_limited(path: &Path) -> Result<String, ScenarioError> {
-    let io =
-        |e: std::io::Error| ScenarioError::Io { path: path.to_path_buf(), message: e.to_string() };
-    let meta = std::fs::metadata(path).map_err(io)?;
-    if meta.len() > MAX_FILE_BYTES {
-        return Err(ScenarioError::Io {
-            path: path.to_path_buf(),
-            message: format!("{} bytes is over the {} byte limit", meta.len(), MAX_FILE_BYTES),
-        });
+/// What a path is when it is not a regular file (`None` for a regular file).
+fn not_a_regular_file(t: &std::fs::FileType) -> Option<&'static str> {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        if t.is_char_device() {
+            return Some("a character device");
+        }
+        if t.is_block_device() {
+            return Some("a block device");
+        }
+        if t.is_fifo() {
+            return Some("a FIFO (named pipe)");
+        }
+        if t.is_socket() {
+            return Some("a socket");
+        }
     }
-    std::fs::read_to_string(path).map_err(io)
+    if t.is_dir() {
+        Some("a directory")
+    } else if !t.is_file() {
+        Some("not a regular file")
+    } else {
+        None
+    }
+}
+
+/// Refuses a path that is not a regular file (a directory, a device, a FIFO, a socket)
+/// before anything opens it (opening a FIFO would wait for a writer).
+pub fn check_regular_file(path: &Path) -> Result<(), ScenarioError> {
+    let meta = std::fs::metadata(path)
+        .map_err(|e| ScenarioError::Io { path: path.to_path_buf(), message: e.to_string() })?;
+    match not_a_regular_file(&meta.file_type()) {
+        None => Ok(()),
+        Some(what) => Err(ScenarioError::Io {
+            path: path.to_path_buf(),
+            message: format!("is {what}; expected a regular file"),
+        }),
+    }
+}
+
+/// Reads a text file of at most `limit` bytes, bounded by what is read, not by what the file
+/// system says: refuses directories and special files (devices, FIFOs, sockets) with a
+/// message saying so, reads at most `limit + 1` bytes and refuses a file past `limit`, and
+/// reports invalid UTF-8 as `file:line:column` of the first bad byte. Every reader of text
+/// dentlab is given uses it: scenarios and configuration files ([`MAX_FILE_BYTES`]),
+/// replays and journals ([`MAX_REPLAY_BYTES`]).
+pub fn read_text_file(path: &Path, limit: u64) -> Result<String, ScenarioError> {
+    use std::io::Read as _;
+    let io = |message: String| ScenarioError::Io { path: path.to_path_buf(), message };
+    check_regular_file(path)?;
+    let file = std::fs::File::open(path).map_err(|e| io(e.to_string()))?;
+    // What was opened may not be what was looked at: check it again.
+    let meta = file.metadata().map_err(|e| io(e.to_string()))?;
+    if let Some(what) = not_a_regular_file(&meta.file_type()) {
+        return Err(io(format!("is {what}; expected a regular file")));
+    }
+    let over = || io(format!("is over the limit of {limit} bytes"));
+    if meta.len() > limit {
+        return Err(over());
+    }
+    let mut bytes = Vec::with_capacity(meta.len() as usize);
+    file.take(limit.saturating_add(1)).read_to_end(&mut bytes).map_err(|e| io(e.to_string()))?;
+    if bytes.len() as u64 > limit {
+        return Err(over());
+    }
+    String::from_utf8(bytes).map_err(|e| {
+        let at = e.utf8_error().valid_up_to();
+        let good = std::str::from_utf8(&e.as_bytes()[..at]).unwrap_or_default();
+        let line = good.matches('\n').count() + 1;
+        let column = good.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+        ScenarioError::Syntax {
+            path: path.to_path_buf(),
+            line,
+            column,
+            message: format!("invalid UTF-8 at byte {at}: the file must be UTF-8 text"),
+        }
+    })
+}
+
+/// Reads a configuration file (RON; missing fields take their defaults, an empty `blocks`
+/// list the standard blocks) without validating it: a scenario's inline sections may still
+/// replace what is wrong.
+fn read_config(path: &Path) -> Result<SimulationConfiguration, ScenarioError> {
+    let text = read_text_file(path, MAX_FILE_BYTES)?;
+    let mut config: SimulationConfiguration =
+        ron_options().from_str(&text).map_err(|e| syntax(path, e))?;
+    if config.blocks.is_empty() {
+        config.blocks = dentlab_components::default_block_definitions();
+    }
+    Ok(config)
+}
+
+/// Reads and validates a configuration file: a syntax error as `file:line:column`, values
+/// out of range each with its field path, like a scenario.
+pub fn load_config(path: &Path) -> Result<SimulationConfiguration, ScenarioError> {
+    let config = read_config(path)?;
+    config
+        .validate()
+        .map_err(|e| ScenarioError::Invalid { path: path.to_path_buf(), issues: e.0 })?;
+    Ok(config)
 }
 
 fn syntax(path: &Path, e: ron::error::SpannedError) -> ScenarioError {
@@ -105,11 +191,7 @@ pub fn parse_scenario(path: &Path, text: &str) -> Result<LoadedScenario, Scenari
     let mut config = SimulationConfiguration::standard();
     if let Some(file) = &scenario.config_file {
         let cfg_path = path.parent().unwrap_or(Path::new(".")).join(file);
-        let text = read_limited(&cfg_path)?;
-        config = ron_options().from_str(&text).map_err(|e| syntax(&cfg_path, e))?;
-        if config.blocks.is_empty() {
-            config.blocks = dentlab_components::default_block_definitions();
-        }
+        config = read_config(&cfg_path)?;
     }
     if let Some(over) = &scenario.config {
         over.apply(&mut config);
@@ -131,19 +213,31 @@ pub fn parse_scenario(path: &Path, text: &str) -> Result<LoadedScenario, Scenari
 
 /// Reads and parses a scenario file.
 pub fn load_scenario(path: &Path) -> Result<LoadedScenario, ScenarioError> {
-    let text = read_limited(path)?;
+    let text = read_text_file(path, MAX_FILE_BYTES)?;
     parse_scenario(path, &text)
 }
 
-/// Every `*.ron` scenario under `paths` (files as given, directories recursively), sorted.
+/// Every `*.ron` scenario under `paths` (files as given, directories recursively), sorted,
+/// each file once. A path given is followed if it is a link; below it, links to directories
+/// are not (two links to `.` would loop), and a file reached by several paths (links to it)
+/// is listed once, by its first path.
 pub fn find_scenarios(paths: &[PathBuf]) -> Vec<PathBuf> {
-    fn walk(p: &Path, out: &mut Vec<PathBuf>) {
-        if p.is_dir() {
+    fn walk(p: &Path, follow: bool, out: &mut Vec<PathBuf>) {
+        let meta = if follow { std::fs::metadata(p) } else { std::fs::symlink_metadata(p) };
+        let Ok(meta) = meta else { return };
+        if meta.file_type().is_symlink() {
+            // A link below a given directory: a file it points to counts, a directory not.
+            if std::fs::metadata(p).is_ok_and(|m| !m.is_dir())
+                && p.extension().is_some_and(|e| e == "ron")
+            {
+                out.push(p.to_path_buf());
+            }
+        } else if meta.is_dir() {
             if let Ok(rd) = std::fs::read_dir(p) {
                 let mut entries: Vec<_> = rd.flatten().map(|e| e.path()).collect();
                 entries.sort();
                 for e in entries {
-                    walk(&e, out);
+                    walk(&e, false, out);
                 }
             }
         } else if p.extension().is_some_and(|e| e == "ron") {
@@ -152,9 +246,11 @@ pub fn find_scenarios(paths: &[PathBuf]) -> Vec<PathBuf> {
     }
     let mut out = Vec::new();
     for p in paths {
-        walk(p, &mut out);
+        walk(p, true, &mut out);
     }
     out.sort();
     out.dedup();
+    let mut seen = std::collections::BTreeSet::new();
+    out.retain(|p| seen.insert(std::fs::canonicalize(p).unwrap_or_else(|_| p.clone())));
     out
 }

@@ -1,7 +1,8 @@
 //! The scenario schema (see `docs/scenarios.md`).
 
-use super::{MAX_BLOCKS, MAX_CELLS, MAX_COORD, MAX_EVENTS, MAX_TICKS};
+use super::{MAX_BLOCKS, MAX_CELLS, MAX_CONFIGURE_EVENTS, MAX_EVENTS, MAX_EXPECTATIONS, MAX_GRIDS};
 use dentlab_components::config::*;
+use dentlab_components::limits;
 use dentlab_components::{BlockDefinition, BlockSize, Falloff};
 use serde::{Deserialize, Serialize};
 
@@ -455,114 +456,106 @@ pub fn parse_hash(s: &str) -> Option<u64> {
     u64::from_str_radix(s.trim().trim_start_matches("0x"), 16).ok()
 }
 
-struct Check<'a> {
-    issues: &'a mut Vec<FieldIssue>,
+fn c3(c: Cell) -> [i32; 3] {
+    [c.0, c.1, c.2]
 }
-
-impl Check<'_> {
-    fn err(&mut self, path: impl Into<String>, message: impl Into<String>) {
-        self.issues.push(FieldIssue { path: path.into(), message: message.into() });
-    }
-    fn cell(&mut self, path: &str, c: Cell) {
-        if [c.0, c.1, c.2].iter().any(|v| v.abs() > MAX_COORD) {
-            self.err(path, format!("{c:?} is beyond ±{MAX_COORD} cells"));
-        }
-    }
-    fn finite(&mut self, path: &str, v: f32) {
-        if !v.is_finite() {
-            self.err(path, format!("{v} is not a finite number"));
-        }
-    }
-    fn metres(&mut self, path: &str, m: Metres) {
-        if ![m.0, m.1, m.2].iter().all(|v| v.is_finite() && v.abs() <= 1e6) {
-            self.err(path, format!("{m:?} must be finite and within 1000 km"));
-        }
-    }
+fn m3(m: Metres) -> [f32; 3] {
+    [m.0, m.1, m.2]
 }
 
 impl Scenario {
-    /// Appends every problem to `issues`, with field paths.
+    /// Appends every problem to `issues`, with field paths. Every value goes through the
+    /// check of its kind in [`dentlab_components::limits`], the one replays, the sandbox and
+    /// the command line use too.
     pub fn check(&self, config: &SimulationConfiguration, issues: &mut Vec<FieldIssue>) {
-        let mut c = Check { issues };
+        let c = issues;
+        let err = |c: &mut Vec<FieldIssue>, path: String, message: String| {
+            c.push(FieldIssue { path, message });
+        };
         if !(1..=1000).contains(&self.tick_rate) {
-            c.err("tick_rate", format!("{} must be in 1..=1000", self.tick_rate));
+            err(c, "tick_rate".into(), format!("{} must be in 1..=1000", self.tick_rate));
         }
-        if self.ticks > MAX_TICKS {
-            c.err("ticks", format!("{} is over the limit of {MAX_TICKS}", self.ticks));
-        }
-        if self.events.len() > MAX_EVENTS {
-            c.err(
-                "events",
-                format!("{} events is over the limit of {MAX_EVENTS}", self.events.len()),
-            );
-        }
+        limits::ticks(c, "ticks", self.ticks);
+        limits::count(c, "events", self.events.len(), MAX_EVENTS);
+        limits::count(c, "expect", self.expect.len(), MAX_EXPECTATIONS);
         if let Some(cam) = &self.camera {
-            c.metres("camera.eye", cam.eye);
-            c.metres("camera.target", cam.target);
+            limits::metres(c, "camera.eye", m3(cam.eye));
+            limits::metres(c, "camera.target", m3(cam.target));
             if cam.eye == cam.target {
-                c.err("camera", "eye and target must differ".to_string());
+                err(c, "camera".into(), "eye and target must differ".to_string());
             }
-            if !(cam.fov_deg.is_finite() && (1.0..=170.0).contains(&cam.fov_deg)) {
-                c.err("camera.fov_deg", format!("{} must be in 1..=170", cam.fov_deg));
-            }
+            limits::in_range(c, "camera.fov_deg", cam.fov_deg, 1.0, 170.0);
         }
-        let grid_ids: Vec<u32> = self.grids.iter().map(|g| g.id).collect();
+        if !limits::count(c, "grids", self.grids.len(), MAX_GRIDS) {
+            return;
+        }
+        let mut grid_ids = std::collections::BTreeSet::new();
         for (i, g) in self.grids.iter().enumerate() {
-            if grid_ids[..i].contains(&g.id) {
-                c.err(format!("grids[{i}].id"), format!("grid {} is defined twice", g.id));
+            if !grid_ids.insert(g.id) {
+                err(c, format!("grids[{i}].id"), format!("grid {} is defined twice", g.id));
             }
         }
         let mut total: u64 = 0;
         let mut cells: u64 = 0;
-        for (gi, g) in self.grids.iter().enumerate() {
+        'grids: for (gi, g) in self.grids.iter().enumerate() {
             for (bi, b) in g.blocks.iter().enumerate() {
                 let p = format!("grids[{gi}].blocks[{bi}]");
-                let (kind, size, from, count) = match b {
-                    BlockSpec::Block { kind, size, at } => (kind, size, *at, 1i64),
-                    BlockSpec::Fill { kind, size, from, count }
-                    | BlockSpec::Hull { kind, size, from, count, .. } => {
-                        if count.0 < 0 || count.1 < 0 || count.2 < 0 {
-                            c.err(format!("{p}.count"), format!("{count:?} must not be negative"));
-                        }
-                        (
-                            kind,
-                            size,
-                            *from,
-                            count.0.max(0) as i64 * count.1.max(0) as i64 * count.2.max(0) as i64,
-                        )
+                let (kind, size, from) = match b {
+                    BlockSpec::Block { kind, size, at } => (kind, size, *at),
+                    BlockSpec::Fill { kind, size, from, .. }
+                    | BlockSpec::Hull { kind, size, from, .. }
+                    | BlockSpec::Wall { kind, size, from, .. }
+                    | BlockSpec::Row { kind, size, from, .. } => (kind, size, *from),
+                };
+                // The blocks it iterates over, along which axes (a hull's whole box: its
+                // shell is found by walking it).
+                let counts: Vec<(usize, i32)> = match b {
+                    BlockSpec::Block { .. } => vec![(0, 1), (1, 1), (2, 1)],
+                    BlockSpec::Fill { count, .. } | BlockSpec::Hull { count, .. } => {
+                        vec![(0, count.0), (1, count.1), (2, count.2)]
                     }
-                    BlockSpec::Wall { kind, size, from, count, .. } => {
-                        if count.0 < 0 || count.1 < 0 {
-                            c.err(format!("{p}.count"), format!("{count:?} must not be negative"));
-                        }
-                        (kind, size, *from, count.0.max(0) as i64 * count.1.max(0) as i64)
+                    BlockSpec::Wall { normal, count, .. } => {
+                        let (a, b) = match normal {
+                            Axis::X => (1, 2),
+                            Axis::Y => (0, 2),
+                            Axis::Z => (0, 1),
+                        };
+                        vec![(a, count.0), (b, count.1)]
                     }
-                    BlockSpec::Row { kind, size, from, count, .. } => {
-                        if *count < 0 {
-                            c.err(format!("{p}.count"), format!("{count} must not be negative"));
-                        }
-                        (kind, size, *from, (*count).max(0) as i64)
-                    }
+                    BlockSpec::Row { axis, count, .. } => vec![(axis.index(), *count)],
                 };
                 if let BlockSpec::Hull { thickness, .. } = b
                     && *thickness < 1
                 {
-                    c.err(format!("{p}.thickness"), format!("{thickness} must be at least 1"));
+                    err(c, format!("{p}.thickness"), format!("{thickness} must be at least 1"));
                 }
                 if config.block_kind(kind, *size).is_none() {
-                    c.err(format!("{p}.kind"), format!("no block type {kind:?} at {size}"));
+                    err(c, format!("{p}.kind"), format!("no block type {kind:?} at {size}"));
                 }
-                c.cell(&format!("{p}.from"), from);
-                total = total.saturating_add(count as u64);
+                let at = if matches!(b, BlockSpec::Block { .. }) { "at" } else { "from" };
+                if !limits::cell(c, &format!("{p}.{at}"), c3(from)) {
+                    continue;
+                }
+                let Some(count) = limits::extent(c, &p, c3(from), &counts, size.cells()) else {
+                    continue;
+                };
                 let n = size.cells() as u64;
-                cells = cells.saturating_add((count as u64).saturating_mul(n * n * n));
+                total = total.saturating_add(count);
+                cells = cells.saturating_add(count.saturating_mul(n * n * n));
                 if total > MAX_BLOCKS {
-                    c.err(p.clone(), format!("more than {MAX_BLOCKS} blocks in the scenario"));
-                    break;
+                    err(c, p, format!("more than {MAX_BLOCKS} blocks in the scenario"));
+                    break 'grids;
                 }
                 if cells > MAX_CELLS {
-                    c.err(p.clone(), format!("the blocks cover more than {MAX_CELLS} cells of 0.25 m (256 MiB of occupancy)"));
-                    break;
+                    err(
+                        c,
+                        p,
+                        format!(
+                            "the blocks cover more than {MAX_CELLS} cells of 0.25 m (256 MiB of \
+                             occupancy)"
+                        ),
+                    );
+                    break 'grids;
                 }
             }
         }
@@ -572,10 +565,12 @@ impl Scenario {
         // The configuration after each `Configure` event so far, in file order (validated at
         // the event that makes it).
         let mut running: Option<SimulationConfiguration> = None;
+        let mut configures = 0usize;
         for (i, e) in self.events.iter().enumerate() {
             let p = format!("events[{i}]");
             if e.tick < last_tick {
-                c.err(
+                err(
+                    c,
                     format!("{p}.tick"),
                     format!(
                         "tick {} comes after tick {last_tick}: events must be in tick order",
@@ -585,22 +580,37 @@ impl Scenario {
             }
             last_tick = last_tick.max(e.tick);
             if e.tick >= self.ticks.max(1) {
-                c.err(
+                err(
+                    c,
                     format!("{p}.tick"),
                     format!("tick {} is not before the run's end ({})", e.tick, self.ticks),
                 );
             }
+            let ev = format!("{p}.event");
+            let f = |name: &str| format!("{ev}.{name}");
             // Events of a tick see the configuration every `Configure` up to it made.
             let config = in_force.at(e.tick);
             let grid = match &e.event {
                 ScenarioEvent::Configure { config: sections } => {
+                    configures += 1;
+                    if configures > MAX_CONFIGURE_EVENTS {
+                        err(
+                            c,
+                            ev,
+                            format!(
+                                "more than {MAX_CONFIGURE_EVENTS} Configure events in the \
+                                 scenario"
+                            ),
+                        );
+                        continue;
+                    }
                     let mut cfg = running.take().unwrap_or_else(|| start.clone());
                     let before = cfg.clone();
                     sections.apply(&mut cfg);
                     let checks = [cfg.validate(), cfg.keeps_block_kinds_of(&before)];
                     for errs in checks.into_iter().filter_map(Result::err) {
                         for issue in errs.0 {
-                            c.err(format!("{p}.event.config.{}", issue.path), issue.message);
+                            err(c, format!("{ev}.config.{}", issue.path), issue.message);
                         }
                     }
                     running = Some(cfg);
@@ -608,23 +618,18 @@ impl Scenario {
                 }
                 ScenarioEvent::DestroyByDamage { grid, cell }
                 | ScenarioEvent::Remove { grid, cell } => {
-                    c.cell(&format!("{p}.event.cell"), *cell);
+                    limits::cell(c, &f("cell"), c3(*cell));
                     *grid
                 }
                 ScenarioEvent::Damage { grid, cell, amount }
                 | ScenarioEvent::Grind { grid, cell, amount } => {
-                    c.cell(&format!("{p}.event.cell"), *cell);
-                    c.finite(&format!("{p}.event.amount"), *amount);
+                    limits::cell(c, &f("cell"), c3(*cell));
+                    limits::amount(c, &f("amount"), *amount);
                     *grid
                 }
                 ScenarioEvent::Repair { grid, cell, fraction } => {
-                    c.cell(&format!("{p}.event.cell"), *cell);
-                    if !(0.0..=1.0).contains(fraction) {
-                        c.err(
-                            format!("{p}.event.fraction"),
-                            format!("{fraction} must be in 0..=1"),
-                        );
-                    }
+                    limits::cell(c, &f("cell"), c3(*cell));
+                    limits::unit(c, &f("fraction"), *fraction);
                     *grid
                 }
                 ScenarioEvent::Explosion {
@@ -636,119 +641,93 @@ impl Scenario {
                     deformation_intensity,
                     falloff,
                 } => {
-                    c.metres(&format!("{p}.event.at"), *at);
+                    limits::metres(c, &f("at"), m3(*at));
                     if !config.explosion.types.iter().any(|t| &t.name == kind) {
-                        c.err(format!("{p}.event.kind"), format!("no explosion type {kind:?}"));
+                        err(c, f("kind"), format!("no explosion type {kind:?}"));
                     }
-                    if let Some(r) = radius_m
-                        && !(r.is_finite() && *r > 0.0 && *r <= 1000.0)
-                    {
-                        c.err(format!("{p}.event.radius_m"), format!("{r} must be in (0, 1000]"));
+                    if let Some(r) = radius_m {
+                        limits::explosion_radius(c, &f("radius_m"), *r);
                     }
                     if let Some(d) = damage {
-                        c.finite(&format!("{p}.event.damage"), *d);
+                        limits::amount(c, &f("damage"), *d);
                     }
-                    if let Some(s) = deformation_intensity
-                        && !(0.0..=1.0).contains(s)
-                    {
-                        c.err(
-                            format!("{p}.event.deformation_intensity"),
-                            format!("{s} must be in 0..=1"),
-                        );
+                    if let Some(s) = deformation_intensity {
+                        limits::unit(c, &f("deformation_intensity"), *s);
                     }
-                    if let Some(f) = falloff {
-                        for m in f.problems() {
-                            c.err(format!("{p}.event.falloff"), m);
-                        }
+                    if let Some(fo) = falloff {
+                        limits::falloff(c, &f("falloff"), fo);
                     }
                     *grid
                 }
                 ScenarioEvent::Fire { grid, from, direction, kind, speed_mps } => {
-                    c.metres(&format!("{p}.event.from"), *from);
-                    c.metres(&format!("{p}.event.direction"), *direction);
-                    if *direction == (0.0, 0.0, 0.0) {
-                        c.err(format!("{p}.event.direction"), "must not be zero");
-                    }
+                    limits::metres(c, &f("from"), m3(*from));
+                    limits::direction(c, &f("direction"), m3(*direction));
                     if !config.projectiles.definitions.iter().any(|d| &d.name == kind) {
-                        c.err(format!("{p}.event.kind"), format!("no projectile type {kind:?}"));
+                        err(c, f("kind"), format!("no projectile type {kind:?}"));
                     }
-                    if let Some(v) = speed_mps
-                        && !(v.is_finite() && *v > 0.0 && *v <= 100_000.0)
-                    {
-                        c.err(
-                            format!("{p}.event.speed_mps"),
-                            format!("{v} must be in (0, 100000]"),
-                        );
+                    if let Some(v) = speed_mps {
+                        limits::speed(c, &f("speed_mps"), *v);
                     }
                     *grid
                 }
                 ScenarioEvent::Impact { grid, at, normal, impulse } => {
-                    c.metres(&format!("{p}.event.at"), *at);
-                    c.metres(&format!("{p}.event.normal"), *normal);
-                    if *normal == (0.0, 0.0, 0.0) {
-                        c.err(format!("{p}.event.normal"), "must not be zero");
-                    }
-                    c.finite(&format!("{p}.event.impulse"), *impulse);
+                    limits::metres(c, &f("at"), m3(*at));
+                    limits::direction(c, &f("normal"), m3(*normal));
+                    limits::impulse(c, &f("impulse"), *impulse);
                     *grid
                 }
                 ScenarioEvent::Throw { grid, from, velocity, mass_kg, radius_m, restitution } => {
-                    c.metres(&format!("{p}.event.from"), *from);
-                    c.metres(&format!("{p}.event.velocity"), *velocity);
-                    let speed2 =
-                        velocity.0 * velocity.0 + velocity.1 * velocity.1 + velocity.2 * velocity.2;
-                    if speed2 > 1e8 {
-                        c.err(format!("{p}.event.velocity"), "must be at most 10 km/s");
-                    }
-                    if !(mass_kg.is_finite() && *mass_kg > 0.0) {
-                        c.err(format!("{p}.event.mass_kg"), format!("{mass_kg} must be > 0"));
-                    }
-                    // Contact tests scan the cells around the sphere: keep it ship-sized.
-                    if !(radius_m.is_finite() && *radius_m > 0.0 && *radius_m <= 5.0) {
-                        c.err(
-                            format!("{p}.event.radius_m"),
-                            format!("{radius_m} must be in (0, 5]"),
-                        );
-                    }
-                    if !(0.0..=1.0).contains(restitution) {
-                        c.err(
-                            format!("{p}.event.restitution"),
-                            format!("{restitution} must be in 0..=1"),
-                        );
-                    }
+                    limits::metres(c, &f("from"), m3(*from));
+                    limits::throw_velocity(c, &f("velocity"), m3(*velocity));
+                    limits::mass(c, &f("mass_kg"), *mass_kg);
+                    limits::throw_radius(c, &f("radius_m"), *radius_m);
+                    limits::unit(c, &f("restitution"), *restitution);
                     *grid
                 }
             };
             if !grid_ids.contains(&grid) {
-                c.err(format!("{p}.event.grid"), format!("no grid {grid}"));
+                err(c, f("grid"), format!("no grid {grid}"));
             }
         }
         for (i, x) in self.expect.iter().enumerate() {
             let p = format!("expect[{i}]");
-            match x {
+            let grid = match x {
                 Expectation::Hash { tick, hash } => {
                     if *tick > self.ticks {
-                        c.err(
+                        err(
+                            c,
                             format!("{p}.tick"),
                             format!("tick {tick} is after the run's end ({})", self.ticks),
                         );
                     }
                     if parse_hash(hash).is_none() {
-                        c.err(format!("{p}.hash"), format!("{hash:?} is not a 64-bit hex number"));
+                        err(c, format!("{p}.hash"), format!("{hash:?} is not a 64-bit hex number"));
                     }
+                    continue;
                 }
-                Expectation::BoneMovedAtLeast { grid, metres, .. } => {
-                    c.finite(&format!("{p}.metres"), *metres);
-                    if !grid_ids.contains(grid) {
-                        c.err(format!("{p}.grid"), format!("no grid {grid}"));
-                    }
+                Expectation::BoneMovedAtLeast { grid, bone, metres } => {
+                    limits::cell(c, &format!("{p}.bone"), c3(*bone));
+                    limits::in_range(
+                        c,
+                        &format!("{p}.metres"),
+                        *metres,
+                        -limits::MAX_POSITION_M,
+                        limits::MAX_POSITION_M,
+                    );
+                    grid
                 }
-                Expectation::BoneAtRest { grid, .. }
-                | Expectation::BlockGone { grid, .. }
-                | Expectation::BlockPresent { grid, .. } => {
-                    if !grid_ids.contains(grid) {
-                        c.err(format!("{p}.grid"), format!("no grid {grid}"));
-                    }
+                Expectation::BoneAtRest { grid, bone } => {
+                    limits::cell(c, &format!("{p}.bone"), c3(*bone));
+                    grid
                 }
+                Expectation::BlockGone { grid, cell }
+                | Expectation::BlockPresent { grid, cell } => {
+                    limits::cell(c, &format!("{p}.cell"), c3(*cell));
+                    grid
+                }
+            };
+            if !grid_ids.contains(grid) {
+                err(c, format!("{p}.grid"), format!("no grid {grid}"));
             }
         }
     }
