@@ -135,6 +135,20 @@ fn block_counts_whose_product_overflows_64_bits_are_refused() {
 }
 
 #[test]
+fn a_zero_count_does_not_walk_the_other_axes() {
+    let dir = temp_dir("zero");
+    let fill = r#"[
+        Fill(kind: "light_armor", size: 1.0, from: (0, 0, 0), count: (0, 2147483647, 2147483647)),
+        Hull(kind: "light_armor", size: 1.0, from: (0, 0, 0), count: (2147483647, 2147483647, 0)),
+        Wall(kind: "light_armor", size: 1.0, from: (0, 0, 0), normal: Z, count: (0, 2147483647)),
+        Block(kind: "light_armor", size: 1.0, at: (0, 0, 0)),
+    ]"#;
+    let p = scenario(&dir, "zero.ron", fill, "");
+    let out = dentlab_within(&["run", s(&p)], None, Duration::from_secs(30));
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+}
+
+#[test]
 fn a_row_running_past_the_coordinate_limit_is_refused() {
     let dir = temp_dir("row");
     let row = r#"[Row(kind: "light_armor", size: 1.0, from: (1048570, 0, 0), axis: X, count: 10)]"#;

@@ -74,10 +74,11 @@ fn a_slow_frame_runs_at_most_the_clamp() {
 
 #[test]
 fn tools_make_the_scenario_runners_events() {
-    let p = ToolParams::from_config(&SimulationConfiguration::standard());
+    let config = SimulationConfiguration::standard();
+    let p = ToolParams::from_config(&config);
     let h = hit_at(IVec3::new(4, 4, 25));
     let eye = Vec3::new(0.0, 0.0, 30.0);
-    let one = |t| match act(t, &p, &h, eye) {
+    let one = |t| match act(t, &p, &h, eye, &config) {
         ToolAction::Events(e) => e,
         other => panic!("{t:?}: {other:?}"),
     };
@@ -109,7 +110,7 @@ fn tools_make_the_scenario_runners_events() {
     assert!(
         matches!(&one(Tool::Throw)[..], [SimEvent::ThrowImpactor(t)] if t.velocity_mps.z < 0.0)
     );
-    match act(Tool::Place, &p, &h, eye) {
+    match act(Tool::Place, &p, &h, eye, &config) {
         ToolAction::Place(dentlab::scenario::BlockSpec::Block { at, .. }) => assert_eq!(at.2, 26),
         other => panic!("{other:?}"),
     }

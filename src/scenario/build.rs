@@ -24,9 +24,26 @@ fn c3(c: Cell) -> IVec3 {
     IVec3::new(c.0, c.1, c.2)
 }
 
-/// Every block a spec places: (minimum cell).
+/// Every block a spec places: (minimum cell). A spec with a zero count places nothing and
+/// walks nothing (`count: (0, 2147483647, 2147483647)` must not loop over its other axes).
 fn expand(spec: &BlockSpec) -> (String, BlockSize, Vec<IVec3>) {
     let mut out = Vec::new();
+    let empty = match spec {
+        BlockSpec::Block { .. } => false,
+        BlockSpec::Fill { count, .. } | BlockSpec::Hull { count, .. } => {
+            count.0 <= 0 || count.1 <= 0 || count.2 <= 0
+        }
+        BlockSpec::Wall { count, .. } => count.0 <= 0 || count.1 <= 0,
+        BlockSpec::Row { count, .. } => *count <= 0,
+    };
+    if empty {
+        let (BlockSpec::Block { kind, size, .. }
+        | BlockSpec::Fill { kind, size, .. }
+        | BlockSpec::Hull { kind, size, .. }
+        | BlockSpec::Wall { kind, size, .. }
+        | BlockSpec::Row { kind, size, .. }) = spec;
+        return (kind.clone(), *size, out);
+    }
     match spec {
         BlockSpec::Block { kind, size, at } => (kind.clone(), *size, vec![c3(*at)]),
         BlockSpec::Fill { kind, size, from, count } => {
