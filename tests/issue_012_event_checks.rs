@@ -8,7 +8,7 @@
 
 use dentlab::sandbox::tools::{Tool, ToolAction, ToolParams, act};
 use dentlab::sandbox::view::Hit;
-use dentlab::scenario::{ScenarioError, read_text_file, ron_options};
+use dentlab::scenario::{ScenarioError, check_event_line, read_text_file, ron_options};
 use dentlab_components::prelude::*;
 use glam::{IVec3, Vec3};
 use std::path::Path;
@@ -47,6 +47,20 @@ fn replay_lines_with_huge_or_non_finite_values_are_refused_with_their_field() {
     assert_eq!(line_problems(throw), ["line 7: event.radius_m"]);
     let grind = "Block((grid:0,cell:(-2147483648,0,0),action:Grind(-1e30)))";
     assert_eq!(line_problems(grind), ["line 7: event.cell", "line 7: event.action"]);
+}
+
+#[test]
+fn a_bad_replay_line_is_an_error_naming_the_file_the_line_and_the_field() {
+    let e: SimEvent = ron_options()
+        .from_str("Explosion((grid:0,centre_m:(1.0,1.0,1.0),radius_m:inf,damage:-1.0,deformation_intensity:0.5,falloff:Linear))")
+        .unwrap();
+    let config = SimulationConfiguration::standard();
+    let err = check_event_line(Path::new("run.replay"), 12, 7, &e, &config).unwrap_err();
+    assert_eq!(
+        err.to_string(),
+        "run.replay:12:7: event.radius_m: inf must be a finite number in (0, 1000]; \
+         event.damage: -1.0 must be a finite number in [0, 1000000000]"
+    );
 }
 
 fn hit() -> Hit {

@@ -11,6 +11,7 @@ pub use build::{BuiltScenario, build_simulation};
 pub use spec::*;
 
 use dentlab_components::config::{FieldIssue, SimulationConfiguration};
+use dentlab_components::events::SimEvent;
 use std::path::{Path, PathBuf};
 
 pub use dentlab_components::limits::{
@@ -143,6 +144,30 @@ pub fn read_text_file(path: &Path, limit: u64) -> Result<String, ScenarioError> 
             column,
             message: format!("invalid UTF-8 at byte {at}: the file must be UTF-8 text"),
         }
+    })
+}
+
+/// Checks one event read from line `line` (column `column`) of `path` (a replay or journal
+/// line) with [`SimEvent::check`] under `config`, the configuration in force at its tick:
+/// every problem in one `file:line:column: event.FIELD: what was expected` error.
+pub fn check_event_line(
+    path: &Path,
+    line: usize,
+    column: usize,
+    event: &SimEvent,
+    config: &SimulationConfiguration,
+) -> Result<(), ScenarioError> {
+    let mut issues = Vec::new();
+    event.check(config, "event", &mut issues);
+    if issues.is_empty() {
+        return Ok(());
+    }
+    let message: Vec<String> = issues.iter().map(ToString::to_string).collect();
+    Err(ScenarioError::Syntax {
+        path: path.to_path_buf(),
+        line,
+        column,
+        message: message.join("; "),
     })
 }
 
