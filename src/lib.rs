@@ -4,6 +4,8 @@
 
 pub mod calibrate;
 pub mod demo;
+pub mod formats;
+pub mod output;
 pub mod render;
 pub mod replay;
 pub mod runner;

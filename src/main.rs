@@ -160,12 +160,10 @@ fn run_replay(path: &std::path::Path) -> ExitCode {
         Ok(r) => r,
         Err(e) => return input_error(e),
     };
-    if let Some(why) = &replay.truncated {
-        eprintln!(
-            "warning: {}: truncated ({why}); replaying the {} whole ticks",
-            path.display(),
-            replay.ticks.len()
-        );
+    if let Some(why) = replay.warning() {
+        let n = replay.ticks.len();
+        let what = if replay.is_cut_off() { "replaying its" } else { "replaying all" };
+        eprintln!("warning: {}: {why}; {what} {n} whole ticks", path.display());
     }
     match dentlab::replay::check_replay(&replay) {
         Err(e) => input_error(e),
@@ -270,23 +268,20 @@ fn main() -> ExitCode {
                     Ok(j) => j,
                     Err(e) => return input_error(e),
                 };
-                if let Err(e) = std::fs::write(&path, json) {
-                    eprintln!("error: {}: {e}", path.display());
+                if let Err(e) = dentlab::output::write_atomic(&path, json.as_bytes()) {
+                    eprintln!("error: {e}");
                     return ExitCode::from(2);
                 }
                 println!("  bones written to {}", path.display());
             }
             if let Some(path) = record {
-                let file = match std::fs::File::create(&path) {
-                    Ok(f) => f,
+                // The run recorded is the one above: the same ticks and seed.
+                match dentlab::replay::record_to_file(&loaded, &opts, &path) {
+                    Ok(n) => println!("  replay of {n} ticks written to {}", path.display()),
                     Err(e) => {
-                        eprintln!("error: {}: {e}", path.display());
+                        eprintln!("error: {e}");
                         return ExitCode::from(2);
                     }
-                };
-                match dentlab::replay::record_scenario(&loaded, file) {
-                    Ok(n) => println!("  replay of {n} ticks written to {}", path.display()),
-                    Err(e) => return input_error(e),
                 }
             }
             if let Some(file) = png {
@@ -409,8 +404,8 @@ fn main() -> ExitCode {
             }
             if let Some(path) = json {
                 let text = serde_json::to_string_pretty(&stats).expect("json");
-                if let Err(e) = std::fs::write(&path, text) {
-                    eprintln!("error: {}: {e}", path.display());
+                if let Err(e) = dentlab::output::write_atomic(&path, text.as_bytes()) {
+                    eprintln!("error: {e}");
                     return ExitCode::from(2);
                 }
                 println!("  statistics written to {}", path.display());

@@ -1,69 +1,95 @@
 //! Recorded sessions: the scenario a session started from, then per tick the inputs it got and
 //! the state hash it reached. Running a replay feeds the same inputs and checks every hash.
 //!
-//! The format is line-oriented so it can be written as the session goes and survive being cut
-//! off: version line, `scenario BYTES` and the scenario's RON, then per tick
-//! `tick N HASH EVENTS` followed by one `event RON` line per input. A configuration changed
-//! before tick N (a sandbox's tuning mid-run, a scenario's `Configure`) is a `config RON` line
-//! (every section) just before that tick's header. A reader stops at the last whole tick and
-//! says so.
+//! The format (`docs/formats.md`, `docs/scenarios.md`) is line-oriented so it can be written
+//! as the session goes: `dentlab-replay 2`, `hash-version 1`, `scenario BYTES` and the
+//! scenario's RON, then per tick `tick N HASH EVENTS` followed by one `event RON` line per
+//! input, and at the end `end TICKS`. A configuration changed before tick N (a sandbox's tuning
+//! mid-run, a scenario's `Configure`) is a `config RON` line (every section) just before that
+//! tick's header.
+//!
+//! A reader takes a line only with its newline. A file without its end marker was cut off
+//! (a killed process): it loads up to its last whole tick and says so ([`Ending::CutOff`]).
+//! Anything else out of place — a line that does not parse, a tick number that does not follow
+//! the one before, a header of an unknown version — is an error naming its line and column.
+//! Version-1 files (no `hash-version`, no end marker) still load, with a warning that they
+//! cannot prove they are whole.
 
+use crate::formats::{REPLAY, STATE_HASH_VERSION, check_hash_version};
+use crate::output::{AtomicFile, OutputError};
+use crate::runner::RunOptions;
 use crate::scenario::{
-    ConfigSections, LoadedScenario, ScenarioError, build_simulation, parse_scenario,
+    ConfigSections, LoadedScenario, Scenario, ScenarioError, build_simulation, parse_scenario,
 };
 use dentlab_components::config::SimulationConfiguration;
 use dentlab_systems::prelude::*;
-use std::io::{BufRead, BufWriter, Write};
+use std::io::{BufWriter, Read, Write};
 use std::path::{Path, PathBuf};
-use std::time::{Duration, Instant};
 
-/// First line of every replay.
-pub const REPLAY_MAGIC: &str = "dentlab-replay 1";
+/// The first line of every replay written now (`dentlab-replay 2`).
+pub const REPLAY_MAGIC: &str = "dentlab-replay 2";
 
-/// Writes a replay as the session runs; flushed at least once a second, so a killed process
-/// loses at most the last second.
+/// The first lines of a replay of `scenario_text`: version, state-hash version, the scenario.
+pub fn header_text(scenario_text: &str) -> String {
+    format!(
+        "{REPLAY_MAGIC}\nhash-version {STATE_HASH_VERSION}\nscenario {}\n{scenario_text}\n",
+        scenario_text.len()
+    )
+}
+
+/// The `config RON` line saying the configuration is `config` from the next tick on.
+pub fn config_text(config: &SimulationConfiguration) -> std::io::Result<String> {
+    let line = ron::to_string(&ConfigSections::all_of(config)).map_err(std::io::Error::other)?;
+    Ok(format!("config {line}\n"))
+}
+
+/// The lines of one tick: its header and one line per input.
+pub fn tick_text(tick: u64, hash: u64, events: &[SimEvent]) -> std::io::Result<String> {
+    let mut s = format!("tick {tick} {hash:#018x} {}\n", events.len());
+    for e in events {
+        s.push_str("event ");
+        s.push_str(&ron::to_string(e).map_err(std::io::Error::other)?);
+        s.push('\n');
+    }
+    Ok(s)
+}
+
+/// The end marker of a replay of `ticks` ticks.
+pub fn end_text(ticks: u64) -> String {
+    format!("end {ticks}\n")
+}
+
+/// Writes a replay into `W` (for a file, an [`AtomicFile`]: see [`record_to_file`]).
 pub struct ReplayWriter<W: Write> {
     out: BufWriter<W>,
-    last_flush: Instant,
+    last_tick: u64,
 }
 
 impl<W: Write> ReplayWriter<W> {
     /// Starts a replay of `scenario_text` (the scenario RON the session was built from).
     pub fn new(inner: W, scenario_text: &str) -> std::io::Result<Self> {
         let mut out = BufWriter::new(inner);
-        writeln!(out, "{REPLAY_MAGIC}")?;
-        writeln!(out, "scenario {}", scenario_text.len())?;
-        out.write_all(scenario_text.as_bytes())?;
-        writeln!(out)?;
-        out.flush()?;
-        Ok(Self { out, last_flush: Instant::now() })
+        out.write_all(header_text(scenario_text).as_bytes())?;
+        Ok(Self { out, last_tick: 0 })
     }
 
     /// Records that the configuration is `config` from the next tick on (call just before
     /// that tick's [`Self::tick`]).
     pub fn configure(&mut self, config: &SimulationConfiguration) -> std::io::Result<()> {
-        let line =
-            ron::to_string(&ConfigSections::all_of(config)).map_err(std::io::Error::other)?;
-        writeln!(self.out, "config {line}")
+        self.out.write_all(config_text(config)?.as_bytes())
     }
 
     /// Records one tick: the inputs given before it and the hash after it.
     pub fn tick(&mut self, tick: u64, hash: u64, events: &[SimEvent]) -> std::io::Result<()> {
-        writeln!(self.out, "tick {tick} {hash:#018x} {}", events.len())?;
-        for e in events {
-            let line = ron::to_string(e).map_err(std::io::Error::other)?;
-            writeln!(self.out, "event {line}")?;
-        }
-        if self.last_flush.elapsed() >= Duration::from_secs(1) {
-            self.out.flush()?;
-            self.last_flush = Instant::now();
-        }
+        self.out.write_all(tick_text(tick, hash, events)?.as_bytes())?;
+        self.last_tick = tick;
         Ok(())
     }
 
-    /// Flushes everything.
-    pub fn finish(mut self) -> std::io::Result<()> {
-        self.out.flush()
+    /// Writes the end marker and flushes; gives the writer back.
+    pub fn finish(mut self) -> std::io::Result<W> {
+        self.out.write_all(end_text(self.last_tick).as_bytes())?;
+        self.out.into_inner().map_err(|e| e.into_error())
     }
 }
 
@@ -81,6 +107,26 @@ pub struct RecordedTick {
     pub config: Option<SimulationConfiguration>,
 }
 
+/// How a replay ended.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Ending {
+    /// With its end marker: whole.
+    Whole,
+    /// A version-1 replay, which has no end marker: whole as far as can be told, but it cannot
+    /// prove it.
+    Unmarked,
+    /// Without its end marker (a killed process, a copy made mid-way): what it holds up to its
+    /// last whole tick.
+    CutOff {
+        /// The last whole tick (0: none).
+        after_tick: u64,
+        /// The line where the rest was dropped (1-based).
+        line: usize,
+        /// What was dropped (a line shown shortened).
+        what: String,
+    },
+}
+
 /// A loaded replay.
 #[derive(Debug)]
 pub struct Replay {
@@ -88,129 +134,361 @@ pub struct Replay {
     pub scenario: LoadedScenario,
     /// The ticks recorded.
     pub ticks: Vec<RecordedTick>,
-    /// Set when the file ended inside a tick: what was dropped.
-    pub truncated: Option<String>,
+    /// The format version of the file.
+    pub version: u32,
+    /// The state-hash version its hashes were recorded under.
+    pub hash_version: u32,
+    /// Whole, or cut off where.
+    pub ending: Ending,
 }
 
-/// Whether `path` starts like a replay.
+impl Replay {
+    /// What a reader should be told about this replay's ending (`None` when it is whole).
+    pub fn warning(&self) -> Option<String> {
+        match &self.ending {
+            Ending::Whole => None,
+            Ending::Unmarked => {
+                Some("a version-1 replay has no end marker, so it cannot prove it is whole".into())
+            }
+            Ending::CutOff { after_tick, line, what } => {
+                Some(format!("cut off after tick {after_tick} (line {line}: {what})"))
+            }
+        }
+    }
+
+    /// Whether it ended without its end marker.
+    pub fn is_cut_off(&self) -> bool {
+        matches!(self.ending, Ending::CutOff { .. })
+    }
+}
+
+/// Whether `path` starts like a replay, of any version (reads its first bytes only).
 pub fn is_replay(path: &Path) -> bool {
+    let mut head = Vec::new();
     std::fs::File::open(path)
-        .ok()
-        .and_then(|f| std::io::BufReader::new(f).lines().next())
-        .and_then(Result::ok)
-        .is_some_and(|l| l.trim_end() == REPLAY_MAGIC)
+        .and_then(|f| f.take(64).read_to_end(&mut head))
+        .is_ok_and(|_| REPLAY.names(&String::from_utf8_lossy(&head)))
 }
 
-/// Reads a replay, up to its last whole tick.
+/// Reads a replay (see [`parse_replay`]).
+///
+/// # Errors
+/// The file cannot be read, or [`parse_replay`]'s.
 pub fn load_replay(path: &Path) -> Result<Replay, ScenarioError> {
-    let bad = |line: usize, message: String| ScenarioError::Syntax {
-        path: path.to_path_buf(),
-        line,
-        column: 1,
-        message,
-    };
     let text = std::fs::read_to_string(path)
         .map_err(|e| ScenarioError::Io { path: path.to_path_buf(), message: e.to_string() })?;
-    let mut rest = text.as_str();
-    // A line counts only with its newline: a file cut mid-line must not yield a shorter number.
-    let take_line = |rest: &mut &str| -> Option<String> {
-        let (line, tail) = rest.split_once('\n')?;
-        *rest = tail;
-        Some(line.to_string())
-    };
-    if take_line(&mut rest).as_deref() != Some(REPLAY_MAGIC) {
-        return Err(bad(1, format!("not a replay: expected {REPLAY_MAGIC:?}")));
+    parse_replay(path, &text)
+}
+
+/// At most this many characters of a dropped line are shown.
+const SHOWN_CHARS: usize = 48;
+
+/// `"tick 5 0x12…" (20971520 bytes)`: a line as a warning shows it.
+fn shorten(line: &str) -> String {
+    match line.char_indices().nth(SHOWN_CHARS) {
+        None => format!("{line:?}"),
+        Some((cut, _)) => format!("{:?}… ({} bytes)", &line[..cut], line.len()),
     }
-    let header = take_line(&mut rest).unwrap_or_default();
+}
+
+/// The text of a replay, line by line; a line counts only with its newline.
+struct Lines<'a> {
+    rest: &'a str,
+    /// The line last asked for (1-based).
+    no: usize,
+}
+
+enum Line<'a> {
+    /// A whole line, without its newline.
+    Whole(&'a str),
+    /// The end of the file inside a line: what there is of it.
+    Incomplete(&'a str),
+}
+
+impl<'a> Lines<'a> {
+    /// The next line; [`Self::no`] counts on even at the end (to name the line missing).
+    fn next(&mut self) -> Option<Line<'a>> {
+        self.no += 1;
+        if self.rest.is_empty() {
+            return None;
+        }
+        match self.rest.split_once('\n') {
+            Some((line, tail)) => {
+                self.rest = tail;
+                Some(Line::Whole(line))
+            }
+            None => Some(Line::Incomplete(std::mem::take(&mut self.rest))),
+        }
+    }
+}
+
+/// The space-separated fields of `line` with their 1-based columns.
+fn fields(line: &str) -> Vec<(usize, &str)> {
+    let mut v = Vec::new();
+    let mut at = 0;
+    for f in line.split(' ') {
+        v.push((line[..at].chars().count() + 1, f));
+        at += f.len() + 1;
+    }
+    v
+}
+
+/// Parses replay text (`path` names it in errors).
+///
+/// # Errors
+/// `file:line:column: what was expected` for a line out of place anywhere but at a cut-off
+/// end: a header of another kind or version (saying which is needed), a tick number that does
+/// not follow the one before, an unreadable or invalid event or configuration, anything after
+/// the end marker; the embedded scenario's own errors.
+pub fn parse_replay(path: &Path, text: &str) -> Result<Replay, ScenarioError> {
+    let bad = |line: usize, column: usize, message: String| ScenarioError::Syntax {
+        path: path.to_path_buf(),
+        line,
+        column,
+        message,
+    };
+    let mut lines = Lines { rest: text, no: 0 };
+    fn whole<'t>(
+        l: Option<Line<'t>>,
+        what: &str,
+        bad: impl Fn(usize, usize, String) -> ScenarioError,
+        no: usize,
+    ) -> Result<&'t str, ScenarioError> {
+        match l {
+            Some(Line::Whole(s)) => Ok(s),
+            _ => Err(bad(no, 1, format!("the replay ends before its {what}"))),
+        }
+    }
+    let l = lines.next();
+    let first = whole(l, "format version", bad, lines.no)?;
+    let version = REPLAY.version_of(first).map_err(|(col, m)| bad(1, col, m))?;
+    let hash_version = if version >= 2 {
+        let l = lines.next();
+        let l = whole(l, "state-hash version", bad, lines.no)?;
+        let v = l
+            .strip_prefix("hash-version ")
+            .and_then(|v| v.parse::<u32>().ok())
+            .ok_or_else(|| bad(lines.no, 1, "expected `hash-version N`".into()))?;
+        check_hash_version(v).map_err(|m| bad(lines.no, 14, m))?;
+        v
+    } else {
+        STATE_HASH_VERSION
+    };
+    let l = lines.next();
+    let header = whole(l, "scenario", bad, lines.no)?;
+    let header_no = lines.no;
     let len: usize = header
         .strip_prefix("scenario ")
-        .and_then(|n| n.trim().parse().ok())
-        .ok_or_else(|| bad(2, "expected `scenario BYTES`".into()))?;
+        .and_then(|n| n.parse().ok())
+        .ok_or_else(|| bad(header_no, 1, "expected `scenario BYTES`".into()))?;
+    let rest = lines.rest;
     if rest.len() < len {
-        return Err(bad(3, "the replay ends inside its scenario".into()));
+        return Err(bad(
+            header_no + 1,
+            1,
+            format!("the replay ends inside its scenario ({len} bytes from here)"),
+        ));
     }
-    let scenario_text = &rest[..len];
-    // The scenario takes lines 3 ..= 2 + its line count; `line_no` is the last line read.
-    let mut line_no = 2 + scenario_text.lines().count();
-    rest = rest[len..].strip_prefix('\n').unwrap_or(&rest[len..]);
-    let scenario =
-        parse_scenario(&PathBuf::from(format!("{}#scenario", path.display())), scenario_text)?;
-    let mut ticks = Vec::new();
-    let mut truncated = None;
+    let Some(scenario_text) = rest.get(..len) else {
+        return Err(bad(
+            header_no,
+            10,
+            format!("byte {len} of the scenario falls inside a character: the length is wrong"),
+        ));
+    };
+    let first_line = header_no + 1;
+    // The scenario takes lines `first_line ..= last_line`; its newline ends the last one.
+    let last_line = first_line + scenario_text.matches('\n').count();
+    let after = &rest[len..];
+    lines = Lines { rest: after.strip_prefix('\n').unwrap_or(after), no: last_line };
+    if !after.is_empty() && !after.starts_with('\n') {
+        let col = scenario_text.rsplit('\n').next().unwrap_or("").chars().count() + 1;
+        return Err(bad(
+            last_line,
+            col,
+            format!("expected the end of the line after the scenario's {len} bytes"),
+        ));
+    }
+    let scenario = parse_embedded(path, scenario_text, first_line)?;
+    let mut ticks: Vec<RecordedTick> = Vec::new();
     // The configuration in force, and a change read for the next tick.
     let mut in_force = scenario.config.clone();
-    let mut pending: Option<SimulationConfiguration> = None;
-    'ticks: loop {
-        let Some(line) = take_line(&mut rest) else {
-            if !rest.is_empty() {
-                truncated = Some(format!("line {}: incomplete last line {rest:?}", line_no + 1));
-            } else if pending.is_some() {
-                truncated = Some(format!("line {line_no}: a configuration change with no tick"));
+    let mut pending: Option<(usize, SimulationConfiguration)> = None;
+    let mut cut: Option<(usize, String)> = None;
+    let mut ended: Option<usize> = None;
+    if after.is_empty() {
+        cut = Some((last_line, "the file ends right after its scenario".into()));
+    }
+    'lines: while let Some(l) = lines.next() {
+        let no = lines.no;
+        let line = match l {
+            Line::Whole(s) => s,
+            Line::Incomplete(s) => {
+                cut = Some((no, format!("an incomplete last line {}", shorten(s))));
+                break;
             }
-            break;
         };
-        line_no += 1;
+        if let Some(end_no) = ended {
+            return Err(bad(no, 1, format!("nothing may follow the end marker (line {end_no})")));
+        }
+        let last = ticks.last().map_or(0, |t| t.tick);
         if let Some(r) = line.strip_prefix("config ") {
             let mut c = in_force.clone();
             match crate::scenario::ron_options().from_str::<ConfigSections>(r) {
                 Ok(sections) => sections.apply(&mut c),
                 Err(e) => {
-                    truncated = Some(format!(
-                        "line {line_no}:{}: unreadable configuration: {}",
+                    return Err(bad(
+                        no,
                         e.span.start.col + "config ".len(),
-                        e.code
+                        format!("unreadable configuration: {}", e.code),
                     ));
-                    break;
                 }
             }
             if let Err(e) = c.validate().and_then(|()| c.keeps_block_kinds_of(&in_force)) {
                 let first = e.0.first().map(|i| format!("{}: {}", i.path, i.message));
-                truncated = Some(format!(
-                    "line {line_no}: invalid configuration: {}",
-                    first.unwrap_or_default()
+                return Err(bad(
+                    no,
+                    "config ".len() + 1,
+                    format!("invalid configuration: {}", first.unwrap_or_default()),
                 ));
-                break;
             }
             in_force = c.clone();
-            pending = Some(c);
+            pending = Some((no, c));
             continue;
         }
-        let parts: Vec<&str> = line.split_whitespace().collect();
-        let parsed = match parts.as_slice() {
-            ["tick", t, h, n] => t
-                .parse::<u64>()
-                .ok()
-                .zip(crate::scenario::parse_hash(h))
-                .zip(n.parse::<usize>().ok()),
-            _ => None,
+        if version >= 2
+            && let Some(r) = line.strip_prefix("end ")
+        {
+            let n: u64 = r.parse().map_err(|_| bad(no, 5, "expected `end TICKS`".into()))?;
+            if n != last {
+                return Err(bad(
+                    no,
+                    5,
+                    format!("the end marker says {n} ticks, the replay holds {last}"),
+                ));
+            }
+            if let Some((at, _)) = pending {
+                return Err(bad(at, 1, "a configuration change with no tick after it".into()));
+            }
+            ended = Some(no);
+            continue;
+        }
+        let expected = if version >= 2 {
+            "expected `tick N HASH EVENTS`, `config RON` or `end TICKS`"
+        } else {
+            "expected `tick N HASH EVENTS` or `config RON` (a version-1 replay)"
         };
-        let Some(((tick, hash), n)) = parsed else {
-            truncated = Some(format!("line {line_no}: incomplete tick header {line:?}"));
-            break;
-        };
-        let mut events = Vec::with_capacity(n.min(1 << 16));
-        for _ in 0..n {
-            let Some(ev_line) = take_line(&mut rest) else {
-                truncated =
-                    Some(format!("tick {tick}: {} of {n} events missing", n - events.len()));
-                break 'ticks;
-            };
-            line_no += 1;
-            let parsed = ev_line
-                .strip_prefix("event ")
-                .and_then(|r| crate::scenario::ron_options().from_str::<SimEvent>(r).ok());
-            match parsed {
-                Some(e) => events.push(e),
+        let f = fields(line);
+        if f.len() != 4 || f[0].1 != "tick" {
+            return Err(bad(no, 1, expected.into()));
+        }
+        let tick: u64 =
+            f[1].1.parse().map_err(|_| bad(no, f[1].0, "expected a tick number".into()))?;
+        if Some(tick) != last.checked_add(1) {
+            return Err(bad(
+                no,
+                f[1].0,
+                format!("tick numbers follow each other: expected tick {}, found {tick}", last + 1),
+            ));
+        }
+        let hash = crate::scenario::parse_hash(f[2].1).ok_or_else(|| {
+            bad(no, f[2].0, "expected a state hash (0x and 16 hex digits)".into())
+        })?;
+        let n: usize =
+            f[3].1.parse().map_err(|_| bad(no, f[3].0, "expected a count of events".into()))?;
+        let mut events = Vec::with_capacity(n.min(1 << 10));
+        while events.len() < n {
+            let got = events.len();
+            let ev_line = match lines.next() {
+                Some(Line::Whole(s)) => s,
+                Some(Line::Incomplete(s)) => {
+                    cut = Some((
+                        lines.no,
+                        format!("tick {tick} has {got} of its {n} events and {}", shorten(s)),
+                    ));
+                    break 'lines;
+                }
                 None => {
-                    truncated =
-                        Some(format!("line {line_no}: tick {tick} has an unreadable event"));
-                    break 'ticks;
+                    cut = Some((lines.no, format!("tick {tick} has {got} of its {n} events")));
+                    break 'lines;
+                }
+            };
+            let Some(r) = ev_line.strip_prefix("event ") else {
+                return Err(bad(
+                    lines.no,
+                    1,
+                    format!("expected `event RON` (event {} of the {n} of tick {tick})", got + 1),
+                ));
+            };
+            match crate::scenario::ron_options().from_str::<SimEvent>(r) {
+                Ok(e) => events.push(e),
+                Err(e) => {
+                    return Err(bad(
+                        lines.no,
+                        e.span.start.col + "event ".len(),
+                        format!("unreadable event of tick {tick}: {}", e.code),
+                    ));
                 }
             }
         }
-        ticks.push(RecordedTick { tick, hash, events, config: pending.take() });
+        ticks.push(RecordedTick { tick, hash, events, config: pending.take().map(|p| p.1) });
     }
-    Ok(Replay { scenario, ticks, truncated })
+    let after_tick = ticks.last().map_or(0, |t| t.tick);
+    let ending = match (ended, cut) {
+        (Some(_), _) => Ending::Whole,
+        (None, Some((line, what))) => Ending::CutOff { after_tick, line, what },
+        (None, None) => match pending {
+            Some((line, _)) => Ending::CutOff {
+                after_tick,
+                line,
+                what: "a configuration change with no tick after it".into(),
+            },
+            None if version >= 2 => {
+                Ending::CutOff { after_tick, line: lines.no, what: "no end marker".into() }
+            }
+            None => Ending::Unmarked,
+        },
+    };
+    Ok(Replay { scenario, ticks, version, hash_version, ending })
+}
+
+/// The scenario embedded in a replay, starting at line `first_line` of it: syntax errors name
+/// the replay's own lines; its configuration must be inline (a replay carries everything it
+/// needs).
+fn parse_embedded(
+    path: &Path,
+    text: &str,
+    first_line: usize,
+) -> Result<LoadedScenario, ScenarioError> {
+    let shift = |e: ScenarioError| match e {
+        ScenarioError::Syntax { line, column, message, .. } => ScenarioError::Syntax {
+            path: path.to_path_buf(),
+            line: line + first_line - 1,
+            column,
+            message: format!("in the replay's scenario: {message}"),
+        },
+        other => other,
+    };
+    let named = PathBuf::from(format!("{}#scenario", path.display()));
+    let bare: Scenario = crate::scenario::ron_options().from_str(text).map_err(|e| {
+        shift(ScenarioError::Syntax {
+            path: named.clone(),
+            line: e.span.start.line,
+            column: e.span.start.col,
+            message: e.code.to_string(),
+        })
+    })?;
+    if bare.config_file.is_some() {
+        return Err(ScenarioError::Invalid {
+            path: named,
+            issues: vec![dentlab_components::config::FieldIssue {
+                path: "config_file".into(),
+                message: "a replay's scenario carries its configuration inline, not in a file"
+                    .into(),
+            }],
+        });
+    }
+    parse_scenario(&named, text).map_err(shift)
 }
 
 /// What replaying found.
@@ -245,17 +523,45 @@ pub fn check_replay(replay: &Replay) -> Result<ReplayCheck, ScenarioError> {
     Ok(check)
 }
 
-/// Runs a scenario's own timeline and records it as a replay into `out`.
-pub fn record_scenario(loaded: &LoadedScenario, out: impl Write) -> Result<u64, ScenarioError> {
-    let io =
-        |e: std::io::Error| ScenarioError::Io { path: loaded.path.clone(), message: e.to_string() };
-    let mut built = build_simulation(loaded, None)?;
-    let mut writer = ReplayWriter::new(out, &replay_scenario_text(loaded)).map_err(io)?;
+/// Why a recording failed.
+#[derive(Debug, thiserror::Error)]
+pub enum RecordError {
+    /// The scenario cannot be run.
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+    /// Writing the replay failed (to a file: [`RecordError::Output`]).
+    #[error("writing the replay: {0}")]
+    Io(#[from] std::io::Error),
+    /// Writing the replay file failed; the error names it, and the old file is as it was.
+    #[error(transparent)]
+    Output(#[from] OutputError),
+}
+
+/// Runs a scenario's own timeline for its ticks under its seed and records it as a replay
+/// into `out`; returns the ticks recorded.
+pub fn record_scenario(loaded: &LoadedScenario, out: impl Write) -> Result<u64, RecordError> {
+    record_scenario_with(loaded, &RunOptions::default(), out).map(|(n, _)| n)
+}
+
+/// [`record_scenario`] for `opts.ticks` ticks under `opts.seed` (each the scenario's when
+/// `None`); the replay's scenario has that seed and tick count, so it replays as recorded.
+/// Returns the ticks recorded and the writer.
+pub fn record_scenario_with<W: Write>(
+    loaded: &LoadedScenario,
+    opts: &RunOptions,
+    out: W,
+) -> Result<(u64, W), RecordError> {
+    let ticks = opts.ticks.unwrap_or(loaded.scenario.ticks);
+    let mut start = loaded.clone();
+    start.scenario.seed = opts.seed.unwrap_or(loaded.scenario.seed);
+    start.scenario.ticks = ticks;
+    let mut built = build_simulation(&start, None)?;
+    let mut writer = ReplayWriter::new(out, &replay_scenario_text(&start))?;
     let mut next = 0;
     let mut next_config = 0;
-    for t in 0..loaded.scenario.ticks {
+    for t in 0..ticks {
         if let Some(c) = built.configure(t, &mut next_config) {
-            writer.configure(&c).map_err(io)?;
+            writer.configure(&c)?;
         }
         let mut given = Vec::new();
         while next < built.timeline.len() && built.timeline[next].0 == t {
@@ -266,10 +572,30 @@ pub fn record_scenario(loaded: &LoadedScenario, out: impl Write) -> Result<u64, 
             built.sim.push_event(e.clone());
         }
         built.sim.step();
-        writer.tick(t + 1, built.sim.state_hash(), &given).map_err(io)?;
+        writer.tick(t + 1, built.sim.state_hash(), &given)?;
     }
-    writer.finish().map_err(io)?;
-    Ok(loaded.scenario.ticks)
+    Ok((ticks, writer.finish()?))
+}
+
+/// [`record_scenario_with`] into the file `path`, whole or not at all: written to a temporary
+/// file beside it and renamed into place at the end ([`AtomicFile`]).
+///
+/// # Errors
+/// The scenario's, or [`RecordError::Output`] naming `path` (which is then as it was).
+pub fn record_to_file(
+    loaded: &LoadedScenario,
+    opts: &RunOptions,
+    path: &Path,
+) -> Result<u64, RecordError> {
+    let file = AtomicFile::create(path)?;
+    match record_scenario_with(loaded, opts, file) {
+        Ok((n, file)) => {
+            file.commit()?;
+            Ok(n)
+        }
+        Err(RecordError::Io(e)) => Err(OutputError::new(path, e).into()),
+        Err(e) => Err(e),
+    }
 }
 
 /// The scenario a replay starts from: the loaded one with its configuration resolved inline

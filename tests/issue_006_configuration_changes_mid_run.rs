@@ -69,11 +69,11 @@ fn a_replay_config_line_that_moves_block_types_is_refused() {
     let cut = text.find("\ntick 3 ").expect("a tick 3 line") + 1;
     let line = format!("config ({ONE_BLOCK_TYPE})\n").replace('\n', " ").trim_end().to_string();
     let edited = format!("{}{line}\n{}", &text[..cut], &text[cut..]);
-    std::fs::write(&path, edited).unwrap();
-    let replay = load_replay(&path).unwrap();
-    let warning = replay.truncated.clone().unwrap_or_default();
-    assert!(warning.contains("blocks[0]"), "{warning}");
-    assert!(replay.ticks.len() < 10, "the replay stops before the bad line");
+    std::fs::write(&path, &edited).unwrap();
+    let line = edited.lines().position(|l| l.starts_with("config (")).unwrap() + 1;
+    let error = load_replay(&path).unwrap_err().to_string();
+    assert!(error.contains("blocks[0]"), "{error}");
+    assert!(error.starts_with(&format!("{}:{line}:", path.display())), "{error}");
 }
 
 #[test]

@@ -1,8 +1,8 @@
 //! Recording and replay: a recorded run replays bit for bit; a cut-off file replays up to its
-//! last whole tick; a changed hash is reported at its tick. Also the CLI's `--hash`,
+//! last whole tick and says where it was cut; a changed hash is reported at its tick. Also the CLI's `--hash`,
 //! `--dump-bones` and `sweep`.
 
-use dentlab::replay::{check_replay, load_replay, record_scenario};
+use dentlab::replay::{Ending, check_replay, load_replay, record_scenario};
 use dentlab::runner::sweep;
 use dentlab::scenario::load_scenario;
 use std::path::{Path, PathBuf};
@@ -26,7 +26,7 @@ fn a_recorded_run_replays_every_hash() {
     let path = record("scenarios/projectile_burst.ron", "burst.replay");
     let replay = load_replay(&path).unwrap();
     assert_eq!(replay.ticks.len(), 60);
-    assert!(replay.truncated.is_none());
+    assert_eq!(replay.ending, Ending::Whole);
     assert!(replay.ticks.iter().map(|t| t.events.len()).sum::<usize>() == 5);
     let check = check_replay(&replay).unwrap();
     assert_eq!(check.ticks, 60);
@@ -34,18 +34,20 @@ fn a_recorded_run_replays_every_hash() {
 }
 
 #[test]
-fn a_truncated_replay_loads_up_to_its_last_whole_tick() {
+fn a_cut_off_replay_loads_up_to_its_last_whole_tick_and_says_so() {
     let path = record("scenarios/light_impacts.ron", "impacts.replay");
     let text = std::fs::read_to_string(&path).unwrap();
     let cut = tmp("cut.replay");
     std::fs::write(&cut, &text[..text.len() - 30]).unwrap();
     let replay = load_replay(&cut).unwrap();
-    assert!(replay.truncated.is_some());
+    assert!(replay.is_cut_off());
     assert!(replay.ticks.len() < 60 && replay.ticks.len() > 50);
     assert_eq!(check_replay(&replay).unwrap().first_divergence, None);
     let out = Command::new(env!("CARGO_BIN_EXE_dentlab")).arg("run").arg(&cut).output().unwrap();
     assert!(out.status.success());
-    assert!(String::from_utf8_lossy(&out.stderr).contains("truncated"));
+    let n = replay.ticks.len();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains(&format!("cut off after tick {n}")), "{stderr}");
 }
 
 #[test]

@@ -16,7 +16,10 @@ use glam::{IVec3, Vec2, Vec3};
 fn temp(name: &str) -> std::path::PathBuf {
     let dir = std::env::temp_dir().join(format!("dentlab-sandbox-test-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    dir.join(name)
+    // Journals are created new, never over a file: a name left by an earlier run goes.
+    let path = dir.join(name);
+    let _ = std::fs::remove_file(&path);
+    path
 }
 
 fn harness(ui: SandboxUi) -> Harness<'static, SandboxUi> {
@@ -463,7 +466,7 @@ fn a_configuration_changed_mid_run_is_journalled_and_replays_at_every_tick() {
     drop(ui); // flushes the journal
     // The journal replayed headless gives the session's hash at every tick.
     let r = load_replay(&journal).unwrap();
-    assert!(r.truncated.is_none(), "{:?}", r.truncated);
+    assert_eq!(r.ending, dentlab::replay::Ending::Whole);
     let replayed: Vec<(u64, u64)> = r.ticks.iter().map(|t| (t.tick, t.hash)).collect();
     assert_eq!(replayed, tuned);
     let c = check_replay(&r).unwrap();

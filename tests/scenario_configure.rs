@@ -76,7 +76,7 @@ fn a_configure_event_replays_from_its_config_line_at_every_tick() {
     assert_eq!(at.len(), 1, "{journal}");
     assert!(lines[at[0] + 1].starts_with("tick 6 "), "{}", lines[at[0] + 1]);
     let replay = load_replay(&rec).unwrap();
-    assert!(replay.truncated.is_none(), "{:?}", replay.truncated);
+    assert_eq!(replay.ending, dentlab::replay::Ending::Whole);
     let changed: Vec<u64> =
         replay.ticks.iter().filter(|t| t.config.is_some()).map(|t| t.tick).collect();
     assert_eq!(changed, vec![6]);
@@ -94,14 +94,12 @@ fn a_configure_event_replays_from_its_config_line_at_every_tick() {
     std::fs::write(&bad, stripped).unwrap();
     let check = check_replay(&load_replay(&bad).unwrap()).unwrap();
     assert_eq!(check.first_divergence.map(|d| d.0), Some(7));
-    // An unreadable `config` line ends the replay there, saying where (line:column).
+    // An unreadable `config` line is an error saying where (file:line:column).
     let broken = journal.replace("config (", "config (nonsense: 1, ");
     let bad = tmp("broken.replay");
     std::fs::write(&bad, broken).unwrap();
-    let replay = load_replay(&bad).unwrap();
-    assert_eq!(replay.ticks.len(), 5);
-    let why = replay.truncated.unwrap();
-    assert!(why.starts_with(&format!("line {}:", at[0] + 1)), "{why}");
+    let why = load_replay(&bad).unwrap_err().to_string();
+    assert!(why.starts_with(&format!("{}:{}:", bad.display(), at[0] + 1)), "{why}");
     assert!(why.contains("nonsense"), "{why}");
 }
 

@@ -136,11 +136,13 @@ pub fn sequence_path(file: &Path, tick: u64) -> PathBuf {
 
 fn save(img: &image::RgbaImage, path: &Path) -> Result<(), RenderError> {
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir)
-            .map_err(|e| RenderError::Write(dir.to_path_buf(), e.to_string()))?;
+        std::fs::create_dir_all(dir).map_err(|e| {
+            RenderError::Write(path.to_path_buf(), format!("{}: {e}", dir.display()))
+        })?;
     }
-    img.save_with_format(path, image::ImageFormat::Png)
-        .map_err(|e| RenderError::Write(path.to_path_buf(), e.to_string()))
+    // Whole or not at all: a failed write leaves the old picture.
+    crate::output::write_png(path, img)
+        .map_err(|e| RenderError::Write(path.to_path_buf(), e.message))
 }
 
 /// Runs a scenario and writes its pictures.

@@ -231,7 +231,7 @@ impl SandboxApp {
         }
         if let Some(path) = req.screenshot {
             match &self.a.last_image {
-                Some(img) => match img.save_with_format(&path, image::ImageFormat::Png) {
+                Some(img) => match crate::output::write_png(&path, img) {
                     Ok(()) => self.ui.status = format!("screenshot: {}", path.display()),
                     Err(e) => self.ui.status = format!("screenshot failed: {e}"),
                 },
@@ -306,9 +306,9 @@ impl eframe::App for SandboxApp {
                     let [w, h] = img.size;
                     let bytes: Vec<u8> = img.pixels.iter().flat_map(|c| c.to_array()).collect();
                     match image::RgbaImage::from_raw(w as u32, h as u32, bytes) {
-                        Some(rgba) => match rgba.save_with_format(path, image::ImageFormat::Png) {
+                        Some(rgba) => match crate::output::write_png(path, &rgba) {
                             Ok(()) => println!("screenshot of the window: {}", path.display()),
-                            Err(e) => eprintln!("error: {}: {e}", path.display()),
+                            Err(e) => eprintln!("error: {e}"),
                         },
                         None => eprintln!("error: screenshot of unexpected size"),
                     }

@@ -125,10 +125,9 @@ pub fn write_sheet(config: &SimulationConfiguration, file: &Path) -> Result<Stri
     let adapter = gpu.info.name.clone();
     let img = render_sheet(gpu, config, (1280, 960)).map_err(|e| e.to_string())?;
     if let Some(dir) = file.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).map_err(|e| e.to_string())?;
+        std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", file.display()))?;
     }
-    img.save_with_format(file, image::ImageFormat::Png)
-        .map_err(|e| format!("{}: {e}", file.display()))?;
+    crate::output::write_png(file, &img).map_err(|e| e.to_string())?;
     Ok(adapter)
 }
 

@@ -1,6 +1,7 @@
 //! The interactive sandbox (`cargo run --release`, `dentlab sandbox [SCENARIO|REPLAY]`).
 //!
 //! - [`session`]: the scenario running tick by tick, its controls, journal, export.
+//! - [`journal`]: the session's replay, written by a thread of its own.
 //! - [`tools`]: what a click makes (the scenario runner's own events).
 //! - [`view`]: orbit camera and picking (the core's cell traversal).
 //! - [`calibration`]: the 16-position calibration sheet.
@@ -9,6 +10,7 @@
 
 pub mod app;
 pub mod calibration;
+pub mod journal;
 pub mod session;
 pub mod tools;
 pub mod ui;
@@ -32,7 +34,8 @@ pub fn default_scenario() -> LoadedScenario {
 pub struct SandboxOptions {
     /// A scenario or replay (the built-in one if `None`).
     pub input: Option<PathBuf>,
-    /// Journal path (default: `~/.local/share/dentlab/sessions/session-UNIXTIME.replay`).
+    /// Journal path (default: [`default_journal`]); taken, the first free `STEM-N.replay`
+    /// beside it.
     pub journal: Option<PathBuf>,
     /// No journal at all.
     pub no_journal: bool,
@@ -52,13 +55,34 @@ pub struct SandboxOptions {
     pub compare: Option<PathBuf>,
 }
 
-/// The default journal folder.
+/// The default journal folder: `$XDG_DATA_HOME/dentlab/sessions`, else
+/// `$HOME/.local/share/dentlab/sessions`, else under the temporary folder.
 pub fn sessions_dir() -> PathBuf {
-    let base = std::env::var_os("XDG_DATA_HOME")
-        .map(PathBuf::from)
-        .or_else(|| std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".local/share")))
+    sessions_dir_from(std::env::var_os("XDG_DATA_HOME"), std::env::var_os("HOME"))
+}
+
+/// [`sessions_dir`] for these values of `XDG_DATA_HOME` and `HOME`. As the XDG base
+/// directory specification says, a value that is empty or not an absolute path is ignored
+/// (it would put journals under whatever folder the sandbox was started in).
+pub fn sessions_dir_from(
+    xdg_data_home: Option<std::ffi::OsString>,
+    home: Option<std::ffi::OsString>,
+) -> PathBuf {
+    let absolute = |v: Option<std::ffi::OsString>| v.map(PathBuf::from).filter(|p| p.is_absolute());
+    let base = absolute(xdg_data_home)
+        .or_else(|| absolute(home).map(|h| h.join(".local/share")))
         .unwrap_or_else(std::env::temp_dir);
     base.join("dentlab").join("sessions")
+}
+
+/// The default journal: `session-UNIXSECS-PID.replay` in [`sessions_dir`] (created new, so a
+/// name taken after all — a second sandbox of this process in the same second — moves on to
+/// `…-1.replay`).
+pub fn default_journal() -> PathBuf {
+    let secs = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs());
+    sessions_dir().join(format!("session-{secs}-{}.replay", std::process::id()))
 }
 
 /// Opens the session the options ask for.
@@ -66,12 +90,7 @@ pub fn open_session(opts: &SandboxOptions) -> Result<(Session, Option<PathBuf>),
     let journal = if opts.no_journal {
         None
     } else {
-        Some(opts.journal.clone().unwrap_or_else(|| {
-            let secs = std::time::SystemTime::now()
-                .duration_since(std::time::UNIX_EPOCH)
-                .map_or(0, |d| d.as_secs());
-            sessions_dir().join(format!("session-{secs}.replay"))
-        }))
+        Some(opts.journal.clone().unwrap_or_else(default_journal))
     };
     match &opts.input {
         None => Ok((Session::new(default_scenario(), opts.seed, journal)?, None)),
@@ -106,6 +125,9 @@ pub fn run(opts: &SandboxOptions) -> std::process::ExitCode {
     }
     if let Some(j) = session.current_journal() {
         println!("journal: {}", j.display());
+    }
+    if let Some(e) = session.journal_error() {
+        eprintln!("warning: no journal: {e}");
     }
     let mut ui = ui::SandboxUi::new(session, scenario_path);
     ui.session.playing = opts.play;

@@ -3,7 +3,8 @@
 //!
 //! Nothing here knows about windows or pixels, so every control is testable headless.
 
-use crate::replay::{RecordedTick, Replay, ReplayWriter, replay_scenario_text};
+use super::journal::Journal;
+use crate::replay::{RecordedTick, Replay, replay_scenario_text};
 use crate::runner::{PHASES, PhaseClock, add_phase_clock, tick_counts};
 use crate::scenario::{
     BuiltScenario, ConfigSections, LoadedScenario, ScenarioError, build_simulation,
@@ -12,8 +13,7 @@ use bevy_ecs::prelude::*;
 use dentlab_components::config::{FieldIssue, SimulationConfiguration, ValidationErrors};
 use dentlab_systems::prelude::*;
 use std::collections::VecDeque;
-use std::io::Write;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 /// The most ticks one frame may run: a slow frame makes the simulation fall behind rather than
@@ -55,10 +55,14 @@ pub struct Session {
     queued: Vec<SimEvent>,
     /// Every tick run since the last reset, with the inputs it got: the session as a replay.
     pub recorded: Vec<RecordedTick>,
-    journal: Option<ReplayWriter<Box<dyn Write>>>,
-    /// Where the journal goes (a new file each reset: `STEM-N.replay`).
+    journal: Option<Journal>,
+    /// Where the journal goes: this file, or (taken, or after a reset) the first free name
+    /// `STEM-N.replay` beside it.
     pub journal_path: Option<PathBuf>,
+    /// The number of the next journal file (0: [`Self::journal_path`] itself).
     journal_count: u32,
+    /// A journal that could not be opened or finished (`PATH: what`).
+    journal_problem: Option<String>,
     /// Whether ticks run on their own.
     pub playing: bool,
     /// Ticks per second of wall time, as a multiple of the scenario's tick rate.
@@ -102,6 +106,7 @@ impl Session {
             journal: None,
             journal_path: journal,
             journal_count: 0,
+            journal_problem: None,
             playing: false,
             speed: 1.0,
             accumulator: None,
@@ -146,34 +151,36 @@ impl Session {
         Ok(built)
     }
 
-    /// Starts the next journal file, or with `again` rewrites the current one from the start.
+    /// Starts the next journal file, or with `again` starts the current one over.
     fn open_journal_file(&mut self, again: bool) {
-        self.journal = None;
-        if again && self.journal_count > 0 {
-            self.journal_count -= 1;
+        let text = self.start_text();
+        if again && let Some(j) = &mut self.journal {
+            j.restart(&text);
+            return;
         }
-        let Some(base) = &self.journal_path else { return };
-        let path = if self.journal_count == 0 {
-            base.clone()
-        } else {
-            let stem = base.file_stem().map(|s| s.to_string_lossy().into_owned());
-            base.with_file_name(format!(
-                "{}-{}.replay",
-                stem.unwrap_or_else(|| "session".into()),
-                self.journal_count
-            ))
-        };
-        self.journal_count += 1;
-        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        if let Some(old) = self.journal.take()
+            && let Err(e) = old.finish()
+        {
+            self.journal_problem = Some(e);
+        }
+        let Some(base) = self.journal_path.clone() else { return };
+        if let Some(dir) = base.parent().filter(|d| !d.as_os_str().is_empty()) {
             let _ = std::fs::create_dir_all(dir);
         }
-        let text = self.start_text();
-        match std::fs::File::create(&path) {
-            Ok(f) => {
-                let w: Box<dyn Write> = Box::new(f);
-                self.journal = ReplayWriter::new(w, &text).ok();
+        let first = self.journal_count;
+        let mut used = first;
+        match Journal::create(
+            |n| {
+                used = first + n;
+                journal_name(&base, used)
+            },
+            &text,
+        ) {
+            Ok(j) => {
+                self.journal_count = used + 1;
+                self.journal = Some(j);
             }
-            Err(e) => eprintln!("warning: journal {}: {e}", path.display()),
+            Err(e) => self.journal_problem = Some(e.to_string()),
         }
     }
 
@@ -183,16 +190,14 @@ impl Session {
 
     /// The file the current journal is written to.
     pub fn current_journal(&self) -> Option<PathBuf> {
-        let base = self.journal_path.as_ref()?;
-        if self.journal_count <= 1 {
-            return Some(base.clone());
-        }
-        let stem = base.file_stem().map(|s| s.to_string_lossy().into_owned());
-        Some(base.with_file_name(format!(
-            "{}-{}.replay",
-            stem.unwrap_or_else(|| "session".into()),
-            self.journal_count - 1
-        )))
+        self.journal.as_ref().map(|j| j.path().to_path_buf())
+    }
+
+    /// Why the journal is not being written, if it is not (`PATH: what`): it could not be
+    /// created, a write failed, or the journal before it could not be finished. The session
+    /// goes on either way.
+    pub fn journal_error(&self) -> Option<String> {
+        self.journal.as_ref().and_then(Journal::error).or_else(|| self.journal_problem.clone())
     }
 
     /// The scenario text a replay of this session starts from (configuration inline, seed
@@ -290,14 +295,11 @@ impl Session {
         let hash = self.built.sim.state_hash();
         self.hash = hash;
         let tick = t + 1;
-        if let Some(j) = &mut self.journal
-            && config
-                .as_ref()
-                .map_or(Ok(()), |c| j.configure(c))
-                .and_then(|()| j.tick(tick, hash, &given))
-                .is_err()
-        {
-            self.journal = None;
+        if let Some(j) = &mut self.journal {
+            if let Some(c) = &config {
+                j.configure(c);
+            }
+            j.tick(tick, hash, &given);
         }
         self.recorded.push(RecordedTick { tick, hash, events: given, config });
         let w = &self.built.sim.world;
@@ -489,6 +491,16 @@ impl Session {
             .expect("scenarios serialise");
         format!("// Exported from a dentlab sandbox session ({} ticks).\n{text}\n", self.tick())
     }
+}
+
+/// The `n`th journal file of a session journalled to `base`: `base` itself, then
+/// `STEM-n.replay` beside it.
+pub fn journal_name(base: &Path, n: u32) -> PathBuf {
+    if n == 0 {
+        return base.to_path_buf();
+    }
+    let stem = base.file_stem().map(|s| s.to_string_lossy().into_owned());
+    base.with_file_name(format!("{}-{n}.replay", stem.unwrap_or_else(|| "session".into())))
 }
 
 /// Whole ticks due and the fraction left: `owed` ticks carried from the last frame plus

@@ -312,12 +312,12 @@ impl SandboxUi {
     /// Saves the live configuration to [`Self::config_path`] (RON).
     pub fn save_config(&mut self) {
         let p = PathBuf::from(&self.config_path);
-        match std::fs::write(&p, self.session.config().to_ron_string()) {
+        match crate::output::write_atomic(&p, self.session.config().to_ron_string().as_bytes()) {
             Ok(()) => {
                 self.config_mtime = mtime(&p);
                 self.status = format!("configuration saved to {}", p.display());
             }
-            Err(e) => self.status = format!("save failed: {}: {e}", p.display()),
+            Err(e) => self.status = format!("save failed: {e}"),
         }
     }
 
@@ -367,7 +367,7 @@ impl SandboxUi {
             .and_then(|p| p.parent().map(|d| d.to_path_buf()))
             .unwrap_or_else(|| PathBuf::from("."));
         let path = dir.join(format!("session-tick{}.ron", self.session.tick()));
-        match std::fs::write(&path, self.session.export_scenario()) {
+        match crate::output::write_atomic(&path, self.session.export_scenario().as_bytes()) {
             Ok(()) => {
                 self.status = format!("exported the session as {}", path.display());
                 Some(path)
@@ -494,6 +494,12 @@ impl SandboxUi {
         }
     }
 
+    /// What the status line says about the journal when it is not being written (it could not
+    /// be created, or a write failed): shown until the session ends, beside the other news.
+    pub fn journal_status(&self) -> Option<String> {
+        self.session.journal_error().map(|e| format!("journal not written: {e}"))
+    }
+
     /// Where the next screenshot goes.
     pub fn screenshot_path(&self) -> PathBuf {
         self.screenshot_dir.join(format!("dentlab-tick{:06}.png", self.session.tick()))
@@ -513,6 +519,10 @@ impl SandboxUi {
         egui::Panel::top("controls").show(ui, |ui| self.controls_ui(ui));
         egui::Panel::bottom("status").show(ui, |ui| {
             ui.horizontal(|ui| {
+                if let Some(j) = self.journal_status() {
+                    ui.colored_label(Color32::from_rgb(230, 80, 60), j);
+                    ui.separator();
+                }
                 ui.label(&self.status);
                 if let Some(h) = &self.hover {
                     ui.separator();
