@@ -175,9 +175,37 @@ pub fn is_replay(path: &Path) -> bool {
 /// # Errors
 /// The file cannot be read, or [`parse_replay`]'s.
 pub fn load_replay(path: &Path) -> Result<Replay, ScenarioError> {
-    let text = std::fs::read_to_string(path)
+    let bytes = std::fs::read(path)
         .map_err(|e| ScenarioError::Io { path: path.to_path_buf(), message: e.to_string() })?;
-    parse_replay(path, &text)
+    parse_replay_bytes(path, &bytes)
+}
+
+/// [`parse_replay`] of a file's bytes. A file cut inside a character (a killed process)
+/// loses that character with the rest of its line; bytes that are not UTF-8 anywhere else are
+/// an error naming their line and column.
+///
+/// # Errors
+/// As [`parse_replay`].
+pub fn parse_replay_bytes(path: &Path, bytes: &[u8]) -> Result<Replay, ScenarioError> {
+    match std::str::from_utf8(bytes) {
+        Ok(text) => parse_replay(path, text),
+        Err(e) => {
+            let good = &bytes[..e.valid_up_to()];
+            let text = std::str::from_utf8(good).expect("valid up to here");
+            if e.error_len().is_none() {
+                // The file ends inside a character: a cut like any other.
+                return parse_replay(path, text);
+            }
+            let line = text.matches('\n').count() + 1;
+            let column = text.rsplit('\n').next().unwrap_or("").chars().count() + 1;
+            Err(ScenarioError::Syntax {
+                path: path.to_path_buf(),
+                line,
+                column,
+                message: "expected UTF-8 text".into(),
+            })
+        }
+    }
 }
 
 /// At most this many characters of a dropped line are shown.
