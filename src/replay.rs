@@ -416,7 +416,10 @@ pub fn parse_replay(path: &Path, text: &str) -> Result<Replay, ScenarioError> {
             return Err(bad(
                 no,
                 f[1].0,
-                format!("tick numbers follow each other: expected tick {}, found {tick}", last + 1),
+                format!(
+                    "tick numbers follow each other: expected tick {}, found {tick}",
+                    last.saturating_add(1)
+                ),
             ));
         }
         let hash = crate::scenario::parse_hash(f[2].1).ok_or_else(|| {

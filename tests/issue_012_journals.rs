@@ -63,6 +63,7 @@ fn every_whole_tick_reaches_the_file_within_a_second_without_a_finish() {
         j.tick(t, 0x1234_5678_9abc_def0 + t, &[destroy(IVec3::new(12, 8, 25))]);
     }
     let took = wait_for(&path, 4);
+    eprintln!("4 ticks on disk {took:?} after they were handed over");
     assert!(took < Duration::from_secs(1), "{took:?}");
     // Only whole lines: the file ends with a newline, and is a replay cut off after tick 4.
     let on_disk = std::fs::read_to_string(&path).unwrap();

@@ -96,6 +96,13 @@ pub fn open_session(opts: &SandboxOptions) -> Result<(Session, Option<PathBuf>),
         None => Ok((Session::new(default_scenario(), opts.seed, journal)?, None)),
         Some(p) if crate::replay::is_replay(p) => {
             let r = crate::replay::load_replay(p)?;
+            if let Some(why) = r.warning() {
+                eprintln!(
+                    "warning: {}: {why}; opening its {} whole ticks",
+                    p.display(),
+                    r.ticks.len()
+                );
+            }
             Ok((Session::from_replay(r, journal)?, None))
         }
         Some(p) => Ok((Session::new(load_scenario(p)?, opts.seed, journal)?, Some(p.clone()))),
