@@ -216,3 +216,45 @@ fn tuning_at_tick_0_starts_the_same_journal_over() {
     assert_eq!((r.ticks.len(), r.ticks[0].hash, r.ending), (1, hash, Ending::Whole));
     assert_eq!(std::fs::read_dir(&d).unwrap().count(), 1, "one file");
 }
+
+/// Set in the child of [`a_sandbox_killed_inside_a_slow_tick_leaves_its_fast_ticks_on_disk`]:
+/// the journal to write.
+const CHILD_JOURNAL: &str = "DENTLAB_TEST_KILLED_JOURNAL";
+
+#[test]
+fn a_sandbox_killed_inside_a_slow_tick_leaves_its_fast_ticks_on_disk() {
+    if let Ok(path) = std::env::var(CHILD_JOURNAL) {
+        // The child: four fast ticks, then a tick that takes a minute (it is killed in it).
+        let mut s = Session::new(default_scenario(), None, Some(PathBuf::from(path))).unwrap();
+        s.queue(destroy(IVec3::new(12, 8, 25)));
+        for _ in 0..4 {
+            s.step();
+        }
+        std::thread::sleep(Duration::from_secs(60));
+        return;
+    }
+    let d = dir("sigkill");
+    let journal = d.join("k.replay");
+    let mut child = Command::new(std::env::current_exe().unwrap())
+        .args(["--exact", "a_sandbox_killed_inside_a_slow_tick_leaves_its_fast_ticks_on_disk"])
+        .env(CHILD_JOURNAL, &journal)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    // Building the session takes a while; from the fourth tick on, 1.5 s at most.
+    let start = Instant::now();
+    while !std::fs::read_to_string(&journal).unwrap_or_default().contains("\ntick 4 ") {
+        assert!(start.elapsed() < Duration::from_secs(60), "the child never ran 4 ticks");
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    wait_for(&journal, 4);
+    child.kill().unwrap(); // SIGKILL
+    child.wait().unwrap();
+    let out =
+        Command::new(env!("CARGO_BIN_EXE_dentlab")).arg("run").arg(&journal).output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{stderr}");
+    assert!(stderr.contains("cut off after tick 4"), "{stderr}");
+    assert!(String::from_utf8_lossy(&out.stdout).contains("replay of 4 ticks reproduces"));
+}
