@@ -194,6 +194,12 @@ fn a_journal_write_error_is_reported_and_stops_nothing_else() {
     }
     assert_eq!(ui.session.tick(), 3);
     assert!(ui.journal_status().is_some(), "the status line keeps saying so");
+    // Once the file can be made (the folder is back), a reset journals again and says nothing.
+    std::fs::remove_file(&plain).unwrap();
+    std::fs::create_dir(&plain).unwrap();
+    ui.session.reset().unwrap();
+    assert_eq!(ui.session.current_journal(), Some(target.clone()));
+    assert_eq!(ui.journal_status(), None);
     // A journal that works says nothing.
     let ok = Session::new(default_scenario(), None, Some(d.join("ok.replay"))).unwrap();
     assert_eq!(SandboxUi::new(ok, None).journal_status(), None);

@@ -158,11 +158,15 @@ impl Session {
             j.restart(&text);
             return;
         }
+        // What goes wrong now is what the status line shows from here on: a journal that could
+        // not be finished, or the new one that could not be created.
+        let mut problem = None;
         if let Some(old) = self.journal.take()
             && let Err(e) = old.finish()
         {
-            self.journal_problem = Some(e);
+            problem = Some(e);
         }
+        self.journal_problem = problem.clone();
         let Some(base) = self.journal_path.clone() else { return };
         if let Some(dir) = base.parent().filter(|d| !d.as_os_str().is_empty()) {
             let _ = std::fs::create_dir_all(dir);
@@ -180,7 +184,10 @@ impl Session {
                 self.journal_count = used + 1;
                 self.journal = Some(j);
             }
-            Err(e) => self.journal_problem = Some(e.to_string()),
+            Err(e) => {
+                let e = e.to_string();
+                self.journal_problem = Some(problem.map_or(e.clone(), |p| format!("{p}; {e}")));
+            }
         }
     }
 
