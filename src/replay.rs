@@ -162,8 +162,12 @@ impl Replay {
     }
 }
 
-/// Whether `path` starts like a replay, of any version (reads its first bytes only).
+/// Whether `path` is a regular file that starts like a replay, of any version (reads its
+/// first bytes only; a pipe or device is never opened here).
 pub fn is_replay(path: &Path) -> bool {
+    if !std::fs::metadata(path).is_ok_and(|m| m.is_file()) {
+        return false;
+    }
     let mut head = Vec::new();
     std::fs::File::open(path)
         .and_then(|f| f.take(64).read_to_end(&mut head))

@@ -328,3 +328,13 @@ fn a_syntax_error_in_the_embedded_scenario_names_the_replays_own_line() {
     }));
     assert!(e.contains("config_file") && e.contains("inline"), "{e}");
 }
+
+#[test]
+fn only_regular_files_are_taken_for_replays() {
+    let path = tmp("is.replay");
+    std::fs::write(&path, "dentlab-replay 9\n").unwrap();
+    assert!(dentlab::replay::is_replay(&path), "any version: the loader says what is needed");
+    assert!(!dentlab::replay::is_replay(Path::new("/dev/zero")));
+    assert!(!dentlab::replay::is_replay(Path::new("scenarios")));
+    assert!(!dentlab::replay::is_replay(Path::new("scenarios/sandbox.ron")));
+}
