@@ -179,8 +179,7 @@ pub fn is_replay(path: &Path) -> bool {
 /// # Errors
 /// The file cannot be read, or [`parse_replay`]'s.
 pub fn load_replay(path: &Path) -> Result<Replay, ScenarioError> {
-    let bytes = std::fs::read(path)
-        .map_err(|e| ScenarioError::Io { path: path.to_path_buf(), message: e.to_string() })?;
+    let bytes = crate::scenario::read_file_bytes(path, crate::scenario::MAX_REPLAY_BYTES)?;
     parse_replay_bytes(path, &bytes)
 }
 
@@ -456,7 +455,18 @@ pub fn parse_replay(path: &Path, text: &str) -> Result<Replay, ScenarioError> {
                 ));
             };
             match crate::scenario::ron_options().from_str::<SimEvent>(r) {
-                Ok(e) => events.push(e),
+                Ok(e) => {
+                    // The same checks as a scenario's events, under the configuration in
+                    // force at this tick.
+                    crate::scenario::check_event_line(
+                        path,
+                        lines.no,
+                        "event ".len() + 1,
+                        &e,
+                        &in_force,
+                    )?;
+                    events.push(e);
+                }
                 Err(e) => {
                     return Err(bad(
                         lines.no,

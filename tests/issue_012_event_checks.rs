@@ -121,3 +121,50 @@ fn invalid_utf8_is_reported_with_its_line_and_column() {
         other => panic!("{other:?}"),
     }
 }
+
+/// A recorded replay with its first `event` line replaced by `line`.
+fn replay_with_event(line: &str) -> String {
+    let loaded =
+        dentlab::scenario::load_scenario(Path::new("scenarios/explosion_near_hull.ron")).unwrap();
+    let mut out = Vec::new();
+    dentlab::replay::record_scenario(&loaded, &mut out).unwrap();
+    let text = String::from_utf8(out).unwrap();
+    let mut done = false;
+    text.lines()
+        .map(|l| {
+            if !done && l.starts_with("event ") {
+                done = true;
+                format!("event {line}")
+            } else {
+                l.to_string()
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
+        + "\n"
+}
+
+#[test]
+fn a_replay_whose_event_line_would_hang_a_tick_is_refused_by_the_loader_and_the_binary() {
+    let fire = "FireProjectile((grid:0,origin_m:(-50.0,3.1,3.1),direction:(1.0,0.0,0.0),\
+                kind:\"large_caliber\",speed_mps:Some(1e30)))";
+    let text = replay_with_event(fire);
+    let line = text.lines().position(|l| l.starts_with("event ")).unwrap() + 1;
+    let err = dentlab::replay::parse_replay(Path::new("r.replay"), &text).unwrap_err();
+    let msg = err.to_string();
+    assert!(msg.starts_with(&format!("r.replay:{line}:7: event.speed_mps: ")), "{msg}");
+    let path =
+        std::env::temp_dir().join(format!("dentlab-issue12-event-{}.replay", std::process::id()));
+    std::fs::write(&path, &text).unwrap();
+    let t0 = std::time::Instant::now();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_dentlab"))
+        .arg("run")
+        .arg(&path)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains(&format!(":{line}:7: event.speed_mps")), "{stderr}");
+    assert!(t0.elapsed() < std::time::Duration::from_secs(20));
+    let _ = std::fs::remove_file(&path);
+}

@@ -145,10 +145,7 @@ pub fn run(opts: &SandboxOptions) -> std::process::ExitCode {
         }
     }
     if let Some(path) = &opts.compare {
-        let cfg = std::fs::read_to_string(path).map_err(|e| e.to_string()).and_then(|t| {
-            dentlab_components::config::SimulationConfiguration::from_ron_str(&t)
-                .map_err(|e| e.to_string())
-        });
+        let cfg = crate::scenario::load_config(path);
         match cfg {
             Ok(c) => {
                 ui.start_compare();
@@ -159,7 +156,8 @@ pub fn run(opts: &SandboxOptions) -> std::process::ExitCode {
                 ui.tab = ui::Tab::Compare;
             }
             Err(e) => {
-                eprintln!("error: {}: {e}", path.display());
+                // The error names the file itself.
+                eprintln!("error: {e}");
                 return ExitCode::from(2);
             }
         }

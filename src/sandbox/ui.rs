@@ -325,16 +325,14 @@ impl SandboxUi {
     /// Loads [`Self::config_path`] into the draft (applied from the next tick).
     pub fn load_config(&mut self) {
         let p = PathBuf::from(&self.config_path);
-        match std::fs::read_to_string(&p)
-            .map_err(|e| e.to_string())
-            .and_then(|t| SimulationConfiguration::from_ron_str(&t).map_err(|e| e.to_string()))
-        {
+        // Bounded like every other input: a device or a huge file is refused, not read.
+        match crate::scenario::load_config(&p) {
             Ok(c) => {
                 self.draft = c;
                 self.config_mtime = mtime(&p);
                 self.status = format!("configuration loaded from {}", p.display());
             }
-            Err(e) => self.status = format!("load failed: {}: {e}", p.display()),
+            Err(e) => self.status = format!("load failed: {e}"),
         }
     }
 

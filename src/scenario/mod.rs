@@ -108,13 +108,12 @@ pub fn check_regular_file(path: &Path) -> Result<(), ScenarioError> {
     }
 }
 
-/// Reads a text file of at most `limit` bytes, bounded by what is read, not by what the file
+/// Reads a file of at most `limit` bytes, bounded by what is read, not by what the file
 /// system says: refuses directories and special files (devices, FIFOs, sockets) with a
-/// message saying so, reads at most `limit + 1` bytes and refuses a file past `limit`, and
-/// reports invalid UTF-8 as `file:line:column` of the first bad byte. Every reader of text
-/// dentlab is given uses it: scenarios and configuration files ([`MAX_FILE_BYTES`]),
-/// replays and journals ([`MAX_REPLAY_BYTES`]).
-pub fn read_text_file(path: &Path, limit: u64) -> Result<String, ScenarioError> {
+/// message saying so, reads at most `limit + 1` bytes and refuses a file past `limit`. The
+/// bytes of [`read_text_file`], and of replays, which decide themselves what a file cut
+/// inside a character means.
+pub fn read_file_bytes(path: &Path, limit: u64) -> Result<Vec<u8>, ScenarioError> {
     use std::io::Read as _;
     let io = |message: String| ScenarioError::Io { path: path.to_path_buf(), message };
     check_regular_file(path)?;
@@ -133,6 +132,17 @@ pub fn read_text_file(path: &Path, limit: u64) -> Result<String, ScenarioError> 
     if bytes.len() as u64 > limit {
         return Err(over());
     }
+    Ok(bytes)
+}
+
+/// Reads a text file of at most `limit` bytes, bounded by what is read, not by what the file
+/// system says: refuses directories and special files (devices, FIFOs, sockets) with a
+/// message saying so, reads at most `limit + 1` bytes and refuses a file past `limit`, and
+/// reports invalid UTF-8 as `file:line:column` of the first bad byte. Every reader of text
+/// dentlab is given uses it: scenarios and configuration files ([`MAX_FILE_BYTES`]),
+/// replays and journals ([`MAX_REPLAY_BYTES`]).
+pub fn read_text_file(path: &Path, limit: u64) -> Result<String, ScenarioError> {
+    let bytes = read_file_bytes(path, limit)?;
     String::from_utf8(bytes).map_err(|e| {
         let at = e.utf8_error().valid_up_to();
         let good = std::str::from_utf8(&e.as_bytes()[..at]).unwrap_or_default();
