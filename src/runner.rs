@@ -117,7 +117,7 @@ pub fn tick_counts(w: &World) -> [(u64, u64); 7] {
     counts[4].1 +=
         d.iter().map(|r| (r.pattern_bone_writes + r.random_bone_writes) as u64).sum::<u64>();
     let c = w.resource::<ConstraintStats>();
-    counts[5].0 += (c.gaps.pairs_fixed + c.gaps.pairs_zeroed) as u64;
+    counts[5].0 += c.gaps.pairs_fixed + c.gaps.pairs_zeroed;
     counts
 }
 

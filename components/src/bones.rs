@@ -256,8 +256,26 @@ impl BoneStorage {
                 f(base, l0, l1, &mut BoneChunkMut { x, y, z, moved, last, code });
             },
         );
-        self.touched.push((lo, hi));
+        self.log_touched(lo, hi);
         result
+    }
+
+    /// Logs the box `lo..=hi` as touched, clipped to what storage can hold (the chunk index's
+    /// box) widened by one bone: only stored bones can have changed, and the rest bones just
+    /// outside storage are the only unstored ones the no-inversion pass must look at (next to
+    /// a stored bone). A box as large as an explosion's radius is logged as no more than the
+    /// grid's storage; a box outside it is not logged.
+    fn log_touched(&mut self, lo: IVec3, hi: IVec3) {
+        let Some((clo, chi)) = self.bones.index_box() else {
+            return;
+        };
+        let edge = IVec3::splat(Self::CHUNK_EDGE);
+        let slo = (clo * edge).saturating_sub(IVec3::ONE);
+        let shi = (chi * edge).saturating_add(edge);
+        let (lo, hi) = (lo.max(slo), hi.min(shi));
+        if lo.cmple(hi).all() {
+            self.touched.push((lo, hi));
+        }
     }
 
     /// Every stored chunk that intersects the box `lo..=hi`, all at once, for writers that walk
@@ -271,7 +289,7 @@ impl BoneStorage {
         if lo.cmpgt(hi).any() {
             return none;
         }
-        self.touched.push((lo, hi));
+        self.log_touched(lo, hi);
         let Some((ilo, ihi)) = self.bones.index_box() else {
             return none;
         };
@@ -458,6 +476,81 @@ impl BoneStorage {
     /// Every stored bone, zero or not, in canonical order.
     pub fn iter_stored(&self) -> impl Iterator<Item = (IVec3, Vec3)> + '_ {
         self.bones.iter_canonical().map(|(b, v)| (b, Vec3::from_array(v)))
+    }
+
+    /// Whether bone chunk `chunk` (chunk coordinates: bone / 8, rounded down) has storage.
+    #[inline(always)]
+    pub fn has_chunk(&self, chunk: IVec3) -> bool {
+        self.bones.chunk_number(chunk).is_some()
+    }
+
+    /// The number of stored bone chunk `chunk` (numbers count from 0 in allocation order).
+    #[inline(always)]
+    pub fn chunk_number(&self, chunk: IVec3) -> Option<usize> {
+        self.bones.chunk_number(chunk)
+    }
+
+    /// Number of stored bone chunks.
+    pub fn chunk_count(&self) -> usize {
+        self.bones.chunk_count()
+    }
+
+    /// Chunk coordinates of the stored chunks, by chunk number (allocation order; sort before
+    /// anything order-sensitive).
+    pub fn chunk_coords(&self) -> &[IVec3] {
+        self.bones.chunk_coords()
+    }
+
+    /// The inclusive box of chunk coordinates that holds every stored chunk (the chunk
+    /// index's box: it may hold unstored chunks too), or `None` while nothing is stored.
+    pub fn chunk_box(&self) -> Option<(IVec3, IVec3)> {
+        self.bones.index_box()
+    }
+
+    /// The x, y and z planes of stored chunk `chunk` (512 values each, local (z, y, x) order).
+    #[inline(always)]
+    pub fn chunk_planes(&self, chunk: IVec3) -> Option<[&[f32]; 3]> {
+        let d = self.bones.chunk_data(chunk)?;
+        let (x, rest) = d.split_at(Self::CHUNK_LEN);
+        let (y, z) = rest.split_at(Self::CHUNK_LEN);
+        Some([x, y, z])
+    }
+
+    /// Clamps every stored bone longer than `max_len` to that length, keeping its direction
+    /// (the rule of [`Self::push`]: `v · (max_len / |v|)`), and logs the chunks it changed as
+    /// touched. No attribution: no trigger moved them. Returns the bones clamped. A `max_len`
+    /// that is not a number, or negative, clamps nothing.
+    pub fn clamp_all(&mut self, max_len: f32) -> u64 {
+        if max_len.is_nan() || max_len < 0.0 {
+            return 0;
+        }
+        let max2 = max_len * max_len;
+        let mut clamped = 0u64;
+        let mut changed = Vec::new();
+        for n in 0..self.bones.chunk_count() {
+            let d = self.bones.chunk_by_number_mut(n);
+            let (x, rest) = d.split_at_mut(Self::CHUNK_LEN);
+            let (y, z) = rest.split_at_mut(Self::CHUNK_LEN);
+            let mut any = false;
+            for i in 0..Self::CHUNK_LEN {
+                let v = Vec3::new(x[i], y[i], z[i]);
+                let l2 = v.length_squared();
+                if l2 > max2 {
+                    let c = v * (max_len / l2.sqrt());
+                    (x[i], y[i], z[i]) = (c.x, c.y, c.z);
+                    clamped += 1;
+                    any = true;
+                }
+            }
+            if any {
+                changed.push(n);
+            }
+        }
+        for n in changed {
+            let base = self.bones.chunk_coords()[n] * Self::CHUNK_EDGE;
+            self.touched.push((base, base + IVec3::splat(Self::CHUNK_EDGE - 1)));
+        }
+        clamped
     }
 
     /// Number of bones with storage.

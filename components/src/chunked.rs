@@ -332,6 +332,20 @@ impl<T: Copy + Default, const LOG2: u32, const LANES: usize> ChunkedVolume<T, LO
         Some((self.index_min, self.index_min + self.index_dims - IVec3::ONE))
     }
 
+    /// The whole entry array of chunk `chunk` (lane by lane, each in local (z, y, x) order), if
+    /// allocated.
+    #[inline(always)]
+    pub fn chunk_data(&self, chunk: IVec3) -> Option<&[T]> {
+        let slot = self.index_slot(chunk)?;
+        let n = self.index[slot];
+        (n != NO_CHUNK).then(|| &self.data[n as usize][..])
+    }
+
+    /// Chunk coordinates of the allocated chunks, by chunk number (allocation order).
+    pub fn chunk_coords(&self) -> &[IVec3] {
+        &self.chunk_coords
+    }
+
     /// Number of allocated chunks.
     pub fn chunk_count(&self) -> usize {
         self.chunk_coords.len()

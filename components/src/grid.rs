@@ -61,6 +61,8 @@ pub struct BlockGrid {
     count: usize,
     /// Bumped by every insertion and removal.
     generation: u64,
+    /// The inclusive box of every cell a block has covered since the grid was made.
+    bounds: Option<(IVec3, IVec3)>,
 }
 
 impl BlockGrid {
@@ -136,6 +138,21 @@ impl BlockGrid {
         self.generation
     }
 
+    /// The inclusive box of cells that holds every block (every cell a block has covered since
+    /// the grid was made: removals do not shrink it), or `None` before the first block. No
+    /// cell outside it is occupied, so walks through the grid (projectiles, thrown bodies)
+    /// clip to it.
+    pub fn cell_bounds(&self) -> Option<(IVec3, IVec3)> {
+        self.bounds
+    }
+
+    /// Whether the 16³-cell chunk `chunk` (cell / 16, rounded down) has storage (it may
+    /// still be empty): searches that walk chunks skip the others.
+    #[inline]
+    pub fn has_cell_chunk(&self, chunk: IVec3) -> bool {
+        self.cells.chunk_number(chunk).is_some()
+    }
+
     /// Whether the grid has no blocks.
     pub fn is_empty(&self) -> bool {
         self.count == 0
@@ -180,6 +197,10 @@ impl BlockGrid {
             }
         };
         self.fill(block, slot + 1);
+        self.bounds = Some(match self.bounds {
+            None => (block.min, hi),
+            Some((lo, top)) => (lo.min(block.min), top.max(hi)),
+        });
         self.count_owners(&block, 1);
         self.count += 1;
         self.generation += 1;

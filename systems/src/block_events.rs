@@ -1,6 +1,9 @@
 //! Scripted and user events, applied first in every tick in the order given.
 
 use crate::damage::apply_damage;
+use crate::explosion::MAX_EXPLOSIONS_PER_TICK;
+use crate::impact::MAX_IMPACTORS_IN_FLIGHT;
+use crate::projectile::MAX_PROJECTILES_IN_FLIGHT;
 use crate::repair::repair_block;
 use bevy_ecs::prelude::*;
 use dentlab_components::prelude::*;
@@ -16,11 +19,16 @@ pub struct EventStats {
     pub removed: u64,
     /// Bones moved by repairs.
     pub repaired_bones: u64,
+    /// Events dropped at a cap: fires beyond `MAX_PROJECTILES_IN_FLIGHT`, throws beyond
+    /// `MAX_IMPACTORS_IN_FLIGHT`, explosions beyond `MAX_EXPLOSIONS_PER_TICK`.
+    pub dropped: u64,
 }
 
 /// Applies [`PendingEvents`]: block events act at once (damage may destroy, remove and grind
 /// take blocks out and move no bone, repair moves bones toward rest); explosions and impacts
 /// are queued for their phases; projectiles and impactors are spawned and fly this tick.
+/// Events beyond the caps on bodies in flight and explosions per tick are dropped, in order,
+/// and counted in [`EventStats::dropped`].
 pub fn block_event_system(
     mut pending: ResMut<PendingEvents>,
     mut queue: ResMut<DestructionQueue>,
@@ -32,10 +40,12 @@ pub fn block_event_system(
     config: Res<SimulationConfiguration>,
     mut grids: Query<(&GridId, &mut BlockGrid, &mut BoneStorage)>,
     mut integrity: Query<&mut Integrity>,
+    bodies: (Query<(), With<Projectile>>, Query<(), With<Impactor>>),
     mut commands: Commands,
 ) {
     log.0.clear();
     *stats = EventStats::default();
+    let (mut projectiles, mut impactors) = (bodies.0.iter().count(), bodies.1.iter().count());
     for ev in pending.0.drain(..) {
         match ev {
             SimEvent::Block(ev) => {
@@ -80,7 +90,13 @@ pub fn block_event_system(
                     }
                 }
             }
-            SimEvent::Explosion(e) => explosions.0.push(e),
+            SimEvent::Explosion(e) => {
+                if explosions.0.len() >= MAX_EXPLOSIONS_PER_TICK {
+                    stats.dropped += 1;
+                    continue;
+                }
+                explosions.0.push(e)
+            }
             SimEvent::Impact(i) => impacts.0.push(i),
             SimEvent::FireProjectile(f) => {
                 let Some(def) = config.projectiles.definitions.iter().find(|d| d.name == f.kind)
@@ -93,6 +109,11 @@ pub fn block_event_system(
                     stats.missed += 1;
                     continue;
                 }
+                if projectiles >= MAX_PROJECTILES_IN_FLIGHT {
+                    stats.dropped += 1;
+                    continue;
+                }
+                projectiles += 1;
                 stats.applied += 1;
                 spawns.0 += 1;
                 commands.spawn(Projectile {
@@ -109,6 +130,11 @@ pub fn block_event_system(
                 });
             }
             SimEvent::ThrowImpactor(t) => {
+                if impactors >= MAX_IMPACTORS_IN_FLIGHT {
+                    stats.dropped += 1;
+                    continue;
+                }
+                impactors += 1;
                 stats.applied += 1;
                 spawns.0 += 1;
                 commands.spawn(Impactor {

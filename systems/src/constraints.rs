@@ -3,35 +3,89 @@
 //! The `MaxBoneOffset` clamp runs after each event (in the trigger that moved the bones);
 //! this pass then keeps every two bones adjacent along an axis in order along that axis,
 //! at least `min_bone_gap_m` apart. SE1 wrote such a guard (`FixBone`) and never called it.
+//!
+//! # Work bounded by storage
+//!
+//! The pass starts from the bones of the boxes the tick's writes logged, but only from those
+//! storage holds, plus the rest bones just outside storage that sit next to a stored bone
+//! (the *halo*): it meets the boxes' chunks through the chunk index, marks seeds in a 512-bit
+//! mask per chunk (which also removes duplicates), and lists them in the global (z, y, x)
+//! order the pass has always used. A box as large as an explosion's radius costs no more
+//! than the grid's storage.
+//!
+//! Why leaving out the other lattice points of the boxes changes nothing: such a point is not
+//! stored, so it is at rest (zero) and has never been written, and so are its six axis
+//! neighbours (none of them is stored either, or the point would be in the halo). Every pair
+//! it would be checked in is two rest bones, `1 m` apart, more than any valid gap (`0..1 m`):
+//! the pass reads them, finds nothing to fix and queues nothing. So the pass does the same
+//! fixes in the same order; only its safety cap, `64 · (seeds + 1)` proportional fixes
+//! before it switches to zeroing, counts fewer seeds. No golden scenario comes near it
+//! (tested: `tests/golden_scenarios.rs`, `tests/determinism.rs` keep their hashes), and the
+//! pass terminates without it (every proportional fix moves a pair by at least
+//! [`GAP_SLACK_M`] towards rest, and components only shrink).
 
 use bevy_ecs::prelude::*;
 use dentlab_components::prelude::*;
 use glam::IVec3;
-use std::collections::VecDeque;
+use std::collections::{BTreeMap, VecDeque};
 
 /// Extra metres a fixed pair is given beyond the gap, so rounding never leaves it short.
-const GAP_SLACK_M: f32 = 1e-5;
+pub const GAP_SLACK_M: f32 = 1e-5;
+
+/// Proportional fixes the pass may make per seed before it sets the violating components to
+/// rest instead (the safety cap `CAP_PER_SEED · (seeds + 1)`, counted in `u64`).
+pub const CAP_PER_SEED: u64 = 64;
 
 /// What the pass did.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct GapReport {
     /// Pairs moved apart proportionally.
-    pub pairs_fixed: u32,
+    pub pairs_fixed: u64,
     /// Pairs whose components were set to rest because the proportional fix did not settle.
-    pub pairs_zeroed: u32,
+    pub pairs_zeroed: u64,
 }
 
 /// Counters of this tick's constraint pass.
 #[derive(Resource, Default, Debug, Clone, Copy, PartialEq, Eq)]
 pub struct ConstraintStats {
-    /// Bones checked.
+    /// Bones the pass started from (seeds).
     pub bones_checked: u64,
+    /// Bones clamped to a lowered `MaxBoneOffset` (only on a tick whose configuration
+    /// tightened the limits).
+    pub bones_clamped: u64,
+    /// Whether this tick re-established spec §2 over every stored bone because the
+    /// configuration lowered `max_bone_offset_m` or raised `min_bone_gap_m`.
+    pub limits_tightened: bool,
     /// Result of the pass.
     pub gaps: GapReport,
 }
 
+/// The bone limits the constraint pass last enforced, so that a configuration swapped in by
+/// the app (a scenario's `Configure`, a replay's `config` line, the sandbox's tuning) that
+/// lowers `max_bone_offset_m` or raises `min_bone_gap_m` is noticed on the tick it applies,
+/// whichever way it came in.
+#[derive(Resource, Default, Debug, Clone, Copy, PartialEq)]
+pub struct AppliedBoneLimits(pub Option<(f32, f32)>);
+
+impl AppliedBoneLimits {
+    /// The limits of `config`: `(max_bone_offset_m, min_bone_gap_m)`.
+    pub fn of(config: &SimulationConfiguration) -> Self {
+        let bd = &config.bone_deformation;
+        Self(Some((bd.max_bone_offset_m, bd.min_bone_gap_m)))
+    }
+
+    /// Whether `next` is stricter than these limits on either count.
+    pub fn tightened_by(&self, next: &Self) -> bool {
+        match (self.0, next.0) {
+            (Some((m0, g0)), Some((m1, g1))) => m1 < m0 || g1 > g0,
+            _ => false,
+        }
+    }
+}
+
 /// Makes every axis-adjacent pair around `seeds` keep `gap` metres between their deformed
-/// positions along their axis.
+/// positions along their axis (seeds in any order, duplicates allowed: they are sorted by
+/// (z, y, x) first). The pass of [`enforce_min_gap_in_boxes`] with an explicit seed list.
 ///
 /// A violating pair `(lo, hi)` along axis `a` has `1 + o_hi − o_lo < gap`. At least one of
 /// `o_lo > 0` or `o_hi < 0` then holds, so the pair is fixed by moving only those components
@@ -42,7 +96,41 @@ pub fn enforce_min_gap(bones: &mut BoneStorage, seeds: &[IVec3], gap: f32) -> Ga
     let mut seeds = seeds.to_vec();
     seeds.sort_by_key(|b| (b.z, b.y, b.x));
     seeds.dedup();
-    let cap = 64 * (seeds.len() as u32 + 1);
+    settle(bones, seeds, gap)
+}
+
+/// The no-inversion pass from the bones of the boxes `boxes` that storage holds (and the
+/// rest bones next to them; see the module docs): the same fixes, in the same order, as
+/// [`enforce_min_gap`] from every lattice point of the boxes, in time and memory bounded by
+/// the stored chunks the boxes meet. Returns the report and the number of seeds.
+pub fn enforce_min_gap_in_boxes(
+    bones: &mut BoneStorage,
+    boxes: &[(IVec3, IVec3)],
+    gap: f32,
+) -> (GapReport, u64) {
+    let mut set = SeedSet::new(bones);
+    for &(lo, hi) in boxes {
+        set.add_box(lo, hi);
+    }
+    let seeds = set.into_seeds();
+    let n = seeds.len() as u64;
+    (settle(bones, seeds, gap), n)
+}
+
+/// The no-inversion pass from every stored bone (and the rest bones next to storage): what a
+/// tick runs when the configuration tightened the limits. Returns the report and the number
+/// of seeds.
+pub fn enforce_min_gap_everywhere(bones: &mut BoneStorage, gap: f32) -> (GapReport, u64) {
+    let mut set = SeedSet::new(bones);
+    set.add_all();
+    let seeds = set.into_seeds();
+    let n = seeds.len() as u64;
+    (settle(bones, seeds, gap), n)
+}
+
+/// The worklist pass from `seeds` (in the order given, distinct).
+fn settle(bones: &mut BoneStorage, seeds: Vec<IVec3>, gap: f32) -> GapReport {
+    let cap = CAP_PER_SEED.saturating_mul((seeds.len() as u64).saturating_add(1));
     let mut report = GapReport::default();
     let mut work: VecDeque<IVec3> = seeds.into();
     while let Some(b) = work.pop_front() {
@@ -61,12 +149,13 @@ pub fn enforce_min_gap(bones: &mut BoneStorage, seeds: &[IVec3], gap: f32) -> Ga
                     let excess = (gap + GAP_SLACK_M - deformed_gap).min(total);
                     vlo[a] -= excess * (avail_lo / total);
                     vhi[a] += excess * (avail_hi / total);
-                    report.pairs_fixed += 1;
+                    report.pairs_fixed = report.pairs_fixed.saturating_add(1);
                 } else {
                     vlo[a] -= avail_lo;
                     vhi[a] += avail_hi;
-                    report.pairs_zeroed += 1;
+                    report.pairs_zeroed = report.pairs_zeroed.saturating_add(1);
                 }
+                // Only a non-zero component is ever written, so only stored bones are.
                 if avail_lo > 0.0 {
                     let _ = bones.set(lo, vlo);
                     work.push_back(lo);
@@ -81,18 +170,237 @@ pub fn enforce_min_gap(bones: &mut BoneStorage, seeds: &[IVec3], gap: f32) -> Ga
     report
 }
 
-/// Whether any axis-adjacent pair among the stored bones is closer than `gap` (minus a
-/// rounding tolerance): the invariant tests check.
-pub fn find_inverted_pair(bones: &BoneStorage, gap: f32) -> Option<(IVec3, IVec3, f32)> {
-    for (b, v) in bones.iter_stored() {
+/// Rows of a chunk's seed mask: row `lz · 8 + ly`, bit `lx`.
+type Rows = [u8; 64];
+
+/// The seeds of one pass, chunk by chunk: stored chunks and the unstored chunks next to them.
+struct SeedSet<'a> {
+    bones: &'a BoneStorage,
+    /// Per stored chunk number, its entry (or `u32::MAX`).
+    stored: Vec<u32>,
+    /// Unstored chunks looked at, by (z, y, x): their entry, or `u32::MAX` when no face
+    /// touches a stored chunk.
+    halo: BTreeMap<[i32; 3], u32>,
+    /// Per chunk met: its coordinate, the seeds marked, the bones that may be seeds (all of a
+    /// stored chunk; of an unstored one the layers facing stored chunks).
+    entries: Vec<(IVec3, Rows, Rows)>,
+    /// Every candidate chunk has its entry (after a box larger than them all).
+    complete: bool,
+}
+
+impl<'a> SeedSet<'a> {
+    fn new(bones: &'a BoneStorage) -> Self {
+        Self {
+            bones,
+            stored: vec![u32::MAX; bones.chunk_count()],
+            halo: BTreeMap::new(),
+            entries: Vec::new(),
+            complete: false,
+        }
+    }
+
+    /// The entry of chunk `c`, made on first use; `None` for an unstored chunk with no stored
+    /// face neighbour (no bone of it can be a seed).
+    fn entry(&mut self, c: IVec3) -> Option<usize> {
+        if let Some(n) = self.bones.chunk_number(c) {
+            if self.stored[n] == u32::MAX {
+                self.stored[n] = self.entries.len() as u32;
+                self.entries.push((c, [0; 64], [0xff; 64]));
+            }
+            return Some(self.stored[n] as usize);
+        }
+        let key = [c.z, c.y, c.x];
+        if let Some(&e) = self.halo.get(&key) {
+            return (e != u32::MAX).then_some(e as usize);
+        }
+        let allowed = self.halo_rows(c);
+        let e = if allowed == [0; 64] {
+            u32::MAX
+        } else {
+            self.entries.push((c, [0; 64], allowed));
+            (self.entries.len() - 1) as u32
+        };
+        self.halo.insert(key, e);
+        (e != u32::MAX).then_some(e as usize)
+    }
+
+    /// The bones of unstored chunk `c` next to a stored bone: its face layers towards stored
+    /// chunks.
+    fn halo_rows(&self, c: IVec3) -> Rows {
+        let mut rows = [0u8; 64];
         for a in 0..3 {
-            for (lo, hi, vlo, vhi) in [
-                (b - IVec3::AXES[a], b, bones.get(b - IVec3::AXES[a]), v),
-                (b, b + IVec3::AXES[a], v, bones.get(b + IVec3::AXES[a])),
-            ] {
-                let d = BONE_SPACING_M + vhi[a] - vlo[a];
-                if d < gap - 1e-5 {
-                    return Some((lo, hi, d));
+            for (dir, layer) in [(-1, 0usize), (1, 7usize)] {
+                let mut n = c;
+                n[a] += dir;
+                if !self.bones.has_chunk(n) {
+                    continue;
+                }
+                match a {
+                    0 => rows.iter_mut().for_each(|r| *r |= 1 << layer),
+                    1 => (0..8).for_each(|lz| rows[lz * 8 + layer] = 0xff),
+                    _ => (0..8).for_each(|ly| rows[layer * 8 + ly] = 0xff),
+                }
+            }
+        }
+        rows
+    }
+
+    /// Makes the entries of every candidate chunk: each stored chunk and its face neighbours.
+    fn complete(&mut self) {
+        if self.complete {
+            return;
+        }
+        self.complete = true;
+        let bones = self.bones;
+        for &c in bones.chunk_coords() {
+            self.entry(c);
+            for a in 0..3 {
+                for dir in [-1, 1] {
+                    let mut n = c;
+                    n[a] += dir;
+                    self.entry(n);
+                }
+            }
+        }
+    }
+
+    /// Marks the bones of the box `lo..=hi` that can be seeds.
+    fn add_box(&mut self, lo: IVec3, hi: IVec3) {
+        let Some((ilo, ihi)) = self.bones.chunk_box() else {
+            return;
+        };
+        if lo.cmpgt(hi).any() {
+            return;
+        }
+        // Candidates lie in the index box widened by one chunk.
+        let clo = (lo >> 3i32).max(ilo - IVec3::ONE);
+        let chi = (hi >> 3i32).min(ihi + IVec3::ONE);
+        if clo.cmpgt(chi).any() {
+            return;
+        }
+        let edge = BoneStorage::CHUNK_EDGE;
+        let (lo, hi) = (lo.max(clo * edge), hi.min(chi * edge + IVec3::splat(edge - 1)));
+        let d = (chi - clo + IVec3::ONE).as_i64vec3();
+        let volume = d.x.saturating_mul(d.y).saturating_mul(d.z);
+        let candidates = 7 * self.bones.chunk_count() as i64;
+        if volume > candidates || self.complete {
+            // A box wider than storage: walk the candidate chunks, not the box.
+            self.complete();
+            for e in &mut self.entries {
+                if e.0.cmpge(clo).all() && e.0.cmple(chi).all() {
+                    mark(e, lo, hi);
+                }
+            }
+        } else {
+            for z in clo.z..=chi.z {
+                for y in clo.y..=chi.y {
+                    for x in clo.x..=chi.x {
+                        if let Some(i) = self.entry(IVec3::new(x, y, z)) {
+                            mark(&mut self.entries[i], lo, hi);
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// Marks every candidate bone.
+    fn add_all(&mut self) {
+        self.complete();
+        for e in &mut self.entries {
+            e.1 = e.2;
+        }
+    }
+
+    /// The seeds in global (z, y, x) order.
+    fn into_seeds(mut self) -> Vec<IVec3> {
+        let entries = &mut self.entries;
+        entries.sort_unstable_by_key(|e| (e.0.z, e.0.y, e.0.x));
+        let count: u32 = entries.iter().flat_map(|e| e.1).map(u8::count_ones).sum();
+        let mut seeds = Vec::with_capacity(count as usize);
+        let mut i = 0;
+        while i < entries.len() {
+            // Chunks of one chunk layer (z), then of one chunk row (y) within it.
+            let cz = entries[i].0.z;
+            let j = i + entries[i..].iter().take_while(|e| e.0.z == cz).count();
+            for lz in 0..8 {
+                let mut k = i;
+                while k < j {
+                    let cy = entries[k].0.y;
+                    let m = k + entries[k..j].iter().take_while(|e| e.0.y == cy).count();
+                    for ly in 0..8 {
+                        for e in &entries[k..m] {
+                            let mut bits = e.1[(lz * 8 + ly) as usize];
+                            let base = e.0 * BoneStorage::CHUNK_EDGE;
+                            while bits != 0 {
+                                let lx = bits.trailing_zeros() as i32;
+                                bits &= bits - 1;
+                                seeds.push(base + IVec3::new(lx, ly, lz));
+                            }
+                        }
+                    }
+                    k = m;
+                }
+            }
+            i = j;
+        }
+        seeds
+    }
+}
+
+/// Marks in `e` (a chunk's entry) the bones of the box `lo..=hi` that may be seeds.
+fn mark(e: &mut (IVec3, Rows, Rows), lo: IVec3, hi: IVec3) {
+    let base = e.0 * BoneStorage::CHUNK_EDGE;
+    let l0 = (lo - base).max(IVec3::ZERO);
+    let l1 = (hi.min(base + IVec3::splat(7)) - base).min(IVec3::splat(7));
+    if l0.cmpgt(l1).any() {
+        return;
+    }
+    let bits = ((1u16 << (l1.x + 1)) - (1u16 << l0.x)) as u8;
+    for lz in l0.z..=l1.z {
+        for ly in l0.y..=l1.y {
+            let r = (lz * 8 + ly) as usize;
+            e.1[r] |= bits & e.2[r];
+        }
+    }
+}
+
+/// Whether any axis-adjacent pair among the stored bones (and the rest bones next to them)
+/// is closer than `gap` (minus a rounding tolerance): the invariant tests and the soak
+/// benchmark check. Walks each stored chunk's planes directly, so a check of every bone is
+/// cheap enough to run after every tick.
+pub fn find_inverted_pair(bones: &BoneStorage, gap: f32) -> Option<(IVec3, IVec3, f32)> {
+    const STRIDE: [usize; 3] = [1, 8, 64];
+    let limit = gap - 1e-5;
+    let mut chunks: Vec<IVec3> = bones.chunk_coords().to_vec();
+    chunks.sort_unstable_by_key(|c| (c.z, c.y, c.x));
+    for c in chunks {
+        let planes = bones.chunk_planes(c).expect("a stored chunk");
+        let base = c * BoneStorage::CHUNK_EDGE;
+        for a in 0..3 {
+            let e = IVec3::AXES[a];
+            let p = planes[a];
+            let up = bones.chunk_planes(c + e).map(|n| n[a]);
+            let down_stored = bones.has_chunk(c - e);
+            for i in 0..512usize {
+                let l = IVec3::new((i & 7) as i32, ((i >> 3) & 7) as i32, (i >> 6) as i32);
+                // (b, b + e): inside the chunk, or across its upper face.
+                let hi = if l[a] < 7 {
+                    p[i + STRIDE[a]]
+                } else {
+                    up.map_or(0.0, |u| u[i - 7 * STRIDE[a]])
+                };
+                let d = BONE_SPACING_M + hi - p[i];
+                if d < limit {
+                    return Some((base + l, base + l + e, d));
+                }
+                // (b − e, b) across the lower face, where that neighbour is a rest bone
+                // outside storage (a stored one checks the pair itself).
+                if l[a] == 0 && !down_stored {
+                    let d = BONE_SPACING_M + p[i];
+                    if d < limit {
+                        return Some((base + l - e, base + l, d));
+                    }
                 }
             }
         }
@@ -100,35 +408,42 @@ pub fn find_inverted_pair(bones: &BoneStorage, gap: f32) -> Option<(IVec3, IVec3
     None
 }
 
-/// The last system of a tick: the no-inversion pass over the bones each grid touched.
+/// The last system of a tick: the no-inversion pass over the bones each grid touched. On a
+/// tick whose configuration lowered `max_bone_offset_m` or raised `min_bone_gap_m` (spec §2
+/// must hold under the new limits at once), every stored bone is first clamped to the new
+/// `MaxBoneOffset`, keeping its direction, and the pass runs over every stored bone.
 pub fn bone_constraint_system(
     config: Res<SimulationConfiguration>,
     mut stats: ResMut<ConstraintStats>,
+    mut applied: ResMut<AppliedBoneLimits>,
     mut grids: Query<&mut BoneStorage>,
 ) {
     *stats = ConstraintStats::default();
-    let gap = config.bone_deformation.min_bone_gap_m;
+    let now = AppliedBoneLimits::of(&config);
+    let tightened = applied.tightened_by(&now);
+    *applied = now;
+    stats.limits_tightened = tightened;
+    let bd = &config.bone_deformation;
+    let gap = bd.min_bone_gap_m;
     for mut bones in grids.iter_mut() {
-        if bones.touched().is_empty() {
+        let (r, seeds) = if tightened {
+            // The tick's own writes are covered by the pass over everything; the clamp's and
+            // the pass's writes are what the views must follow.
+            bones.clear_touched();
+            stats.bones_clamped += bones.clamp_all(bd.max_bone_offset_m);
+            enforce_min_gap_everywhere(&mut bones, gap)
+        } else if bones.touched().is_empty() {
             if !bones.settled().is_empty() {
                 bones.set_settled(Vec::new());
             }
             continue;
-        }
-        let mut seeds = Vec::new();
-        for (lo, hi) in bones.take_touched() {
-            for z in lo.z..=hi.z {
-                for y in lo.y..=hi.y {
-                    for x in lo.x..=hi.x {
-                        seeds.push(IVec3::new(x, y, z));
-                    }
-                }
-            }
-        }
-        stats.bones_checked += seeds.len() as u64;
-        let r = enforce_min_gap(&mut bones, &seeds, gap);
-        stats.gaps.pairs_fixed += r.pairs_fixed;
-        stats.gaps.pairs_zeroed += r.pairs_zeroed;
+        } else {
+            let boxes = bones.take_touched();
+            enforce_min_gap_in_boxes(&mut bones, &boxes, gap)
+        };
+        stats.bones_checked += seeds;
+        stats.gaps.pairs_fixed = stats.gaps.pairs_fixed.saturating_add(r.pairs_fixed);
+        stats.gaps.pairs_zeroed = stats.gaps.pairs_zeroed.saturating_add(r.pairs_zeroed);
         // The pass's own writes: not seeds for the next tick, but kept for views.
         let written = bones.take_touched();
         bones.set_settled(written);

@@ -7,6 +7,12 @@ use crate::radial::{RadialPush, radial_push};
 use bevy_ecs::prelude::*;
 use dentlab_components::prelude::*;
 
+/// The most explosions run in one tick (each costs at most one pass over the grid's blocks
+/// and one over its stored bones). Explosion events beyond it are dropped where they enter
+/// the tick (counted in `EventStats::dropped`), and the explosion phase runs no more than
+/// this many whatever its queue holds.
+pub const MAX_EXPLOSIONS_PER_TICK: usize = 1_024;
+
 /// Counters of this tick's explosions.
 #[derive(Resource, Default, Debug, Clone, Copy, PartialEq, Eq)]
 pub struct ExplosionStats {
@@ -18,6 +24,8 @@ pub struct ExplosionStats {
     pub blocks_destroyed: u64,
     /// Bones pushed.
     pub bones_moved: u64,
+    /// Queued explosions beyond [`MAX_EXPLOSIONS_PER_TICK`], not run.
+    pub dropped: u64,
 }
 
 /// Runs one explosion on a grid. First every block whose centre lies within `R` takes
@@ -38,14 +46,19 @@ pub fn explode(
     if r.is_nan() || r <= 0.0 {
         return;
     }
-    let hits: Vec<(Entity, Block, f32)> = grid
-        .blocks()
-        .filter_map(|(entity, b)| {
-            let d = (b.centre_m() - e.centre_m).length();
-            let dmg = e.damage * e.falloff.eval(d / r, r);
-            (d <= r && dmg > 0.0).then_some((entity, b, dmg))
-        })
-        .collect();
+    // One pass over the grid's blocks, whatever the radius; none for a deformation-only blast
+    // (damage 0: `0 · f` is never above 0, no block could be hit).
+    let hits: Vec<(Entity, Block, f32)> = if e.damage != 0.0 {
+        grid.blocks()
+            .filter_map(|(entity, b)| {
+                let d = (b.centre_m() - e.centre_m).length();
+                let dmg = e.damage * e.falloff.eval(d / r, r);
+                (d <= r && dmg > 0.0).then_some((entity, b, dmg))
+            })
+            .collect()
+    } else {
+        Vec::new()
+    };
     for (entity, b, dmg) in hits {
         let Ok(mut hp) = integrity.get_mut(entity) else {
             continue;
@@ -77,6 +90,9 @@ pub fn explosion_system(
     mut integrity: Query<&mut Integrity>,
 ) {
     *stats = ExplosionStats::default();
+    let queued = explosions.0.len();
+    explosions.0.truncate(MAX_EXPLOSIONS_PER_TICK);
+    stats.dropped = (queued - explosions.0.len()) as u64;
     for e in explosions.0.drain(..) {
         if let Some((_, mut grid, mut bones)) = grids.iter_mut().find(|(id, ..)| **id == e.grid) {
             explode(&e, &mut grid, &mut bones, &mut integrity, &mut queue, &config, &mut stats);

@@ -4,13 +4,18 @@
 //! Every hit dents the hit block's bones along the flight direction.
 
 use crate::damage::apply_damage;
-use crate::traverse::for_each_cell;
+use crate::traverse::for_each_cell_within;
 use bevy_ecs::prelude::*;
 use dentlab_components::prelude::*;
 use glam::{IVec3, Vec3};
 
 /// Distance from the grid origin beyond which projectiles and impactors are out of bounds.
 pub const WORLD_LIMIT_M: f32 = 10_000.0;
+
+/// The most projectiles in flight at once, over all grids. A fire that would exceed it is
+/// dropped (counted in `EventStats::dropped`), so the projectile phase's work per tick is
+/// bounded by this cap times a walk bounded by the grid.
+pub const MAX_PROJECTILES_IN_FLIGHT: usize = 65_536;
 
 /// Counters of this tick's projectiles.
 #[derive(Resource, Default, Debug, Clone, Copy, PartialEq, Eq)]
@@ -25,6 +30,9 @@ pub struct ProjectileStats {
     pub bones_moved: u64,
     /// Projectiles despawned (stopped, out of range or out of bounds).
     pub despawned: u64,
+    /// Of those, projectiles despawned before flying because their position or velocity was
+    /// not a finite number, or they started beyond [`WORLD_LIMIT_M`].
+    pub invalid: u64,
 }
 
 /// One hit, as the projectile phase logs it.
@@ -137,11 +145,21 @@ pub fn projectile_system(
         stats.in_flight += 1;
         let from = p.position_m;
         let to = from + p.velocity_mps * step.0;
+        if !(from.is_finite() && to.is_finite()) || from.length() > WORLD_LIMIT_M {
+            // Nothing sound to walk: gone, deterministically, before it touches anything.
+            stats.invalid += 1;
+            stats.despawned += 1;
+            commands.entity(entity).despawn();
+            continue;
+        }
         let dir = p.velocity_mps.normalize_or_zero();
         let mut stopped = false;
-        if let Some((_, mut grid, mut bones)) = grids.iter_mut().find(|(id, ..)| **id == p.grid) {
+        if let Some((_, mut grid, mut bones)) = grids.iter_mut().find(|(id, ..)| **id == p.grid)
+            && let Some(bounds) = grid.cell_bounds()
+        {
             let mut damage = p.damage;
-            for_each_cell(from, to, |c| {
+            // Only the part of the segment that can meet a block is walked.
+            for_each_cell_within(from, to, bounds, |c| {
                 let Some((block_entity, block)) = grid.block_at(c.cell) else {
                     return true;
                 };

@@ -560,8 +560,11 @@ mod tests {
         let b = IVec3::new(7, -8, 3);
         let away = (bone_rest_position_m(b) - push.centre_m).normalize();
         assert!(s.get(b).normalize().dot(away) > 0.999_99);
-        // The whole sphere's box is marked touched, as for any push.
-        let (lo, hi) = (IVec3::splat(-99_999), IVec3::splat(100_000));
-        assert_eq!(s.touched().last(), Some(&(lo, hi)));
+        // The sphere's box is marked touched clipped to the box storage can hold (its chunk
+        // index), widened by one bone (the rest bones next to storage), not 200,000 across.
+        let (clo, chi) = s.chunk_box().unwrap();
+        let clipped = (clo * 8 - IVec3::ONE, chi * 8 + IVec3::splat(8));
+        assert_eq!(s.touched().last(), Some(&clipped));
+        assert!((clipped.1 - clipped.0).max_element() < 64);
     }
 }

@@ -1,7 +1,7 @@
 //! The fixed-step tick: one single-threaded schedule, systems in the order of spec §8.
 
 use crate::block_events::{EventStats, block_event_system};
-use crate::constraints::{ConstraintStats, bone_constraint_system};
+use crate::constraints::{AppliedBoneLimits, ConstraintStats, bone_constraint_system};
 use crate::destruction::destruction_system;
 use crate::explosion::{ExplosionStats, explosion_system};
 use crate::impact::{ImpactStats, impact_system};
@@ -117,6 +117,10 @@ pub fn build_schedule() -> Schedule {
 pub fn init_system_resources(world: &mut World) {
     world.init_resource::<EventStats>();
     world.init_resource::<ConstraintStats>();
+    // The limits the bones start under: a configuration swapped in later that tightens them
+    // makes the constraint pass re-establish spec §2 over every stored bone.
+    let limits = world.get_resource::<SimulationConfiguration>().map(AppliedBoneLimits::of);
+    world.insert_resource(limits.unwrap_or_default());
     world.init_resource::<ExplosionStats>();
     world.init_resource::<ProjectileStats>();
     world.init_resource::<ProjectileHits>();

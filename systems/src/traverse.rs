@@ -15,11 +15,95 @@ pub struct CellCrossing {
     pub normal: Vec3,
 }
 
+/// Cells a walk may cover before the segment enters the bounds it is clipped to, from its
+/// start, exactly as an unclipped walk would (so the cells and `t` of any hit are the
+/// unclipped walk's, bit for bit). A segment whose entry lies further than this starts its
+/// walk just before the entry instead: the same cells within rounding, in time bounded by
+/// the grid rather than the segment.
+pub const EXACT_APPROACH_CELLS: f32 = 4096.0;
+
+/// Cell coordinates a walk may reach (beyond, `i32` arithmetic could overflow; cells so far
+/// from the origin hold no block).
+const CELL_LIMIT: f32 = (1 << 30) as f32;
+
 /// Calls `visit` for every cell the segment `from → to` (grid metres) passes through, in
 /// order, until it returns `false`. Uses only `+ − × ÷` and floor.
-pub fn for_each_cell(from: Vec3, to: Vec3, mut visit: impl FnMut(CellCrossing) -> bool) {
+///
+/// The walk stops, visiting nothing more, where it could not go on soundly: a segment whose
+/// ends are not finite numbers, or that starts beyond ±2³⁰ cells, visits nothing; a walk whose
+/// parameter `t` no longer advances in `f32` (a segment millions of metres long) stops
+/// there. For a walk through a grid, [`for_each_cell_within`] also skips what lies outside
+/// the grid's blocks, so its cost is bounded by the grid.
+pub fn for_each_cell(from: Vec3, to: Vec3, visit: impl FnMut(CellCrossing) -> bool) {
+    walk(from, to, None, |t| t, visit);
+}
+
+/// [`for_each_cell`], clipped to the inclusive cell box `bounds` (for a grid: the box of its
+/// blocks, `BlockGrid::cell_bounds`): only the cells inside it are visited, a segment that
+/// misses it visits nothing, and the walk ends where it leaves the box for good. The cells
+/// inside, and their `t` and normals, are those [`for_each_cell`] gives, bit for bit, when
+/// the segment enters the box within [`EXACT_APPROACH_CELLS`] of its start. The cost is
+/// bounded by the box and that constant, whatever the segment's length.
+pub fn for_each_cell_within(
+    from: Vec3,
+    to: Vec3,
+    bounds: (IVec3, IVec3),
+    visit: impl FnMut(CellCrossing) -> bool,
+) {
+    if !(from.is_finite() && to.is_finite()) || bounds.0.cmpgt(bounds.1).any() {
+        return;
+    }
+    // Where the segment meets the box widened by two cells (in f64: a conservative test,
+    // never a simulated value).
+    let (lo, hi) = bounds;
+    let mut t0 = 0.0f64;
+    let mut t1 = 1.0f64;
+    for a in 0..3 {
+        let (f, d) = (from[a] as f64, (to[a] - from[a]) as f64);
+        let lo_m = (lo[a] as f64 - 2.0) * CELL_SIZE_M as f64;
+        let hi_m = (hi[a] as f64 + 3.0) * CELL_SIZE_M as f64;
+        if d == 0.0 {
+            if f < lo_m || f > hi_m {
+                return;
+            }
+            continue;
+        }
+        let (ta, tb) = ((lo_m - f) / d, (hi_m - f) / d);
+        t0 = t0.max(ta.min(tb));
+        t1 = t1.min(ta.max(tb));
+    }
+    if t0 > t1 {
+        return;
+    }
+    let length_cells = ((to - from).length() / CELL_SIZE_M) as f64;
+    if t0 * length_cells <= EXACT_APPROACH_CELLS as f64 {
+        walk(from, to, Some(bounds), |t| t, visit);
+    } else {
+        // Far away: start two cells before the entry, and report `t` along the whole segment.
+        let ts = t0 as f32;
+        let start = from + (to - from) * ts;
+        walk(start, to, Some(bounds), |t| ts + t * (1.0 - ts), visit);
+    }
+}
+
+/// The DDA: visits the cells of `from → to` (inside `bounds` when given), reporting `map(t)`.
+fn walk(
+    from: Vec3,
+    to: Vec3,
+    bounds: Option<(IVec3, IVec3)>,
+    map: impl Fn(f32) -> f32,
+    mut visit: impl FnMut(CellCrossing) -> bool,
+) {
+    if !(from.is_finite() && to.is_finite()) {
+        return;
+    }
     let d = to - from;
     let g = from / CELL_SIZE_M;
+    // However far `to` lies, `t` stops advancing after some 2²⁴ cells along an axis, so the
+    // walk stays within `i32`.
+    if g.abs().max_element() >= CELL_LIMIT {
+        return;
+    }
     let mut cell = g.floor().as_ivec3();
     let step = IVec3::new(sign(d.x), sign(d.y), sign(d.z));
     // Starting exactly on a cell boundary and moving down an axis, the segment never enters
@@ -38,10 +122,22 @@ pub fn for_each_cell(from: Vec3, to: Vec3, mut visit: impl FnMut(CellCrossing) -
             t_delta[a] = CELL_SIZE_M / d[a].abs();
         }
     }
-    let mut crossing = CellCrossing { cell, t: 0.0, normal: Vec3::ZERO };
+    let mut crossing = CellCrossing { cell, t: map(0.0), normal: Vec3::ZERO };
     loop {
-        if !visit(crossing) {
-            return;
+        match bounds {
+            Some((lo, hi)) if crossing.cell.cmplt(lo).any() || crossing.cell.cmpgt(hi).any() => {
+                // Outside the box: done once it can never come back along some axis.
+                let c = crossing.cell;
+                if (0..3).any(|a| (c[a] > hi[a] && step[a] >= 0) || (c[a] < lo[a] && step[a] <= 0))
+                {
+                    return;
+                }
+            }
+            _ => {
+                if !visit(crossing) {
+                    return;
+                }
+            }
         }
         let a = if t_max[0] <= t_max[1] && t_max[0] <= t_max[2] {
             0
@@ -53,11 +149,16 @@ pub fn for_each_cell(from: Vec3, to: Vec3, mut visit: impl FnMut(CellCrossing) -
         if t_max[a] > 1.0 {
             return;
         }
+        // A parameter that no longer advances would walk this axis forever.
+        let next = t_max[a] + t_delta[a];
+        if next <= t_max[a] {
+            return;
+        }
         cell[a] += step[a];
         let mut normal = Vec3::ZERO;
         normal[a] = -step[a] as f32;
-        crossing = CellCrossing { cell, t: t_max[a], normal };
-        t_max[a] += t_delta[a];
+        crossing = CellCrossing { cell, t: map(t_max[a]), normal };
+        t_max[a] = next;
     }
 }
 
