@@ -51,12 +51,13 @@ fn a_configure_event_changes_the_hash_from_its_tick_on_and_not_before() {
     let configured = hashes(&scenario(CONFIGURE_AT_5));
     assert_eq!(plain.len(), 10);
     assert_eq!(configured.len(), 10);
-    // Hash after tick k (1-based): ticks 1..=6 (0-based 0..=5) move bones the same way (the
-    // change at tick 5 moves none by itself); tick 6 destroys under the new configuration.
-    for k in 0..6 {
+    // Hash after tick k (1-based): ticks 1..=5 (0-based 0..=4) move bones the same way; the
+    // change applies at 0-based tick 5 (the 6th) and lowers `MaxBoneOffset`, which clamps
+    // every stored bone at once (spec §2, issue 12); tick 6 destroys under it.
+    for k in 0..5 {
         assert_eq!(plain[k], configured[k], "before the change, tick {}", plain[k].0);
     }
-    for k in 6..10 {
+    for k in 5..10 {
         assert_ne!(plain[k].1, configured[k].1, "after the change, tick {}", plain[k].0);
     }
 }
@@ -87,13 +88,14 @@ fn a_configure_event_replays_from_its_config_line_at_every_tick() {
     assert_eq!(recorded, run);
     let check = check_replay(&replay).unwrap();
     assert_eq!((check.ticks, check.first_divergence), (10, None));
-    // Without the `config` line the replay no longer reproduces the run, from tick 7 on.
+    // Without the `config` line the replay no longer reproduces the run, from the tick the
+    // change applies on (its lower `MaxBoneOffset` clamps the bones at once).
     let stripped: String =
         lines.iter().filter(|l| !l.starts_with("config ")).map(|l| format!("{l}\n")).collect();
     let bad = tmp("stripped.replay");
     std::fs::write(&bad, stripped).unwrap();
     let check = check_replay(&load_replay(&bad).unwrap()).unwrap();
-    assert_eq!(check.first_divergence.map(|d| d.0), Some(7));
+    assert_eq!(check.first_divergence.map(|d| d.0), Some(6));
     // An unreadable `config` line ends the replay there, saying where (line:column).
     let broken = journal.replace("config (", "config (nonsense: 1, ");
     let bad = tmp("broken.replay");

@@ -419,9 +419,17 @@ impl BoneStorage {
     }
 
     /// Allocates storage for every bone in the inclusive box `lo..=hi`.
+    ///
+    /// # Errors
+    /// When the box holds more chunks than a chunk index may (refused before allocating
+    /// any), or storage cannot grow that far.
     pub fn ensure_box(&mut self, lo: IVec3, hi: IVec3) -> Result<(), VolumeTooLarge> {
         // Chunk by chunk in both volumes, so that they number their chunks alike.
         let (clo, chi) = (lo >> 3i32, hi >> 3i32);
+        let d = (chi - clo + IVec3::ONE).max(IVec3::ZERO).as_i64vec3();
+        if d.x.saturating_mul(d.y).saturating_mul(d.z) > crate::chunked::MAX_INDEX_ENTRIES as i64 {
+            return Err(VolumeTooLarge { coord: hi });
+        }
         for z in clo.z..=chi.z {
             for y in clo.y..=chi.y {
                 for x in clo.x..=chi.x {
@@ -787,5 +795,37 @@ mod tests {
         assert_eq!(s.stored_bones(), 6 * 6 * 6 * 512);
         // The index and chunk table add well under 1 % on top of 12 bytes a bone.
         assert!(s.memory_bytes() < data + data / 100, "{} vs {}", s.memory_bytes(), data);
+    }
+
+    #[test]
+    fn clamping_all_shortens_only_the_bones_over_the_limit_keeping_direction() {
+        let mut s = BoneStorage::new();
+        s.set(IVec3::new(1, 2, 3), Vec3::new(0.6, 0.8, 0.0)).unwrap(); // length 1.0
+        s.set(IVec3::new(9, 0, 0), Vec3::new(0.0, 0.0, -0.2)).unwrap(); // under the limit
+        s.set(IVec3::new(-20, 0, 0), Vec3::new(-0.5, 0.0, 0.0)).unwrap(); // exactly at it
+        s.take_touched();
+        assert_eq!(s.clamp_all(0.5), 1);
+        // 0.5 / 1.0 = 0.5: (0.3, 0.4, 0), the same direction.
+        assert_eq!(s.get(IVec3::new(1, 2, 3)), Vec3::new(0.3, 0.4, 0.0));
+        assert_eq!(s.get(IVec3::new(9, 0, 0)), Vec3::new(0.0, 0.0, -0.2));
+        assert_eq!(s.get(IVec3::new(-20, 0, 0)), Vec3::new(-0.5, 0.0, 0.0));
+        // Only the changed chunk is logged, as a whole chunk.
+        assert_eq!(s.touched(), &[(IVec3::ZERO, IVec3::splat(7))]);
+        assert_eq!(s.cause(IVec3::new(1, 2, 3)).last, None, "no trigger moved it");
+        assert_eq!(s.clamp_all(f32::NAN), 0);
+    }
+
+    #[test]
+    fn touched_boxes_are_clipped_to_what_storage_can_hold() {
+        let mut s = BoneStorage::new();
+        // Before anything is stored, nothing can have changed.
+        s.update_box(IVec3::splat(-5), IVec3::splat(5), Trigger::Repair, |_, _| {});
+        assert!(s.touched().is_empty());
+        s.ensure_box(IVec3::ZERO, IVec3::splat(7)).unwrap();
+        let huge = (IVec3::splat(i32::MIN), IVec3::splat(i32::MAX));
+        s.update_box(huge.0, huge.1, Trigger::Repair, |_, _| {});
+        assert_eq!(s.touched(), &[(IVec3::splat(-1), IVec3::splat(8))]);
+        let _ = s.box_chunks_mut(IVec3::splat(100), IVec3::splat(200), Trigger::Explosion);
+        assert_eq!(s.touched().len(), 1, "a box outside storage is not logged");
     }
 }

@@ -262,7 +262,15 @@ impl<T: Copy + Default, const LOG2: u32, const LANES: usize> ChunkedVolume<T, LO
         if lo.cmpgt(hi).any() {
             return Ok(());
         }
-        let (clo, chi) = (Self::chunk_of(lo), Self::chunk_of(hi));
+        let (mut clo, mut chi) = (Self::chunk_of(lo), Self::chunk_of(hi));
+        if !allocate {
+            // Only chunks the index holds can be visited: a box far larger than the volume
+            // costs no more than the index.
+            let Some((ilo, ihi)) = self.index_box() else {
+                return Ok(());
+            };
+            (clo, chi) = (clo.max(ilo), chi.min(ihi));
+        }
         for cz in clo.z..=chi.z {
             for cy in clo.y..=chi.y {
                 for cx in clo.x..=chi.x {

@@ -18,9 +18,13 @@
 //! neighbours (none of them is stored either, or the point would be in the halo). Every pair
 //! it would be checked in is two rest bones, `1 m` apart, more than any valid gap (`0..1 m`):
 //! the pass reads them, finds nothing to fix and queues nothing. So the pass does the same
-//! fixes in the same order; only its safety cap, `64 · (seeds + 1)` proportional fixes
-//! before it switches to zeroing, counts fewer seeds. No golden scenario comes near it
-//! (tested: `tests/golden_scenarios.rs`, `tests/determinism.rs` keep their hashes), and the
+//! fixes in the same order (tested against the old seeding, bit for bit:
+//! `the_pass_from_stored_bones_equals_the_pass_from_every_lattice_point_bit_for_bit`). A
+//! halo bone, though, is kept: it can fix a stored neighbour pressed against it before that
+//! neighbour's own turn, and leaving it out changes results (that test fails without it).
+//! Only the pass's safety cap, `64 · (seeds + 1)` proportional fixes before it switches to
+//! zeroing, counts fewer seeds. No golden scenario comes near it (at most 1.1 fixes a seed;
+//! `tests/golden_scenarios.rs`, `tests/determinism.rs` keep their hashes), and the
 //! pass terminates without it (every proportional fix moves a pair by at least
 //! [`GAP_SLACK_M`] towards rest, and components only shrink).
 
@@ -492,5 +496,172 @@ mod tests {
             assert!(s.get(IVec3::new(x, 0, 0)).length() <= before[x as usize] + 1e-6);
         }
         assert!(find_inverted_pair(&s, 0.1).is_none());
+    }
+
+    /// A tiny deterministic stream for the comparisons below.
+    struct XorShift(u32);
+
+    impl XorShift {
+        /// Uniform in [-1, 1).
+        fn next(&mut self) -> f32 {
+            self.0 ^= self.0 << 13;
+            self.0 ^= self.0 >> 17;
+            self.0 ^= self.0 << 5;
+            (self.0 >> 8) as f32 / (1 << 23) as f32 - 1.0
+        }
+
+        fn below(&mut self, n: i32) -> i32 {
+            ((self.next() + 1.0) * 0.5 * n as f32) as i32
+        }
+    }
+
+    /// Storage of a few chunks (some touching, one apart), every stored bone offset by up to
+    /// `amp` per component, so that pairs inside storage and across its faces (towards the
+    /// rest bones outside) are inverted.
+    fn scrambled(rng: &mut XorShift, amp: f32) -> BoneStorage {
+        let mut s = BoneStorage::new();
+        for (lo, hi) in [
+            (IVec3::new(0, 0, 0), IVec3::new(15, 7, 7)),
+            (IVec3::new(0, 8, 0), IVec3::new(7, 15, 7)),
+            (IVec3::new(-8, -8, 8), IVec3::new(-1, -1, 15)),
+            (IVec3::new(40, 0, -16), IVec3::new(47, 7, -9)),
+        ] {
+            s.ensure_box(lo, hi).unwrap();
+        }
+        let stored: Vec<IVec3> = s.iter_stored().map(|(b, _)| b).collect();
+        for b in stored {
+            let v = Vec3::new(rng.next(), rng.next(), rng.next()) * amp;
+            s.set(b, v).unwrap();
+        }
+        s.take_touched();
+        s
+    }
+
+    fn bits(s: &BoneStorage) -> Vec<(IVec3, [u32; 3])> {
+        s.iter_stored().map(|(b, v)| (b, v.to_array().map(f32::to_bits))).collect()
+    }
+
+    #[test]
+    fn the_pass_from_stored_bones_equals_the_pass_from_every_lattice_point_bit_for_bit() {
+        // The pass used to seed every lattice point of every touched box. Seeding only the
+        // bones storage holds, and the rest bones next to them, must make the same fixes in
+        // the same order: the same bones, bit for bit, and the same counts. Boxes inside,
+        // across and far beyond storage, overlapping, in any order.
+        let mut rng = XorShift(0x9e37_79b9);
+        let mut rounds_with_fixes = 0;
+        for round in 0..24 {
+            let amp = [0.6, 0.95, 1.0][round % 3];
+            let gap = [0.1, 0.5, 0.9][(round / 3) % 3];
+            let mut fast = scrambled(&mut rng, amp);
+            let mut slow = fast.clone();
+            let mut boxes = Vec::new();
+            for _ in 0..1 + rng.below(4) {
+                let lo = IVec3::new(rng.below(60) - 14, rng.below(28) - 12, rng.below(36) - 20);
+                let size = IVec3::new(rng.below(16), rng.below(16), rng.below(16));
+                boxes.push((lo, lo + size));
+            }
+            if round % 4 == 0 {
+                boxes.push((IVec3::splat(-30), IVec3::splat(50)));
+            }
+            let mut seeds = Vec::new();
+            for &(lo, hi) in &boxes {
+                for z in lo.z..=hi.z {
+                    for y in lo.y..=hi.y {
+                        for x in lo.x..=hi.x {
+                            seeds.push(IVec3::new(x, y, z));
+                        }
+                    }
+                }
+            }
+            let want = enforce_min_gap(&mut slow, &seeds, gap);
+            let (got, n) = enforce_min_gap_in_boxes(&mut fast, &boxes, gap);
+            assert_eq!(got, want, "round {round}");
+            rounds_with_fixes += (want.pairs_fixed > 0) as u32;
+            assert_eq!(want.pairs_zeroed, 0, "round {round} reached the cap");
+            assert!(n <= seeds.len() as u64);
+            assert_eq!(bits(&fast), bits(&slow), "round {round}");
+        }
+        assert!(rounds_with_fixes >= 12, "only {rounds_with_fixes} rounds had work");
+    }
+
+    #[test]
+    fn the_pass_over_everything_equals_the_pass_from_a_box_around_storage() {
+        let mut rng = XorShift(0x1234_5678);
+        let mut all = scrambled(&mut rng, 0.95);
+        let mut boxed = all.clone();
+        let (a, n_all) = enforce_min_gap_everywhere(&mut all, 0.3);
+        let (b, n_box) =
+            enforce_min_gap_in_boxes(&mut boxed, &[(IVec3::splat(-100), IVec3::splat(100))], 0.3);
+        assert_eq!((a, n_all), (b, n_box));
+        assert_eq!(bits(&all), bits(&boxed));
+        assert!(find_inverted_pair(&all, 0.3).is_none());
+    }
+
+    #[test]
+    fn a_box_of_any_size_costs_only_the_stored_bones_and_their_neighbours() {
+        // One stored chunk: 512 bones, and 6 · 64 rest bones next to its faces. A box covering
+        // ±2³⁰ bones (once, an out-of-memory abort) seeds no more than those.
+        let mut s = BoneStorage::new();
+        s.ensure_box(IVec3::ZERO, IVec3::splat(7)).unwrap();
+        s.set(IVec3::new(7, 3, 3), Vec3::new(0.95, 0.0, 0.0)).unwrap();
+        s.take_touched();
+        let huge = (IVec3::splat(-(1 << 30)), IVec3::splat(1 << 30));
+        let (r, seeds) = enforce_min_gap_in_boxes(&mut s, &[huge, huge], 0.1);
+        assert_eq!(seeds, 512 + 6 * 64);
+        assert_eq!(r.pairs_fixed, 1, "the bone pushed against the rest bone outside");
+        assert!(find_inverted_pair(&s, 0.1).is_none());
+        // A box that misses storage seeds nothing.
+        let far = (IVec3::splat(1000), IVec3::splat(2000));
+        assert_eq!(enforce_min_gap_in_boxes(&mut s, &[far], 0.1).1, 0);
+        // Empty storage: nothing to do.
+        assert_eq!(enforce_min_gap_in_boxes(&mut BoneStorage::new(), &[huge], 0.1).1, 0);
+    }
+
+    /// The pairs `find_inverted_pair` must see, the slow way: every stored bone against its
+    /// six neighbours.
+    fn inverted_slowly(bones: &BoneStorage, gap: f32) -> bool {
+        bones.iter_stored().any(|(b, v)| {
+            (0..3).any(|a| {
+                let e = IVec3::AXES[a];
+                let below = BONE_SPACING_M + v[a] - bones.get(b - e)[a];
+                let above = BONE_SPACING_M + bones.get(b + e)[a] - v[a];
+                below < gap - 1e-5 || above < gap - 1e-5
+            })
+        })
+    }
+
+    #[test]
+    fn the_fast_inversion_check_sees_every_pair_the_slow_one_does() {
+        let mut rng = XorShift(0xdead_beef);
+        for round in 0..40 {
+            let mut s = scrambled(&mut rng, 0.1);
+            // Now and then one pair inverted: inside a chunk, across chunks, or against a
+            // rest bone outside storage.
+            let b = [
+                IVec3::new(3, 4, 5),
+                IVec3::new(7, 4, 5),
+                IVec3::new(8, 4, 5),
+                IVec3::new(15, 2, 2),
+                IVec3::new(0, 2, 2),
+                IVec3::new(4, 15, 6),
+                IVec3::new(-8, -3, 12),
+                IVec3::new(44, 3, -9),
+            ][round % 8];
+            let a = round % 3;
+            if round % 5 != 4 {
+                let mut v = s.get(b);
+                v[a] = if round % 2 == 0 { 0.97 } else { -0.97 };
+                s.set(b, v).unwrap();
+            }
+            let gap = 0.1;
+            let found = find_inverted_pair(&s, gap);
+            assert_eq!(found.is_some(), inverted_slowly(&s, gap), "round {round}");
+            if let Some((lo, hi, d)) = found {
+                let e = hi - lo;
+                let axis = (0..3).find(|&i| e == IVec3::AXES[i]).expect("axis neighbours");
+                assert_eq!(d, BONE_SPACING_M + s.get(hi)[axis] - s.get(lo)[axis]);
+                assert!(d < gap - 1e-5);
+            }
+        }
     }
 }
