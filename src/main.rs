@@ -183,6 +183,9 @@ fn run_replay(path: &std::path::Path) -> ExitCode {
                     "{}: diverges at tick {tick}: recorded {want:#018x}, got {got:#018x}",
                     path.display()
                 );
+                if let Some(note) = replay.divergence_note(tick) {
+                    println!("  note: {note}");
+                }
                 ExitCode::FAILURE
             }
         },

@@ -22,6 +22,7 @@ use crate::scenario::{
     ConfigSections, LoadedScenario, Scenario, ScenarioError, build_simulation, parse_scenario,
 };
 use dentlab_components::config::SimulationConfiguration;
+use dentlab_systems::constraints::AppliedBoneLimits;
 use dentlab_systems::prelude::*;
 use std::io::{BufWriter, Read, Write};
 use std::path::{Path, PathBuf};
@@ -143,6 +144,32 @@ pub struct Replay {
 }
 
 impl Replay {
+    /// Why a divergence at `tick` may be expected rather than a lost determinism: a version-1
+    /// replay whose configuration change before `tick` lowered `max_bone_offset_m` or raised
+    /// `min_bone_gap_m` was recorded before such a change re-established spec §2 over every
+    /// stored bone on its own tick (version 2 replays are recorded under that rule).
+    pub fn divergence_note(&self, tick: u64) -> Option<&'static str> {
+        if self.version >= 2 {
+            return None;
+        }
+        let mut in_force = AppliedBoneLimits::of(&self.scenario.config);
+        for t in self.ticks.iter().take_while(|t| t.tick <= tick) {
+            if let Some(c) = &t.config {
+                let next = AppliedBoneLimits::of(c);
+                if t.tick == tick && in_force.tightened_by(&next) {
+                    return Some(
+                        "this version-1 replay lowers MaxBoneOffset or raises min_bone_gap_m \
+                         here; since replay version 2 such a change re-establishes the limits \
+                         over every stored bone on its own tick, so the recording predates the \
+                         rule and cannot match",
+                    );
+                }
+                in_force = next;
+            }
+        }
+        None
+    }
+
     /// What a reader should be told about this replay's ending (`None` when it is whole).
     pub fn warning(&self) -> Option<String> {
         match &self.ending {

@@ -56,9 +56,9 @@ fn a_committed_version_1_replay_still_loads_and_checks_with_a_warning() {
     let h: Vec<u64> = r.ticks.iter().map(|t| t.hash).collect();
     assert_eq!(h[0], 0xc727edbdba69c65f);
     assert_eq!(h[1], 0x9835867cd239ee76);
-    assert_eq!(h[6], 0x78359ddde02bc081);
-    assert_eq!(h[7], 0x9fc18cd3a6e52d38);
-    assert_eq!(h[9], 0x9fc18cd3a6e52d38);
+    assert_eq!(h[6], 0xf2e454f9745d97de);
+    assert_eq!(h[7], 0xf186c7d16dbbc0cb);
+    assert_eq!(h[9], 0xf186c7d16dbbc0cb);
     // Its configuration change is on tick 6, its inputs on ticks 2, 7 and 8.
     let changed: Vec<u64> = r.ticks.iter().filter(|t| t.config.is_some()).map(|t| t.tick).collect();
     assert_eq!(changed, vec![6]);
@@ -74,11 +74,32 @@ fn a_committed_version_1_replay_still_loads_and_checks_with_a_warning() {
 }
 
 #[test]
+fn a_version_1_replay_that_tightens_the_limits_diverges_on_that_tick_and_says_why() {
+    // Recorded by the version-1 writer from the scenario of `configure_v1.ron` with
+    // `max_bone_offset_m: 0.05` in its `Configure` (lowered from 1.0 before tick 6). Since a
+    // lowered limit is re-established over every stored bone on its own tick, tick 6 differs.
+    let path = Path::new("tests/fixtures/tightened_v1.replay");
+    let r = load_replay(path).unwrap();
+    assert_eq!((r.version, r.ticks.len()), (1, 10));
+    let d = check_replay(&r).unwrap().first_divergence.expect("the rule changed at tick 6");
+    assert_eq!(d.0, 6);
+    assert!(r.divergence_note(6).is_some());
+    assert!(r.divergence_note(7).is_none(), "no change before tick 7");
+    let (code, stdout, _) = dentlab_run(path);
+    assert_eq!(code, Some(1), "{stdout}");
+    assert!(stdout.contains("diverges at tick 6"), "{stdout}");
+    assert!(stdout.contains("note: this version-1 replay lowers MaxBoneOffset"), "{stdout}");
+    // The fixture that raises the limit instead replays whole (no note needed).
+    let raised = load_replay(Path::new("tests/fixtures/configure_v1.replay")).unwrap();
+    assert_eq!(raised.divergence_note(6), None);
+}
+
+#[test]
 fn a_replay_is_written_as_version_2_with_its_hash_version_and_an_end_marker() {
     let text = recorded();
     assert!(text.starts_with("dentlab-replay 2\nhash-version 1\nscenario "), "{}", &text[..60]);
     assert!(
-        text.ends_with("\ntick 10 0x9fc18cd3a6e52d38 0\nend 10\n"),
+        text.ends_with("\ntick 10 0xf186c7d16dbbc0cb 0\nend 10\n"),
         "{}",
         &text[text.len() - 80..]
     );
@@ -256,7 +277,7 @@ fn tick_numbers_must_follow_each_other() {
     // The end marker must count the ticks there are, and end the file.
     let e = error_of(&text.replacen("end 10\n", "end 11\n", 1));
     assert!(e.contains("the end marker says 11 ticks, the replay holds 10"), "{e}");
-    let e = error_of(&format!("{text}tick 11 0x9fc18cd3a6e52d38 0\n"));
+    let e = error_of(&format!("{text}tick 11 0xf186c7d16dbbc0cb 0\n"));
     let l = text.lines().count() + 1;
     assert!(e.starts_with(&format!("r.replay:{l}:1: nothing may follow the end marker")), "{e}");
 }
