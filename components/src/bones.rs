@@ -540,12 +540,12 @@ impl BoneStorage {
             let (x, rest) = d.split_at_mut(Self::CHUNK_LEN);
             let (y, z) = rest.split_at_mut(Self::CHUNK_LEN);
             let mut any = false;
-            for i in 0..Self::CHUNK_LEN {
-                let v = Vec3::new(x[i], y[i], z[i]);
+            for ((x, y), z) in x.iter_mut().zip(y.iter_mut()).zip(z.iter_mut()) {
+                let v = Vec3::new(*x, *y, *z);
                 let l2 = v.length_squared();
                 if l2 > max2 {
                     let c = v * (max_len / l2.sqrt());
-                    (x[i], y[i], z[i]) = (c.x, c.y, c.z);
+                    (*x, *y, *z) = (c.x, c.y, c.z);
                     clamped += 1;
                     any = true;
                 }

@@ -287,7 +287,7 @@ impl<'a> SeedSet<'a> {
         let d = (chi - clo + IVec3::ONE).as_i64vec3();
         let volume = d.x.saturating_mul(d.y).saturating_mul(d.z);
         let candidates = 7 * self.bones.chunk_count() as i64;
-        if volume > candidates || self.complete {
+        if volume > candidates {
             // A box wider than storage: walk the candidate chunks, not the box.
             self.complete();
             for e in &mut self.entries {
@@ -386,7 +386,7 @@ pub fn find_inverted_pair(bones: &BoneStorage, gap: f32) -> Option<(IVec3, IVec3
             let p = planes[a];
             let up = bones.chunk_planes(c + e).map(|n| n[a]);
             let down_stored = bones.has_chunk(c - e);
-            for i in 0..512usize {
+            for (i, &v) in p.iter().enumerate() {
                 let l = IVec3::new((i & 7) as i32, ((i >> 3) & 7) as i32, (i >> 6) as i32);
                 // (b, b + e): inside the chunk, or across its upper face.
                 let hi = if l[a] < 7 {
@@ -394,14 +394,14 @@ pub fn find_inverted_pair(bones: &BoneStorage, gap: f32) -> Option<(IVec3, IVec3
                 } else {
                     up.map_or(0.0, |u| u[i - 7 * STRIDE[a]])
                 };
-                let d = BONE_SPACING_M + hi - p[i];
+                let d = BONE_SPACING_M + hi - v;
                 if d < limit {
                     return Some((base + l, base + l + e, d));
                 }
                 // (b − e, b) across the lower face, where that neighbour is a rest bone
                 // outside storage (a stored one checks the pair itself).
                 if l[a] == 0 && !down_stored {
-                    let d = BONE_SPACING_M + p[i];
+                    let d = BONE_SPACING_M + v;
                     if d < limit {
                         return Some((base + l - e, base + l, d));
                     }
