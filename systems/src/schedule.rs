@@ -193,6 +193,10 @@ impl Simulation {
     /// Runs one tick.
     pub fn step(&mut self) {
         self.schedule.run(&mut self.world);
+        // The world logs every despawned body's removed components until its trackers are
+        // cleared (an app does it every frame); without this a long run's memory grows by
+        // some 16 bytes per body that ever stopped. Nothing reads those logs.
+        self.world.clear_trackers();
     }
 
     /// Ticks run so far.

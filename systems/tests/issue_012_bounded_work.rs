@@ -412,3 +412,23 @@ fn explosions_and_impacts_beyond_their_caps_per_tick_are_dropped_and_counted() {
     let i = *sim.world.resource::<ImpactStats>();
     assert_eq!((i.dropped, i.ignored), (1, MAX_IMPACTS_PER_TICK as u64));
 }
+
+#[test]
+fn bodies_that_stop_leave_nothing_behind_tick_after_tick() {
+    // Seen in the soak: resident memory grew by 15 MiB every 1,000 ticks, the world's log of
+    // removed components (one entry per despawned round) never being cleared.
+    let (mut sim, _) = hull();
+    let mut despawned = 0;
+    for _ in 0..50 {
+        for i in 0..100 {
+            // Despawned as it is fired: a round of no sound speed.
+            fire(&mut sim, Vec3::new(-1.0, 0.1 + (i % 25) as f32 * 0.3, 1.1), Vec3::X, f32::NAN);
+        }
+        sim.step();
+        despawned += sim.world.resource::<ProjectileStats>().despawned;
+    }
+    assert_eq!(despawned, 5_000);
+    // At most the last two ticks' worth are remembered.
+    let remembered = sim.world.removed::<Projectile>().count();
+    assert!(remembered <= 200, "{remembered}");
+}
