@@ -161,10 +161,10 @@ fn scenario_text(c: &mut Choices) -> String {
 
 fuzz_target!(|data: &[u8]| {
     let text = scenario_text(&mut Choices(data));
-    // Blocks overlapping (two fills) are a validation error like any other.
-    if let Ok(loaded) = dentlab::scenario::parse_scenario(Path::new("fuzz.ron"), &text) {
-        let mut built = dentlab::scenario::build_simulation(&loaded, None)
-            .expect("a validated scenario builds");
+    // Overlapping blocks (two fills) are refused when the blocks are placed, with their paths.
+    if let Ok(loaded) = dentlab::scenario::parse_scenario(Path::new("fuzz.ron"), &text)
+        && let Ok(mut built) = dentlab::scenario::build_simulation(&loaded, None)
+    {
         built.run(loaded.scenario.ticks, |_, sim| {
             let _ = sim.state_hash();
         });
