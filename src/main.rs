@@ -270,6 +270,13 @@ fn main() -> ExitCode {
             if let Err(e) = opts.validate(&loaded) {
                 return input_error(e);
             }
+            // Every output can be written, checked before the run rather than after it.
+            let outputs = [&dump_bones, &record, &png].into_iter().flatten();
+            if let Some(e) = outputs.filter_map(|p| dentlab::output::check_writable(p).err()).next()
+            {
+                eprintln!("error: {e}");
+                return ExitCode::from(2);
+            }
             let report = match run_scenario(&loaded, &opts) {
                 Ok(r) => r,
                 Err(e) => return input_error(e),
@@ -329,6 +336,11 @@ fn main() -> ExitCode {
         }
         Command::Verify { paths } => {
             let paths = if paths.is_empty() { vec![PathBuf::from("scenarios")] } else { paths };
+            // A path given that is not there is a typo to say, not an empty folder.
+            if let Some(missing) = paths.iter().find(|p| std::fs::metadata(p).is_err()) {
+                eprintln!("error: {}: no such file or directory", missing.display());
+                return ExitCode::from(2);
+            }
             let files = find_scenarios(&paths);
             if files.is_empty() {
                 eprintln!("error: no scenarios (*.ron) under {paths:?}");
@@ -393,6 +405,11 @@ fn main() -> ExitCode {
             };
             if let Err(e) = dentlab::runner::sweep_seeds(&loaded, seeds) {
                 return input_error(e);
+            }
+            // The output can be written, checked before the runs rather than after them.
+            if let Some(Err(e)) = json.as_deref().map(dentlab::output::check_writable) {
+                eprintln!("error: {e}");
+                return ExitCode::from(2);
             }
             // Shown only on a terminal.
             let bar = indicatif::ProgressBar::new(seeds);

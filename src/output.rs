@@ -54,11 +54,11 @@ pub struct AtomicFile {
 }
 
 impl AtomicFile {
-    /// Starts writing `path`.
+    /// Starts writing `path`, making its folder first if it is missing (every output alike).
     ///
     /// # Errors
-    /// The folder cannot take a new file (missing, read-only, not a folder), or `path` is a
-    /// folder.
+    /// The folder cannot be made or cannot take a new file (read-only, a file where a folder
+    /// should be), or `path` is a folder.
     pub fn create(path: &Path) -> Result<Self, OutputError> {
         let err = |e: io::Error| OutputError::new(path, e);
         let real = match std::fs::symlink_metadata(path) {
@@ -87,6 +87,7 @@ impl AtomicFile {
         }
         let name = real.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
         let dir = real.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+        make_folder(path, dir)?;
         let mut tries = 0;
         let (file, temp) = loop {
             let n = TEMP_COUNTER.fetch_add(1, Ordering::Relaxed);
@@ -143,6 +144,30 @@ impl Write for AtomicFile {
     fn flush(&mut self) -> io::Result<()> {
         self.out.as_mut().expect("written before commit").flush()
     }
+}
+
+/// Makes `dir`, the folder of the output `path`, if it is missing; says plainly when a part
+/// of it is a file.
+fn make_folder(path: &Path, dir: &Path) -> Result<(), OutputError> {
+    if dir.is_dir() {
+        return Ok(());
+    }
+    if let Some(file) = dir.ancestors().find(|a| a.is_file()) {
+        let what = format!("its folder {} is a file, not a folder", file.display());
+        return Err(OutputError::new(path, what));
+    }
+    std::fs::create_dir_all(dir)
+        .map_err(|e| OutputError::new(path, format!("{}: {e}", dir.display())))
+}
+
+/// Checks before a long run that `path` can be written (its folder made or there, a new file
+/// allowed in it), so a run is not lost to an output that fails only at its end. Leaves no
+/// file behind but the folder.
+///
+/// # Errors
+/// As [`AtomicFile::create`].
+pub fn check_writable(path: &Path) -> Result<(), OutputError> {
+    AtomicFile::create(path).map(drop)
 }
 
 impl Drop for AtomicFile {

@@ -76,6 +76,11 @@ pub struct RunReport {
     pub largest_offset_m: f32,
     /// Wall time of the ticks.
     pub elapsed: Duration,
+    /// Events dropped at a runtime cap (bodies in flight, explosions and impacts per tick;
+    /// docs/limits.md), over the run.
+    pub dropped: u64,
+    /// Bodies in flight despawned because their position or velocity stopped being finite.
+    pub invalid: u64,
 }
 
 impl RunReport {
@@ -173,7 +178,13 @@ pub fn run_scenario(
         report.hashes.push((0, built.sim.state_hash()));
     }
     let start = Instant::now();
+    let (mut dropped, mut invalid) = (0u64, 0u64);
     built.run(ticks, |tick, sim| {
+        let w = &sim.world;
+        dropped += w.resource::<EventStats>().dropped
+            + w.resource::<ExplosionStats>().dropped
+            + w.resource::<ImpactStats>().dropped;
+        invalid += w.resource::<ProjectileStats>().invalid + w.resource::<ImpactStats>().invalid;
         for (c, t) in counts.iter_mut().zip(tick_counts(&sim.world)) {
             c.0 += t.0;
             c.1 += t.1;
@@ -184,6 +195,7 @@ pub fn run_scenario(
         }
     });
     report.elapsed = start.elapsed();
+    (report.dropped, report.invalid) = (dropped, invalid);
     let sim = &mut built.sim;
     report.final_digest = state_digest(&mut sim.world);
     let spent = sim.world.resource::<PhaseClock>().spent;
@@ -319,6 +331,21 @@ pub fn format_report(loaded: &LoadedScenario, r: &RunReport) -> String {
         );
     }
     let _ = writeln!(out, "  largest bone offset: {:.4} m", r.largest_offset_m);
+    if r.dropped > 0 {
+        let _ = writeln!(
+            out,
+            "  warning: {} event(s) dropped at the caps on work per tick (docs/limits.md, \
+             Runtime caps)",
+            r.dropped
+        );
+    }
+    if r.invalid > 0 {
+        let _ = writeln!(
+            out,
+            "  warning: {} body/bodies in flight despawned: position or velocity not finite",
+            r.invalid
+        );
+    }
     for (t, h) in &r.hashes {
         let _ = writeln!(out, "  hash after tick {t:>6}: {h:#018x}");
     }

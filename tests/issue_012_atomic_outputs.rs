@@ -256,3 +256,40 @@ fn the_sandboxs_saved_configurations_and_exports_are_written_whole() {
     assert_eq!(entries(&d), ["j.replay", "plain-file", "session-tick1.ron", "tuned.ron"]);
     assert_eq!(std::fs::read_to_string(&plain).unwrap(), OLD);
 }
+
+#[test]
+fn an_output_that_cannot_be_written_is_refused_before_the_run_not_after_it() {
+    // Before: `--record regular/out.replay` and `--dump-bones regular/out.json` failed only
+    // after every tick had run (a 10 M-tick run lost at its end), and `--png regular/x.png`
+    // said `regular: File exists (os error 17)`. Now all three are checked before the first
+    // tick and say that the folder is a file.
+    let dir =
+        std::env::temp_dir().join(format!("dentlab-issue12-preflight-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let regular = dir.join("regular");
+    std::fs::write(&regular, "a file, not a folder").unwrap();
+    for flag in ["--record", "--dump-bones", "--png"] {
+        let out_path = regular.join("out");
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_dentlab"))
+            .args(["run", "scenarios/hole_in_wall.ron", flag])
+            .arg(&out_path)
+            .output()
+            .unwrap();
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{flag}: {stderr}");
+        assert!(stdout.is_empty(), "{flag}: nothing ran, yet: {stdout}");
+        let want = format!("{}: its folder {} is a file", out_path.display(), regular.display());
+        assert!(stderr.contains(&want), "{flag}: expected {want:?} in {stderr}");
+    }
+    // A missing folder is made, for every output alike.
+    let made = dir.join("new").join("bones.json");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_dentlab"))
+        .args(["run", "scenarios/hole_in_wall.ron", "--dump-bones"])
+        .arg(&made)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(made.is_file());
+    let _ = std::fs::remove_dir_all(&dir);
+}

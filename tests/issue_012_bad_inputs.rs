@@ -98,6 +98,26 @@ fn a_config_file_of_dev_zero_is_refused_naming_it() {
 }
 
 #[test]
+fn a_config_files_errors_name_the_file_they_are_in_and_the_scenario_naming_it() {
+    let dir = temp_dir("config-named");
+    std::fs::write(dir.join("bad.ron"), "(bone_deformation: (max_bone_offset_m: -1.0))").unwrap();
+    // A value out of range in the configuration file: the file's own name and field path.
+    let p = scenario(&dir, "uses.ron", BLOCKS, r#"config_file: "bad.ron""#);
+    let err = refused(&dentlab(&["run", s(&p)]), &["bone_deformation.max_bone_offset_m"]);
+    let bad = dir.join("bad.ron");
+    assert!(err.contains(&format!("error: {}: 1 problem", bad.display())), "{err}");
+    assert!(!err.contains("config.bone_deformation"), "not the scenario's field: {err}");
+    // The same section given inline is the scenario's: `config.` and the scenario's name.
+    let inline = r#"config_file: "bad.ron", config: (bone_deformation: (max_bone_offset_m: -2.0))"#;
+    let p = scenario(&dir, "inline.ron", BLOCKS, inline);
+    let err = refused(&dentlab(&["run", s(&p)]), &["config.bone_deformation.max_bone_offset_m"]);
+    assert!(err.contains(&format!("error: {}:", p.display())), "{err}");
+    // A missing file: its path, and which scenario named it.
+    let p = scenario(&dir, "missing.ron", BLOCKS, r#"config_file: "nowhere.ron""#);
+    refused(&dentlab(&["run", s(&p)]), &["nowhere.ron", "the config_file of", s(&p)]);
+}
+
+#[test]
 fn calibrate_config_errors_look_like_every_other_input_error() {
     refused(&dentlab(&["calibrate", "--config", "/dev/zero"]), &["/dev/zero", "character device"]);
     let dir = temp_dir("calibrate");
@@ -128,10 +148,10 @@ fn block_counts_whose_product_overflows_64_bits_are_refused() {
     // 2^22 · 2^21 · 2^21 = 2^64: the product wrapped to 0 before.
     let fill = r#"[Fill(kind: "light_armor", size: 0.25, from: (0, 0, 0), count: (4194304, 2097152, 2097152))]"#;
     let p = scenario(&dir, "fill.ron", fill, "");
-    refused(&dentlab(&["run", s(&p)]), &["grids[0].blocks[0]: more than 2^64 blocks"]);
+    refused(&dentlab(&["run", s(&p)]), &["grids[0].blocks[0].count: more than 2^64 blocks"]);
     let hull = r#"[Hull(kind: "light_armor", size: 1.0, from: (0, 0, 0), count: (2147483647, 2147483647, 2147483647))]"#;
     let p = scenario(&dir, "hull.ron", hull, "");
-    refused(&dentlab(&["run", s(&p)]), &["grids[0].blocks[0]", "over the limit of 2000000"]);
+    refused(&dentlab(&["run", s(&p)]), &["grids[0].blocks[0].count", "over the limit of 2000000"]);
 }
 
 #[test]
@@ -240,4 +260,30 @@ fn too_many_grids_are_refused_before_any_pairwise_check() {
     let grids: Vec<String> = (0..1025).map(|i| format!("(id: {i}, blocks: [])")).collect();
     std::fs::write(&p, format!("(name: \"g\", grids: [{}], ticks: 1)", grids.join(", "))).unwrap();
     refused(&dentlab(&["run", s(&p)]), &["grids: 1025 entries is over the limit of 1024"]);
+}
+
+#[test]
+fn blocks_spread_far_apart_in_many_grids_are_refused_before_any_index_is_made() {
+    // Before: each grid indexes the box of its blocks, so two 0.25 m blocks 3,000 cells apart
+    // reserved ~36 MB, and 1,024 such grids (within the grid limit) ~37 GB. Now the boxes
+    // are summed before anything is placed: 4000 cells / 16 = 250 chunks a side, 251³ =
+    // 15,813,251 index slots a grid, so the fifth grid passes 2²⁶ = 67,108,864 (5 · 15.8 M).
+    let dir = temp_dir("spread");
+    let grids: String = (0..5)
+        .map(|i| {
+            format!(
+                r#"(id: {i}, blocks: [Block(kind: "light_armor", size: 0.25, at: (0, 0, 0)),
+                   Block(kind: "light_armor", size: 0.25, at: (4000, 4000, 4000))]), "#
+            )
+        })
+        .collect();
+    let p = dir.join("spread.ron");
+    std::fs::write(&p, format!("(name: \"spread\", grids: [{grids}], ticks: 1)")).unwrap();
+    let out = dentlab_within(&["run", s(&p)], None, Duration::from_secs(20));
+    refused(&out, &["grids[4]: the grids' blocks spread over more than 67108864 chunks"]);
+    // Four such grids fit (4 · 15.8 M < 67.1 M slots).
+    let four: String = grids.rsplitn(2, "(id: 4").nth(1).unwrap().to_string();
+    std::fs::write(&p, format!("(name: \"spread\", grids: [{four}], ticks: 1)")).unwrap();
+    let out = dentlab_within(&["run", s(&p)], None, Duration::from_secs(60));
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
 }

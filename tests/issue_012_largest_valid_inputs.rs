@@ -74,3 +74,24 @@ fn one_past_each_largest_value_is_refused_naming_its_field() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn events_dropped_at_a_runtime_cap_are_reported_in_the_summary() {
+    // 2,000 explosions on one tick: the cap runs 1,024 (MAX_EXPLOSIONS_PER_TICK) and drops
+    // 2,000 − 1,024 = 976, which the summary must say rather than pass over in silence.
+    let blasts: String = (0..2000)
+        .map(|_| r#"(tick: 0, event: Explosion(at: (1.0, 1.0, 1.0), kind: "grenade", damage: 0.0)), "#)
+        .collect();
+    let text = format!(
+        r#"(name: "many blasts", grids: [(blocks: [Fill(kind: "light_armor", size: 1.0, from: (0, 0, 0), count: (2, 2, 2))])], events: [{blasts}], ticks: 1)"#
+    );
+    let dir = std::env::temp_dir().join(format!("dentlab-issue12-caps-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("many.ron");
+    std::fs::write(&path, text).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_dentlab")).arg("run").arg(&path).output().unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(0), "{stdout}");
+    assert!(stdout.contains("warning: 976 event(s) dropped at the caps"), "{stdout}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

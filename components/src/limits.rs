@@ -53,6 +53,10 @@ pub const MAX_BLOCKS: u64 = 2_000_000;
 pub const MAX_CELLS: u64 = 1 << 26;
 /// The most grids a scenario may have.
 pub const MAX_GRIDS: usize = 1024;
+/// The most chunk-index slots all grids' cell occupancy may span together (16³ cells a
+/// chunk, over the box of each grid's blocks; 4 bytes a slot: 256 MiB), so that a few blocks
+/// spread far apart, in each of many grids, cannot reserve gigabytes of index.
+pub const MAX_INDEX_SLOTS: u64 = 1 << 26;
 /// The most timeline events a scenario may have.
 pub const MAX_EVENTS: usize = 1_000_000;
 /// The most `Configure` events a scenario may have (each one is validated whole).
@@ -273,7 +277,7 @@ pub fn extent(
     let product = counts.iter().try_fold(1u64, |acc, &(_, n)| acc.checked_mul(n as u64));
     let Some(product) = product.filter(|&p| p <= MAX_BLOCKS) else {
         let shown = product.map_or("more than 2^64".to_string(), |p| p.to_string());
-        push(issues, path, format!("{shown} blocks is over the limit of {MAX_BLOCKS}"));
+        push(issues, &count_path, format!("{shown} blocks is over the limit of {MAX_BLOCKS}"));
         return None;
     };
     if product > 0 {
@@ -407,7 +411,7 @@ mod tests {
         // 1048576 - 3 + 1·4 - 1 = 1048576: the last cell is in; one more is out.
         assert_eq!(extent(&mut v, "d", [1_048_573, 0, 0], &[(0, 1)], 4), Some(1));
         assert_eq!(extent(&mut v, "e", [1_048_574, 0, 0], &[(0, 1)], 4), None);
-        assert_eq!(paths(&v), ["b", "b2", "c.count", "e.count"]);
+        assert_eq!(paths(&v), ["b.count", "b2.count", "c.count", "e.count"]);
         assert_eq!(v[0].message, "more than 2^64 blocks is over the limit of 2000000");
         assert_eq!(v[1].message, "8000000000 blocks is over the limit of 2000000");
         assert_eq!(v[2].message, "(-1) must not be negative");

@@ -135,12 +135,8 @@ pub fn sequence_path(file: &Path, tick: u64) -> PathBuf {
 }
 
 fn save(img: &image::RgbaImage, path: &Path) -> Result<(), RenderError> {
-    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).map_err(|e| {
-            RenderError::Write(path.to_path_buf(), format!("{}: {e}", dir.display()))
-        })?;
-    }
-    // Whole or not at all: a failed write leaves the old picture.
+    // Whole or not at all: a failed write leaves the old picture (its folder is made if
+    // missing, like every output's).
     crate::output::write_png(path, img)
         .map_err(|e| RenderError::Write(path.to_path_buf(), e.message))
 }

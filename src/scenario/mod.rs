@@ -16,7 +16,7 @@ use std::path::{Path, PathBuf};
 
 pub use dentlab_components::limits::{
     MAX_BLOCKS, MAX_CELLS, MAX_CONFIGURE_EVENTS, MAX_COORD, MAX_EVENTS, MAX_EXPECTATIONS,
-    MAX_GRIDS, MAX_TICKS,
+    MAX_GRIDS, MAX_INDEX_SLOTS, MAX_TICKS,
 };
 /// The largest scenario or configuration file read.
 pub const MAX_FILE_BYTES: u64 = 64 << 20;
@@ -224,17 +224,34 @@ pub fn parse_scenario(path: &Path, text: &str) -> Result<LoadedScenario, Scenari
     let scenario: Scenario = ron_options().from_str(text).map_err(|e| syntax(path, e))?;
     let mut issues = Vec::new();
     let mut config = SimulationConfiguration::standard();
+    let mut cfg_path = None;
     if let Some(file) = &scenario.config_file {
-        let cfg_path = path.parent().unwrap_or(Path::new(".")).join(file);
-        config = read_config(&cfg_path)?;
+        let p = path.parent().unwrap_or(Path::new(".")).join(file);
+        config = read_config(&p).map_err(|e| match e {
+            // Say which scenario named the file, and where.
+            ScenarioError::Io { path: file_path, message } => ScenarioError::Io {
+                path: file_path,
+                message: format!("{message} (the config_file of {})", path.display()),
+            },
+            other => other,
+        })?;
+        cfg_path = Some(p);
     }
     if let Some(over) = &scenario.config {
         over.apply(&mut config);
     }
     if let Err(errs) = config.validate() {
+        // A value of a section the scenario gives inline is the scenario's; any other came
+        // from the configuration file, which is named with the value's own path.
+        let section = |p: &str| p.split(['.', '[']).next().unwrap_or("").to_string();
+        let inline = |p: &str| scenario.config.as_ref().is_some_and(|c| c.gives(&section(p)));
+        let (own, from_file): (Vec<FieldIssue>, Vec<FieldIssue>) =
+            errs.0.into_iter().partition(|i| cfg_path.is_none() || inline(&i.path));
+        if let Some(file) = cfg_path.filter(|_| !from_file.is_empty()) {
+            return Err(ScenarioError::Invalid { path: file, issues: from_file });
+        }
         issues.extend(
-            errs.0
-                .into_iter()
+            own.into_iter()
                 .map(|i| FieldIssue { path: format!("config.{}", i.path), message: i.message }),
         );
     }

@@ -1,9 +1,13 @@
 //! The scenario schema (see `docs/scenarios.md`).
 
-use super::{MAX_BLOCKS, MAX_CELLS, MAX_CONFIGURE_EVENTS, MAX_EVENTS, MAX_EXPECTATIONS, MAX_GRIDS};
+use super::{
+    MAX_BLOCKS, MAX_CELLS, MAX_CONFIGURE_EVENTS, MAX_EVENTS, MAX_EXPECTATIONS, MAX_GRIDS,
+    MAX_INDEX_SLOTS,
+};
 use dentlab_components::config::*;
 use dentlab_components::limits;
 use dentlab_components::{BlockDefinition, BlockSize, Falloff};
+use glam::IVec3;
 use serde::{Deserialize, Serialize};
 
 /// Integer cell coordinates `(x, y, z)`.
@@ -127,6 +131,14 @@ impl ConfigSections {
             };
         }
         config_sections!(diff)
+    }
+
+    /// Whether the section named `name` (a field of [`SimulationConfiguration`]) is given.
+    pub fn gives(&self, name: &str) -> bool {
+        macro_rules! given {
+            ($($f:ident),*) => { $( (stringify!($f) == name && self.$f.is_some()) )||* };
+        }
+        config_sections!(given)
     }
 
     /// Writes the given sections over `cfg`.
@@ -497,7 +509,11 @@ impl Scenario {
         }
         let mut total: u64 = 0;
         let mut cells: u64 = 0;
+        // Index slots of every grid's cell chunks (over the box of its blocks) so far.
+        let mut index_slots: u64 = 0;
         'grids: for (gi, g) in self.grids.iter().enumerate() {
+            // The box of this grid's cells, in 16-cell chunks.
+            let mut chunks: Option<(IVec3, IVec3)> = None;
             for (bi, b) in g.blocks.iter().enumerate() {
                 let p = format!("grids[{gi}].blocks[{bi}]");
                 let (kind, size, from) = match b {
@@ -539,6 +555,24 @@ impl Scenario {
                 let Some(count) = limits::extent(c, &p, c3(from), &counts, size.cells()) else {
                     continue;
                 };
+                if count > 0 {
+                    let first = IVec3::from_array(c3(from));
+                    let mut last = first;
+                    for &(axis, k) in &counts {
+                        last[axis] += k * size.cells() - 1;
+                    }
+                    if counts.len() < 3 {
+                        // A wall or row is one block deep across its other axes.
+                        for axis in 0..3 {
+                            if counts.iter().all(|&(a, _)| a != axis) {
+                                last[axis] += size.cells() - 1;
+                            }
+                        }
+                    }
+                    let chunk = IVec3::splat(16);
+                    let (lo, hi) = (first.div_euclid(chunk), last.div_euclid(chunk));
+                    chunks = Some(chunks.map_or((lo, hi), |(a, b)| (a.min(lo), b.max(hi))));
+                }
                 let n = size.cells() as u64;
                 total = total.saturating_add(count);
                 cells = cells.saturating_add(count.saturating_mul(n * n * n));
@@ -553,6 +587,22 @@ impl Scenario {
                         format!(
                             "the blocks cover more than {MAX_CELLS} cells of 0.25 m (256 MiB of \
                              occupancy)"
+                        ),
+                    );
+                    break 'grids;
+                }
+            }
+            if let Some((lo, hi)) = chunks {
+                let d = (hi - lo + IVec3::ONE).as_i64vec3();
+                index_slots = index_slots.saturating_add((d.x * d.y * d.z) as u64);
+                if index_slots > MAX_INDEX_SLOTS {
+                    err(
+                        c,
+                        format!("grids[{gi}]"),
+                        format!(
+                            "the grids' blocks spread over more than {MAX_INDEX_SLOTS} chunks of \
+                             16³ cells in all (each grid indexes the box of its blocks: keep a \
+                             grid's blocks together, or split it into grids)"
                         ),
                     );
                     break 'grids;
