@@ -61,6 +61,8 @@ impl AtomicFile {
     /// should be), or `path` is a folder.
     pub fn create(path: &Path) -> Result<Self, OutputError> {
         let err = |e: io::Error| OutputError::new(path, e);
+        let given_dir = path.parent().filter(|d| !d.as_os_str().is_empty());
+        make_folder(path, given_dir.unwrap_or(Path::new(".")))?;
         let real = match std::fs::symlink_metadata(path) {
             Ok(m) if m.file_type().is_symlink() => {
                 std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf())
@@ -87,7 +89,6 @@ impl AtomicFile {
         }
         let name = real.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
         let dir = real.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
-        make_folder(path, dir)?;
         let mut tries = 0;
         let (file, temp) = loop {
             let n = TEMP_COUNTER.fetch_add(1, Ordering::Relaxed);

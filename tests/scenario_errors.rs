@@ -66,7 +66,7 @@ fn semantic_errors_are_all_listed_with_their_paths() {
         "ticks",
         "config.bone_deformation.max_bone_offset_m",
         "grids[0].blocks[0].kind",
-        "grids[0].blocks[1]",
+        "grids[0].blocks[1].count",
         "events[0].event.amount",
         "events[1].tick",
         "events[1].event.kind",
