@@ -264,3 +264,21 @@ fn a_sandbox_killed_inside_a_slow_tick_leaves_its_fast_ticks_on_disk() {
     assert!(stderr.contains("cut off after tick 4"), "{stderr}");
     assert!(String::from_utf8_lossy(&out.stdout).contains("replay of 4 ticks reproduces"));
 }
+
+#[test]
+fn a_journal_killed_before_its_first_tick_is_a_replay_cut_off_after_tick_0() {
+    // Before: the header waited for the writer thread's first write (up to 250 ms), so a
+    // sandbox killed at once left an empty file, read as a scenario with a syntax error.
+    // Now the header and scenario are on disk when the journal is made, before any tick.
+    let d = dir("at-once");
+    let path = d.join("at-once.replay");
+    let file = std::fs::File::create_new(&path).unwrap();
+    let text = dentlab::replay::replay_scenario_text(&default_scenario());
+    let journal = Journal::over(file, path.clone(), &text);
+    // Read at once, with the journal still open (as a killed process leaves it).
+    let r = load_replay(&path).expect("the header is already whole");
+    assert!(r.ticks.is_empty());
+    assert!(r.is_cut_off(), "{:?}", r.ending);
+    assert!(r.warning().unwrap().contains("cut off after tick 0"), "{:?}", r.warning());
+    drop(journal);
+}

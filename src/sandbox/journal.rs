@@ -63,20 +63,28 @@ impl Journal {
     }
 
     /// A journal written into `file` (opened for writing, empty), `path` naming it in errors.
-    pub fn over(file: File, path: PathBuf, scenario_text: &str) -> Self {
-        let (tx, rx) = mpsc::channel();
+    pub fn over(mut file: File, path: PathBuf, scenario_text: &str) -> Self {
+        // The header and scenario go to the file before anything else happens, so a journal
+        // killed at once is a replay cut off after tick 0, not an empty file.
+        let header = file.write_all(header_text(scenario_text).as_bytes());
         let error = Arc::new(Mutex::new(None));
-        let shared = error.clone();
-        let name = path.clone();
-        let thread = std::thread::Builder::new()
+        let (tx, rx) = mpsc::channel();
+        let mut j = Self { tx: None, thread: None, error, path, last_tick: 0 };
+        if let Err(e) = header {
+            // Nothing more goes to a file whose header did not.
+            j.fail(e);
+            return j;
+        }
+        let (shared, name) = (j.error.clone(), j.path.clone());
+        j.thread = std::thread::Builder::new()
             .name("dentlab-journal".into())
             .spawn(move || write_loop(file, &name, &rx, &shared))
             .ok();
-        let mut j = Self { tx: Some(tx), thread, error, path, last_tick: 0 };
         if j.thread.is_none() {
             j.fail("cannot start the journal's writer thread");
+        } else {
+            j.tx = Some(tx);
         }
-        j.send(Msg::Lines(header_text(scenario_text)));
         j
     }
 
