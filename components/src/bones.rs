@@ -78,6 +78,12 @@ impl Trigger {
     }
 }
 
+/// Chunk slots of the inclusive chunk box `lo..=hi` (0 when empty), counted in `u64`.
+fn slots(lo: IVec3, hi: IVec3) -> u64 {
+    let d = (hi - lo + IVec3::ONE).max(IVec3::ZERO).as_u64vec3();
+    d.x.saturating_mul(d.y).saturating_mul(d.z)
+}
+
 /// Attribution lanes: one accumulator per trigger kind, then the last trigger's code.
 const CAUSE_LANES: usize = Trigger::ALL.len() + 1;
 const LAST_LANE: usize = Trigger::ALL.len();
@@ -109,14 +115,29 @@ pub struct BoneChunkMut<'a> {
     pub code: f32,
 }
 
-/// The chunks of a box, from [`BoneStorage::box_chunks_mut`].
+/// The chunks of a box, from [`BoneStorage::box_chunks_mut`]: dense (one entry per chunk
+/// slot of the box) when the box has no more slots than storage has chunks, sparse (one
+/// entry per stored chunk it meets) otherwise, so that handing them out never costs more than
+/// the stored chunks.
 pub struct BoxChunks<'a> {
-    /// Chunk coordinate of the first entry.
+    /// Chunk coordinate of the box's first chunk (the part storage could hold).
     pub min: IVec3,
     /// Chunks along each axis (all zero when the box holds none storage could have).
     pub dims: IVec3,
-    /// One entry per chunk in (z, y, x) order; `None` where no chunk is stored.
+    /// Dense (`coords` empty): one entry per chunk of `min .. min + dims` in (z, y, x) order,
+    /// `None` where no chunk is stored. Sparse: the stored chunks of the box only (all
+    /// `Some`), the chunk at `coords[i]` in entry `i`.
     pub chunks: Vec<Option<BoneChunkMut<'a>>>,
+    /// Sparse: the chunk coordinate of each entry of `chunks`, in canonical (z, y, x) order.
+    /// Empty when dense.
+    pub coords: Vec<IVec3>,
+}
+
+impl BoxChunks<'_> {
+    /// Whether the entries are the stored chunks only (see [`Self::coords`]).
+    pub fn is_sparse(&self) -> bool {
+        !self.coords.is_empty()
+    }
 }
 
 impl BoneChunkMut<'_> {
@@ -281,11 +302,19 @@ impl BoneStorage {
     /// Every stored chunk that intersects the box `lo..=hi`, all at once, for writers that walk
     /// the box row by row across chunks. Marks the whole box touched, but hands out only the
     /// part of its chunk box `lo >> 3 ..= hi >> 3` that storage could hold (the chunk index's
-    /// box), so a box far larger than the grid costs no more than the grid: one entry per
-    /// chunk of [`BoxChunks::min`]` .. + `[`BoxChunks::dims`] in (z, y, x) order, `None` where
-    /// no chunk is stored (as in [`Self::update_chunks`], nothing is allocated).
+    /// box), and that part densely only when it has no more chunk slots than storage has
+    /// chunks: one entry per chunk of [`BoxChunks::min`]` .. + `[`BoxChunks::dims`] in
+    /// (z, y, x) order, `None` where no chunk is stored. A larger part (a sparse grid's index
+    /// is mostly empty) is handed out sparse, the stored chunks it meets only, so the work is
+    /// bounded by the stored chunks, never by the box or the index. As in
+    /// [`Self::update_chunks`], nothing is allocated.
     pub fn box_chunks_mut(&mut self, lo: IVec3, hi: IVec3, trigger: Trigger) -> BoxChunks<'_> {
-        let none = BoxChunks { min: lo >> 3i32, dims: IVec3::ZERO, chunks: Vec::new() };
+        let none = BoxChunks {
+            min: lo >> 3i32,
+            dims: IVec3::ZERO,
+            chunks: Vec::new(),
+            coords: Vec::new(),
+        };
         if lo.cmpgt(hi).any() {
             return none;
         }
@@ -296,6 +325,10 @@ impl BoneStorage {
         let (clo, chi) = ((lo >> 3i32).max(ilo), (hi >> 3i32).min(ihi));
         if clo.cmpgt(chi).any() {
             return none;
+        }
+        let dims = chi - clo + IVec3::ONE;
+        if slots(clo, chi) > self.bones.chunk_count() as u64 {
+            return self.sparse_box_chunks(clo, chi, trigger);
         }
         let mut stored = Vec::new();
         let mut count = 0;
@@ -331,7 +364,51 @@ impl BoneStorage {
             let moved = &mut moved[lane * Self::CHUNK_LEN..][..Self::CHUNK_LEN];
             out[at] = Some(BoneChunkMut { x, y, z, moved, last, code });
         }
-        BoxChunks { min: clo, dims: chi - clo + IVec3::ONE, chunks: out }
+        BoxChunks { min: clo, dims, chunks: out, coords: Vec::new() }
+    }
+
+    /// [`Self::box_chunks_mut`] for a chunk box `clo..=chi` with more slots than storage has
+    /// chunks: the stored chunks inside it, in canonical (z, y, x) order, found from the
+    /// chunk table (one look at each stored chunk) instead of the index's slots.
+    fn sparse_box_chunks(&mut self, clo: IVec3, chi: IVec3, trigger: Trigger) -> BoxChunks<'_> {
+        // Chunk numbers are positions in the chunk table, so this is in number order.
+        let met: Vec<(usize, IVec3)> = (self.bones.chunk_coords().iter().enumerate())
+            .filter(|(_, c)| c.cmpge(clo).all() && c.cmple(chi).all())
+            .map(|(n, &c)| (n, c))
+            .collect();
+        if met.is_empty() {
+            return BoxChunks {
+                min: clo,
+                dims: IVec3::ZERO,
+                chunks: Vec::new(),
+                coords: Vec::new(),
+            };
+        }
+        for &(n, c) in &met {
+            // Attribution chunks are allocated with the bone chunks and in the same order, so
+            // a chunk has the same number in both volumes.
+            if n >= self.causes.chunk_count() {
+                let _ = self.causes.ensure_chunk(c);
+            }
+            debug_assert_eq!(self.causes.chunk_number(c), Some(n), "attribution");
+        }
+        let numbers = || met.iter().map(|&(n, _)| n);
+        let bones = self.bones.sorted_chunks_mut(numbers());
+        let causes = self.causes.sorted_chunks_mut(numbers());
+        let (lane, code) = (trigger.lane(), trigger.code());
+        // Borrowed in chunk-number order, handed out in canonical order.
+        let mut out: Vec<(IVec3, BoneChunkMut<'_>)> = (bones.zip(causes).zip(&met))
+            .map(|((d, c), &(_, at))| {
+                let (x, rest) = d.split_at_mut(Self::CHUNK_LEN);
+                let (y, z) = rest.split_at_mut(Self::CHUNK_LEN);
+                let (moved, last) = c.split_at_mut(LAST_LANE * Self::CHUNK_LEN);
+                let moved = &mut moved[lane * Self::CHUNK_LEN..][..Self::CHUNK_LEN];
+                (at, BoneChunkMut { x, y, z, moved, last, code })
+            })
+            .collect();
+        out.sort_unstable_by_key(|(c, _)| (c.z, c.y, c.x));
+        let (coords, chunks) = out.into_iter().map(|(c, ch)| (c, Some(ch))).unzip();
+        BoxChunks { min: clo, dims: chi - clo + IVec3::ONE, chunks, coords }
     }
 
     /// Calls `f(bone, &mut offset)` for every stored bone in the box `lo..=hi` and marks the
@@ -649,6 +726,33 @@ mod tests {
 
     fn block(min: IVec3, size: BlockSize) -> Block {
         Block { min, size, kind: BlockKindId(0) }
+    }
+
+    #[test]
+    fn a_box_over_a_sparse_index_visits_only_its_stored_chunks_in_canonical_order() {
+        // Two chunks 94 apart on every axis: an index of some 94³ slots, two stored.
+        let mut s = BoneStorage::new();
+        s.ensure_box(IVec3::splat(750), IVec3::splat(751)).unwrap();
+        s.ensure_box(IVec3::ZERO, IVec3::ONE).unwrap();
+        let (clo, chi) = s.chunk_box().unwrap();
+        assert!((chi - clo).min_element() >= 93);
+        let (lo, hi) = (IVec3::splat(-4000), IVec3::splat(4000));
+        let mut seen = Vec::new();
+        s.update_chunks(lo, hi, Trigger::Explosion, |base, l0, l1, _| seen.push((base, l0, l1)));
+        let whole = (IVec3::ZERO, IVec3::splat(7));
+        assert_eq!(
+            seen,
+            [(IVec3::ZERO, whole.0, whole.1), (IVec3::splat(744), whole.0, whole.1)],
+            "the stored chunks, by (z, y, x), not the index's slots"
+        );
+        let handed = s.box_chunks_mut(lo, hi, Trigger::Explosion);
+        assert!(handed.is_sparse());
+        assert_eq!(handed.coords, [IVec3::ZERO, IVec3::splat(93)]);
+        assert_eq!(handed.chunks.len(), 2);
+        drop(handed);
+        // A box that meets no stored chunk of the index hands out none.
+        let handed = s.box_chunks_mut(IVec3::splat(80), IVec3::splat(700), Trigger::Explosion);
+        assert_eq!((handed.dims, handed.chunks.len()), (IVec3::ZERO, 0));
     }
 
     #[test]

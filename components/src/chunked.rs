@@ -264,12 +264,29 @@ impl<T: Copy + Default, const LOG2: u32, const LANES: usize> ChunkedVolume<T, LO
         }
         let (mut clo, mut chi) = (Self::chunk_of(lo), Self::chunk_of(hi));
         if !allocate {
-            // Only chunks the index holds can be visited: a box far larger than the volume
-            // costs no more than the index.
+            // Only chunks the index holds can be visited, and a box with more chunk slots than
+            // the volume has chunks walks the chunks, not the slots (a sparse volume's index
+            // is mostly empty): the work is bounded by the chunks stored, never by the box.
             let Some((ilo, ihi)) = self.index_box() else {
                 return Ok(());
             };
             (clo, chi) = (clo.max(ilo), chi.min(ihi));
+            let d = (chi - clo + IVec3::ONE).max(IVec3::ZERO).as_u64vec3();
+            if d.x.saturating_mul(d.y).saturating_mul(d.z) > self.chunk_count() as u64 {
+                let mut met: Vec<(IVec3, usize)> = (self.chunk_coords.iter().enumerate())
+                    .filter(|(_, c)| c.cmpge(clo).all() && c.cmple(chi).all())
+                    .map(|(n, &c)| (c, n))
+                    .collect();
+                // The order the slot walk below visits them in.
+                met.sort_unstable_by_key(|(c, _)| (c.z, c.y, c.x));
+                for (c, n) in met {
+                    let base = c << LOG2;
+                    let l0 = (lo - base).max(IVec3::ZERO);
+                    let l1 = (hi - base).min(IVec3::splat(Self::MASK));
+                    f(base, l0, l1, n, &mut self.data[n]);
+                }
+                return Ok(());
+            }
         }
         for cz in clo.z..=chi.z {
             for cy in clo.y..=chi.y {

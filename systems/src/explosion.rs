@@ -8,7 +8,8 @@ use bevy_ecs::prelude::*;
 use dentlab_components::prelude::*;
 
 /// The most explosions run in one tick (each costs at most one pass over the grid's blocks
-/// and one over its stored bones). Explosion events beyond it are dropped where they enter
+/// and one over the stored bone chunks its box meets, never over its box or the grid's chunk
+/// index: see `BoneStorage::box_chunks_mut`). Explosion events beyond it are dropped where they enter
 /// the tick (counted in `EventStats::dropped`), and the explosion phase runs no more than
 /// this many whatever its queue holds.
 pub const MAX_EXPLOSIONS_PER_TICK: usize = 1_024;

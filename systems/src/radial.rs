@@ -90,131 +90,155 @@ fn radial_push_with(
     let cx = centre_m.x / BONE_SPACING_M;
     // The box's chunks at once, as fixed-size rows (no bounds checks in the row loop), each
     // with its owner counts; `None` where no bone can move (no storage, or no block there).
-    // Only the part of the box storage could hold is walked.
+    // Only the part of the box storage could hold is walked, and where that part has more
+    // chunk slots than storage has chunks, only its stored chunks (see `box_chunks_mut`).
     let edge = BoneStorage::CHUNK_EDGE;
-    let BoxChunks { min: clo, dims: cdims, chunks: stored } = bones.box_chunks_mut(lo, hi, trigger);
+    let BoxChunks { min: clo, dims: cdims, chunks: stored, coords } =
+        bones.box_chunks_mut(lo, hi, trigger);
     if cdims.cmple(IVec3::ZERO).any() {
         return 0;
     }
     let chi = clo + cdims - IVec3::ONE;
     let (lo, hi) = (lo.max(clo * edge), hi.min(chi * edge + IVec3::splat(edge - 1)));
+    // Per chunk column: the bones' x indices from the box's first (as floats: exact for any
+    // box under 2²⁴ bones across), offsets from the centre, and the offsets' squares.
+    let column = |c: i32| {
+        let at = f32x8::splat((c * edge - lo.x) as f32) + LANES;
+        let dx =
+            f32x8::splat((c * edge) as f32 * BONE_SPACING_M - centre_m.x) + LANES * BONE_SPACING_M;
+        [at, dx, dx * dx]
+    };
+    // A (y, z) row's run of bones strictly inside the sphere (|dx| < sqrt(r² − dy² − dz²)),
+    // clipped to the box: its offsets from the centre and the run `first..last`, if any.
+    let run = |y: i32, z: i32| {
+        let dz = z as f32 * BONE_SPACING_M - centre_m.z;
+        let dy = y as f32 * BONE_SPACING_M - centre_m.y;
+        let dyz2 = dy * dy + dz * dz;
+        let (first, last) = if dyz2 < r2 {
+            let half = (r2 - dyz2).sqrt() / BONE_SPACING_M;
+            ((cx - half).floor() as i32 + 1, (cx + half).ceil() as i32)
+        } else {
+            return None;
+        };
+        let (first, last) = (first.max(lo.x), last.min(hi.x + 1));
+        (first < last).then_some((dy, dz, dyz2, first, last))
+    };
+    let code = f32x8::splat(trigger.code());
+    let (r2v, max2v) = (f32x8::splat(r2), f32x8::splat(max2));
+    // One chunk row of a run: all eight bones at once (AVX where the build has it; + − × ÷
+    // sqrt round exactly in SIMD as in scalar code), bones outside the run, the sphere or the
+    // grid's blocks masked to factor 0. Each bone's result depends on its own position and
+    // offset only, so the order rows and chunks are visited in does not change it.
+    let push_row = |ch: &mut ChunkRows<'_>,
+                    row: usize,
+                    [at, dx, dx2]: [f32x8; 3],
+                    [first, last, dy, dz, dyz2]: [f32x8; 5]|
+     -> u32 {
+        let span = at.cmp_ge(first) & at.cmp_lt(last);
+        let d2 = dx2 + dyz2;
+        let len = d2.sqrt();
+        let pushed = f(len * inv_r) * amount_m;
+        let k = pushed / len;
+        let mut mask = span & d2.cmp_lt(r2v) & d2.cmp_gt(f32x8::ZERO) & k.cmp_gt(f32x8::ZERO);
+        if let Some(o) = ch.own {
+            mask &= f32x8::from_i32x8(i32x8::from_u16x8(u16x8::new(o[row]))).cmp_gt(f32x8::ZERO);
+        }
+        let bits = mask.move_mask();
+        if bits == 0 {
+            return 0;
+        }
+        let k = k & mask;
+        let (x, y, zc) = (f32x8::from(ch.x[row]), f32x8::from(ch.y[row]), f32x8::from(ch.z[row]));
+        let xs = x + dx * k;
+        let ys = y + k * dy;
+        let zs = zc + k * dz;
+        let l2 = xs * xs + ys * ys + zs * zs;
+        let over = l2.cmp_gt(max2v);
+        // The clamp is rare: its square root only where a bone is over the limit.
+        let (xs, ys, zs) = if over.any() {
+            let scale = over.blend(f32x8::splat(max_len) / l2.sqrt(), f32x8::ONE);
+            (xs * scale, ys * scale, zs * scale)
+        } else {
+            (xs, ys, zs)
+        };
+        let m = f32x8::from(ch.moved[row]);
+        let ms = m + (pushed & mask);
+        let lasts = mask.blend(code, f32x8::from(ch.last[row]));
+        // Bones are written in the 4-bone halves that have one to move (the rest of the row
+        // is left as it is, not rewritten with factor 0), as the 4-lane kernel this replaced
+        // did: its results, bit for bit.
+        let (xs, ys, zs, ms) = if bits & 0xf == 0 || bits & 0xf0 == 0 {
+            let w = HALVES[(bits & 0xf != 0) as usize][(bits & 0xf0 != 0) as usize];
+            (w.blend(xs, x), w.blend(ys, y), w.blend(zs, zc), w.blend(ms, m))
+        } else {
+            (xs, ys, zs, ms)
+        };
+        ch.x[row] = xs.to_array();
+        ch.y[row] = ys.to_array();
+        ch.z[row] = zs.to_array();
+        ch.moved[row] = ms.to_array();
+        ch.last[row] = lasts.to_array();
+        bits.count_ones()
+    };
+    // The run of a row as the kernel's lane values, `first..last` from the box's first bone.
+    let lanes = |(dy, dz, dyz2, first, last): (f32, f32, f32, i32, i32)| {
+        let (first, last) = (first - lo.x, last - lo.x);
+        [first as f32, last as f32, dy, dz, dyz2].map(f32x8::splat)
+    };
+    let mut moved = 0;
+    if !coords.is_empty() {
+        // Sparse: the stored chunks the box meets, chunk by chunk (canonical order), each
+        // row of each inside the box only; the grid's empty index slots cost nothing.
+        for (c, chunk) in coords.into_iter().zip(stored) {
+            let Some(mut ch) = chunk_rows(c, chunk, owners) else {
+                continue;
+            };
+            let base = c * edge;
+            let (x0, x1) = (base.x, base.x + edge);
+            let col = column(c.x);
+            for z in lo.z.max(base.z)..=hi.z.min(base.z + edge - 1) {
+                for y in lo.y.max(base.y)..=hi.y.min(base.y + edge - 1) {
+                    let Some(r) = run(y, z) else {
+                        continue;
+                    };
+                    // The run must reach this chunk's columns.
+                    if r.3 >= x1 || r.4 <= x0 {
+                        continue;
+                    }
+                    let row = (((z & 7) * edge + (y & 7)) & 63) as usize;
+                    moved += push_row(&mut ch, row, col, lanes(r));
+                }
+            }
+        }
+        return moved;
+    }
     let mut chunks = Vec::with_capacity(stored.len());
     let mut stored = stored.into_iter();
     for z in clo.z..=chi.z {
         for y in clo.y..=chi.y {
             for x in clo.x..=chi.x {
-                let chunk = stored.next().flatten().and_then(|c| {
-                    let own = match owners {
-                        None => None,
-                        Some(g) => Some(rows(g.owner_chunk(IVec3::new(x, y, z))?)),
-                    };
-                    Some(ChunkRows {
-                        x: rows_mut(c.x),
-                        y: rows_mut(c.y),
-                        z: rows_mut(c.z),
-                        moved: rows_mut(c.moved),
-                        last: rows_mut(c.last),
-                        own,
-                    })
-                });
-                chunks.push(chunk);
+                chunks.push(chunk_rows(IVec3::new(x, y, z), stored.next().flatten(), owners));
             }
         }
     }
-    // Per chunk column: the bones' x indices from the box's first (as floats: exact for any
-    // box under 2²⁴ bones across), offsets from the centre, and the offsets' squares.
-    let columns: Vec<[f32x8; 3]> = (clo.x..=chi.x)
-        .map(|c| {
-            let at = f32x8::splat((c * edge - lo.x) as f32) + LANES;
-            let dx = f32x8::splat((c * edge) as f32 * BONE_SPACING_M - centre_m.x)
-                + LANES * BONE_SPACING_M;
-            [at, dx, dx * dx]
-        })
-        .collect();
-    let code = f32x8::splat(trigger.code());
-    let (r2v, max2v) = (f32x8::splat(r2), f32x8::splat(max2));
-    let mut moved = 0;
-    // Row by row of the box: each (y, z) row's run of bones strictly inside the sphere
-    // (|dx| < sqrt(r² − dy² − dz²)), then only the chunk rows that run reaches.
+    let columns: Vec<[f32x8; 3]> = (clo.x..=chi.x).map(column).collect();
+    // Row by row of the box: each (y, z) row's run, then only the chunk rows that run
+    // reaches.
     for z in lo.z..=hi.z {
-        let dz = z as f32 * BONE_SPACING_M - centre_m.z;
         for y in lo.y..=hi.y {
-            let dy = y as f32 * BONE_SPACING_M - centre_m.y;
-            let dyz2 = dy * dy + dz * dz;
-            let (first, last) = if dyz2 < r2 {
-                let half = (r2 - dyz2).sqrt() / BONE_SPACING_M;
-                ((cx - half).floor() as i32 + 1, (cx + half).ceil() as i32)
-            } else {
+            let Some(r) = run(y, z) else {
                 continue;
             };
-            let (first, last) = (first.max(lo.x), last.min(hi.x + 1));
-            if first >= last {
-                continue;
-            }
+            let (first, last) = (r.3, r.4);
             let row = (((z & 7) * edge + (y & 7)) & 63) as usize;
             let slab = ((((z >> 3) - clo.z) * cdims.y + (y >> 3) - clo.y) * cdims.x) as usize;
             // The chunk columns the run reaches.
             let (c0, c1) = (((first >> 3) - clo.x) as usize, (((last - 1) >> 3) - clo.x) as usize);
-            let (dy, dz, dyz2) = (f32x8::splat(dy), f32x8::splat(dz), f32x8::splat(dyz2));
-            let (first, last) = (first - lo.x, last - lo.x);
-            let (first, last) = (f32x8::splat(first as f32), f32x8::splat(last as f32));
-            for (ch, &[at, dx, dx2]) in
-                chunks[slab + c0..=slab + c1].iter_mut().zip(&columns[c0..=c1])
-            {
-                let Some(ch) = ch else {
-                    continue;
-                };
-                let span = at.cmp_ge(first) & at.cmp_lt(last);
-                // All eight bones of the chunk row at once (AVX where the build has it; + − ×
-                // ÷ sqrt round exactly in SIMD as in scalar code), bones outside the run, the
-                // sphere or the grid's blocks masked to factor 0.
-                let d2 = dx2 + dyz2;
-                let len = d2.sqrt();
-                let pushed = f(len * inv_r) * amount_m;
-                let k = pushed / len;
-                let mut mask =
-                    span & d2.cmp_lt(r2v) & d2.cmp_gt(f32x8::ZERO) & k.cmp_gt(f32x8::ZERO);
-                if let Some(o) = ch.own {
-                    mask &= f32x8::from_i32x8(i32x8::from_u16x8(u16x8::new(o[row])))
-                        .cmp_gt(f32x8::ZERO);
+            let l = lanes(r);
+            for (ch, &col) in chunks[slab + c0..=slab + c1].iter_mut().zip(&columns[c0..=c1]) {
+                if let Some(ch) = ch {
+                    moved += push_row(ch, row, col, l);
                 }
-                let bits = mask.move_mask();
-                if bits == 0 {
-                    continue;
-                }
-                moved += bits.count_ones();
-                let k = k & mask;
-                let (x, y, zc) =
-                    (f32x8::from(ch.x[row]), f32x8::from(ch.y[row]), f32x8::from(ch.z[row]));
-                let xs = x + dx * k;
-                let ys = y + k * dy;
-                let zs = zc + k * dz;
-                let l2 = xs * xs + ys * ys + zs * zs;
-                let over = l2.cmp_gt(max2v);
-                // The clamp is rare: its square root only where a bone is over the limit.
-                let (xs, ys, zs) = if over.any() {
-                    let scale = over.blend(f32x8::splat(max_len) / l2.sqrt(), f32x8::ONE);
-                    (xs * scale, ys * scale, zs * scale)
-                } else {
-                    (xs, ys, zs)
-                };
-                let m = f32x8::from(ch.moved[row]);
-                let ms = m + (pushed & mask);
-                let lasts = mask.blend(code, f32x8::from(ch.last[row]));
-                // Bones are written in the 4-bone halves that have one to move (the rest of
-                // the row is left as it is, not rewritten with factor 0), as the 4-lane
-                // kernel this replaced did: its results, bit for bit.
-                let (xs, ys, zs, ms) = if bits & 0xf == 0 || bits & 0xf0 == 0 {
-                    let w = HALVES[(bits & 0xf != 0) as usize][(bits & 0xf0 != 0) as usize];
-                    (w.blend(xs, x), w.blend(ys, y), w.blend(zs, zc), w.blend(ms, m))
-                } else {
-                    (xs, ys, zs, ms)
-                };
-                ch.x[row] = xs.to_array();
-                ch.y[row] = ys.to_array();
-                ch.z[row] = zs.to_array();
-                ch.moved[row] = ms.to_array();
-                ch.last[row] = lasts.to_array();
             }
         }
     }
@@ -229,6 +253,28 @@ struct ChunkRows<'a> {
     moved: &'a mut [[f32; EDGE]; 64],
     last: &'a mut [[f32; EDGE]; 64],
     own: Option<&'a [[u16; EDGE]; 64]>,
+}
+
+/// The rows of chunk `c`, with its owner counts when `owners` is given; `None` where it is
+/// not stored, or `owners` has no block there.
+fn chunk_rows<'a>(
+    c: IVec3,
+    chunk: Option<BoneChunkMut<'a>>,
+    owners: Option<&'a BlockGrid>,
+) -> Option<ChunkRows<'a>> {
+    let chunk = chunk?;
+    let own = match owners {
+        None => None,
+        Some(g) => Some(rows(g.owner_chunk(c)?)),
+    };
+    Some(ChunkRows {
+        x: rows_mut(chunk.x),
+        y: rows_mut(chunk.y),
+        z: rows_mut(chunk.z),
+        moved: rows_mut(chunk.moved),
+        last: rows_mut(chunk.last),
+        own,
+    })
 }
 
 fn rows_mut(p: &mut [f32]) -> &mut [[f32; EDGE]; 64] {
@@ -490,6 +536,99 @@ mod tests {
                 assert_eq!(bits(&fast), bits(&slow), "{curve:?}, owners {}", owners.is_some());
             }
         }
+    }
+
+    #[test]
+    fn the_sparse_walk_of_stored_chunks_gives_the_dense_walks_results_bit_for_bit() {
+        // A sparse grid: blocks scattered over a chunk index of hundreds of slots, few of them
+        // stored. Its pushes take the sparse path (more slots in the box than stored chunks);
+        // the same storage with every index slot allocated (zero bones: a push of them
+        // changes no other bone) takes the dense path. The bones of the sparse grid's chunks,
+        // their zero signs and attribution must agree bit for bit, with and without owners.
+        let mut grid = BlockGrid::new();
+        let mut sparse = BoneStorage::new();
+        let spots = [(0, 0, 0), (69, 3, 40), (40, 70, 7), (12, 50, 72), (80, 80, 80)];
+        for (id, &(x, y, z)) in spots.iter().enumerate() {
+            for (k, size) in
+                [BlockSize::One, BlockSize::Quarter, BlockSize::TwoAndHalf].into_iter().enumerate()
+            {
+                let b = Block {
+                    min: IVec3::new(x, y, z) + IVec3::new(4 * k as i32, 0, 0),
+                    size,
+                    kind: BlockKindId(0),
+                };
+                let e = bevy_ecs::entity::Entity::from_raw_u32(1 + 3 * id as u32 + k as u32);
+                grid.insert(e.unwrap(), b).unwrap();
+                sparse.ensure_block(&b).unwrap();
+            }
+        }
+        let mut n = 0u32;
+        for b in sparse.iter_stored().map(|(b, _)| b).collect::<Vec<_>>() {
+            n = n.wrapping_mul(1_103_515_245).wrapping_add(12_345);
+            let v = match n % 4 {
+                0 => Vec3::new(-0.0, 0.0, -0.0),
+                1 => Vec3::new(0.1, -0.2, 0.05),
+                2 => Vec3::new(0.0, 0.19, -0.01),
+                _ => Vec3::ZERO,
+            };
+            sparse.set(b, v).unwrap();
+        }
+        let (clo, chi) = sparse.chunk_box().unwrap();
+        let mut dense = sparse.clone();
+        dense.ensure_box(clo * 8, chi * 8 + IVec3::splat(7)).unwrap();
+        assert_eq!(dense.chunk_box(), Some((clo, chi)), "the index is the same");
+        let everywhere = (clo * 8 - 9999, chi * 8 + 9999);
+        assert!(
+            !dense
+                .clone()
+                .box_chunks_mut(everywhere.0, everywhere.1, Trigger::Explosion)
+                .is_sparse()
+        );
+        let own: Vec<IVec3> = sparse.chunk_coords().to_vec();
+        let bits = |s: &BoneStorage| {
+            let mut out = Vec::new();
+            for &c in &own {
+                for i in 0..512 {
+                    let b = c * 8 + IVec3::new(i & 7, (i >> 3) & 7, i >> 6);
+                    let (v, cause) = (s.get(b), s.cause(b));
+                    out.push((b, v.to_array().map(f32::to_bits), cause.moved_m.map(f32::to_bits)));
+                    out.push((b, [cause.last.map_or(0, |t| t as u32 + 1), 0, 0], [0; 5]));
+                }
+            }
+            out
+        };
+        let curves = [Falloff::Linear, Falloff::Quadratic, Falloff::Smoothstep];
+        let mut sparse_pushes = 0;
+        for (i, curve) in curves.iter().enumerate() {
+            for owners in [None, Some(&grid)] {
+                let (mut a, mut b, mut oracle) = (sparse.clone(), dense.clone(), sparse.clone());
+                for (j, r) in [150.0, 40.0, 9.5, 2.2].into_iter().enumerate() {
+                    let push = RadialPush {
+                        centre_m: Vec3::new(30.3 + 7.0 * j as f32, 21.7, 29.55 + i as f32),
+                        radius_m: r,
+                        amount_m: 0.07 + 0.05 * j as f32,
+                        falloff: curve,
+                        max_len: 0.2,
+                        trigger: Trigger::Explosion,
+                    };
+                    let (lo, hi) = (push.centre_m - r, push.centre_m + r);
+                    let (lo, hi) = (lo.ceil().as_ivec3(), hi.floor().as_ivec3());
+                    let mut probe = a.clone();
+                    let was_sparse = probe.box_chunks_mut(lo, hi, Trigger::Explosion).is_sparse();
+                    sparse_pushes += was_sparse as u32;
+                    let moved = radial_push(&mut a, &push, owners);
+                    let moved_dense = radial_push(&mut b, &push, owners);
+                    if owners.is_some() {
+                        assert_eq!(moved, moved_dense, "r {r}: the same bones move");
+                    }
+                    assert_eq!(moved, reference_push(&mut oracle, &push, owners), "r {r}");
+                }
+                assert_eq!(bits(&a), bits(&b), "{curve:?}, owners {}", owners.is_some());
+                assert_eq!(bits(&a), bits(&oracle), "{curve:?}, owners {}", owners.is_some());
+                assert_eq!(a.touched(), oracle.touched(), "the same boxes are logged touched");
+            }
+        }
+        assert!(sparse_pushes >= 6, "the sparse path ran ({sparse_pushes} pushes)");
     }
 
     #[test]

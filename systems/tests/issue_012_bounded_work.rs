@@ -5,7 +5,10 @@
 //! - a projectile of 1e9 m/s or more that missed the grid hung for ever (the cell walk's `t`
 //!   stopped advancing in `f32`), and a NaN velocity looped too;
 //! - a thrown body of radius 1000 m searched its whole box of cells for a contact, every
-//!   sub-step.
+//!   sub-step;
+//! - on a sparse grid (two 0.25 m blocks 750 m apart on each axis) an explosion of 1 km cost
+//!   its box's part of the mostly empty chunk index, every row and chunk slot of it, not the
+//!   two stored chunks: 571 ms for 16 bones (debug), ten 16.6 s and 170 MB.
 //!
 //! Each case here calls the systems (or their functions) directly with the extreme value and
 //! checks a count that bounds the work, not a time.
@@ -431,4 +434,43 @@ fn bodies_that_stop_leave_nothing_behind_tick_after_tick() {
     // At most the last two ticks' worth are remembered.
     let remembered = sim.world.removed::<Projectile>().count();
     assert!(remembered <= 200, "{remembered}");
+}
+
+/// Two 0.25 m blocks 750 m apart on each axis, at cells (0, 0, 0) and (3000, 3000, 3000):
+/// two stored bone chunks in a chunk index of about 94³ slots, almost all empty.
+fn two_far_blocks() -> (Simulation, bevy_ecs::entity::Entity) {
+    let mut sim = Simulation::new(SimulationConfiguration::standard(), 1);
+    let g = sim.spawn_grid(GridId(0));
+    for at in [IVec3::ZERO, IVec3::splat(3000)] {
+        sim.place(g, "light_armor", BlockSize::Quarter, at).unwrap();
+    }
+    (sim, g)
+}
+
+#[test]
+fn an_explosion_on_a_sparse_grid_costs_its_stored_chunks_not_its_box() {
+    let (mut sim, g) = two_far_blocks();
+    let bones = sim.bones(g);
+    assert_eq!(bones.chunk_count(), 2);
+    let (clo, chi) = bones.chunk_box().unwrap();
+    let slots = (chi - clo + IVec3::ONE).as_i64vec3();
+    assert!(slots.x * slots.y * slots.z > 90 * 90 * 90, "an index of {slots} slots");
+    // What a 1 km push is handed to walk: the two stored chunks, not the index's slots.
+    let mut scratch = bones.clone();
+    let handed =
+        scratch.box_chunks_mut(IVec3::splat(-1000), IVec3::splat(1750), Trigger::Explosion);
+    assert_eq!(handed.chunks.len(), 2, "one entry per stored chunk the box meets");
+    assert!(handed.chunks.iter().all(Option::is_some));
+    drop(handed);
+    // The case, at the cap: 1,024 explosions of 1 km (damage 0) in one tick, each
+    // moving the 8 bones of each block (once took 571 ms each in a debug build).
+    for _ in 0..MAX_EXPLOSIONS_PER_TICK {
+        sim.push_event(Explosion { centre_m: Vec3::splat(375.3), ..blast(1000.0, 0.0) });
+    }
+    sim.step();
+    let x = *sim.world.resource::<ExplosionStats>();
+    assert_eq!(x.explosions, MAX_EXPLOSIONS_PER_TICK as u64);
+    assert_eq!(x.bones_moved, 16 * MAX_EXPLOSIONS_PER_TICK as u64, "8 bones of each block");
+    assert!(sim.world.resource::<ConstraintStats>().bones_checked <= seed_bound(&sim, g));
+    assert_sound(&sim, g);
 }
