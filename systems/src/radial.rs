@@ -290,6 +290,22 @@ mod tests {
     use super::*;
     use glam::{BVec4A, Vec4};
 
+    /// Sets every stored bone to one of a few offsets (−0.0 signs included), in a fixed
+    /// pseudo-random pattern, so the pushes start from bones that are not all at rest.
+    fn scatter_offsets(bones: &mut BoneStorage) {
+        let mut n = 0u32;
+        for b in bones.iter_stored().map(|(b, _)| b).collect::<Vec<_>>() {
+            n = n.wrapping_mul(1_103_515_245).wrapping_add(12_345);
+            let v = match n % 4 {
+                0 => Vec3::new(-0.0, 0.0, -0.0),
+                1 => Vec3::new(0.1, -0.2, 0.05),
+                2 => Vec3::new(0.0, 0.19, -0.01),
+                _ => Vec3::ZERO,
+            };
+            bones.set(b, v).unwrap();
+        }
+    }
+
     // The 4-lane kernel the 8-lane one replaced, kept as the oracle it must equal bit for bit.
     const LANES: [Vec4; 2] = [Vec4::new(0.0, 1.0, 2.0, 3.0), Vec4::new(4.0, 5.0, 6.0, 7.0)];
 
@@ -492,17 +508,7 @@ mod tests {
                 }
             }
         }
-        let mut n = 0u32;
-        for b in base.iter_stored().map(|(b, _)| b).collect::<Vec<_>>() {
-            n = n.wrapping_mul(1_103_515_245).wrapping_add(12_345);
-            let v = match n % 4 {
-                0 => Vec3::new(-0.0, 0.0, -0.0),
-                1 => Vec3::new(0.1, -0.2, 0.05),
-                2 => Vec3::new(0.0, 0.19, -0.01),
-                _ => Vec3::ZERO,
-            };
-            base.set(b, v).unwrap();
-        }
+        scatter_offsets(&mut base);
         let curves = [
             Falloff::Linear,
             Falloff::Quadratic,
@@ -562,17 +568,7 @@ mod tests {
                 sparse.ensure_block(&b).unwrap();
             }
         }
-        let mut n = 0u32;
-        for b in sparse.iter_stored().map(|(b, _)| b).collect::<Vec<_>>() {
-            n = n.wrapping_mul(1_103_515_245).wrapping_add(12_345);
-            let v = match n % 4 {
-                0 => Vec3::new(-0.0, 0.0, -0.0),
-                1 => Vec3::new(0.1, -0.2, 0.05),
-                2 => Vec3::new(0.0, 0.19, -0.01),
-                _ => Vec3::ZERO,
-            };
-            sparse.set(b, v).unwrap();
-        }
+        scatter_offsets(&mut sparse);
         let (clo, chi) = sparse.chunk_box().unwrap();
         let mut dense = sparse.clone();
         dense.ensure_box(clo * 8, chi * 8 + IVec3::splat(7)).unwrap();
