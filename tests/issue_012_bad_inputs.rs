@@ -282,7 +282,7 @@ fn blocks_spread_far_apart_in_many_grids_are_refused_before_any_index_is_made() 
     let out = dentlab_within(&["run", s(&p)], None, Duration::from_secs(20));
     refused(&out, &["grids[4]: the grids' blocks spread over more than 67108864 chunks"]);
     // Four such grids fit (4 · 15.8 M < 67.1 M slots).
-    let four: String = grids.rsplitn(2, "(id: 4").nth(1).unwrap().to_string();
+    let four: String = grids.rsplit_once("(id: 4").unwrap().0.to_string();
     std::fs::write(&p, format!("(name: \"spread\", grids: [{four}], ticks: 1)")).unwrap();
     let out = dentlab_within(&["run", s(&p)], None, Duration::from_secs(60));
     assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
