@@ -12,9 +12,25 @@ use dentlab_components::config::SimulationConfiguration;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+/// `dentlab --version`: the version, and the vector features the simulation was built with
+/// (`.ci/run` checks the golden replays under a baseline x86-64 build too).
+const LONG_VERSION: &str = match (dentlab_systems::BUILT_WITH_AVX2, dentlab_systems::BUILT_WITH_FMA)
+{
+    (true, true) => concat!(env!("CARGO_PKG_VERSION"), "\nsimulation built with: avx2 on, fma on"),
+    (true, false) => {
+        concat!(env!("CARGO_PKG_VERSION"), "\nsimulation built with: avx2 on, fma off")
+    }
+    (false, true) => {
+        concat!(env!("CARGO_PKG_VERSION"), "\nsimulation built with: avx2 off, fma on")
+    }
+    (false, false) => {
+        concat!(env!("CARGO_PKG_VERSION"), "\nsimulation built with: avx2 off, fma off")
+    }
+};
+
 /// dentlab: playtest block-grid deformation.
 #[derive(Parser)]
-#[command(version, about)]
+#[command(version, long_version = LONG_VERSION, about)]
 struct Cli {
     #[command(subcommand)]
     command: Option<Command>,

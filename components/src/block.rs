@@ -41,11 +41,6 @@ impl BlockSize {
     pub fn metres(self) -> f32 {
         self.cells() as f32 * CELL_SIZE_M
     }
-
-    /// The size with this many cells, if standard.
-    pub fn from_cells(n: i32) -> Option<Self> {
-        Self::ALL.into_iter().find(|s| s.cells() == n)
-    }
 }
 
 /// A block size that is not one of 0.25, 0.5, 1 or 2.5 m.
@@ -111,11 +106,6 @@ impl Block {
     /// The exclusive maximum cell corner, `min + n`.
     pub fn max_exclusive(&self) -> IVec3 {
         self.min + IVec3::splat(self.size.cells())
-    }
-
-    /// Whether the block covers cell `c`.
-    pub fn contains_cell(&self, c: IVec3) -> bool {
-        c.cmpge(self.min).all() && c.cmplt(self.max_exclusive()).all()
     }
 
     /// Centre of the block in grid metres.

@@ -138,14 +138,6 @@ impl<T: Copy + Default, const LOG2: u32, const LANES: usize> ChunkedVolume<T, LO
         Ok(())
     }
 
-    /// The whole entry array of chunk `chunk` (lane by lane), if allocated.
-    #[inline(always)]
-    pub fn chunk_mut(&mut self, chunk: IVec3) -> Option<&mut [T]> {
-        let slot = self.index_slot(chunk)?;
-        let n = self.index[slot];
-        (n != NO_CHUNK).then(|| &mut self.data[n as usize][..])
-    }
-
     /// Index of `p` within its chunk (within each lane).
     #[inline(always)]
     pub fn local(p: IVec3) -> usize {

@@ -113,6 +113,7 @@ impl BoneDelta {
     ///
     /// # Panics
     /// When the box leaves the delta's box.
+    #[cfg(test)]
     fn relative_box(&self, lo: IVec3, hi: IVec3) -> (IVec3, IVec3) {
         let (r0, r1) = (lo - self.lo, hi - self.lo);
         assert!(
@@ -252,9 +253,10 @@ impl BoneDelta {
     }
 
     /// Adds `f(k)` for `k = 0, 1, …` to the bones `lo..=hi` (inclusive, in the box) in
-    /// (z, y, x) order, `f` giving a push and its length.
-    #[inline]
-    pub fn add_each(&mut self, lo: IVec3, hi: IVec3, mut f: impl FnMut() -> (Vec3, f32)) {
+    /// (z, y, x) order, `f` giving a push and its length. Tests only: the rules add through
+    /// the 8-lane rows.
+    #[cfg(test)]
+    pub(crate) fn add_each(&mut self, lo: IVec3, hi: IVec3, mut f: impl FnMut() -> (Vec3, f32)) {
         let (r0, r1) = self.relative_box(lo, hi);
         let w = (r1.x - r0.x + 1) as usize;
         let xs = (lo.x - self.x0) as usize;
@@ -283,8 +285,9 @@ impl BoneDelta {
         Vec3::new(self.planes[0][k], self.planes[1][k], self.planes[2][k])
     }
 
-    /// The summed push length of bone `b` (zero outside the box).
-    pub fn len_at(&self, b: IVec3) -> f32 {
+    /// The summed push length of bone `b` (zero outside the box). Tests only.
+    #[cfg(test)]
+    pub(crate) fn len_at(&self, b: IVec3) -> f32 {
         let r = b - self.lo;
         if r.cmplt(IVec3::ZERO).any() || r.cmpge(self.dims).any() {
             return 0.0;

@@ -14,6 +14,13 @@ pub mod rng;
 pub mod schedule;
 pub mod traverse;
 
+/// Whether this build of the simulation may use AVX2 instructions (`-C target-cpu=x86-64-v3`
+/// turns it on). Its results must not depend on it: the golden replays are checked under both.
+pub const BUILT_WITH_AVX2: bool = cfg!(target_feature = "avx2");
+/// Whether this build may use fused multiply-add instructions. Rust never fuses `a * b + c` on
+/// its own, and the crates' `clippy.toml` bans the helpers that fuse when it is on.
+pub const BUILT_WITH_FMA: bool = cfg!(target_feature = "fma");
+
 pub use schedule::{
     Simulation, SimulationError, SimulationTickSchedule, TickSystems, build_schedule,
 };
