@@ -228,3 +228,35 @@ fn a_segment_that_is_not_finite_or_an_empty_box_visits_nothing() {
     }
     assert!(within(p, q, (IVec3::new(0, 5, 0), IVec3::new(7, 4, 7))).is_empty());
 }
+
+#[test]
+fn a_segment_along_a_cell_boundary_walks_the_cells_above_it() {
+    // y = 0.5 m is the boundary between cell rows 1 and 2; a segment lying in that plane (no
+    // y motion) walks row 2, the row `floor(y / 0.25)` gives, in both directions.
+    for (from, to) in [
+        (Vec3::new(0.1, 0.5, 0.1), Vec3::new(0.9, 0.5, 0.1)),
+        (Vec3::new(0.9, 0.5, 0.1), Vec3::new(0.1, 0.5, 0.1)),
+    ] {
+        let mut rows = Vec::new();
+        for_each_cell(from, to, |c| {
+            rows.push(c.cell.y);
+            true
+        });
+        assert_eq!(rows, [2, 2, 2, 2], "{from} → {to}");
+        let got = within(from, to, (IVec3::new(0, 0, 0), IVec3::new(7, 7, 7)));
+        assert_eq!(got.iter().map(|c| c.cell.y).collect::<Vec<_>>(), [2, 2, 2, 2]);
+    }
+}
+
+#[test]
+fn a_segment_ending_exactly_on_a_face_enters_the_cell_beyond_it() {
+    // 0.1 → 0.5 m along x: faces at 0.25 m (t = 0.15 / 0.4 = 0.375) and 0.5 m (t = 0.375 +
+    // 0.25 / 0.4 = 1.0, exact in f32): the end point lies on cell 2's face, so cell 2 is
+    // entered at t = 1.
+    let mut got = Vec::new();
+    for_each_cell(Vec3::new(0.1, 0.1, 0.1), Vec3::new(0.5, 0.1, 0.1), |c| {
+        got.push((c.cell.x, c.t));
+        true
+    });
+    assert_eq!(got, [(0, 0.0), (1, 0.375), (2, 1.0)]);
+}
