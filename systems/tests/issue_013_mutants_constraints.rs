@@ -30,6 +30,11 @@ fn a_rest_bone_next_to_storage_seeds_the_pass_across_each_face() {
     for axis in 0..3 {
         for side in [-1, 1] {
             let (mut s, face, halo) = halo_case(axis, side);
+            // The check names the pair, lower bone first, and its deformed gap 1 − 0.95.
+            let (lo, hi) = if side < 0 { (halo, face) } else { (face, halo) };
+            let (a, b, d) = find_inverted_pair(&s, 0.1).expect("the pressed pair");
+            assert_eq!((a, b), (lo, hi), "axis {axis} side {side}");
+            assert!((d - 0.05).abs() < 1e-6, "{d}");
             let (r, seeds) = enforce_min_gap_in_boxes(&mut s, &[(halo, halo)], 0.1);
             assert_eq!(seeds, 1, "axis {axis} side {side}: the halo bone is the one seed");
             assert_eq!((r.pairs_fixed, r.pairs_zeroed), (1, 0), "axis {axis} side {side}");
