@@ -260,3 +260,19 @@ fn a_segment_ending_exactly_on_a_face_enters_the_cell_beyond_it() {
     });
     assert_eq!(got, [(0, 0.0), (1, 0.375), (2, 1.0)]);
 }
+
+#[test]
+fn a_long_segment_entering_its_box_near_its_start_is_walked_exactly() {
+    // 5,000 m long (20,000 cells), entering its box 10 m (40 cells) from its start: the
+    // entry, not the length, decides the exact path, so the cells and `t` are the unclipped
+    // walk's, bit for bit.
+    let b = (IVec3::new(40, 0, 0), IVec3::new(47, 3, 3));
+    for (from, to) in [
+        (Vec3::new(0.3, 0.4, 0.6), Vec3::new(5000.3, 0.4, 0.6)),
+        (Vec3::new(0.3, 0.4, 0.6), Vec3::new(5000.3, 0.45, 0.62)),
+    ] {
+        let want = unclipped_inside(from, to, b);
+        assert_eq!(want.len(), 8, "x cells 40..=47");
+        assert_eq!(bits(&within(from, to, b)), bits(&want), "{from} → {to}");
+    }
+}
