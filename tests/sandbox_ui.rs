@@ -255,6 +255,34 @@ fn tuning_changes_the_configuration_from_the_next_tick() {
 }
 
 #[test]
+fn tuning_blocks_shows_and_applies_the_deformation_multiplier() {
+    // Tuning › Blocks has a multiplier column (and the rigid switch); a draft that softens
+    // light armour applies from the next tick, and the grid's bones take it (spec §2).
+    let mut h =
+        harness(SandboxUi::new(Session::new(default_scenario(), None, None).unwrap(), None));
+    h.state_mut().tab = Tab::Tuning;
+    h.run_steps(2);
+    h.get_by_label("Blocks").click();
+    h.run_steps(2);
+    assert!(h.query_by_label("multiplier").is_some(), "the column is shown");
+    assert!(h.query_by_label("deforms").is_some(), "the rigid switch is shown");
+    let ui = h.state_mut();
+    for b in ui.draft.blocks.iter_mut().filter(|b| b.name == "light_armor") {
+        b.deformation_multiplier = 0.5;
+    }
+    ui.logic(0.0, 0.0);
+    ui.session.step();
+    let light = ui.session.config().blocks.iter().find(|b| b.name == "light_armor").unwrap();
+    assert_eq!(light.deformation_multiplier, 0.5);
+    // Bone (2, 0, 6) lies in the hull's 1 m light armour wall only (cells x 8, y 0, z 24);
+    // bone (1, 1, 0) in the heavy 2.5 m keel only.
+    let (_, g) = ui.session.grids()[0];
+    let grid = ui.session.built.sim.grid(g);
+    assert_eq!(grid.bone_multiplier(IVec3::new(2, 0, 6)), 0.5);
+    assert_eq!(grid.bone_multiplier(IVec3::new(1, 1, 0)), 1.0);
+}
+
+#[test]
 fn the_calibration_auto_fit_proposes_the_table() {
     let mut ui = SandboxUi::new(Session::new(default_scenario(), None, None).unwrap(), None);
     for e in &mut ui.draft.cube_grid_deformation.corner_deformation_intensities {

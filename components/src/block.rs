@@ -87,9 +87,26 @@ pub struct BlockDefinition {
     pub deformation_ratio: f32,
     /// 0..1: how much of a projectile's deformation it resists (0 = all of it dents).
     pub deformation_resistance: f32,
-    /// When false the block is rigid: its destruction runs no pattern and no trigger moves
-    /// bones on its account (SE1's `UsesDeformation`).
+    /// When false the block is rigid: its destruction runs no pattern and none of its bones
+    /// ever moves (SE1's `UsesDeformation`; its multiplier is 0).
     pub uses_deformation: bool,
+    /// `μ`, 0..=1 (spec §2, the seed's "multiplier that would specify how much should each
+    /// block get deformed"): every push a bone gets from any trigger is scaled by the smallest
+    /// multiplier among the blocks it belongs to. Default 1.
+    #[serde(default = "full_deformation")]
+    pub deformation_multiplier: f32,
+}
+
+fn full_deformation() -> f32 {
+    1.0
+}
+
+impl BlockDefinition {
+    /// The multiplier its bones are scaled by: `deformation_multiplier`, or 0 for a rigid
+    /// type (`uses_deformation = false`).
+    pub fn effective_multiplier(&self) -> f32 {
+        if self.uses_deformation { self.deformation_multiplier } else { 0.0 }
+    }
 }
 
 /// Index of a [`BlockDefinition`] in the configuration's `blocks` list.
@@ -150,6 +167,7 @@ pub fn default_block_definitions() -> Vec<BlockDefinition> {
                 deformation_ratio: ratio,
                 deformation_resistance: resistance,
                 uses_deformation: true,
+                deformation_multiplier: 1.0,
             });
         }
     }

@@ -412,24 +412,24 @@ impl BoneStorage {
     }
 
     /// Calls `f(bone, &mut offset)` for every stored bone in the box `lo..=hi` and marks the
-    /// box touched.
+    /// box touched. `f` returns the length of the push it asked of the bone, before any clamp
+    /// (0: it asked none); that length is attributed to `trigger`.
     pub fn update_box(
         &mut self,
         lo: IVec3,
         hi: IVec3,
         trigger: Trigger,
-        mut f: impl FnMut(IVec3, &mut Vec3),
+        mut f: impl FnMut(IVec3, &mut Vec3) -> f32,
     ) {
         self.update_chunks(lo, hi, trigger, |base, l0, l1, c| {
             for z in l0.z..=l1.z {
                 for y in l0.y..=l1.y {
                     for x in l0.x..=l1.x {
                         let i = ((z * 8 + y) * 8 + x) as usize;
-                        let before = c.get(i);
-                        let mut v = before;
-                        f(base + IVec3::new(x, y, z), &mut v);
-                        if v != before {
-                            c.attribute(i, (v - before).length());
+                        let mut v = c.get(i);
+                        let asked = f(base + IVec3::new(x, y, z), &mut v);
+                        if asked > 0.0 {
+                            c.attribute(i, asked);
                         }
                         c.set(i, v);
                     }
@@ -446,12 +446,14 @@ impl BoneStorage {
     /// bone.
     pub fn apply_delta(&mut self, delta: &mut BoneDelta, trigger: Trigger, max_len: f32) {
         let (lo, hi) = delta.bounds();
-        self.apply_sums(lo, hi, delta, trigger, max_len);
+        self.apply_sums(lo, hi, delta, trigger, max_len, None);
         delta.forget_rows();
     }
 
     /// [`Self::apply_delta`] for sums that `sums` makes row by row (see [`RowSums`]) over the
-    /// inclusive bone box `lo..=hi` (at most [`crate::DELTA_MAX_DIM`] bones an axis).
+    /// inclusive bone box `lo..=hi` (at most [`crate::DELTA_MAX_DIM`] bones an axis). With
+    /// `multipliers`, each bone's sum (and its summed length) is first scaled by the bone's
+    /// deformation multiplier there (spec §2).
     #[inline]
     pub fn apply_sums(
         &mut self,
@@ -460,7 +462,10 @@ impl BoneStorage {
         sums: &mut impl RowSums,
         trigger: Trigger,
         max_len: f32,
+        multipliers: Option<&crate::grid::BlockGrid>,
     ) {
+        // Nothing to scale while every multiplier is 1.
+        let multipliers = multipliers.filter(|g| g.has_soft_blocks());
         let max2 = max_len * max_len;
         let dims = hi - lo + IVec3::ONE;
         let x0 = lo.x & !7;
@@ -476,6 +481,8 @@ impl BoneStorage {
             let code = c.code;
             let [x, y, z, moved, last] =
                 [row8(c.x), row8(c.y), row8(c.z), row8(c.moved), row8(c.last)];
+            let mu: Option<&[[f32; 8]]> =
+                multipliers.and_then(|g| g.multiplier_chunk(base >> 3i32)).map(|m| m.as_chunks().0);
             // Which 8 lanes of the box's 16-lane rows this chunk holds.
             let half = ((base.x - x0) >> 3) as usize;
             for lz in l0.z..l1.z + 1 {
@@ -483,10 +490,19 @@ impl BoneStorage {
                 for ly in l0.y..l1.y + 1 {
                     let r = (rz + ly) as usize;
                     let d = (lz * 8 + ly) as usize & 63;
+                    let mut row = sums.row8(r, half);
+                    if let Some(mu) = mu {
+                        let m = &mu[d];
+                        for plane in &mut row {
+                            for (v, k) in plane.iter_mut().zip(m) {
+                                *v *= k;
+                            }
+                        }
+                    }
                     add_clamped8(
                         [&mut x[d], &mut y[d], &mut z[d], &mut moved[d], &mut last[d]],
                         code,
-                        sums.row8(r, half),
+                        row,
                         max_len,
                         max2,
                     );
@@ -923,11 +939,11 @@ mod tests {
     fn touched_boxes_are_clipped_to_what_storage_can_hold() {
         let mut s = BoneStorage::new();
         // Before anything is stored, nothing can have changed.
-        s.update_box(IVec3::splat(-5), IVec3::splat(5), Trigger::Repair, |_, _| {});
+        s.update_box(IVec3::splat(-5), IVec3::splat(5), Trigger::Repair, |_, _| 0.0);
         assert!(s.touched().is_empty());
         s.ensure_box(IVec3::ZERO, IVec3::splat(7)).unwrap();
         let huge = (IVec3::splat(i32::MIN), IVec3::splat(i32::MAX));
-        s.update_box(huge.0, huge.1, Trigger::Repair, |_, _| {});
+        s.update_box(huge.0, huge.1, Trigger::Repair, |_, _| 0.0);
         assert_eq!(s.touched(), &[(IVec3::splat(-1), IVec3::splat(8))]);
         let _ = s.box_chunks_mut(IVec3::splat(100), IVec3::splat(200), Trigger::Explosion);
         assert_eq!(s.touched().len(), 1, "a box outside storage is not logged");

@@ -323,6 +323,12 @@ impl SimulationConfiguration {
         Self { blocks: default_block_definitions(), ..Self::default() }
     }
 
+    /// Each block kind's effective deformation multiplier (spec §2), by kind id: what
+    /// [`crate::BlockGrid::set_kind_multipliers`] takes.
+    pub fn kind_multipliers(&self) -> Vec<f32> {
+        self.blocks.iter().map(BlockDefinition::effective_multiplier).collect()
+    }
+
     /// The id of block type `name` at `size`.
     pub fn block_kind(&self, name: &str, size: BlockSize) -> Option<BlockKindId> {
         self.blocks
@@ -575,6 +581,7 @@ impl SimulationConfiguration {
                     limits::MAX_DEFORMATION_RATIO,
                 );
                 limits::unit(v, &format!("{p}.deformation_resistance"), b.deformation_resistance);
+                limits::unit(v, &format!("{p}.deformation_multiplier"), b.deformation_multiplier);
             }
         }
     }

@@ -56,6 +56,16 @@ pub struct BlockGrid {
     /// How many blocks each bone belongs to (spec §1's widened box), so "bones of surviving
     /// blocks" is one lookup.
     owners: ChunkedVolume<u16, 3>,
+    /// Beside the owner counts: each bone's deformation multiplier (spec §2), the smallest
+    /// among the blocks it belongs to, 1 where it belongs to none. Allocated with the owner
+    /// counts' chunks.
+    multipliers: ChunkedVolume<f32, 3>,
+    /// The deformation multiplier of each block kind, by [`crate::block::BlockKindId`] (kinds past
+    /// its end: 1). Set from the configuration by [`Self::set_kind_multipliers`].
+    kind_multipliers: Vec<f32>,
+    /// Blocks whose kind's multiplier is below 1: while there are none every bone's
+    /// multiplier is 1 and removals need not recompute any.
+    soft_blocks: usize,
     slots: Vec<Option<(Entity, Block)>>,
     free: Vec<u32>,
     count: usize,
@@ -202,6 +212,14 @@ impl BlockGrid {
             Some((lo, top)) => (lo.min(block.min), top.max(hi)),
         });
         self.count_owners(&block, 1);
+        let mu = self.kind_multiplier(block.kind);
+        if mu < 1.0 {
+            self.soft_blocks += 1;
+            let (lo, hi) = crate::bones::bone_range_of_block(&block);
+            self.multipliers.for_each_chunk_in_box_mut(lo, hi, |_, l0, l1, d| {
+                for_each_local(l0, l1, |i| d[i] = d[i].min(mu));
+            });
+        }
         self.count += 1;
         self.generation += 1;
         Ok(())
@@ -218,6 +236,11 @@ impl BlockGrid {
         self.count_owners(&block, -1);
         self.slots[(s - 1) as usize] = None;
         self.free.push(s - 1);
+        let mu = self.kind_multiplier(block.kind);
+        if mu < 1.0 {
+            self.soft_blocks -= 1;
+            self.recompute_multipliers(&block, mu);
+        }
         self.count -= 1;
         self.generation += 1;
         Some((entity, block))
@@ -226,6 +249,13 @@ impl BlockGrid {
     fn count_owners(&mut self, block: &Block, delta: i32) {
         let (lo, hi) = crate::bones::bone_range_of_block(block);
         let _ = self.owners.ensure_box(lo, hi);
+        // The multipliers' chunks start at 1 (no owner scales nothing), numbered as the
+        // owner counts' are.
+        for &c in &self.owners.chunk_coords()[self.multipliers.chunk_count()..] {
+            if let Ok(n) = self.multipliers.ensure_chunk(c) {
+                self.multipliers.chunk_by_number_mut(n).fill(1.0);
+            }
+        }
         self.owners.for_each_chunk_in_box_mut(lo, hi, |_, l0, l1, d| {
             for z in l0.z..=l1.z {
                 for y in l0.y..=l1.y {
@@ -249,6 +279,120 @@ impl BlockGrid {
     #[inline]
     pub fn bone_owners(&self, b: IVec3) -> u16 {
         self.owners.get(b)
+    }
+
+    /// The deformation multiplier of bone `b` (spec §2): the smallest `deformation_multiplier`
+    /// among the blocks it belongs to, 1 when it belongs to none. Every push a trigger gives
+    /// the bone is scaled by it.
+    #[inline]
+    pub fn bone_multiplier(&self, b: IVec3) -> f32 {
+        match self.multipliers.chunk_slice(b >> 3i32) {
+            Some(d) => d[ChunkedVolume::<f32, 3>::local(b)],
+            None => 1.0,
+        }
+    }
+
+    /// The multipliers of bone chunk `chunk` (8³ bones, local (z, y, x) order, as
+    /// [`Self::owner_chunk`]), if any block touches it.
+    #[inline]
+    pub fn multiplier_chunk(&self, chunk: IVec3) -> Option<&[f32]> {
+        self.multipliers.chunk_slice(chunk)
+    }
+
+    /// Whether some block's multiplier is below 1 (otherwise every bone's is 1).
+    #[inline]
+    pub fn has_soft_blocks(&self) -> bool {
+        self.soft_blocks > 0
+    }
+
+    /// The deformation multiplier of block kind `kind` (1 for a kind the table lacks).
+    #[inline]
+    pub fn kind_multiplier(&self, kind: crate::block::BlockKindId) -> f32 {
+        self.kind_multipliers.get(kind.0 as usize).copied().unwrap_or(1.0)
+    }
+
+    /// The deformation multiplier of every block kind, by kind id, as last set.
+    pub fn kind_multipliers(&self) -> &[f32] {
+        &self.kind_multipliers
+    }
+
+    /// Sets the deformation multiplier of every block kind (by kind id: the configuration's
+    /// [`crate::SimulationConfiguration::kind_multipliers`]). When the table changes, every
+    /// bone's multiplier is worked out again from the blocks in the grid (once per change:
+    /// one pass over the blocks).
+    pub fn set_kind_multipliers(&mut self, table: &[f32]) {
+        if self.kind_multipliers == table {
+            return;
+        }
+        self.kind_multipliers = table.to_vec();
+        for n in 0..self.multipliers.chunk_count() {
+            self.multipliers.chunk_by_number_mut(n).fill(1.0);
+        }
+        self.soft_blocks = 0;
+        let soft: Vec<(Block, f32)> = self
+            .slots
+            .iter()
+            .flatten()
+            .map(|&(_, b)| (b, self.kind_multiplier(b.kind)))
+            .filter(|&(_, mu)| mu < 1.0)
+            .collect();
+        self.soft_blocks = soft.len();
+        for (b, mu) in soft {
+            let (lo, hi) = crate::bones::bone_range_of_block(&b);
+            self.multipliers.for_each_chunk_in_box_mut(lo, hi, |_, l0, l1, d| {
+                for_each_local(l0, l1, |i| d[i] = d[i].min(mu));
+            });
+        }
+    }
+
+    /// After `gone` (multiplier `mu` < 1) left the grid: the bones it belonged to whose
+    /// multiplier was `mu` take the smallest of their remaining owners' again (1 with none).
+    /// A bone's owners are the blocks covering a cell of the 8³ cells around it, so the
+    /// blocks around `gone`'s widened box are found once, from its cells and a 4-cell margin.
+    fn recompute_multipliers(&mut self, gone: &Block, mu: f32) {
+        let (lo, hi) = crate::bones::bone_range_of_block(gone);
+        let (clo, chi) = (lo * 4 - IVec3::splat(4), hi * 4 + IVec3::splat(3));
+        let mut near: Vec<u32> = Vec::new();
+        for z in clo.z..=chi.z {
+            for y in clo.y..=chi.y {
+                for x in clo.x..=chi.x {
+                    let s = self.cells.get(IVec3::new(x, y, z));
+                    if s != 0 && near.last() != Some(&s) {
+                        near.push(s);
+                    }
+                }
+            }
+        }
+        near.sort_unstable();
+        near.dedup();
+        let near: Vec<((IVec3, IVec3), f32)> = near
+            .into_iter()
+            .filter_map(|s| self.slots[(s - 1) as usize])
+            .map(|(_, b)| (crate::bones::bone_range_of_block(&b), self.kind_multiplier(b.kind)))
+            .filter(|&(_, m)| m < 1.0)
+            .collect();
+        let owners = &self.owners;
+        self.multipliers.for_each_chunk_in_box_mut(lo, hi, |base, l0, l1, d| {
+            let counts = owners.chunk_slice(base >> 3i32);
+            for z in l0.z..=l1.z {
+                for y in l0.y..=l1.y {
+                    for x in l0.x..=l1.x {
+                        let i = ((z * 8 + y) * 8 + x) as usize;
+                        if d[i] != mu {
+                            continue; // another owner was softer: still the smallest
+                        }
+                        let b = base + IVec3::new(x, y, z);
+                        d[i] = if counts.is_none_or(|c| c[i] == 0) {
+                            1.0
+                        } else {
+                            near.iter()
+                                .filter(|((l, h), _)| b.cmpge(*l).all() && b.cmple(*h).all())
+                                .fold(1.0f32, |m, &(_, k)| m.min(k))
+                        };
+                    }
+                }
+            }
+        });
     }
 
     fn fill(&mut self, block: Block, value: u32) {
@@ -275,11 +419,24 @@ impl BlockGrid {
         self.cells.memory_bytes()
             + self.bits.capacity() * size_of::<RowBits>()
             + self.owners.memory_bytes()
+            + self.multipliers.memory_bytes()
             + self.slots.capacity() * size_of::<Option<(Entity, Block)>>()
     }
 }
 
 type Cells = ChunkedVolume<u32, 4>;
+
+/// Calls `f` with the local index of every bone of the chunk-local box `l0..=l1`.
+#[inline]
+fn for_each_local(l0: IVec3, l1: IVec3, mut f: impl FnMut(usize)) {
+    for z in l0.z..=l1.z {
+        for y in l0.y..=l1.y {
+            for x in l0.x..=l1.x {
+                f(((z * 8 + y) * 8 + x) as usize);
+            }
+        }
+    }
+}
 
 /// The occupancy of one 16³ chunk of cells as bit rows: `0[a][r]` holds, in bit `i`, cell
 /// `i` along axis `a` of row `r` (the other two local coordinates, the slower one first).

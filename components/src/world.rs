@@ -45,15 +45,19 @@ pub fn spawn_block(
     min: IVec3,
     kind: BlockKindId,
 ) -> Result<Entity, PlaceError> {
-    let def = world.resource::<SimulationConfiguration>().block(kind).clone();
+    let config = world.resource::<SimulationConfiguration>();
+    let def = config.block(kind).clone();
+    let multipliers = config.kind_multipliers();
     let block = Block { min, size: def.size, kind };
     world.get::<BlockGrid>(grid).expect("grid entity has a BlockGrid").check_free(&block)?;
     let e = world.spawn((block, Integrity(def.integrity), GridMember(grid))).id();
     let mut g = world.entity_mut(grid);
     let placed = g.get_mut::<BoneStorage>().expect("grid has bones").ensure_block(&block);
-    let placed = placed
-        .map_err(PlaceError::from)
-        .and_then(|_| g.get_mut::<BlockGrid>().expect("grid").insert(e, block));
+    let placed = placed.map_err(PlaceError::from).and_then(|_| {
+        let mut grid = g.get_mut::<BlockGrid>().expect("grid");
+        grid.set_kind_multipliers(&multipliers);
+        grid.insert(e, block)
+    });
     if let Err(err) = placed {
         world.despawn(e);
         return Err(err);

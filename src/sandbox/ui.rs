@@ -880,6 +880,13 @@ impl SandboxUi {
                 ui.label("integrity");
                 ui.label("ratio").on_hover_text("deformation ratio: how far its bones move");
                 ui.label("resistance").on_hover_text("deformation resistance");
+                ui.label("multiplier").on_hover_text(
+                    "deformation multiplier μ (0..1): every push a bone gets is scaled by the \
+                     smallest μ of the blocks it belongs to; 0 keeps the block and the faces \
+                     it shares rigid",
+                );
+                ui.label("deforms")
+                    .on_hover_text("uses deformation: off makes the block rigid (μ = 0)");
                 ui.end_row();
                 for b in &mut d.blocks {
                     ui.label(&b.name);
@@ -887,6 +894,12 @@ impl SandboxUi {
                     ui.add(egui::DragValue::new(&mut b.integrity));
                     ui.add(egui::DragValue::new(&mut b.deformation_ratio).speed(0.01));
                     ui.add(egui::DragValue::new(&mut b.deformation_resistance).speed(0.01));
+                    ui.add(
+                        egui::DragValue::new(&mut b.deformation_multiplier)
+                            .speed(0.01)
+                            .range(0.0..=1.0),
+                    );
+                    ui.checkbox(&mut b.uses_deformation, "");
                     ui.end_row();
                 }
             });

@@ -45,6 +45,14 @@ pub fn block_event_system(
 ) {
     log.0.clear();
     *stats = EventStats::default();
+    // The configuration in force may have changed the block kinds' multipliers (a
+    // `Configure` between ticks): the grids' bones take the new ones before anything moves.
+    let multipliers = config.kind_multipliers();
+    for (_, mut grid, _) in grids.iter_mut() {
+        if grid.kind_multipliers() != multipliers.as_slice() {
+            grid.set_kind_multipliers(&multipliers);
+        }
+    }
     let (mut projectiles, mut impactors) = (bodies.0.iter().count(), bodies.1.iter().count());
     for ev in pending.0.drain(..) {
         match ev {

@@ -433,7 +433,11 @@ pub fn apply_corner_pattern(
     let result = corner_pattern(grid, block, table, amount_m, &mut scratch);
     let (lo, hi) = scratch.bounds();
     let _ = bones.ensure_box(lo, hi);
-    bones.update_box(lo, hi, Trigger::Destruction, |b, v| *v += scratch.get(b));
+    bones.update_box(lo, hi, Trigger::Destruction, |b, v| {
+        let push = scratch.get(b);
+        *v += push;
+        push.length()
+    });
     result
 }
 
@@ -456,7 +460,8 @@ pub fn destruction_rng(seed: u64, tick: u64, grid: GridId, block: &Block) -> Eve
 /// Everything one destruction does to the bones (spec §3–§4), in one pass over storage:
 /// the pattern's pushes and the random pass (`r̂ · U(lo, hi) · s(n) · M` for every bone of the
 /// block, drawn in (z, y, x) order) are summed per bone, added, and each touched bone is
-/// clamped to `MaxBoneOffset`. Blocks of a type with `uses_deformation = false` move
+/// clamped to `MaxBoneOffset`, each bone's sum first scaled by its multiplier in `grid`
+/// (spec §2). Blocks of a rigid type (`uses_deformation = false`, or multiplier 0) move
 /// nothing. Returns (qualified edges, pattern pushes, random writes).
 pub fn destroy_block_bones(
     grid: &BlockGrid,
@@ -467,7 +472,10 @@ pub fn destroy_block_bones(
     rng: &mut EventRng,
     scratch: &mut PatternScratch,
 ) -> (u16, u32, u32) {
-    if !config.block(block.kind).uses_deformation {
+    // A rigid block (multiplier 0) leaves no pattern; any other block's own multiplier does
+    // not scale what it leaves: it has left the grid, so its bones take their surviving
+    // owners' multipliers (spec §2).
+    if config.block(block.kind).effective_multiplier() == 0.0 {
         return (0, 0, 0);
     }
     let max = config.bone_deformation.max_bone_offset_m;
@@ -483,7 +491,7 @@ pub fn destroy_block_bones(
     // One pass adds the pattern and the random pass to storage and clamps each bone.
     let (lo, hi) = scratch.bounds;
     let mut sums = PatternSums::new(scratch, rd, amount, count > 0);
-    bones.apply_sums(lo, hi, &mut sums, Trigger::Destruction, max);
+    bones.apply_sums(lo, hi, &mut sums, Trigger::Destruction, max, Some(grid));
     (mask, pushes, count as u32)
 }
 

@@ -103,13 +103,15 @@ pub fn apply_impact(
         ImpactResponse::Cosmetic(t) => {
             stats.cosmetic += 1;
             let def = config.block(block.kind);
-            if !def.uses_deformation || n == Vec3::ZERO {
+            if n == Vec3::ZERO {
                 return;
             }
+            // A rigid block's bones have multiplier 0 (spec §2): the dent moves none.
             let max = config.bone_deformation.max_bone_offset_m;
             let amount = t * def.deformation_ratio * s.cosmetic_max * max;
             stats.bones_moved += dent_block(
                 bones,
+                grid,
                 &block,
                 i.point_m,
                 -n * amount,

@@ -59,9 +59,12 @@ pub struct ProjectileHit {
 pub struct ProjectileHits(pub Vec<ProjectileHit>);
 
 /// The dent of one hit: bones of `block` within `soft_radius_m` of `point_m` move by
-/// `v̂ · k · (1 − r) · f(d / soft_radius) · MaxBoneOffset`, then are clamped.
+/// `v̂ · k · (1 − r) · f(d / soft_radius) · MaxBoneOffset`, each scaled by its multiplier in
+/// `grid` (spec §2), then are clamped.
+#[allow(clippy::too_many_arguments)]
 pub fn projectile_dent(
     bones: &mut BoneStorage,
+    grid: &BlockGrid,
     block: &Block,
     point_m: Vec3,
     direction: Vec3,
@@ -72,6 +75,7 @@ pub fn projectile_dent(
 ) -> u32 {
     dent_block(
         bones,
+        grid,
         block,
         point_m,
         direction * amount_m,
@@ -82,11 +86,13 @@ pub fn projectile_dent(
     )
 }
 
-/// Moves the bones of `block` within `radius_m` of `point_m` by `push · f(d / radius)`,
-/// clamping each to `max_len`; shared by projectiles and impacts.
+/// Moves the bones of `block` within `radius_m` of `point_m` by `push · f(d / radius) · μ`
+/// (`μ` the bone's multiplier in `grid`, spec §2), clamping each to `max_len`; shared by
+/// projectiles and impacts. The push asked, before the clamp, is what is attributed.
 #[allow(clippy::too_many_arguments)]
 pub fn dent_block(
     bones: &mut BoneStorage,
+    grid: &BlockGrid,
     block: &Block,
     point_m: Vec3,
     push: Vec3,
@@ -106,17 +112,19 @@ pub fn dent_block(
     let mut moved = 0;
     bones.update_box(lo, hi, trigger, |b, v| {
         let d = (bone_rest_position_m(b) - point_m).length();
-        let f = falloff.eval(d / radius_m, radius_m);
+        let f = falloff.eval(d / radius_m, radius_m) * grid.bone_multiplier(b);
         if d >= radius_m || f <= 0.0 {
-            return;
+            return 0.0;
         }
-        let mut nv = *v + push * f;
+        let asked = push * f;
+        let mut nv = *v + asked;
         let l2 = nv.length_squared();
         if l2 > max2 {
             nv *= max_len / l2.sqrt();
         }
         *v = nv;
         moved += 1;
+        asked.length()
     });
     moved
 }
@@ -171,20 +179,20 @@ pub fn projectile_system(
                 }
                 stats.hits += 1;
                 let point = from + (to - from) * c.t;
+                // A rigid block's bones have multiplier 0 (spec §2): the dent moves none.
                 let r = config.block(block.kind).deformation_resistance;
-                if config.block(block.kind).uses_deformation {
-                    let amount = p.deformation_coefficient * (1.0 - r) * max;
-                    stats.bones_moved += projectile_dent(
-                        &mut bones,
-                        &block,
-                        point,
-                        dir,
-                        amount,
-                        p.soft_radius_m,
-                        &p.falloff,
-                        max,
-                    ) as u64;
-                }
+                let amount = p.deformation_coefficient * (1.0 - r) * max;
+                stats.bones_moved += projectile_dent(
+                    &mut bones,
+                    &grid,
+                    &block,
+                    point,
+                    dir,
+                    amount,
+                    p.soft_radius_m,
+                    &p.falloff,
+                    max,
+                ) as u64;
                 let outcome =
                     apply_damage(&mut grid, block_entity, &block, &mut hp, damage, &mut queue);
                 hits.0.push(ProjectileHit {

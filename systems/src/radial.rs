@@ -41,44 +41,60 @@ pub struct RadialPush<'a> {
 }
 
 /// Applies `push` to every stored bone, or with `owners` only to the bones that belong to
-/// one of its blocks (spec §5: bones of surviving blocks). Returns the number of bones moved.
+/// one of its blocks (spec §5: bones of surviving blocks), each push scaled by the bone's
+/// deformation multiplier there (spec §2; 1 everywhere while the grid has no block below 1).
+/// Returns the number of bones moved.
 pub fn radial_push(
     bones: &mut BoneStorage,
     push: &RadialPush<'_>,
     owners: Option<&BlockGrid>,
 ) -> u32 {
-    let RadialPush { centre_m, radius_m, amount_m, falloff, max_len, trigger } = *push;
-    // One monomorphised loop per common curve, so the falloff is inlined in the hot loop.
-    match falloff {
+    // One monomorphised loop per common curve (a constant curve makes `falloff8`'s match
+    // vanish), so the falloff is inlined in the hot loop; the rest share one loop.
+    let r = push.radius_m;
+    match push.falloff {
         Falloff::Linear => {
-            radial_push_with(bones, centre_m, radius_m, amount_m, max_len, trigger, owners, |x| {
-                f32x8::ONE - x
-            })
+            radial_push_with(bones, push, owners, |x| falloff8(&Falloff::Linear, x, r))
         }
         Falloff::Quadratic => {
-            radial_push_with(bones, centre_m, radius_m, amount_m, max_len, trigger, owners, |x| {
-                f32x8::ONE - x * x
-            })
+            radial_push_with(bones, push, owners, |x| falloff8(&Falloff::Quadratic, x, r))
         }
-        other => {
-            radial_push_with(bones, centre_m, radius_m, amount_m, max_len, trigger, owners, |x| {
-                f32x8::from(x.to_array().map(|v| other.eval(v, radius_m)))
-            })
-        }
+        other => radial_push_with(bones, push, owners, |x| falloff8(other, x, r)),
     }
 }
 
-#[allow(clippy::too_many_arguments)]
+/// [`Falloff::eval`] of eight values at once, lane for lane bit-identical to it (the same
+/// `+ − × ÷` in the same order; tested over every curve): the one falloff the 8-lane
+/// kernels use. `radius_m` matters only for [`Falloff::InverseSquare`].
+#[inline(always)]
+pub fn falloff8(falloff: &Falloff, x: f32x8, radius_m: f32) -> f32x8 {
+    // `eval`'s guards: NaN and x ≥ 1 give 0, x below 0 counts as 0.
+    let inside = x.cmp_lt(f32x8::ONE);
+    let x = x.max(f32x8::ZERO);
+    let f = match falloff {
+        Falloff::Linear => f32x8::ONE - x,
+        Falloff::Smoothstep => f32x8::ONE - x * x * (f32x8::splat(3.0) - f32x8::splat(2.0) * x),
+        Falloff::Quadratic => f32x8::ONE - x * x,
+        other => return f32x8::from(x_lanes(x, inside).map(|v| other.eval(v, radius_m))),
+    };
+    inside.blend(f, f32x8::ZERO)
+}
+
+/// The lanes of `x` for a scalar falloff, with the lanes `eval` would send to 0 as 1.0 (NaN
+/// lanes included: `cmp_lt` is false for them).
+#[inline(always)]
+fn x_lanes(x: f32x8, inside: f32x8) -> [f32; 8] {
+    inside.blend(x, f32x8::ONE).to_array()
+}
+
+#[inline(always)]
 fn radial_push_with(
     bones: &mut BoneStorage,
-    centre_m: Vec3,
-    radius_m: f32,
-    amount_m: f32,
-    max_len: f32,
-    trigger: Trigger,
+    push: &RadialPush<'_>,
     owners: Option<&BlockGrid>,
     f: impl Fn(f32x8) -> f32x8,
 ) -> u32 {
+    let RadialPush { centre_m, radius_m, amount_m, max_len, trigger, .. } = *push;
     let lo = ((centre_m - Vec3::splat(radius_m)) / BONE_SPACING_M).ceil().as_ivec3();
     let hi = ((centre_m + Vec3::splat(radius_m)) / BONE_SPACING_M).floor().as_ivec3();
     if lo.cmpgt(hi).any() {
@@ -138,6 +154,12 @@ fn radial_push_with(
         let d2 = dx2 + dyz2;
         let len = d2.sqrt();
         let pushed = f(len * inv_r) * amount_m;
+        // Each bone's multiplier (spec §2) scales the push it gets: a rigid block's bones (0)
+        // do not move, and neither are they counted.
+        let pushed = match ch.mu {
+            Some(mu) => pushed * f32x8::from(mu[row]),
+            None => pushed,
+        };
         let k = pushed / len;
         let mut mask = span & d2.cmp_lt(r2v) & d2.cmp_gt(f32x8::ZERO) & k.cmp_gt(f32x8::ZERO);
         if let Some(o) = ch.own {
@@ -245,7 +267,7 @@ fn radial_push_with(
     moved
 }
 
-/// A bone chunk's planes as 64 rows of 8, and its owner counts.
+/// A bone chunk's planes as 64 rows of 8, its owner counts and its bones' multipliers.
 struct ChunkRows<'a> {
     x: &'a mut [[f32; EDGE]; 64],
     y: &'a mut [[f32; EDGE]; 64],
@@ -253,10 +275,12 @@ struct ChunkRows<'a> {
     moved: &'a mut [[f32; EDGE]; 64],
     last: &'a mut [[f32; EDGE]; 64],
     own: Option<&'a [[u16; EDGE]; 64]>,
+    /// `None` where every multiplier is 1 (no owners given, or no block below 1).
+    mu: Option<&'a [[f32; EDGE]; 64]>,
 }
 
-/// The rows of chunk `c`, with its owner counts when `owners` is given; `None` where it is
-/// not stored, or `owners` has no block there.
+/// The rows of chunk `c`, with its owner counts and multipliers when `owners` is given;
+/// `None` where it is not stored, or `owners` has no block there.
 fn chunk_rows<'a>(
     c: IVec3,
     chunk: Option<BoneChunkMut<'a>>,
@@ -267,6 +291,7 @@ fn chunk_rows<'a>(
         None => None,
         Some(g) => Some(rows(g.owner_chunk(c)?)),
     };
+    let mu = owners.filter(|g| g.has_soft_blocks()).and_then(|g| g.multiplier_chunk(c)).map(rows);
     Some(ChunkRows {
         x: rows_mut(chunk.x),
         y: rows_mut(chunk.y),
@@ -274,6 +299,7 @@ fn chunk_rows<'a>(
         moved: rows_mut(chunk.moved),
         last: rows_mut(chunk.last),
         own,
+        mu,
     })
 }
 
@@ -281,7 +307,7 @@ fn rows_mut(p: &mut [f32]) -> &mut [[f32; EDGE]; 64] {
     p.as_chunks_mut().0.try_into().expect("a chunk plane is 64 rows of 8")
 }
 
-fn rows(p: &[u16]) -> &[[u16; EDGE]; 64] {
+fn rows<T>(p: &[T]) -> &[[T; EDGE]; 64] {
     p.as_chunks().0.try_into().expect("a chunk plane is 64 rows of 8")
 }
 
@@ -417,6 +443,10 @@ mod tests {
                     // Four lanes at a time in SIMD (glam's Vec4: + − × ÷ sqrt round exactly there,
                     // as in scalar code), bones outside the run or the sphere masked to factor 0.
                     let own: Option<&[u16]> = own.map(|o| &o[row0..row0 + EDGE]);
+                    let mu: Option<&[f32]> = owners
+                        .filter(|g| g.has_soft_blocks())
+                        .and_then(|g| g.multiplier_chunk(base / BoneStorage::CHUNK_EDGE))
+                        .map(|m| &m[row0..row0 + EDGE]);
                     let code = chunk.code;
                     for half in 0..2 {
                         // Halves the run does not reach cost nothing.
@@ -429,6 +459,10 @@ mod tests {
                         let d2 = dx * dx + Vec4::splat(dyz2);
                         let len = d2.sqrt();
                         let pushed = f(len * inv_r) * amount_m;
+                        let pushed = match mu {
+                            Some(m) => pushed * Vec4::from_slice(&m[4 * half..4 * half + 4]),
+                            None => pushed,
+                        };
                         let k = pushed / len;
                         let mut mask = lane.cmpge(Vec4::splat(first as f32))
                             & lane.cmplt(Vec4::splat(last as f32))
@@ -484,11 +518,61 @@ mod tests {
     }
 
     #[test]
+    fn the_eight_lane_falloff_is_eval_bit_for_bit_for_every_curve() {
+        // Every curve, at values inside, on and beyond the ends, just below 1, tiny and
+        // negative ones, NaN: the 8-lane falloff must give `eval`'s bits in every lane.
+        let curves = [
+            Falloff::Linear,
+            Falloff::Smoothstep,
+            Falloff::Quadratic,
+            Falloff::InverseSquare { min_radius_m: 1.5 },
+            Falloff::InverseSquare { min_radius_m: 0.0 },
+            Falloff::Curve(vec![(0.0, 1.0), (0.3, 0.9), (0.5, 0.2), (1.0, 0.0)]),
+        ];
+        let mut xs: Vec<f32> = (0..=1000).map(|i| i as f32 / 1000.0).collect();
+        xs.extend([
+            -0.0,
+            -1.0,
+            -1e-30,
+            1e-40,
+            f32::MIN_POSITIVE,
+            1.0 - f32::EPSILON / 2.0,
+            1.0,
+            1.0 + f32::EPSILON,
+            2.0,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            f32::NAN,
+            0.1 + 0.2,
+            1.0 / 3.0,
+        ]);
+        while !xs.len().is_multiple_of(8) {
+            xs.push(0.5);
+        }
+        for curve in &curves {
+            for radius in [10.0, 2.0, 0.75] {
+                for lanes in xs.chunks(8) {
+                    let x = f32x8::from(<[f32; 8]>::try_from(lanes).unwrap());
+                    let got = falloff8(curve, x, radius).to_array();
+                    for (i, &v) in lanes.iter().enumerate() {
+                        assert_eq!(
+                            got[i].to_bits(),
+                            curve.eval(v, radius).to_bits(),
+                            "{curve:?} at x = {v:e}, R = {radius}"
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
     fn the_eight_lane_kernel_gives_the_four_lane_results_bit_for_bit() {
         // Bones with offsets already (some −0.0, some near the clamp), pushes of every falloff
         // kind at off-lattice centres, with and without owners (a grid with holes), a tight
         // clamp: positions, zero signs and attribution must all agree.
         let mut grid = BlockGrid::new();
+        grid.set_kind_multipliers(&[1.0, 0.37, 0.0]);
         let mut base = BoneStorage::new();
         let mut id = 1;
         for z in -3i32..3 {
@@ -497,10 +581,11 @@ mod tests {
                     if (x * 7 + y * 3 + z * 5).rem_euclid(4) == 0 {
                         continue;
                     }
+                    // Three kinds: full deformation, a softened one, a rigid one.
                     let b = Block {
                         min: IVec3::new(x, y, z) * 4,
                         size: BlockSize::One,
-                        kind: BlockKindId(0),
+                        kind: BlockKindId((x + 2 * y + z).rem_euclid(5).min(2) as u16),
                     };
                     grid.insert(bevy_ecs::entity::Entity::from_raw_u32(id).unwrap(), b).unwrap();
                     base.ensure_block(&b).unwrap();
