@@ -24,9 +24,10 @@ fn ulps(a: f32, b: f32) -> u32 {
     a.abs().to_bits().abs_diff(b.abs().to_bits())
 }
 
-/// The standard configuration with the random pass off, `MaxBoneOffset` = `max_m`, and a
-/// copy of light armour at `size` named `name` with integrity `integrity` (a copy, so the
-/// test sets only the fields it means to).
+/// The standard configuration with the random pass off, `MaxBoneOffset` = `max_m`, and for
+/// each `(name, size, integrity)` a copy of light armour at `size` under that name with that
+/// integrity, added at the end of `blocks` (a copy, so a test sets only the fields it means
+/// to and the rest keep light armour's values).
 fn config_with(max_m: f32, kinds: &[(&str, BlockSize, f32)]) -> SimulationConfiguration {
     let mut cfg = SimulationConfiguration::standard();
     cfg.random_deformation.min_intensity = 0.0;
