@@ -545,3 +545,49 @@ fn a_rigid_block_destroyed_among_deformable_ones_moves_no_bone() {
     assert_eq!((log[0].pattern_bone_writes, log[0].random_bone_writes), (0, 0));
     assert_eq!(sim.bones(g).iter_nonzero().count(), 0, "no bone moves");
 }
+
+#[test]
+fn contributions_of_two_edges_to_one_bone_add() {
+    // Spec §3.6: "Contributions of several edges add." A 0.25 m block at the origin with
+    // neighbours at (−1, 0), (0, −1), (−1, −1), (0, 1), (−1, 1) (cells x, y; z = 0): edges 8
+    // and 9 (along z, both at x = 0 with the block on +x) qualify, no other. Probe table,
+    // s = 0.125, M = 0.125; unit u = (1/64) · s · M / √2 per intensity step.
+    //  Edge 8 (sp = sq = +1): cp = 0, cq = 0: (0, 0). C (0, 0) k1, P (−1, 0) k2, Q (0, −1) k3,
+    //  direction (+1, +1)/√2.
+    //  Edge 9 (sp = +1, sq = −1): cp = 0, cq = 1: ou = 0, ov = (1) mod 4 = 1; C cell
+    //  (0, 1 − 1) = bone (0, 0); P = C − ê_x = (−1, 0), Q = C + ê_y = (0, 1). Key (0,1),
+    //  ou < ov: Q closer 5, P further 6, C 4. Direction (+1, −1)/√2.
+    // Sums (x, y) in u: C (0, 0): 1·(1, 1) + 4·(1, −1) = (5, −3); (−1, 0): 2·(1, 1) +
+    // 6·(1, −1) = (8, −4); (0, −1): 3·(1, 1) = (3, 3); (0, 1): 5·(1, −1) = (5, −5). On planes
+    // z = 0 ..= ceil(1/4) = 1. Two rounded terms added: within 4 ulp.
+    let mins = [[0, 0, 0], [-1, 0, 0], [0, -1, 0], [-1, -1, 0], [0, 1, 0], [-1, 1, 0]];
+    let mins: Vec<IVec3> = mins.into_iter().map(IVec3::from_array).collect();
+    let (mut sim, g) = place_all(probe_config(), BlockSize::Quarter, &mins);
+    destroy(&mut sim, IVec3::ZERO);
+    assert_eq!(sim.world.resource::<DestructionLog>().0[0].qualified_edges, 1 << 8 | 1 << 9);
+    let u = 0.125 * 0.125 / 64.0 * core::f32::consts::FRAC_1_SQRT_2;
+    let sums = [
+        ([0, 0], [5.0, -3.0]),
+        ([-1, 0], [8.0, -4.0]),
+        ([0, -1], [3.0, 3.0]),
+        ([0, 1], [5.0, -5.0]),
+    ];
+    let bones = sim.bones(g);
+    let mut listed = Vec::new();
+    for z in 0..=1 {
+        for ([x, y], [sx, sy]) in sums {
+            let b = IVec3::new(x, y, z);
+            let (v, w) = (bones.get(b), Vec3::new(sx * u, sy * u, 0.0));
+            assert!(
+                ulps(v.x, w.x) <= 4 && ulps(v.y, w.y) <= 4 && v.z == 0.0,
+                "bone {b}: {v}, want {w}"
+            );
+            listed.push(b);
+        }
+    }
+    for (b, v) in bones.iter_stored() {
+        if !listed.contains(&b) {
+            assert_eq!(v, Vec3::ZERO, "bone {b}");
+        }
+    }
+}
