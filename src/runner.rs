@@ -76,11 +76,13 @@ pub struct RunReport {
     pub largest_offset_m: f32,
     /// Wall time of the ticks.
     pub elapsed: Duration,
-    /// Events dropped at a runtime cap (bodies in flight, explosions and impacts per tick;
-    /// docs/limits.md), over the run.
+    /// Events dropped at a runtime cap (bodies in flight, explosions and impacts per tick,
+    /// warhead detonations beyond the explosions per tick; docs/limits.md), over the run.
     pub dropped: u64,
     /// Bodies in flight despawned because their position or velocity stopped being finite.
     pub invalid: u64,
+    /// Projectile warheads detonated (on a hit or at their fuse), over the run.
+    pub detonations: u64,
 }
 
 impl RunReport {
@@ -178,12 +180,14 @@ pub fn run_scenario(
         report.hashes.push((0, built.sim.state_hash()));
     }
     let start = Instant::now();
-    let (mut dropped, mut invalid) = (0u64, 0u64);
+    let (mut dropped, mut invalid, mut detonations) = (0u64, 0u64, 0u64);
     built.run(ticks, |tick, sim| {
         let w = &sim.world;
         dropped += w.resource::<EventStats>().dropped
             + w.resource::<ExplosionStats>().dropped
-            + w.resource::<ImpactStats>().dropped;
+            + w.resource::<ImpactStats>().dropped
+            + w.resource::<ProjectileStats>().dropped;
+        detonations += w.resource::<ProjectileStats>().detonations;
         invalid += w.resource::<ProjectileStats>().invalid + w.resource::<ImpactStats>().invalid;
         for (c, t) in counts.iter_mut().zip(tick_counts(&sim.world)) {
             c.0 += t.0;
@@ -195,7 +199,7 @@ pub fn run_scenario(
         }
     });
     report.elapsed = start.elapsed();
-    (report.dropped, report.invalid) = (dropped, invalid);
+    (report.dropped, report.invalid, report.detonations) = (dropped, invalid, detonations);
     let sim = &mut built.sim;
     report.final_digest = state_digest(&mut sim.world);
     let spent = sim.world.resource::<PhaseClock>().spent;
@@ -243,6 +247,18 @@ pub fn run_scenario(
                 let got = grid_of(*grid).map(|e| sim.bones(e).get(b).length()).unwrap_or(0.0);
                 if got < *metres {
                     report.failures.push(format!("bone {bone:?} of grid {grid} moved {got:.4} m, expected at least {metres} m"));
+                }
+            }
+            Expectation::BonePushedBy { grid, bone, trigger, metres } => {
+                let b = IVec3::new(bone.0, bone.1, bone.2);
+                let got = grid_of(*grid)
+                    .map(|e| sim.bones(e).cause(b).moved_m[trigger.lane()])
+                    .unwrap_or(0.0);
+                if got < *metres {
+                    report.failures.push(format!(
+                        "bone {bone:?} of grid {grid} was pushed {got:.4} m by {trigger:?}, \
+                         expected at least {metres} m"
+                    ));
                 }
             }
             Expectation::BoneAtRest { grid, bone } => {
@@ -331,6 +347,9 @@ pub fn format_report(loaded: &LoadedScenario, r: &RunReport) -> String {
         );
     }
     let _ = writeln!(out, "  largest bone offset: {:.4} m", r.largest_offset_m);
+    if r.detonations > 0 {
+        let _ = writeln!(out, "  warheads detonated: {}", r.detonations);
+    }
     if r.dropped > 0 {
         let _ = writeln!(
             out,

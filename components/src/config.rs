@@ -222,6 +222,13 @@ impl Default for ExplosionConfiguration {
                     deformation_intensity: 0.2,
                     falloff: Falloff::Quadratic,
                 },
+                ExplosionType {
+                    name: "missile_warhead".into(),
+                    radius_m: 4.0,
+                    damage: 400.0,
+                    deformation_intensity: 0.3,
+                    falloff: Falloff::Smoothstep,
+                },
             ],
         }
     }
@@ -246,6 +253,34 @@ pub struct ProjectileDefinition {
     pub falloff: Falloff,
     /// Distance after which it despawns, in metres.
     pub max_range_m: f32,
+    /// What it carries besides its kinetic damage: an explosion it sets off (`None`: a plain
+    /// round, which only dents, damages and penetrates).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub warhead: Option<Warhead>,
+}
+
+/// A projectile's warhead: on its first hit (or at its fuse) the round stops and sets off an
+/// explosion of a configured type at that point, run in the same tick's explosion phase.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Warhead {
+    /// The explosion it sets off: an `explosion.types` name.
+    pub explosion: String,
+    /// When it detonates besides on its first hit. Default `Impact`.
+    #[serde(default)]
+    pub fuse: Fuse,
+}
+
+/// When a warhead detonates. Every fuse detonates on the round's first hit.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub enum Fuse {
+    /// Only on the first hit; a round that hits nothing vanishes at its range.
+    #[default]
+    Impact,
+    /// Also in the air, after this many metres of flight, if nothing was hit first.
+    Distance(f32),
+    /// Also where its range runs out (`max_range_m`), instead of vanishing.
+    EndOfRange,
 }
 
 /// Projectile types.
@@ -268,6 +303,7 @@ impl Default for ProjectileConfiguration {
                     soft_radius_m: 0.75,
                     falloff: Falloff::Linear,
                     max_range_m: 800.0,
+                    warhead: None,
                 },
                 ProjectileDefinition {
                     name: "large_caliber".into(),
@@ -277,6 +313,22 @@ impl Default for ProjectileConfiguration {
                     soft_radius_m: 1.5,
                     falloff: Falloff::Linear,
                     max_range_m: 1400.0,
+                    warhead: None,
+                },
+                // A slow guided round: its casing deals a little kinetic damage and makes no
+                // kinetic dent (k = 0); the dent is its warhead's blast.
+                ProjectileDefinition {
+                    name: "missile".into(),
+                    damage: 50.0,
+                    speed_mps: 150.0,
+                    deformation_coefficient: 0.0,
+                    soft_radius_m: 0.75,
+                    falloff: Falloff::Linear,
+                    max_range_m: 3000.0,
+                    warhead: Some(Warhead {
+                        explosion: "missile_warhead".into(),
+                        fuse: Fuse::Impact,
+                    }),
                 },
             ],
         }
@@ -513,6 +565,19 @@ impl SimulationConfiguration {
                 limits::dent_radius(v, &format!("{p}.soft_radius_m"), d.soft_radius_m);
                 limits::range(v, &format!("{p}.max_range_m"), d.max_range_m);
                 limits::falloff(v, &format!("{p}.falloff"), &d.falloff);
+                if let Some(w) = &d.warhead {
+                    let p = format!("{p}.warhead");
+                    if !types.iter().any(|t| t.name == w.explosion) {
+                        err(
+                            v,
+                            format!("{p}.explosion"),
+                            format!("no explosion type {:?} (explosion.types)", w.explosion),
+                        );
+                    }
+                    if let Fuse::Distance(m) = w.fuse {
+                        limits::range(v, &format!("{p}.fuse"), m);
+                    }
+                }
             }
         }
 

@@ -4,7 +4,7 @@ use bevy_ecs::prelude::*;
 use glam::{IVec3, Vec3};
 use serde::{Deserialize, Serialize};
 
-use crate::config::{FieldIssue, SimulationConfiguration, ValidationErrors};
+use crate::config::{FieldIssue, Fuse, SimulationConfiguration, ValidationErrors};
 use crate::falloff::Falloff;
 use crate::grid::GridId;
 use crate::limits;
@@ -264,6 +264,55 @@ pub struct Projectile {
     pub travelled_m: f32,
     /// Distance after which it despawns.
     pub max_range_m: f32,
+    /// Its warhead, resolved when it was fired (`None`: a plain round).
+    pub warhead: Option<ProjectileWarhead>,
+}
+
+/// What a round's warhead does, copied from its definition and explosion type when the round
+/// is fired: a configuration change while it flies does not change it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ProjectileWarhead {
+    /// Explosion radius `R` in metres.
+    pub radius_m: f32,
+    /// Explosion damage at the centre.
+    pub damage: f32,
+    /// Explosion deformation intensity `S` at the centre, 0..1 of `MaxBoneOffset`.
+    pub deformation_intensity: f32,
+    /// Decay of the explosion's damage and deformation with `d / R`.
+    pub falloff: Falloff,
+    /// When it detonates besides on the first hit.
+    pub fuse: Fuse,
+}
+
+impl ProjectileWarhead {
+    /// The warhead of `def` under `config`: its explosion type looked up by name; `None` for a
+    /// plain round, or when the type is missing (a configuration that validates always has it).
+    pub fn resolve(
+        def: &crate::config::ProjectileDefinition,
+        config: &SimulationConfiguration,
+    ) -> Option<Self> {
+        let w = def.warhead.as_ref()?;
+        let t = config.explosion.types.iter().find(|t| t.name == w.explosion)?;
+        Some(Self {
+            radius_m: t.radius_m,
+            damage: t.damage,
+            deformation_intensity: t.deformation_intensity,
+            falloff: t.falloff.clone(),
+            fuse: w.fuse,
+        })
+    }
+
+    /// The explosion it sets off at `centre_m` on `grid`.
+    pub fn explosion(&self, grid: GridId, centre_m: Vec3) -> Explosion {
+        Explosion {
+            grid,
+            centre_m,
+            radius_m: self.radius_m,
+            damage: self.damage,
+            deformation_intensity: self.deformation_intensity,
+            falloff: self.falloff.clone(),
+        }
+    }
 }
 
 /// A thrown body in flight.

@@ -408,6 +408,19 @@ pub enum Expectation {
         /// Metres.
         metres: f32,
     },
+    /// At the end, the pushes `trigger` asked of bone `bone` of grid `grid` (its cause
+    /// attribution, before the clamp) sum to at least `metres`: what dented it, not only how far.
+    BonePushedBy {
+        /// Grid id.
+        #[serde(default)]
+        grid: u32,
+        /// Lattice index.
+        bone: Cell,
+        /// `Destruction`, `Explosion`, `Projectile`, `Impact` or `Repair`.
+        trigger: dentlab_components::bones::Trigger,
+        /// Metres.
+        metres: f32,
+    },
     /// At the end, bone `bone` is at rest (within 1 µm).
     BoneAtRest {
         /// Grid id.
@@ -755,7 +768,8 @@ impl Scenario {
                     }
                     continue;
                 }
-                Expectation::BoneMovedAtLeast { grid, bone, metres } => {
+                Expectation::BoneMovedAtLeast { grid, bone, metres }
+                | Expectation::BonePushedBy { grid, bone, metres, .. } => {
                     limits::cell(c, &format!("{p}.bone"), c3(*bone));
                     limits::in_range(
                         c,

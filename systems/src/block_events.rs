@@ -13,7 +13,8 @@ use dentlab_components::prelude::*;
 pub struct EventStats {
     /// Events that found their target.
     pub applied: u64,
-    /// Events whose cell held no block, or that named an unknown grid or projectile type.
+    /// Events whose cell held no block, or that named an unknown grid or projectile type (or
+    /// a projectile type whose warhead names an unknown explosion type).
     pub missed: u64,
     /// Blocks removed or ground away (no bone moves).
     pub removed: u64,
@@ -105,7 +106,8 @@ pub fn block_event_system(
                     continue;
                 };
                 let dir = f.direction.normalize_or_zero();
-                if dir == glam::Vec3::ZERO {
+                let warhead = ProjectileWarhead::resolve(def, &config);
+                if dir == glam::Vec3::ZERO || (def.warhead.is_some() && warhead.is_none()) {
                     stats.missed += 1;
                     continue;
                 }
@@ -127,6 +129,7 @@ pub fn block_event_system(
                     falloff: def.falloff.clone(),
                     travelled_m: 0.0,
                     max_range_m: def.max_range_m,
+                    warhead,
                 });
             }
             SimEvent::ThrowImpactor(t) => {

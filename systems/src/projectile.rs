@@ -2,8 +2,14 @@
 //! on that segment are traversed exactly, in order; the first block hit takes the damage. If
 //! that destroys it the projectile penetrates with what was left over; otherwise it stops.
 //! Every hit dents the hit block's bones along the flight direction.
+//!
+//! A round with a warhead stops at its first hit, destroyed block or not (after its own
+//! kinetic dent and damage, as any round), and queues its explosion at the hit point; a fuse
+//! sets it off in flight (after a distance, or at the end of its range) if nothing was hit
+//! first. The explosion runs in the same tick's explosion phase, after every projectile.
 
 use crate::damage::apply_damage;
+use crate::explosion::MAX_EXPLOSIONS_PER_TICK;
 use crate::traverse::for_each_cell_within;
 use bevy_ecs::prelude::*;
 use dentlab_components::prelude::*;
@@ -33,6 +39,11 @@ pub struct ProjectileStats {
     /// Of those, projectiles despawned before flying because their position or velocity was
     /// not a finite number, or they started beyond [`WORLD_LIMIT_M`].
     pub invalid: u64,
+    /// Warheads detonated, on a hit or at their fuse.
+    pub detonations: u64,
+    /// Of those, detonations whose explosion was dropped because this tick's explosion queue
+    /// already held [`MAX_EXPLOSIONS_PER_TICK`].
+    pub dropped: u64,
 }
 
 /// One hit, as the projectile phase logs it.
@@ -50,8 +61,10 @@ pub struct ProjectileHit {
     pub normal: Vec3,
     /// Damage it carried into the block.
     pub damage: f32,
-    /// Whether the hit destroyed the block (the projectile then goes on with what was left).
+    /// Whether the hit destroyed the block (a plain round then goes on with what was left).
     pub destroyed: bool,
+    /// Whether the round's warhead detonated at this hit (it then stops, destroyed or not).
+    pub detonated: bool,
 }
 
 /// This tick's hits, in projectile order.
@@ -128,6 +141,7 @@ pub fn projectile_system(
     mut queue: ResMut<DestructionQueue>,
     mut stats: ResMut<ProjectileStats>,
     mut hits: ResMut<ProjectileHits>,
+    mut explosions: ResMut<ExplosionQueue>,
     mut projectiles: Query<(Entity, &mut Projectile)>,
     mut grids: Query<(&GridId, &mut BlockGrid, &mut BoneStorage)>,
     mut integrity: Query<&mut Integrity>,
@@ -153,13 +167,28 @@ pub fn projectile_system(
             continue;
         }
         let dir = p.velocity_mps.normalize_or_zero();
+        // A fuse that sets the warhead off within this step: the walk ends at the fuse point.
+        let step_len = (to - from).length();
+        let fuse_t = p.warhead.as_ref().and_then(|w| {
+            let at = match w.fuse {
+                Fuse::Impact => return None,
+                Fuse::Distance(m) if m <= p.max_range_m => m,
+                Fuse::Distance(_) => return None, // the round vanishes at its range first
+                Fuse::EndOfRange => p.max_range_m,
+            };
+            (p.travelled_m + step_len >= at).then(|| {
+                if step_len > 0.0 { ((at - p.travelled_m) / step_len).clamp(0.0, 1.0) } else { 0.0 }
+            })
+        });
+        let walk_to = fuse_t.map_or(to, |t| from + (to - from) * t);
         let mut stopped = false;
+        let mut detonate_at = None;
         if let Some((_, mut grid, mut bones)) = grids.iter_mut().find(|(id, ..)| **id == p.grid)
             && let Some(bounds) = grid.cell_bounds()
         {
             let mut damage = p.damage;
             // Only the part of the segment that can meet a block is walked.
-            for_each_cell_within(from, to, bounds, |c| {
+            for_each_cell_within(from, walk_to, bounds, |c| {
                 let Some((block_entity, block)) = grid.block_at(c.cell) else {
                     return true;
                 };
@@ -170,7 +199,7 @@ pub fn projectile_system(
                     return true;
                 }
                 stats.hits += 1;
-                let point = from + (to - from) * c.t;
+                let point = from + (walk_to - from) * c.t;
                 let r = config.block(block.kind).deformation_resistance;
                 if config.block(block.kind).uses_deformation {
                     let amount = p.deformation_coefficient * (1.0 - r) * max;
@@ -195,18 +224,36 @@ pub fn projectile_system(
                     normal: c.normal,
                     damage,
                     destroyed: outcome.destroyed,
+                    detonated: p.warhead.is_some(),
                 });
                 if outcome.destroyed {
                     stats.blocks_destroyed += 1;
                     damage = outcome.left_over;
-                    if damage > 0.0 {
+                    if damage > 0.0 && p.warhead.is_none() {
                         return true; // penetrates
                     }
+                }
+                // A warhead round stops at its first hit, destroyed block or not, and
+                // detonates there.
+                if p.warhead.is_some() {
+                    detonate_at = Some(point);
                 }
                 stopped = true;
                 false
             });
             p.damage = damage;
+        }
+        if !stopped && fuse_t.is_some() {
+            detonate_at = Some(walk_to); // nothing hit before the fuse point
+        }
+        if let (Some(at), Some(w)) = (detonate_at, &p.warhead) {
+            stats.detonations += 1;
+            if explosions.0.len() >= MAX_EXPLOSIONS_PER_TICK {
+                stats.dropped += 1;
+            } else {
+                explosions.0.push(w.explosion(p.grid, at));
+            }
+            stopped = true;
         }
         p.position_m = to;
         p.travelled_m += (to - from).length();
