@@ -544,7 +544,9 @@ impl SimulationConfiguration {
         }
 
         let types = &self.explosion.types;
-        if limits::count(v, "explosion.types", types.len(), limits::MAX_TYPES) {
+        // Warheads name explosion types: looked up only in a list that is not refused whole.
+        let types_listed = limits::count(v, "explosion.types", types.len(), limits::MAX_TYPES);
+        if types_listed {
             for (i, t) in types.iter().enumerate() {
                 let p = format!("explosion.types[{i}]");
                 unique(v, &p, &t.name, types[..i].iter().map(|o| &o.name));
@@ -567,7 +569,7 @@ impl SimulationConfiguration {
                 limits::falloff(v, &format!("{p}.falloff"), &d.falloff);
                 if let Some(w) = &d.warhead {
                     let p = format!("{p}.warhead");
-                    if !types.iter().any(|t| t.name == w.explosion) {
+                    if types_listed && !types.iter().any(|t| t.name == w.explosion) {
                         err(
                             v,
                             format!("{p}.explosion"),
@@ -795,6 +797,64 @@ mod tests {
         assert_eq!(errs.len(), 1);
         assert_eq!(errs[0].path, "explosion.types");
         assert_eq!(errs[0].message, "300 entries is over the limit of 256");
+    }
+
+    #[test]
+    fn a_warhead_must_name_a_known_explosion_type_and_a_bounded_fuse() {
+        let mut cfg = SimulationConfiguration::standard();
+        assert_eq!(cfg.projectiles.definitions[2].name, "missile");
+        cfg.projectiles.definitions[2].warhead =
+            Some(Warhead { explosion: "nuke".into(), fuse: Fuse::Distance(f32::NAN) });
+        cfg.projectiles.definitions[0].warhead =
+            Some(Warhead { explosion: "grenade".into(), fuse: Fuse::Distance(-5.0) });
+        cfg.projectiles.definitions[1].warhead =
+            Some(Warhead { explosion: "grenade".into(), fuse: Fuse::Distance(2e6) });
+        let errs = cfg.validate().unwrap_err().0;
+        let got: Vec<(&str, &str)> =
+            errs.iter().map(|e| (e.path.as_str(), e.message.as_str())).collect();
+        assert_eq!(
+            got,
+            [
+                (
+                    "projectiles.definitions[0].warhead.fuse",
+                    "-5.0 must be a finite number in (0, 1000000]"
+                ),
+                (
+                    "projectiles.definitions[1].warhead.fuse",
+                    "2000000.0 must be a finite number in (0, 1000000]"
+                ),
+                (
+                    "projectiles.definitions[2].warhead.explosion",
+                    "no explosion type \"nuke\" (explosion.types)"
+                ),
+                (
+                    "projectiles.definitions[2].warhead.fuse",
+                    "NaN must be a finite number in (0, 1000000]"
+                ),
+            ]
+        );
+    }
+
+    #[test]
+    fn a_definition_without_a_warhead_still_loads_and_the_fuse_defaults_to_impact() {
+        let cfg = SimulationConfiguration::from_ron_str(
+            "(projectiles: (definitions: [
+                (name: \"old\", damage: 1.0, speed_mps: 10.0, deformation_coefficient: 0.1,
+                 soft_radius_m: 1.0, max_range_m: 100.0),
+                (name: \"rocket\", damage: 1.0, speed_mps: 10.0, deformation_coefficient: 0.0,
+                 soft_radius_m: 1.0, max_range_m: 100.0, warhead: Some((explosion: \"grenade\"))),
+                (name: \"flak\", damage: 1.0, speed_mps: 10.0, deformation_coefficient: 0.0,
+                 soft_radius_m: 1.0, max_range_m: 100.0,
+                 warhead: Some((explosion: \"grenade\", fuse: Distance(40.0)))),
+            ]))",
+        )
+        .unwrap();
+        let d = &cfg.projectiles.definitions;
+        assert_eq!(d[0].warhead, None);
+        assert_eq!(d[1].warhead, Some(Warhead { explosion: "grenade".into(), fuse: Fuse::Impact }));
+        assert_eq!(d[2].warhead.as_ref().unwrap().fuse, Fuse::Distance(40.0));
+        // A plain round writes no `warhead` field, as before warheads existed.
+        assert!(!cfg.to_ron_string().contains("warhead: None"));
     }
 
     #[test]
