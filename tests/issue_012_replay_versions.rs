@@ -106,9 +106,16 @@ fn a_replay_is_written_as_version_2_with_its_hash_version_and_an_end_marker() {
     let r = parse_replay(Path::new("r.replay"), &text).unwrap();
     assert_eq!((r.version, r.hash_version, r.ending.clone()), (2, 1, Ending::Whole));
     assert_eq!(r.warning(), None);
-    // The same ticks as the version-1 recording of the same run.
+    // The same ticks as the version-1 recording of the same run. Its `config` line holds
+    // every section, so the default types added since (the missile and its warhead, issue
+    // 13) are in it: left out to compare.
     let v1 = load_replay(Path::new("tests/fixtures/configure_v1.replay")).unwrap();
-    assert_eq!(r.ticks, v1.ticks);
+    let mut ticks = r.ticks.clone();
+    for c in ticks.iter_mut().filter_map(|t| t.config.as_mut()) {
+        c.explosion.types.retain(|x| x.name != "missile_warhead");
+        c.projectiles.definitions.retain(|d| d.name != "missile");
+    }
+    assert_eq!(ticks, v1.ticks);
     assert_eq!(check_replay(&r).unwrap().first_divergence, None);
 }
 

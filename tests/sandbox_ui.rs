@@ -634,3 +634,68 @@ fn a_scenarios_configure_event_plays_in_the_sandbox_and_the_draft_follows_it() {
     assert_eq!(replayed, hashes);
     assert_eq!(check_replay(&r).unwrap().first_divergence, None);
 }
+
+#[test]
+fn the_shoot_tool_picks_the_missile_and_its_blast_dents_the_hull() {
+    let mut ui = SandboxUi::new(Session::new(default_scenario(), None, None).unwrap(), None);
+    ui.orbit = OrbitCamera::from_camera(&dentlab::render::Camera {
+        eye: Vec3::new(5.0, -20.0, 4.5),
+        target: Vec3::new(5.0, 2.5, 4.5),
+        fov_deg: 45.0,
+    });
+    let mut h = harness(ui);
+    h.run_steps(2);
+    // 7 picks the shoot tool; its projectile list offers the shipped missile.
+    h.key_press(egui::Key::Num7);
+    h.run_steps(2);
+    assert_eq!(h.state().tool, Tool::Shoot);
+    h.get_by_label("projectile").click();
+    h.run_steps(2);
+    h.get_by_label("missile").click();
+    h.run_steps(2);
+    assert_eq!(h.state().params.projectile, "missile");
+    h.get_by_label("warhead: missile_warhead (impact fuse)");
+    let centre = egui::pos2(700.0, 450.0);
+    h.input_mut().events.push(egui::Event::PointerMoved(centre));
+    h.run_steps(1);
+    assert!(h.state().hover.is_some(), "nothing under the cursor");
+    for pressed in [true, false] {
+        h.input_mut().events.push(egui::Event::PointerButton {
+            pos: centre,
+            button: egui::PointerButton::Primary,
+            pressed,
+            modifiers: Default::default(),
+        });
+        h.run_steps(1);
+    }
+    h.run_steps(1);
+    let s = &mut h.state_mut().session;
+    assert!(
+        matches!(&s.recorded[0].events[..], [SimEvent::FireProjectile(f)] if f.kind == "missile"),
+        "{:?}",
+        s.recorded[0].events
+    );
+    // 150 m/s from 20 m away: it hits within 10 ticks and its blast pushes the hull's bones.
+    let mut detonated = s.built.sim.world.resource::<ProjectileStats>().detonations;
+    while s.tick() < 12 {
+        s.step();
+        detonated += s.built.sim.world.resource::<ProjectileStats>().detonations;
+    }
+    assert_eq!(detonated, 1);
+    let w = &mut s.built.sim.world;
+    let grids: Vec<bevy_ecs::entity::Entity> = w
+        .query_filtered::<bevy_ecs::entity::Entity, bevy_ecs::query::With<GridId>>()
+        .iter(w)
+        .collect();
+    let by_blast: usize = grids
+        .iter()
+        .map(|g| {
+            let bones = w.get::<BoneStorage>(*g).unwrap();
+            bones
+                .iter_nonzero()
+                .filter(|(b, _)| bones.cause(*b).last == Some(Trigger::Explosion))
+                .count()
+        })
+        .sum();
+    assert!(by_blast > 10, "{by_blast} bones moved by the blast");
+}

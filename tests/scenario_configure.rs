@@ -159,9 +159,11 @@ fn an_invalid_configure_event_is_listed_with_its_field_path() {
 
 #[test]
 fn events_after_a_configure_event_resolve_their_types_under_it() {
-    // A grenade made bigger from tick 5: the explosion at tick 7 takes the new radius.
+    // A grenade made bigger from tick 5: the explosion at tick 7 takes the new radius. (The
+    // section is replaced whole, so it keeps the type the default missile's warhead names.)
     let bigger = r#"        (tick: 5, event: Configure(config: (explosion: (types: [
             (name: "grenade", radius_m: 9.0, damage: 10.0, deformation_intensity: 0.2, falloff: Linear),
+            (name: "missile_warhead", radius_m: 4.0, damage: 400.0, deformation_intensity: 0.3),
         ])))),"#;
     let text = scenario(bigger);
     let loaded = parse_scenario(Path::new("configure.ron"), &text).unwrap();

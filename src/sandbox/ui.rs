@@ -650,6 +650,17 @@ impl SandboxUi {
                             ui.selectable_value(&mut p.projectile, d.name.clone(), &d.name);
                         }
                     });
+                let def = c.projectiles.definitions.iter().find(|d| d.name == p.projectile);
+                if let Some(w) = def.and_then(|d| d.warhead.as_ref()) {
+                    let fuse = match w.fuse {
+                        Fuse::Impact => "impact fuse".to_string(),
+                        Fuse::Distance(m) => format!("impact or {m} m fuse"),
+                        Fuse::EndOfRange => "impact or end-of-range fuse".to_string(),
+                    };
+                    ui.label(format!("warhead: {} ({fuse})", w.explosion)).on_hover_text(
+                        "stops at its first hit and explodes there, in the same tick",
+                    );
+                }
                 let mut own = p.projectile_speed.is_some();
                 ui.checkbox(&mut own, "own speed");
                 if own {
@@ -857,6 +868,7 @@ impl SandboxUi {
             impact_plot(ui, s, d.bone_deformation.max_bone_offset_m);
         });
         egui::CollapsingHeader::new("Projectiles").show(ui, |ui| {
+            let blasts: Vec<String> = d.explosion.types.iter().map(|t| t.name.clone()).collect();
             for p in &mut d.projectiles.definitions {
                 ui.strong(&p.name);
                 ui.add(egui::DragValue::new(&mut p.damage).prefix("damage "));
@@ -871,6 +883,27 @@ impl SandboxUi {
                         .suffix(" m"),
                 );
                 ui.add(egui::DragValue::new(&mut p.max_range_m).prefix("range ").suffix(" m"));
+                if let Some(w) = &mut p.warhead {
+                    egui::ComboBox::from_id_salt(("warhead", p.name.as_str()))
+                        .selected_text(format!("warhead {}", w.explosion))
+                        .show_ui(ui, |ui| {
+                            for b in &blasts {
+                                ui.selectable_value(&mut w.explosion, b.clone(), b);
+                            }
+                        });
+                    ui.horizontal(|ui| {
+                        let distance = match w.fuse {
+                            Fuse::Distance(m) => m,
+                            _ => 100.0,
+                        };
+                        ui.selectable_value(&mut w.fuse, Fuse::Impact, "impact fuse");
+                        ui.selectable_value(&mut w.fuse, Fuse::Distance(distance), "distance");
+                        ui.selectable_value(&mut w.fuse, Fuse::EndOfRange, "end of range");
+                        if let Fuse::Distance(m) = &mut w.fuse {
+                            ui.add(egui::DragValue::new(m).suffix(" m"));
+                        }
+                    });
+                }
             }
         });
         egui::CollapsingHeader::new("Blocks").show(ui, |ui| {
