@@ -8,11 +8,14 @@
 //! state-hash version, [`STATE_HASH_VERSION`]) follow the first line, one `NAME VALUE` line
 //! each. `docs/formats.md` holds the table of every kind and version.
 
-/// The version of the state hash (`Simulation::state_hash`: the canonical bytes it reads and
-/// how it digests them). Recorded in every replay and journal (`hash-version N`) so that a file
-/// recorded under an older hash can be checked against that hash or refused, never compared
-/// against the wrong one.
-pub const STATE_HASH_VERSION: u32 = 1;
+use dentlab_components::hash::StateHashVersion;
+
+/// The version of the state hash this build records (`Simulation::state_hash`: the canonical
+/// bytes it reads and how it digests them, [`StateHashVersion::LATEST`]). Recorded in every
+/// replay and journal (`hash-version N`) so that a file recorded under an older hash is
+/// checked against that hash ([`check_hash_version`]) or refused, never compared against the
+/// wrong one.
+pub const STATE_HASH_VERSION: u32 = StateHashVersion::LATEST.number();
 
 /// A kind of file dentlab writes and reads back.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -93,21 +96,31 @@ impl FileKind {
     }
 }
 
-/// Checks a header's `hash-version N` value against [`STATE_HASH_VERSION`].
+/// The state-hash version a header's `hash-version N` value names, if this build computes it
+/// (every version up to [`STATE_HASH_VERSION`] stays computable).
 ///
 /// # Errors
-/// What is needed when the file was recorded under another state hash (its hashes cannot be
-/// compared with this build's).
-pub fn check_hash_version(v: u32) -> Result<(), String> {
-    if v == STATE_HASH_VERSION {
-        Ok(())
-    } else {
-        Err(format!(
-            "recorded under state-hash version {v}; this dentlab computes version \
-             {STATE_HASH_VERSION}, so its hashes cannot be checked here: use a dentlab of \
-             state-hash version {v}"
-        ))
-    }
+/// What is needed when the file was recorded under a state hash this build does not compute
+/// (its hashes cannot be compared with this build's).
+pub fn check_hash_version(v: u32) -> Result<StateHashVersion, String> {
+    StateHashVersion::from_number(v).ok_or_else(|| {
+        let known: Vec<String> =
+            StateHashVersion::ALL.iter().map(|v| v.number().to_string()).collect();
+        let known = match known.as_slice() {
+            [one] => format!("version {one}"),
+            [init @ .., last] => format!("versions {} and {last}", init.join(", ")),
+            [] => "no version".into(),
+        };
+        let needed = if v > STATE_HASH_VERSION {
+            "a newer dentlab is needed".to_string()
+        } else {
+            format!("use a dentlab of state-hash version {v}")
+        };
+        format!(
+            "recorded under state-hash version {v}; this dentlab computes state-hash {known}, \
+             so its hashes cannot be checked here: {needed}"
+        )
+    })
 }
 
 #[cfg(test)]
@@ -133,9 +146,17 @@ mod tests {
     }
 
     #[test]
-    fn another_state_hash_is_refused_with_the_version_needed() {
-        assert_eq!(check_hash_version(STATE_HASH_VERSION), Ok(()));
-        let e = check_hash_version(STATE_HASH_VERSION + 1).unwrap_err();
-        assert!(e.contains(&format!("state-hash version {}", STATE_HASH_VERSION + 1)), "{e}");
+    fn both_state_hash_versions_are_checked_and_others_are_refused_with_the_version_needed() {
+        assert_eq!(STATE_HASH_VERSION, 2);
+        assert_eq!(check_hash_version(1), Ok(StateHashVersion::V1));
+        assert_eq!(check_hash_version(2), Ok(StateHashVersion::V2));
+        let e = check_hash_version(3).unwrap_err();
+        assert_eq!(
+            e,
+            "recorded under state-hash version 3; this dentlab computes state-hash versions 1 \
+             and 2, so its hashes cannot be checked here: a newer dentlab is needed"
+        );
+        let e = check_hash_version(0).unwrap_err();
+        assert!(e.contains("state-hash version 0") && e.contains("versions 1 and 2"), "{e}");
     }
 }

@@ -2,7 +2,7 @@
 //! the state hash it reached. Running a replay feeds the same inputs and checks every hash.
 //!
 //! The format (`docs/formats.md`, `docs/scenarios.md`) is line-oriented so it can be written
-//! as the session goes: `dentlab-replay 2`, `hash-version 1`, `scenario BYTES` and the
+//! as the session goes: `dentlab-replay 2`, `hash-version 2`, `scenario BYTES` and the
 //! scenario's RON, then per tick `tick N HASH EVENTS` followed by one `event RON` line per
 //! input, and at the end `end TICKS`. A configuration changed before tick N (a sandbox's tuning
 //! mid-run, a scenario's `Configure`) is a `config RON` line (every section) just before that
@@ -330,7 +330,7 @@ pub fn parse_replay(path: &Path, text: &str) -> Result<Replay, ScenarioError> {
         check_hash_version(v).map_err(|m| bad(lines.no, 14, m))?;
         v
     } else {
-        STATE_HASH_VERSION
+        1 // version-1 files were all recorded under state-hash version 1
     };
     let l = lines.next();
     let header = whole(l, "scenario", bad, lines.no)?;
@@ -574,6 +574,16 @@ pub struct ReplayCheck {
 
 /// Replays the recorded inputs and compares every tick's hash.
 pub fn check_replay(replay: &Replay) -> Result<ReplayCheck, ScenarioError> {
+    // The hashes are compared under the version they were recorded under (a loaded replay's
+    // version is one this build computes: `parse_replay` refuses others).
+    let version =
+        check_hash_version(replay.hash_version).map_err(|message| ScenarioError::Invalid {
+            path: replay.scenario.path.clone(),
+            issues: vec![dentlab_components::config::FieldIssue {
+                path: "hash-version".into(),
+                message,
+            }],
+        })?;
     let mut built = build_simulation(&replay.scenario, None)?;
     let sim = &mut built.sim;
     let mut check = ReplayCheck::default();
@@ -586,7 +596,7 @@ pub fn check_replay(replay: &Replay) -> Result<ReplayCheck, ScenarioError> {
         }
         sim.step();
         check.ticks += 1;
-        let got = sim.state_hash();
+        let got = sim.state_hash_v(version);
         if got != t.hash {
             check.first_divergence = Some((t.tick, t.hash, got));
             break;

@@ -164,4 +164,6 @@ fn the_reference_run_hashes_to_its_golden_value() {
     );
 }
 
-const GOLDEN_FINAL_HASH: u64 = 0x6d2b9844a19a9523;
+/// Under state-hash version 2 (version 1 gave 0x6d2b9844a19a9523; version 1 stays pinned by
+/// the version-1 replays in `tests/fixtures`, which still check).
+const GOLDEN_FINAL_HASH: u64 = 0x1a026c1f97d9bafe;

@@ -3,7 +3,7 @@
 //! corrupt line in the middle was called "truncated" and the rest silently dropped; tick
 //! numbers were never checked; the truncation warning printed the whole cut line (20 MB) to
 //! stderr; a scenario length that fell inside a multi-byte character panicked
-//! (`&rest[..len]`). Now: version 2 (`dentlab-replay 2`, `hash-version 1`, `end TICKS`),
+//! (`&rest[..len]`). Now: version 2 (`dentlab-replay 2`, `hash-version N`, `end TICKS`),
 //! version 1 still loads (with a warning), other versions are refused saying what is needed,
 //! and every line out of place is an error `file:line:column: what was expected` (exit 2).
 
@@ -97,20 +97,21 @@ fn a_version_1_replay_that_tightens_the_limits_diverges_on_that_tick_and_says_wh
 #[test]
 fn a_replay_is_written_as_version_2_with_its_hash_version_and_an_end_marker() {
     let text = recorded();
-    assert!(text.starts_with("dentlab-replay 2\nhash-version 1\nscenario "), "{}", &text[..60]);
-    assert!(
-        text.ends_with("\ntick 10 0xf186c7d16dbbc0cb 0\nend 10\n"),
-        "{}",
-        &text[text.len() - 80..]
-    );
+    assert!(text.starts_with("dentlab-replay 2\nhash-version 2\nscenario "), "{}", &text[..60]);
+    assert!(text.ends_with(" 0\nend 10\n"), "{}", &text[text.len() - 80..]);
     let r = parse_replay(Path::new("r.replay"), &text).unwrap();
-    assert_eq!((r.version, r.hash_version, r.ending.clone()), (2, 1, Ending::Whole));
+    assert_eq!((r.version, r.hash_version, r.ending.clone()), (2, 2, Ending::Whole));
     assert_eq!(r.warning(), None);
     // The same ticks as the version-1 recording of the same run. Its `config` line holds
     // every section, so the default types added since (the missile and its warhead, issue
     // 13) are in it: left out to compare.
     let v1 = load_replay(Path::new("tests/fixtures/configure_v1.replay")).unwrap();
+    // Its hashes are state-hash version 2's (issue 13): every tick's differs from version 1's.
     let mut ticks = r.ticks.clone();
+    for (t, old) in ticks.iter_mut().zip(&v1.ticks) {
+        assert_ne!(t.hash, old.hash, "tick {}", t.tick);
+        t.hash = old.hash;
+    }
     for c in ticks.iter_mut().filter_map(|t| t.config.as_mut()) {
         c.explosion.types.retain(|x| x.name != "missile_warhead");
         c.projectiles.definitions.retain(|d| d.name != "missile");
@@ -127,10 +128,11 @@ fn other_versions_are_refused_saying_which_version_is_needed() {
     assert!(e.starts_with("r.replay:1:16: "), "{e}");
     assert!(e.contains("version 3") && e.contains("versions 1 and 2"), "{e}");
     assert!(e.contains("newer dentlab is needed"), "{e}");
-    let hash = text.replacen("hash-version 1", "hash-version 2", 1);
+    let hash = text.replacen("hash-version 2", "hash-version 3", 1);
     let e = error_of(&hash);
     assert!(e.starts_with("r.replay:2:14: "), "{e}");
-    assert!(e.contains("state-hash version 2") && e.contains("computes version 1"), "{e}");
+    assert!(e.contains("state-hash version 3") && e.contains("versions 1 and 2"), "{e}");
+    assert!(e.contains("a newer dentlab is needed"), "{e}");
     // Through the command line: exit 2, the file and line named.
     let path = tmp("v3.replay");
     std::fs::write(&path, &newer).unwrap();
@@ -138,7 +140,7 @@ fn other_versions_are_refused_saying_which_version_is_needed() {
     assert_eq!(code, Some(2), "{stderr}");
     assert!(stderr.contains(&format!("{}:1:16:", path.display())), "{stderr}");
     // A version-2 file without its hash version says what it expected there.
-    let e = error_of(&text.replacen("hash-version 1\n", "", 1));
+    let e = error_of(&text.replacen("hash-version 2\n", "", 1));
     assert!(e.starts_with("r.replay:2:1: expected `hash-version N`"), "{e}");
 }
 
@@ -210,11 +212,12 @@ fn a_malformed_line_in_the_middle_is_an_error_naming_its_line() {
     let text = recorded();
     // A tick header without its hash.
     let l = line_of(&text, "tick 4 ");
-    let bad = text.replacen("tick 4 0x9835867cd239ee76 0", "tick 4 0", 1);
+    let tick4 = text.lines().nth(l - 1).unwrap();
+    let bad = text.replacen(tick4, "tick 4 0", 1);
     let e = error_of(&bad);
     assert!(e.starts_with(&format!("r.replay:{l}:1: expected `tick N HASH EVENTS`")), "{e}");
     // A hash that is not one.
-    let bad = text.replacen("tick 4 0x9835867cd239ee76 0", "tick 4 0x98358g7cd239ee76 0", 1);
+    let bad = text.replacen(tick4, "tick 4 0x98358g7cd239ee76 0", 1);
     let e = error_of(&bad);
     assert!(e.starts_with(&format!("r.replay:{l}:8: expected a state hash")), "{e}");
     // An event line that does not parse: the column of the RON error.
@@ -365,4 +368,28 @@ fn only_regular_files_are_taken_for_replays() {
     assert!(!dentlab::replay::is_replay(Path::new("/dev/zero")));
     assert!(!dentlab::replay::is_replay(Path::new("scenarios")));
     assert!(!dentlab::replay::is_replay(Path::new("scenarios/sandbox.ron")));
+}
+
+#[test]
+fn a_version_2_replay_recorded_under_state_hash_1_checks_against_version_1() {
+    // The version-1 fixture's ticks under a version-2 header that says `hash-version 1` (as
+    // this format was written before state-hash version 2) and its end marker: its hashes are
+    // compared under version 1, so it reproduces; the same file claiming version 2 does not.
+    let text = std::fs::read_to_string("tests/fixtures/configure_v1.replay").unwrap();
+    let v2 = format!(
+        "{}end 10\n",
+        text.replacen("dentlab-replay 1\n", "dentlab-replay 2\nhash-version 1\n", 1)
+    );
+    let r = parse_replay(Path::new("r.replay"), &v2).unwrap();
+    assert_eq!((r.version, r.hash_version, r.ending.clone()), (2, 1, Ending::Whole));
+    assert_eq!(check_replay(&r).unwrap().first_divergence, None);
+    let path = tmp("hash1.replay");
+    std::fs::write(&path, &v2).unwrap();
+    let (code, stdout, stderr) = dentlab_run(&path);
+    assert_eq!(code, Some(0), "{stderr}");
+    assert!(stdout.contains("replay of 10 ticks reproduces every recorded hash"), "{stdout}");
+    let claimed = v2.replacen("hash-version 1", "hash-version 2", 1);
+    let r = parse_replay(Path::new("r.replay"), &claimed).unwrap();
+    let (tick, want, _) = check_replay(&r).unwrap().first_divergence.unwrap();
+    assert_eq!((tick, want), (1, 0xc727edbdba69c65f));
 }

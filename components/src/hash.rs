@@ -1,10 +1,14 @@
 //! The canonical state hash: bones and blocks, independent of entity ids, spawn order,
 //! allocation order and platform.
+//!
+//! It is versioned ([`StateHashVersion`]): replays and journals record the version their
+//! hashes were computed under, and every version this build knows stays computable
+//! ([`state_digest_v`]), so a file recorded under an older one still checks.
 
 use crate::block::{Block, GridMember, Integrity};
 use crate::bones::BoneStorage;
 use crate::config::SimulationConfiguration;
-use crate::events::{Impactor, Projectile};
+use crate::events::{FixedStep, Impactor, Projectile, SpawnCounter};
 use crate::grid::GridId;
 use bevy_ecs::prelude::*;
 use glam::{IVec3, Vec3};
@@ -26,6 +30,10 @@ impl StateHasher {
     fn feed(&mut self, b: &[u8]) {
         self.0.update(b);
         self.1 += b.len() as u64;
+    }
+    /// Feeds bytes as they are (no length prefix): the canonical encoder's tags.
+    pub(crate) fn raw(&mut self, b: &[u8]) {
+        self.feed(b);
     }
     /// Bytes fed so far: with the digest, the golden `(byte length, digest)` pair.
     pub fn len(&self) -> u64 {
@@ -87,14 +95,58 @@ pub fn hash_bones(h: &mut StateHasher, bones: &BoneStorage) {
     h.u64(count);
 }
 
-/// The state hash of a world: for every grid in [`GridId`] order, its blocks sorted by
-/// position (position, size, type name, integrity) and its non-zero bones.
+/// A version of the state hash: which canonical bytes it reads. Every version stays
+/// computable, so a replay recorded under an older one still checks against it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum StateHashVersion {
+    /// For every grid in [`GridId`] order its blocks sorted by position (position, size, type
+    /// name, integrity) and its non-zero bones; then projectiles in flight by spawn number
+    /// (number, grid, position, velocity, damage, distance flown) and thrown bodies (number,
+    /// grid, position, velocity, age in ticks).
+    V1 = 1,
+    /// Version 1's bytes for the grids, then everything else that can change a later tick:
+    /// every field of each projectile (its dent's `k`, soft radius and falloff, its range and
+    /// its warhead included), every field of each thrown body (mass, radius and restitution
+    /// included), the spawn counter, the fixed step, and the configuration in force
+    /// (encoded canonically: [`crate::canonical`]).
+    V2 = 2,
+}
+
+impl StateHashVersion {
+    /// The version this build computes for new files.
+    pub const LATEST: Self = Self::V2;
+    /// Every version this build computes, oldest first.
+    pub const ALL: [Self; 2] = [Self::V1, Self::V2];
+
+    /// Its number, as files record it (`hash-version 2`).
+    pub const fn number(self) -> u32 {
+        self as u32
+    }
+
+    /// The version numbered `n`, if this build computes it.
+    pub fn from_number(n: u32) -> Option<Self> {
+        Self::ALL.into_iter().find(|v| v.number() == n)
+    }
+}
+
+/// The state hash of a world under [`StateHashVersion::LATEST`].
 pub fn state_hash(world: &mut World) -> u64 {
     state_digest(world).1
 }
 
-/// The canonical state's `(byte length, xxh3 digest)`: what golden files store.
+/// The state hash of a world under `version`.
+pub fn state_hash_v(world: &mut World, version: StateHashVersion) -> u64 {
+    state_digest_v(world, version).1
+}
+
+/// The canonical state's `(byte length, xxh3 digest)` under [`StateHashVersion::LATEST`]:
+/// what golden files store.
 pub fn state_digest(world: &mut World) -> (u64, u64) {
+    state_digest_v(world, StateHashVersion::LATEST)
+}
+
+/// The canonical state's `(byte length, xxh3 digest)` under `version`.
+pub fn state_digest_v(world: &mut World, version: StateHashVersion) -> (u64, u64) {
     let mut grids: Vec<(GridId, Entity)> =
         world.query::<(Entity, &GridId)>().iter(world).map(|(e, id)| (*id, e)).collect();
     grids.sort();
@@ -137,6 +189,23 @@ pub fn state_digest(world: &mut World) -> (u64, u64) {
         h.vec3(p.velocity_mps);
         h.f32(p.damage);
         h.f32(p.travelled_m);
+        if version >= StateHashVersion::V2 {
+            h.f32(p.deformation_coefficient);
+            h.f32(p.soft_radius_m);
+            canonical(&mut h, &p.falloff);
+            h.f32(p.max_range_m);
+            match &p.warhead {
+                None => h.u32(0),
+                Some(w) => {
+                    h.u32(1);
+                    h.f32(w.radius_m);
+                    h.f32(w.damage);
+                    h.f32(w.deformation_intensity);
+                    canonical(&mut h, &w.falloff);
+                    canonical(&mut h, &w.fuse);
+                }
+            }
+        }
     }
     let mut impactors: Vec<Impactor> = world.query::<&Impactor>().iter(world).cloned().collect();
     impactors.sort_by_key(|i| i.id);
@@ -147,8 +216,32 @@ pub fn state_digest(world: &mut World) -> (u64, u64) {
         h.vec3(i.position_m);
         h.vec3(i.velocity_mps);
         h.u32(i.age_ticks);
+        if version >= StateHashVersion::V2 {
+            h.f32(i.mass_kg);
+            h.f32(i.radius_m);
+            h.f32(i.restitution);
+        }
+    }
+    if version >= StateHashVersion::V2 {
+        h.u64(world.get_resource::<SpawnCounter>().map_or(0, |s| s.0));
+        h.f32(world.get_resource::<FixedStep>().map_or(0.0, |s| s.0));
+        match world.get_resource::<SimulationConfiguration>() {
+            None => h.u32(0),
+            Some(c) => {
+                h.u32(1);
+                canonical(&mut h, c);
+            }
+        }
     }
     (h.len(), h.finish())
+}
+
+/// Feeds a value's canonical encoding; dentlab's types always encode (they hold no sequence
+/// of unknown length), so a failure is a bug in this module, fed as a marker.
+fn canonical<T: serde::Serialize + ?Sized>(h: &mut StateHasher, v: &T) {
+    if crate::canonical::feed(h, v).is_err() {
+        h.u32(u32::MAX);
+    }
 }
 
 #[cfg(test)]

@@ -2,6 +2,7 @@
 
 pub mod block;
 pub mod bones;
+pub mod canonical;
 pub mod chunked;
 pub mod config;
 pub mod delta;
@@ -19,7 +20,9 @@ pub use delta::*;
 pub use events::*;
 pub use falloff::Falloff;
 pub use grid::*;
-pub use hash::{StateHasher, state_digest, state_hash};
+pub use hash::{
+    StateHashVersion, StateHasher, state_digest, state_digest_v, state_hash, state_hash_v,
+};
 pub use world::*;
 
 /// Everything a system or app usually needs.
@@ -31,6 +34,8 @@ pub mod prelude {
     pub use crate::events::*;
     pub use crate::falloff::Falloff;
     pub use crate::grid::*;
-    pub use crate::hash::{StateHasher, state_digest, state_hash};
+    pub use crate::hash::{
+        StateHashVersion, StateHasher, state_digest, state_digest_v, state_hash, state_hash_v,
+    };
     pub use crate::world::*;
 }

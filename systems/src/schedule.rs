@@ -204,8 +204,13 @@ impl Simulation {
         self.world.resource::<SimulationTick>().0
     }
 
-    /// The canonical state hash.
+    /// The canonical state hash ([`StateHashVersion::LATEST`]).
     pub fn state_hash(&mut self) -> u64 {
         state_hash(&mut self.world)
+    }
+
+    /// The canonical state hash under `version` (to check a file recorded under it).
+    pub fn state_hash_v(&mut self, version: StateHashVersion) -> u64 {
+        state_hash_v(&mut self.world, version)
     }
 }
