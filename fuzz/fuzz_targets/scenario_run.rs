@@ -74,22 +74,39 @@ fn config_change(c: &mut Choices) -> String {
             c.num(),
             c.num()
         ),
+        // The missile's warhead names `missile_warhead`: a section replacing the types keeps it.
         1 => format!(
             "explosion: Some((types: [(name: \"warhead\", radius_m: {}, damage: {}, \
-             deformation_intensity: {}, falloff: {})]))",
+             deformation_intensity: {}, falloff: {}), (name: \"missile_warhead\", radius_m: {}, \
+             damage: {}, deformation_intensity: {})]))",
             c.num(),
             c.num(),
             c.num(),
-            c.falloff()
-        ),
-        2 => format!(
-            "projectiles: Some((definitions: [(name: \"small_caliber\", damage: {}, speed_mps: {}, \
-             deformation_coefficient: {}, soft_radius_m: {}, max_range_m: {})]))",
-            c.num(),
-            c.num(),
+            c.falloff(),
             c.num(),
             c.num(),
             c.num()
+        ),
+        2 => format!(
+            "projectiles: Some((definitions: [(name: \"small_caliber\", damage: {}, speed_mps: {}, \
+             deformation_coefficient: {}, soft_radius_m: {}, max_range_m: {}), (name: \"missile\", \
+             damage: {}, speed_mps: {}, deformation_coefficient: {}, soft_radius_m: {}, \
+             max_range_m: {}, warhead: Some((explosion: \"missile_warhead\", fuse: {})))]))",
+            c.num(),
+            c.num(),
+            c.num(),
+            c.num(),
+            c.num(),
+            c.num(),
+            c.num(),
+            c.num(),
+            c.num(),
+            c.num(),
+            match c.below(3) {
+                0 => "Impact".to_string(),
+                1 => format!("Distance({})", c.num()),
+                _ => "EndOfRange".to_string(),
+            }
         ),
         _ => format!(
             "grid_impact_damage_settings: Some((cosmetic_radius_m: {}, cosmetic_max: {}))",
@@ -115,9 +132,10 @@ fn event(c: &mut Choices) -> String {
             c.falloff()
         ),
         5 => format!(
-            "Fire(from: {}, direction: {}, kind: \"small_caliber\", speed_mps: Some({}))",
+            "Fire(from: {}, direction: {}, kind: {:?}, speed_mps: Some({}))",
             c.metres(),
             c.metres(),
+            if c.below(2) == 0 { "small_caliber" } else { "missile" },
             c.num()
         ),
         6 => format!("Impact(at: {}, normal: {}, impulse: {})", c.metres(), c.metres(), c.num()),
