@@ -579,7 +579,18 @@ impl SimulationConfiguration {
                         err(
                             v,
                             format!("{p}.explosion"),
-                            format!("no explosion type {:?} (explosion.types)", w.explosion),
+                            format!(
+                                "no explosion type {:?} in explosion.types (it has {}): a list \
+                                 given there replaces the shipped one whole, so it must hold \
+                                 every type the warheads name (the shipped missile's is \
+                                 \"missile_warhead\")",
+                                w.explosion,
+                                types
+                                    .iter()
+                                    .map(|t| format!("{:?}", t.name))
+                                    .collect::<Vec<_>>()
+                                    .join(", ")
+                            ),
                         );
                     }
                     if let Fuse::Distance(m) = w.fuse {
@@ -832,7 +843,10 @@ mod tests {
                 ),
                 (
                     "projectiles.definitions[2].warhead.explosion",
-                    "no explosion type \"nuke\" (explosion.types)"
+                    "no explosion type \"nuke\" in explosion.types (it has \"warhead\", \
+                     \"grenade\", \"missile_warhead\"): a list given there replaces the \
+                     shipped one whole, so it must hold every type the warheads name (the \
+                     shipped missile's is \"missile_warhead\")"
                 ),
                 (
                     "projectiles.definitions[2].warhead.fuse",

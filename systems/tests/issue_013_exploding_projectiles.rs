@@ -291,5 +291,12 @@ fn a_warhead_naming_an_unknown_explosion_type_is_refused_with_its_path() {
     let errs = cfg.validate().unwrap_err().0;
     assert_eq!(errs.len(), 1);
     assert_eq!(errs[0].path, "projectiles.definitions[3].warhead.explosion");
-    assert_eq!(errs[0].message, "no explosion type \"test_blast\" (explosion.types)");
+    assert!(
+        errs[0].message.starts_with(
+            "no explosion type \"test_blast\" in explosion.types (it has \"warhead\", \
+             \"grenade\", \"missile_warhead\")"
+        ),
+        "{}",
+        errs[0].message
+    );
 }
