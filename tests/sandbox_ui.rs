@@ -255,6 +255,34 @@ fn tuning_changes_the_configuration_from_the_next_tick() {
 }
 
 #[test]
+fn tuning_blocks_shows_and_applies_the_deformation_multiplier() {
+    // Tuning › Blocks has a multiplier column (and the rigid switch); a draft that softens
+    // light armour applies from the next tick, and the grid's bones take it (spec §2).
+    let mut h =
+        harness(SandboxUi::new(Session::new(default_scenario(), None, None).unwrap(), None));
+    h.state_mut().tab = Tab::Tuning;
+    h.run_steps(2);
+    h.get_by_label("Blocks").click();
+    h.run_steps(2);
+    assert!(h.query_by_label("multiplier").is_some(), "the column is shown");
+    assert!(h.query_by_label("deforms").is_some(), "the rigid switch is shown");
+    let ui = h.state_mut();
+    for b in ui.draft.blocks.iter_mut().filter(|b| b.name == "light_armor") {
+        b.deformation_multiplier = 0.5;
+    }
+    ui.logic(0.0, 0.0);
+    ui.session.step();
+    let light = ui.session.config().blocks.iter().find(|b| b.name == "light_armor").unwrap();
+    assert_eq!(light.deformation_multiplier, 0.5);
+    // Bone (2, 0, 6) lies in the hull's 1 m light armour wall only (cells x 8, y 0, z 24);
+    // bone (1, 1, 0) in the heavy 2.5 m keel only.
+    let (_, g) = ui.session.grids()[0];
+    let grid = ui.session.built.sim.grid(g);
+    assert_eq!(grid.bone_multiplier(IVec3::new(2, 0, 6)), 0.5);
+    assert_eq!(grid.bone_multiplier(IVec3::new(1, 1, 0)), 1.0);
+}
+
+#[test]
 fn the_calibration_auto_fit_proposes_the_table() {
     let mut ui = SandboxUi::new(Session::new(default_scenario(), None, None).unwrap(), None);
     for e in &mut ui.draft.cube_grid_deformation.corner_deformation_intensities {
@@ -633,4 +661,69 @@ fn a_scenarios_configure_event_plays_in_the_sandbox_and_the_draft_follows_it() {
     let replayed: Vec<(u64, u64)> = r.ticks.iter().map(|t| (t.tick, t.hash)).collect();
     assert_eq!(replayed, hashes);
     assert_eq!(check_replay(&r).unwrap().first_divergence, None);
+}
+
+#[test]
+fn the_shoot_tool_picks_the_missile_and_its_blast_dents_the_hull() {
+    let mut ui = SandboxUi::new(Session::new(default_scenario(), None, None).unwrap(), None);
+    ui.orbit = OrbitCamera::from_camera(&dentlab::render::Camera {
+        eye: Vec3::new(5.0, -20.0, 4.5),
+        target: Vec3::new(5.0, 2.5, 4.5),
+        fov_deg: 45.0,
+    });
+    let mut h = harness(ui);
+    h.run_steps(2);
+    // 7 picks the shoot tool; its projectile list offers the shipped missile.
+    h.key_press(egui::Key::Num7);
+    h.run_steps(2);
+    assert_eq!(h.state().tool, Tool::Shoot);
+    h.get_by_label("projectile").click();
+    h.run_steps(2);
+    h.get_by_label("missile").click();
+    h.run_steps(2);
+    assert_eq!(h.state().params.projectile, "missile");
+    h.get_by_label("warhead: missile_warhead (impact fuse)");
+    let centre = egui::pos2(700.0, 450.0);
+    h.input_mut().events.push(egui::Event::PointerMoved(centre));
+    h.run_steps(1);
+    assert!(h.state().hover.is_some(), "nothing under the cursor");
+    for pressed in [true, false] {
+        h.input_mut().events.push(egui::Event::PointerButton {
+            pos: centre,
+            button: egui::PointerButton::Primary,
+            pressed,
+            modifiers: Default::default(),
+        });
+        h.run_steps(1);
+    }
+    h.run_steps(1);
+    let s = &mut h.state_mut().session;
+    assert!(
+        matches!(&s.recorded[0].events[..], [SimEvent::FireProjectile(f)] if f.kind == "missile"),
+        "{:?}",
+        s.recorded[0].events
+    );
+    // 150 m/s from 20 m away: it hits within 10 ticks and its blast pushes the hull's bones.
+    let mut detonated = s.built.sim.world.resource::<ProjectileStats>().detonations;
+    while s.tick() < 12 {
+        s.step();
+        detonated += s.built.sim.world.resource::<ProjectileStats>().detonations;
+    }
+    assert_eq!(detonated, 1);
+    let w = &mut s.built.sim.world;
+    let grids: Vec<bevy_ecs::entity::Entity> = w
+        .query_filtered::<bevy_ecs::entity::Entity, bevy_ecs::query::With<GridId>>()
+        .iter(w)
+        .collect();
+    let by_blast: usize = grids
+        .iter()
+        .map(|g| {
+            let bones = w.get::<BoneStorage>(*g).unwrap();
+            bones
+                .iter_nonzero()
+                .filter(|(b, _)| bones.cause(*b).last == Some(Trigger::Explosion))
+                .count()
+        })
+        .sum();
+    assert!(by_blast > 10, "{by_blast} bones moved by the blast");
 }

@@ -222,6 +222,13 @@ impl Default for ExplosionConfiguration {
                     deformation_intensity: 0.2,
                     falloff: Falloff::Quadratic,
                 },
+                ExplosionType {
+                    name: "missile_warhead".into(),
+                    radius_m: 4.0,
+                    damage: 400.0,
+                    deformation_intensity: 0.3,
+                    falloff: Falloff::Smoothstep,
+                },
             ],
         }
     }
@@ -246,6 +253,34 @@ pub struct ProjectileDefinition {
     pub falloff: Falloff,
     /// Distance after which it despawns, in metres.
     pub max_range_m: f32,
+    /// What it carries besides its kinetic damage: an explosion it sets off (`None`: a plain
+    /// round, which only dents, damages and penetrates).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub warhead: Option<Warhead>,
+}
+
+/// A projectile's warhead: on its first hit (or at its fuse) the round stops and sets off an
+/// explosion of a configured type at that point, run in the same tick's explosion phase.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Warhead {
+    /// The explosion it sets off: an `explosion.types` name.
+    pub explosion: String,
+    /// When it detonates besides on its first hit. Default `Impact`.
+    #[serde(default)]
+    pub fuse: Fuse,
+}
+
+/// When a warhead detonates. Every fuse detonates on the round's first hit.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub enum Fuse {
+    /// Only on the first hit; a round that hits nothing vanishes at its range.
+    #[default]
+    Impact,
+    /// Also in the air, after this many metres of flight, if nothing was hit first.
+    Distance(f32),
+    /// Also where its range runs out (`max_range_m`), instead of vanishing.
+    EndOfRange,
 }
 
 /// Projectile types.
@@ -268,6 +303,7 @@ impl Default for ProjectileConfiguration {
                     soft_radius_m: 0.75,
                     falloff: Falloff::Linear,
                     max_range_m: 800.0,
+                    warhead: None,
                 },
                 ProjectileDefinition {
                     name: "large_caliber".into(),
@@ -277,6 +313,22 @@ impl Default for ProjectileConfiguration {
                     soft_radius_m: 1.5,
                     falloff: Falloff::Linear,
                     max_range_m: 1400.0,
+                    warhead: None,
+                },
+                // A slow guided round: its casing deals a little kinetic damage and makes no
+                // kinetic dent (k = 0); the dent is its warhead's blast.
+                ProjectileDefinition {
+                    name: "missile".into(),
+                    damage: 50.0,
+                    speed_mps: 150.0,
+                    deformation_coefficient: 0.0,
+                    soft_radius_m: 0.75,
+                    falloff: Falloff::Linear,
+                    max_range_m: 3000.0,
+                    warhead: Some(Warhead {
+                        explosion: "missile_warhead".into(),
+                        fuse: Fuse::Impact,
+                    }),
                 },
             ],
         }
@@ -321,6 +373,12 @@ impl SimulationConfiguration {
     /// The shipped defaults, including light and heavy armour at four sizes.
     pub fn standard() -> Self {
         Self { blocks: default_block_definitions(), ..Self::default() }
+    }
+
+    /// Each block kind's effective deformation multiplier (spec §2), by kind id: what
+    /// [`crate::BlockGrid::set_kind_multipliers`] takes.
+    pub fn kind_multipliers(&self) -> Vec<f32> {
+        self.blocks.iter().map(BlockDefinition::effective_multiplier).collect()
     }
 
     /// The id of block type `name` at `size`.
@@ -492,7 +550,9 @@ impl SimulationConfiguration {
         }
 
         let types = &self.explosion.types;
-        if limits::count(v, "explosion.types", types.len(), limits::MAX_TYPES) {
+        // Warheads name explosion types: looked up only in a list that is not refused whole.
+        let types_listed = limits::count(v, "explosion.types", types.len(), limits::MAX_TYPES);
+        if types_listed {
             for (i, t) in types.iter().enumerate() {
                 let p = format!("explosion.types[{i}]");
                 unique(v, &p, &t.name, types[..i].iter().map(|o| &o.name));
@@ -513,6 +573,30 @@ impl SimulationConfiguration {
                 limits::dent_radius(v, &format!("{p}.soft_radius_m"), d.soft_radius_m);
                 limits::range(v, &format!("{p}.max_range_m"), d.max_range_m);
                 limits::falloff(v, &format!("{p}.falloff"), &d.falloff);
+                if let Some(w) = &d.warhead {
+                    let p = format!("{p}.warhead");
+                    if types_listed && !types.iter().any(|t| t.name == w.explosion) {
+                        err(
+                            v,
+                            format!("{p}.explosion"),
+                            format!(
+                                "no explosion type {:?} in explosion.types (it has {}): a list \
+                                 given there replaces the shipped one whole, so it must hold \
+                                 every type the warheads name (the shipped missile's is \
+                                 \"missile_warhead\")",
+                                w.explosion,
+                                types
+                                    .iter()
+                                    .map(|t| format!("{:?}", t.name))
+                                    .collect::<Vec<_>>()
+                                    .join(", ")
+                            ),
+                        );
+                    }
+                    if let Fuse::Distance(m) = w.fuse {
+                        limits::range(v, &format!("{p}.fuse"), m);
+                    }
+                }
             }
         }
 
@@ -575,6 +659,7 @@ impl SimulationConfiguration {
                     limits::MAX_DEFORMATION_RATIO,
                 );
                 limits::unit(v, &format!("{p}.deformation_resistance"), b.deformation_resistance);
+                limits::unit(v, &format!("{p}.deformation_multiplier"), b.deformation_multiplier);
             }
         }
     }
@@ -730,6 +815,67 @@ mod tests {
         assert_eq!(errs.len(), 1);
         assert_eq!(errs[0].path, "explosion.types");
         assert_eq!(errs[0].message, "300 entries is over the limit of 256");
+    }
+
+    #[test]
+    fn a_warhead_must_name_a_known_explosion_type_and_a_bounded_fuse() {
+        let mut cfg = SimulationConfiguration::standard();
+        assert_eq!(cfg.projectiles.definitions[2].name, "missile");
+        cfg.projectiles.definitions[2].warhead =
+            Some(Warhead { explosion: "nuke".into(), fuse: Fuse::Distance(f32::NAN) });
+        cfg.projectiles.definitions[0].warhead =
+            Some(Warhead { explosion: "grenade".into(), fuse: Fuse::Distance(-5.0) });
+        cfg.projectiles.definitions[1].warhead =
+            Some(Warhead { explosion: "grenade".into(), fuse: Fuse::Distance(2e6) });
+        let errs = cfg.validate().unwrap_err().0;
+        let got: Vec<(&str, &str)> =
+            errs.iter().map(|e| (e.path.as_str(), e.message.as_str())).collect();
+        assert_eq!(
+            got,
+            [
+                (
+                    "projectiles.definitions[0].warhead.fuse",
+                    "-5.0 must be a finite number in (0, 1000000]"
+                ),
+                (
+                    "projectiles.definitions[1].warhead.fuse",
+                    "2000000.0 must be a finite number in (0, 1000000]"
+                ),
+                (
+                    "projectiles.definitions[2].warhead.explosion",
+                    "no explosion type \"nuke\" in explosion.types (it has \"warhead\", \
+                     \"grenade\", \"missile_warhead\"): a list given there replaces the \
+                     shipped one whole, so it must hold every type the warheads name (the \
+                     shipped missile's is \"missile_warhead\")"
+                ),
+                (
+                    "projectiles.definitions[2].warhead.fuse",
+                    "NaN must be a finite number in (0, 1000000]"
+                ),
+            ]
+        );
+    }
+
+    #[test]
+    fn a_definition_without_a_warhead_still_loads_and_the_fuse_defaults_to_impact() {
+        let cfg = SimulationConfiguration::from_ron_str(
+            "(projectiles: (definitions: [
+                (name: \"old\", damage: 1.0, speed_mps: 10.0, deformation_coefficient: 0.1,
+                 soft_radius_m: 1.0, max_range_m: 100.0),
+                (name: \"rocket\", damage: 1.0, speed_mps: 10.0, deformation_coefficient: 0.0,
+                 soft_radius_m: 1.0, max_range_m: 100.0, warhead: Some((explosion: \"grenade\"))),
+                (name: \"flak\", damage: 1.0, speed_mps: 10.0, deformation_coefficient: 0.0,
+                 soft_radius_m: 1.0, max_range_m: 100.0,
+                 warhead: Some((explosion: \"grenade\", fuse: Distance(40.0)))),
+            ]))",
+        )
+        .unwrap();
+        let d = &cfg.projectiles.definitions;
+        assert_eq!(d[0].warhead, None);
+        assert_eq!(d[1].warhead, Some(Warhead { explosion: "grenade".into(), fuse: Fuse::Impact }));
+        assert_eq!(d[2].warhead.as_ref().unwrap().fuse, Fuse::Distance(40.0));
+        // A plain round writes no `warhead` field, as before warheads existed.
+        assert!(!cfg.to_ron_string().contains("warhead: None"));
     }
 
     #[test]

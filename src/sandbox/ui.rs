@@ -650,6 +650,17 @@ impl SandboxUi {
                             ui.selectable_value(&mut p.projectile, d.name.clone(), &d.name);
                         }
                     });
+                let def = c.projectiles.definitions.iter().find(|d| d.name == p.projectile);
+                if let Some(w) = def.and_then(|d| d.warhead.as_ref()) {
+                    let fuse = match w.fuse {
+                        Fuse::Impact => "impact fuse".to_string(),
+                        Fuse::Distance(m) => format!("impact or {m} m fuse"),
+                        Fuse::EndOfRange => "impact or end-of-range fuse".to_string(),
+                    };
+                    ui.label(format!("warhead: {} ({fuse})", w.explosion)).on_hover_text(
+                        "stops at its first hit and explodes there, in the same tick",
+                    );
+                }
                 let mut own = p.projectile_speed.is_some();
                 ui.checkbox(&mut own, "own speed");
                 if own {
@@ -857,6 +868,7 @@ impl SandboxUi {
             impact_plot(ui, s, d.bone_deformation.max_bone_offset_m);
         });
         egui::CollapsingHeader::new("Projectiles").show(ui, |ui| {
+            let blasts: Vec<String> = d.explosion.types.iter().map(|t| t.name.clone()).collect();
             for p in &mut d.projectiles.definitions {
                 ui.strong(&p.name);
                 ui.add(egui::DragValue::new(&mut p.damage).prefix("damage "));
@@ -871,6 +883,27 @@ impl SandboxUi {
                         .suffix(" m"),
                 );
                 ui.add(egui::DragValue::new(&mut p.max_range_m).prefix("range ").suffix(" m"));
+                if let Some(w) = &mut p.warhead {
+                    egui::ComboBox::from_id_salt(("warhead", p.name.as_str()))
+                        .selected_text(format!("warhead {}", w.explosion))
+                        .show_ui(ui, |ui| {
+                            for b in &blasts {
+                                ui.selectable_value(&mut w.explosion, b.clone(), b);
+                            }
+                        });
+                    ui.horizontal(|ui| {
+                        let distance = match w.fuse {
+                            Fuse::Distance(m) => m,
+                            _ => 100.0,
+                        };
+                        ui.selectable_value(&mut w.fuse, Fuse::Impact, "impact fuse");
+                        ui.selectable_value(&mut w.fuse, Fuse::Distance(distance), "distance");
+                        ui.selectable_value(&mut w.fuse, Fuse::EndOfRange, "end of range");
+                        if let Fuse::Distance(m) = &mut w.fuse {
+                            ui.add(egui::DragValue::new(m).suffix(" m"));
+                        }
+                    });
+                }
             }
         });
         egui::CollapsingHeader::new("Blocks").show(ui, |ui| {
@@ -880,6 +913,13 @@ impl SandboxUi {
                 ui.label("integrity");
                 ui.label("ratio").on_hover_text("deformation ratio: how far its bones move");
                 ui.label("resistance").on_hover_text("deformation resistance");
+                ui.label("multiplier").on_hover_text(
+                    "deformation multiplier μ (0..1): every push a bone gets is scaled by the \
+                     smallest μ of the blocks it belongs to; 0 keeps the block and the faces \
+                     it shares rigid",
+                );
+                ui.label("deforms")
+                    .on_hover_text("uses deformation: off makes the block rigid (μ = 0)");
                 ui.end_row();
                 for b in &mut d.blocks {
                     ui.label(&b.name);
@@ -887,6 +927,12 @@ impl SandboxUi {
                     ui.add(egui::DragValue::new(&mut b.integrity));
                     ui.add(egui::DragValue::new(&mut b.deformation_ratio).speed(0.01));
                     ui.add(egui::DragValue::new(&mut b.deformation_resistance).speed(0.01));
+                    ui.add(
+                        egui::DragValue::new(&mut b.deformation_multiplier)
+                            .speed(0.01)
+                            .range(0.0..=1.0),
+                    );
+                    ui.checkbox(&mut b.uses_deformation, "");
                     ui.end_row();
                 }
             });

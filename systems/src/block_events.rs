@@ -13,7 +13,8 @@ use dentlab_components::prelude::*;
 pub struct EventStats {
     /// Events that found their target.
     pub applied: u64,
-    /// Events whose cell held no block, or that named an unknown grid or projectile type.
+    /// Events whose cell held no block, or that named an unknown grid or projectile type (or
+    /// a projectile type whose warhead names an unknown explosion type).
     pub missed: u64,
     /// Blocks removed or ground away (no bone moves).
     pub removed: u64,
@@ -45,6 +46,14 @@ pub fn block_event_system(
 ) {
     log.0.clear();
     *stats = EventStats::default();
+    // The configuration in force may have changed the block kinds' multipliers (a
+    // `Configure` between ticks): the grids' bones take the new ones before anything moves.
+    let multipliers = config.kind_multipliers();
+    for (_, mut grid, _) in grids.iter_mut() {
+        if grid.kind_multipliers() != multipliers.as_slice() {
+            grid.set_kind_multipliers(&multipliers);
+        }
+    }
     let (mut projectiles, mut impactors) = (bodies.0.iter().count(), bodies.1.iter().count());
     for ev in pending.0.drain(..) {
         match ev {
@@ -105,7 +114,8 @@ pub fn block_event_system(
                     continue;
                 };
                 let dir = f.direction.normalize_or_zero();
-                if dir == glam::Vec3::ZERO {
+                let warhead = ProjectileWarhead::resolve(def, &config);
+                if dir == glam::Vec3::ZERO || (def.warhead.is_some() && warhead.is_none()) {
                     stats.missed += 1;
                     continue;
                 }
@@ -127,6 +137,7 @@ pub fn block_event_system(
                     falloff: def.falloff.clone(),
                     travelled_m: 0.0,
                     max_range_m: def.max_range_m,
+                    warhead,
                 });
             }
             SimEvent::ThrowImpactor(t) => {
