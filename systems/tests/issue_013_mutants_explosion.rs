@@ -91,3 +91,22 @@ fn an_explosion_whose_radius_is_zero_negative_or_not_a_number_touches_nothing() 
         assert_eq!(guard.bones_checked, 0, "R = {radius_m}: no bone was touched");
     }
 }
+
+#[test]
+fn a_block_whose_centre_lies_at_the_radius_is_not_damaged_or_counted() {
+    // The block's centre (0.5, 0.5, 0.5) m lies exactly R = 2 m from the blast at
+    // (2.5, 0.5, 0.5): x = 1, f = 0, no damage, and it is not counted as damaged.
+    let (mut sim, g) = sim_with_probes(&[IVec3::ZERO]);
+    sim.push_event(Explosion {
+        grid: GridId(0),
+        centre_m: Vec3::new(2.5, 0.5, 0.5),
+        radius_m: 2.0,
+        damage: 400.0,
+        deformation_intensity: 0.5,
+        falloff: Falloff::Linear,
+    });
+    sim.step();
+    assert_eq!(integrity(&sim, g, IVec3::ZERO), Some(1000.0));
+    let stats = *sim.world.resource::<ExplosionStats>();
+    assert_eq!((stats.explosions, stats.blocks_damaged), (1, 0));
+}
