@@ -53,6 +53,7 @@ fn an_explosion_away_from_the_origin_damages_by_the_distance_to_its_own_centre()
     assert_eq!(integrity(&sim, g, IVec3::ZERO), Some(1000.0));
     let stats = *sim.world.resource::<ExplosionStats>();
     assert_eq!((stats.explosions, stats.blocks_damaged, stats.blocks_destroyed), (1, 1, 0));
+    assert_eq!(stats.dropped, 0, "one explosion queued, one run");
     // Bone (10, 0, 0) lies √0.5 m from the centre, along (0, −1, −1)/√2: it moves
     // S · f · M = 0.5 · (1 − √0.5 / 2) · 0.5 = 0.161612 m that way. Bone (0, 0, 0), of the
     // far block, stays.
