@@ -80,3 +80,37 @@ fn a_change_to_one_corner_table_entry_reaches_the_next_alike_destruction() {
     destroy(&mut before, b);
     assert_ne!(bones_near(&before, gb, b), want);
 }
+
+#[test]
+fn apply_corner_pattern_reports_the_qualified_edges_and_the_pushes_it_made() {
+    // The case's block with its three neighbours around edge 11: only edge 11 qualifies
+    // (mask bit 11). Alone, no edge qualifies and nothing is pushed.
+    let cfg = config([0.5, 0.4, 0.3]);
+    let table = cfg.cube_grid_deformation.lookup();
+    let mut sim = Simulation::new(cfg, 1);
+    let g = sim.spawn_grid(GridId(0));
+    let min = IVec3::new(1, -7, 1);
+    place_case(&mut sim, g, min);
+    let block =
+        Block { min, size: BlockSize::Half, kind: sim.grid(g).block_at(min).unwrap().1.kind };
+    let mut bones = BoneStorage::new();
+    let (mask, pushes) = dentlab_systems::destruction::apply_corner_pattern(
+        sim.grid(g),
+        &mut bones,
+        &block,
+        &table,
+        0.125 * 0.25,
+    );
+    assert_eq!(mask, 1 << 11);
+    assert!(pushes > 0);
+    assert_eq!(
+        pushes as usize,
+        bones.iter_stored().filter(|(_, v)| *v != glam::Vec3::ZERO).count()
+    );
+    let lone = BlockGrid::new();
+    let mut none = BoneStorage::new();
+    let got = dentlab_systems::destruction::apply_corner_pattern(
+        &lone, &mut none, &block, &table, 0.03125,
+    );
+    assert_eq!(got, (0, 0));
+}
