@@ -142,3 +142,25 @@ fn a_thrown_body_that_never_meets_the_grid_is_gone_after_ten_seconds() {
     sim.step();
     assert!(impactors(&mut sim).is_empty());
 }
+
+#[test]
+fn a_small_fast_body_cannot_skip_through_a_quarter_metre_plate() {
+    // Radius 0.02 m at 30 m/s: 0.5 m a tick, in sub-steps of half its radius (0.01 m, 50 a
+    // tick). Sampled only once a tick, its centre would go 0.8 → 0.3 → −0.2 m and jump the
+    // plate (z 0..0.25 m); sub-stepped, it meets the plate's top face on the second tick.
+    let (mut sim, _) = one_plate();
+    sim.push_event(ThrowImpactor {
+        grid: GridId(0),
+        origin_m: Vec3::new(0.125, 0.125, 0.8),
+        velocity_mps: Vec3::new(0.0, 0.0, -30.0),
+        mass_kg: 1.0,
+        radius_m: 0.02,
+        restitution: 0.0,
+    });
+    let mut contacts = Vec::new();
+    for _ in 0..3 {
+        sim.step();
+        contacts.push(sim.world.resource::<ImpactStats>().contacts);
+    }
+    assert_eq!(contacts, [0, 1, 0]);
+}
