@@ -164,3 +164,18 @@ fn a_small_fast_body_cannot_skip_through_a_quarter_metre_plate() {
     }
     assert_eq!(contacts, [0, 1, 0]);
 }
+
+#[test]
+fn a_large_sphere_finds_the_nearest_cell_in_a_later_chunk() {
+    // Quarter-metre blocks at cells (0, 0, 0) and (20, 0, 0), and one at (0, 60, 60) that
+    // widens the grid's bounds so that a 10 m sphere's box (24 × 64 × 64 cells) takes the
+    // chunk-by-chunk path (chunks of 16³ cells). From x = 3 m the first block's face is
+    // 2.75 m away, in the nearest chunk (the centre's own); the second's face, at x = 5 m,
+    // is 2 m away in the next chunk (its bound 1 m away): the contact is there.
+    let (mut sim, g) = one_plate();
+    for c in [IVec3::new(20, 0, 0), IVec3::new(0, 60, 60)] {
+        sim.place(g, "light_armor", BlockSize::Quarter, c).unwrap();
+    }
+    let (point, _) = contact(sim.grid(g), Vec3::new(3.0, 0.125, 0.125), 10.0).expect("contact");
+    assert_eq!(point, Vec3::new(5.0, 0.125, 0.125));
+}
