@@ -179,3 +179,19 @@ fn a_large_sphere_finds_the_nearest_cell_in_a_later_chunk() {
     let (point, _) = contact(sim.grid(g), Vec3::new(3.0, 0.125, 0.125), 10.0).expect("contact");
     assert_eq!(point, Vec3::new(5.0, 0.125, 0.125));
 }
+
+#[test]
+fn a_thrown_body_beyond_ten_kilometres_is_gone() {
+    // 10⁶ m/s for 1/60 s: 16.7 km from the grid after one tick, long before its age limit.
+    let (mut sim, _) = block_sim();
+    sim.push_event(ThrowImpactor {
+        grid: GridId(0),
+        origin_m: Vec3::new(0.5, 0.5, 3.0),
+        velocity_mps: Vec3::new(0.0, 0.0, 1e6),
+        mass_kg: 1.0,
+        radius_m: 0.1,
+        restitution: 0.5,
+    });
+    sim.step();
+    assert!(impactors(&mut sim).is_empty());
+}
