@@ -1,8 +1,8 @@
 //! Issue 13, mutation testing: explosions (systems/src/explosion.rs). The hand-computed
-//! explosion tests all blow up at the origin, where `block centre − centre` and `block centre
-//! + centre` have the same length, so a sign slip in the damage distance went unseen; and an
-//! explosion whose radius is zero or not a number must touch nothing at all, not even the
-//! bones' bookkeeping.
+//! explosion tests all blow up at the origin, where a block centre's distance to the blast
+//! is the same whether the centre is subtracted or added, so a sign slip in the damage
+//! distance went unseen; and an explosion whose radius is zero or not a number must touch
+//! nothing at all, not even the bones' bookkeeping.
 
 use bevy_ecs::entity::Entity;
 use dentlab_systems::prelude::*;
