@@ -107,6 +107,11 @@ fn apply_corner_pattern_reports_the_qualified_edges_and_the_pushes_it_made() {
         pushes as usize,
         bones.iter_stored().filter(|(_, v)| *v != glam::Vec3::ZERO).count()
     );
+    // Edge 11 runs along z with the block on its −x, −y side: every push is along
+    // (−1, −1, 0)/√2, from the edge towards the block's centre (spec §3.6), added as it is.
+    for (b, v) in bones.iter_nonzero() {
+        assert!(v.x < 0.0 && v.x == v.y && v.z == 0.0, "bone {b}: {v}");
+    }
     let lone = BlockGrid::new();
     let mut none = BoneStorage::new();
     let got = dentlab_systems::destruction::apply_corner_pattern(
