@@ -83,6 +83,9 @@ pub struct RunReport {
     pub invalid: u64,
     /// Projectile warheads detonated (on a hit or at their fuse), over the run.
     pub detonations: u64,
+    /// What the run would cost to send to clients (`crate::wire`); its measuring time is
+    /// left out of [`Self::elapsed`].
+    pub wire: crate::wire::WireTotals,
 }
 
 impl RunReport {
@@ -162,6 +165,7 @@ pub fn run_scenario(
     opts.validate(loaded)?;
     let mut built = build_simulation(loaded, opts.seed)?;
     add_phase_clock(&mut built.sim);
+    let mut wire = crate::wire::WireMeasurer::new(&mut built.sim);
     let s = &loaded.scenario;
     let ticks = opts.ticks.unwrap_or(s.ticks);
     let expected: Vec<(u64, u64)> = s
@@ -193,12 +197,15 @@ pub fn run_scenario(
             c.0 += t.0;
             c.1 += t.1;
         }
+        wire.after_tick(sim, tick);
         let every = opts.hash_every.is_some_and(|n| n > 0 && tick % n == 0);
         if every || expected_ticks.contains(&tick) {
             report.hashes.push((tick, sim.state_hash()));
         }
     });
-    report.elapsed = start.elapsed();
+    // The wire measurer works between ticks: its time is not the simulation's.
+    report.elapsed = start.elapsed().saturating_sub(wire.totals.time);
+    report.wire = wire.totals;
     (report.dropped, report.invalid, report.detonations) = (dropped, invalid, detonations);
     let sim = &mut built.sim;
     report.final_digest = state_digest(&mut sim.world);
@@ -347,6 +354,9 @@ pub fn format_report(loaded: &LoadedScenario, r: &RunReport) -> String {
         );
     }
     let _ = writeln!(out, "  largest bone offset: {:.4} m", r.largest_offset_m);
+    for line in r.wire.lines() {
+        let _ = writeln!(out, "{line}");
+    }
     if r.detonations > 0 {
         let _ = writeln!(out, "  warheads detonated: {}", r.detonations);
     }

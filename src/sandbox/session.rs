@@ -34,6 +34,8 @@ pub struct TickCost {
     pub bones: [u64; 7],
     /// Wall time per phase.
     pub time: [Duration; 7],
+    /// What the tick would cost to send to clients (`crate::wire`).
+    pub wire: crate::wire::TickWire,
 }
 
 /// A replay's inputs as a session timeline: events and configuration changes per tick (0-based).
@@ -82,6 +84,8 @@ pub struct Session {
     tuned: Vec<(u64, ConfigSections)>,
     /// The last tick's state hash.
     pub hash: u64,
+    /// Encodes every tick for clients, for the cost panel (`crate::wire`).
+    pub wire: crate::wire::WireMeasurer,
 }
 
 impl Session {
@@ -92,7 +96,8 @@ impl Session {
         journal: Option<PathBuf>,
     ) -> Result<Self, ScenarioError> {
         let seed = seed.unwrap_or(loaded.scenario.seed);
-        let built = Self::build(&loaded, seed)?;
+        let mut built = Self::build(&loaded, seed)?;
+        let wire = crate::wire::WireMeasurer::new(&mut built.sim);
         let last_config = loaded.config.clone();
         let mut s = Self {
             loaded,
@@ -115,6 +120,7 @@ impl Session {
             last_config,
             tuned: Vec::new(),
             hash: 0,
+            wire,
         };
         s.hash = s.built.sim.state_hash();
         s.open_journal();
@@ -302,6 +308,7 @@ impl Session {
         let hash = self.built.sim.state_hash();
         self.hash = hash;
         let tick = t + 1;
+        let wire = self.wire.after_tick(&mut self.built.sim, tick);
         if let Some(j) = &mut self.journal {
             if let Some(c) = &config {
                 j.configure(c);
@@ -312,7 +319,7 @@ impl Session {
         let w = &self.built.sim.world;
         let counts = tick_counts(w);
         let spent = w.resource::<PhaseClock>().spent;
-        let mut cost = TickCost { tick, ..Default::default() };
+        let mut cost = TickCost { tick, wire, ..Default::default() };
         for p in 0..PHASES.len() {
             cost.events[p] = counts[p].0;
             cost.bones[p] = counts[p].1;
@@ -370,6 +377,7 @@ impl Session {
     /// [`Self::restart`]; with `same_journal` the journal starts over in its current file.
     fn restart_with(&mut self, same_journal: bool) -> Result<(), ScenarioError> {
         self.built = Self::build(&self.loaded, self.seed)?;
+        self.wire = crate::wire::WireMeasurer::new(&mut self.built.sim);
         if let Some((t, c)) = &self.replay_timeline {
             self.built.timeline = t.clone();
             self.built.configs = c.clone();

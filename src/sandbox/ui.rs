@@ -1074,6 +1074,42 @@ impl SandboxUi {
                 ui.end_row();
             }
         });
+        self.wire_cost_ui(ui, &recent);
+    }
+
+    /// What the recent ticks would cost to send to clients: events only, bone state, and
+    /// SE1's dense boxes for the same changes.
+    fn wire_cost_ui(&self, ui: &mut egui::Ui, recent: &[&crate::sandbox::session::TickCost]) {
+        use crate::wire::WireTotals;
+        let mut sum = WireTotals::default();
+        for c in recent {
+            sum.add(&c.wire);
+        }
+        let (s, t) = (sum.sum, sum.ticks);
+        ui.label(format!(
+            "Wire, the last {t} ticks: {} events, {} bones changed",
+            s.events, s.changed_bones
+        ));
+        egui::Grid::new("wire_costs").striped(true).show(ui, |ui| {
+            ui.strong("encoding");
+            ui.strong("bytes");
+            ui.strong("B/tick");
+            ui.strong("B/event");
+            ui.strong("B/changed bone");
+            ui.end_row();
+            for (name, bytes) in [
+                ("events only", s.event_bytes),
+                ("bone state", s.bone_bytes),
+                ("SE1 dense boxes", s.se1_bytes),
+            ] {
+                ui.label(name);
+                ui.monospace(bytes.to_string());
+                ui.monospace(format!("{:.1}", WireTotals::per(bytes, t)));
+                ui.monospace(format!("{:.1}", WireTotals::per(bytes, s.events)));
+                ui.monospace(format!("{:.2}", WireTotals::per(bytes, s.changed_bones)));
+                ui.end_row();
+            }
+        });
     }
 
     fn compare_ui(&mut self, ui: &mut egui::Ui) {
