@@ -49,7 +49,7 @@ fn main() {
             big_3 &= per_bone <= 3.0;
         }
         println!(
-            "{:<24} {:>6} {:>6} {:>8} {:>9.1} {:>9.1} {:>10} {:>9.2} {:>9.2} {:>10} {:>8.2} {:>6.1}%{}",
+            "{:<24} {:>6} {:>6} {:>8} {:>9.1} {:>9.1} {:>10} {:>9.2} {:>9.2} {:>10} {:>8.2} {:>6.1}% {:>10} {:>7.1}%{}",
             name,
             w.ticks,
             s.events,
@@ -62,11 +62,19 @@ fn main() {
             s.se1_bytes,
             WireTotals::per(s.se1_bytes, s.changed_bones),
             100.0 * ratio,
+            s.se1_changed_bytes,
+            100.0 * WireTotals::per(s.bone_bytes, s.se1_changed_bytes),
             if half { "" } else { "  (over half)" }
         );
         rows.push((name, r.elapsed, w.time, w.ticks));
     }
     println!();
+    println!(
+        "B/bone: bytes per changed bone (a bone whose exact offset changed that tick); raw: without the range coder"
+    );
+    println!(
+        "SE1: dense 3-byte boxes over the tick's dirty regions, zeros included (the baseline); SE1': its boxes of the changed bones alone"
+    );
     println!(
         "target: <= 3 B per changed bone on large_ship and explosion_near_hull: {}",
         if big_3 { "met" } else { "NOT met" }

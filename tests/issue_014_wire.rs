@@ -280,3 +280,41 @@ fn dequantised_values_are_multiples_of_max_over_127() {
     assert_eq!(dequantise(0, 0.5), 0.0);
     assert_eq!(dequantise(1, 1.0), 1.0 / 127.0);
 }
+
+#[test]
+fn the_sandbox_cost_panel_shows_both_encodings_beside_se1_boxes() {
+    use dentlab::sandbox::session::Session;
+    use dentlab::sandbox::ui::{SandboxUi, Tab};
+    use egui_kittest::Harness;
+    use egui_kittest::kittest::Queryable;
+    let loaded = load_scenario(Path::new("scenarios/hole_in_wall.ron")).unwrap();
+    let mut ui = SandboxUi::new(Session::new(loaded, None, None).unwrap(), None);
+    for _ in 0..3 {
+        ui.session.step();
+    }
+    let changed: u64 = ui.session.costs.iter().map(|c| c.wire.changed_bones).sum();
+    let bytes: u64 = ui.session.costs.iter().map(|c| c.wire.bone_bytes).sum();
+    assert!(
+        changed > 0 && bytes > 0,
+        "the session measures every tick: {changed} bones, {bytes} B"
+    );
+    ui.tab = Tab::Inspect;
+    let mut h = Harness::builder()
+        .with_accessibility_check(false)
+        .with_size([1400.0, 2400.0])
+        .build_ui_state(
+            |ui, state: &mut SandboxUi| {
+                state.logic(0.0, 0.0);
+                state.show(ui, None, None, None);
+            },
+            ui,
+        );
+    h.run_steps(2);
+    for label in ["events only", "bone state", "SE1 dense boxes", "B/tick", "B/event"] {
+        assert!(h.query_by_label(label).is_some(), "{label} is shown");
+    }
+    assert!(
+        h.query_by_label(&bytes.to_string()).is_some(),
+        "the bone-state bytes, {bytes}, are shown"
+    );
+}

@@ -1,4 +1,4 @@
-//! An adaptive binary range coder (the LZMA design: 11-bit probabilities, each moved 1/32 of
+//! An adaptive binary range coder (the LZMA design: 11-bit probabilities, each moved 1/16 of
 //! the way toward every bit it codes; integers only, so every machine codes alike) and the
 //! binarisations the bone-state message uses on top of it.
 //!
