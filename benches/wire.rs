@@ -7,17 +7,17 @@
 //! `explosion_near_hull`; at most half of SE1's bytes on every shipped scenario.
 #![allow(missing_docs)]
 
-use dentlab::runner::run_scenario;
+use dentlab::runner::{add_phase_clock, run_scenario};
 use dentlab::scenario::{build_simulation, find_scenarios, load_scenario};
-use dentlab::wire::WireTotals;
+use dentlab::wire::{WireMeasurer, WireTotals};
 use std::path::PathBuf;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 fn main() {
     let quick = std::env::var_os("DENTLAB_BENCH_QUICK").is_some();
     let files = find_scenarios(&[PathBuf::from("scenarios")]);
     println!(
-        "{:<24} {:>6} {:>6} {:>8} {:>9} {:>9} {:>10} {:>9} {:>9} {:>10} {:>8} {:>7}",
+        "{:<24} {:>6} {:>6} {:>8} {:>9} {:>9} {:>10} {:>9} {:>9} {:>10} {:>8} {:>7} {:>10} {:>8}",
         "scenario",
         "ticks",
         "events",
@@ -26,10 +26,12 @@ fn main() {
         "ev B/ev",
         "bones B",
         "B/bone",
-        "raw B/bone",
+        "raw B/bn",
         "SE1 B",
         "SE1 B/bn",
-        "vs SE1"
+        "vs SE1",
+        "SE1' B",
+        "vs SE1'"
     );
     let mut all_half = true;
     let mut big_3 = true;
@@ -86,24 +88,48 @@ fn main() {
     if quick {
         return;
     }
-    // What measuring costs: the same runs without the measurer, in the same process.
+    // What measuring costs: each run bare, with the runner's phase clock (what `dentlab run`
+    // timed before the measurer), and with the clock and the measurer (its time between the
+    // ticks left out, as `dentlab run` does); median of 5 runs each, interleaved.
     println!();
     println!(
-        "{:<24} {:>14} {:>14} {:>14}",
-        "scenario", "ticks/s bare", "ticks/s (run)", "measuring ms"
+        "{:<24} {:>13} {:>13} {:>13} {:>13}",
+        "scenario", "bare ticks/s", "clock ticks/s", "+wire ticks/s", "measuring ms"
     );
-    for (f, (name, elapsed, wire_time, ticks)) in files.iter().zip(rows) {
+    for (f, (name, _, _, ticks)) in files.iter().zip(rows) {
         let loaded = load_scenario(f).unwrap();
-        let mut built = build_simulation(&loaded, None).unwrap();
-        let start = Instant::now();
-        built.run(ticks, |_, _| {});
-        let bare = start.elapsed();
-        println!(
-            "{:<24} {:>14.0} {:>14.0} {:>14.1}",
-            name,
-            ticks as f64 / bare.as_secs_f64(),
-            ticks as f64 / elapsed.as_secs_f64().max(1e-9),
-            wire_time.as_secs_f64() * 1e3
-        );
+        let mut samples = [Vec::new(), Vec::new(), Vec::new(), Vec::new()];
+        for _ in 0..5 {
+            for variant in 0..3 {
+                let mut built = build_simulation(&loaded, None).unwrap();
+                if variant > 0 {
+                    add_phase_clock(&mut built.sim);
+                }
+                let mut wire = (variant == 2).then(|| WireMeasurer::new(&mut built.sim));
+                let timeline = built.timeline.clone();
+                let start = Instant::now();
+                built.run(ticks, |tick, sim| {
+                    if let Some(w) = &mut wire {
+                        let given: Vec<_> = timeline
+                            .iter()
+                            .filter(|(t, _)| *t + 1 == tick)
+                            .map(|(_, e)| e.clone())
+                            .collect();
+                        w.after_tick(sim, tick, &given);
+                    }
+                });
+                let measuring = wire.as_ref().map_or(Duration::ZERO, |w| w.totals.time);
+                let t = start.elapsed().saturating_sub(measuring);
+                samples[variant].push(ticks as f64 / t.as_secs_f64().max(1e-9));
+                if variant == 2 {
+                    samples[3].push(measuring.as_secs_f64() * 1e3);
+                }
+            }
+        }
+        let [a, b, c, m] = samples.map(|mut v| {
+            v.sort_by(f64::total_cmp);
+            v[v.len() / 2]
+        });
+        println!("{name:<24} {a:>13.0} {b:>13.0} {c:>13.0} {m:>13.1}");
     }
 }

@@ -166,6 +166,9 @@ pub fn run_scenario(
     let mut built = build_simulation(loaded, opts.seed)?;
     add_phase_clock(&mut built.sim);
     let mut wire = crate::wire::WireMeasurer::new(&mut built.sim);
+    // The timeline again, for the measurer (the run consumes it tick by tick).
+    let given = built.timeline.clone();
+    let mut next_given = 0;
     let s = &loaded.scenario;
     let ticks = opts.ticks.unwrap_or(s.ticks);
     let expected: Vec<(u64, u64)> = s
@@ -197,7 +200,13 @@ pub fn run_scenario(
             c.0 += t.0;
             c.1 += t.1;
         }
-        wire.after_tick(sim, tick);
+        let from = next_given;
+        while next_given < given.len() && given[next_given].0 < tick {
+            next_given += 1;
+        }
+        let events: Vec<SimEvent> =
+            given[from..next_given].iter().map(|(_, e)| e.clone()).collect();
+        wire.after_tick(sim, tick, &events);
         let every = opts.hash_every.is_some_and(|n| n > 0 && tick % n == 0);
         if every || expected_ticks.contains(&tick) {
             report.hashes.push((tick, sim.state_hash()));

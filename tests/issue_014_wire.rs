@@ -73,7 +73,7 @@ fn run_with_client(mut built: BuiltScenario, ticks: u64, what: &str) -> (WireMea
         }
         built.sim.step();
         let tick = t + 1;
-        let tw = wire.after_tick(&mut built.sim, tick);
+        let tw = wire.after_tick(&mut built.sim, tick, &given);
         match &wire.last_events {
             Some(bytes) => {
                 let m = decode_events(bytes).unwrap_or_else(|e| panic!("{what} tick {tick}: {e}"));
@@ -154,11 +154,13 @@ fn a_configure_is_sent_in_the_events_message_of_its_tick() {
     let mut next = 0;
     for t in 0..5 {
         built.configure(t, &mut next);
-        for (_, e) in built.timeline.iter().filter(|(at, _)| *at == t) {
+        let given: Vec<SimEvent> =
+            built.timeline.iter().filter(|(at, _)| *at == t).map(|(_, e)| e.clone()).collect();
+        for e in &given {
             built.sim.push_event(e.clone());
         }
         built.sim.step();
-        wire.after_tick(&mut built.sim, t + 1);
+        wire.after_tick(&mut built.sim, t + 1, &given);
         let m = wire.last_events.as_ref().map(|b| decode_events(b).unwrap());
         let config = m.and_then(|m| m.config);
         if t == 3 {

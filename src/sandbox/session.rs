@@ -308,7 +308,7 @@ impl Session {
         let hash = self.built.sim.state_hash();
         self.hash = hash;
         let tick = t + 1;
-        let wire = self.wire.after_tick(&mut self.built.sim, tick);
+        let wire = self.wire.after_tick(&mut self.built.sim, tick, &given);
         if let Some(j) = &mut self.journal {
             if let Some(c) = &config {
                 j.configure(c);

@@ -283,8 +283,8 @@ fn encode_body_coded(msg: &BoneMessage, mode: u32) -> Vec<u8> {
         let mut prev = IVec3::ZERO;
         for (c, ls) in &runs {
             let d = (*c - prev).to_array();
-            for k in 0..3 {
-                m.delta[k].put(&mut e, i64::from(d[k]));
+            for (model, d) in m.delta.iter_mut().zip(d) {
+                model.put(&mut e, i64::from(d));
             }
             prev = *c;
             m.bones.put(&mut e, ls.len() as u32 - 1);
@@ -295,8 +295,8 @@ fn encode_body_coded(msg: &BoneMessage, mode: u32) -> Vec<u8> {
             }
         }
         let nb = neighbours(&g.bones);
-        for i in 0..g.bones.len() {
-            let (pred, near) = predict(mode, i, &nb[i], |j| g.bones[j].1.map(i32::from));
+        for (i, near) in nb.iter().enumerate() {
+            let (pred, near) = predict(mode, i, near, |j| g.bones[j].1.map(i32::from));
             let q = g.bones[i].1.map(i32::from);
             for k in 0..3 {
                 let ctx = if k == 0 { 0 } else { magnitude_class(q[k - 1]) };
@@ -544,8 +544,11 @@ pub struct ClientMirror {
     /// `MaxBoneOffset` in force (from the first message, then every full one).
     pub max_bone_offset_m: Option<f32>,
     /// Per grid: bone → quantised offset.
-    pub grids: BTreeMap<u32, BTreeMap<(i32, i32, i32), [i8; 3]>>,
+    pub grids: BTreeMap<u32, GridMirror>,
 }
+
+/// One grid's bones as a client holds them: bone (x, y, z) → quantised offset.
+pub type GridMirror = BTreeMap<(i32, i32, i32), [i8; 3]>;
 
 impl ClientMirror {
     /// Applies one message. A full one replaces everything; any other must not change

@@ -1,10 +1,11 @@
 //! The per-run measurer: encodes every tick both ways and against SE1's boxes, keeping what
 //! clients have (docs/wire.md).
 //!
-//! [`attach`] adds three app-side systems that only copy: the tick's input events (before
-//! the events phase), and the boxes of bones the tick wrote (`BoneStorage`'s touched boxes
-//! before the no-inversion pass, its settled boxes after it). [`WireMeasurer::after_tick`]
-//! then runs outside the simulation's systems: it visits only the bones in those boxes,
+//! [`attach`] adds one app-side system that only copies: the boxes of bones the tick's
+//! triggers wrote (`BoneStorage`'s touched boxes, before the no-inversion pass drains them).
+//! [`WireMeasurer::after_tick`] runs outside the simulation's systems, given the tick's input
+//! events: it adds the no-inversion pass's own boxes (`settled`, kept until the next tick),
+//! visits only the bones in those boxes,
 //! compares each with the copy of the server's bones it keeps (allocated by 8³ chunk where a
 //! bone ever moved), and encodes what changed. Its wall time is kept apart
 //! ([`WireTotals::time`]) so that a run's ticks per second leave it out.
@@ -15,7 +16,7 @@ use super::se1::{se1_bytes, segment_simple};
 use bevy_ecs::prelude::*;
 use dentlab_components::bones::BoneStorage;
 use dentlab_components::config::SimulationConfiguration;
-use dentlab_components::events::{PendingEvents, SimEvent};
+use dentlab_components::events::SimEvent;
 use dentlab_components::grid::GridId;
 use dentlab_systems::prelude::{Simulation, TickSystems};
 use glam::IVec3;
@@ -25,24 +26,11 @@ use std::time::{Duration, Instant};
 const EDGE: i32 = 8;
 const CHUNK: usize = 512;
 
-/// What the tick gave and wrote, copied by the systems [`attach`] adds.
+/// The boxes of bones the tick's triggers wrote, copied by the system [`attach`] adds.
 #[derive(Resource, Default, Debug)]
 pub struct WireInputs {
-    /// The tick's input events, in order.
-    pub events: Vec<SimEvent>,
-    /// Whether the configuration resource was replaced since the last tick.
-    pub config_changed: bool,
     /// Boxes of bones written this tick, per grid entity (inclusive).
     pub dirty: Vec<(Entity, IVec3, IVec3)>,
-}
-
-fn record_events(
-    pending: Res<PendingEvents>,
-    config: Res<SimulationConfiguration>,
-    mut inputs: ResMut<WireInputs>,
-) {
-    inputs.events.extend(pending.0.iter().cloned());
-    inputs.config_changed |= config.is_changed();
 }
 
 fn record_touched(mut inputs: ResMut<WireInputs>, grids: Query<(Entity, &BoneStorage)>) {
@@ -53,23 +41,13 @@ fn record_touched(mut inputs: ResMut<WireInputs>, grids: Query<(Entity, &BoneSto
     }
 }
 
-fn record_settled(mut inputs: ResMut<WireInputs>, grids: Query<(Entity, &BoneStorage)>) {
-    for (e, bones) in &grids {
-        for &(lo, hi) in bones.settled() {
-            inputs.dirty.push((e, lo, hi));
-        }
-    }
-}
-
-/// Adds the copying systems to `sim` (they read the simulation and write only
+/// Adds the copying system to `sim` (it reads the simulation and writes only
 /// [`WireInputs`]; the state hash never sees it).
 pub fn attach(sim: &mut Simulation) {
     sim.world.init_resource::<WireInputs>();
-    sim.schedule.add_systems((
-        record_events.before(TickSystems::Events),
+    sim.schedule.add_systems(
         record_touched.after(TickSystems::Destruction).before(TickSystems::Constraints),
-        record_settled.after(TickSystems::Constraints).before(TickSystems::Advance),
-    ));
+    );
 }
 
 /// One tick's figures.
@@ -240,23 +218,33 @@ impl WireMeasurer {
         m
     }
 
-    /// Measures the tick `sim` just ran (`tick`: ticks done): encodes its events, the bones
-    /// whose quantised value changed, and SE1's boxes of the bones that changed.
-    pub fn after_tick(&mut self, sim: &mut Simulation, tick: u64) -> TickWire {
+    /// Measures the tick `sim` just ran (`tick`: ticks done; `events`: the input events it
+    /// was given, in order): encodes the events and any configuration change, the bones whose
+    /// quantised value changed, and SE1's boxes of the tick's dirty regions.
+    pub fn after_tick(&mut self, sim: &mut Simulation, tick: u64, events: &[SimEvent]) -> TickWire {
         let start = Instant::now();
         let mut inputs = std::mem::take(&mut *sim.world.resource_mut::<WireInputs>());
-        let mut t = TickWire { events: inputs.events.len() as u64, ..Default::default() };
+        // The no-inversion pass's own writes, kept by each grid until the next tick.
+        {
+            let mut q = sim.world.query::<(Entity, &BoneStorage)>();
+            for (e, bones) in q.iter(&sim.world) {
+                for &(lo, hi) in bones.settled() {
+                    inputs.dirty.push((e, lo, hi));
+                }
+            }
+        }
+        let mut t = TickWire { events: events.len() as u64, ..Default::default() };
         let config = sim.world.resource::<SimulationConfiguration>();
-        let new_config = (inputs.config_changed && *config != self.config).then(|| config.clone());
+        let new_config = (*config != self.config).then(|| config.clone());
         let max = config.bone_deformation.max_bone_offset_m;
         if let Some(c) = &new_config {
             self.config = c.clone();
         }
         self.last_events = None;
-        if !inputs.events.is_empty() || new_config.is_some() {
+        if !events.is_empty() || new_config.is_some() {
             let msg = EventMessage {
                 tick: tick.saturating_sub(1),
-                events: std::mem::take(&mut inputs.events),
+                events: events.to_vec(),
                 config: new_config,
             };
             let bytes = encode_events(&msg);
@@ -350,11 +338,9 @@ impl WireMeasurer {
             t.bone_raw_bytes = encode_bones_raw(&msg).len() as u64;
             self.last_bones = Some(bytes);
         }
-        // Hand the emptied buffers back (their allocations are reused).
-        inputs.events.clear();
+        // Hand the emptied buffer back (its allocation is reused).
         inputs.dirty = boxes;
         inputs.dirty.clear();
-        inputs.config_changed = false;
         *sim.world.resource_mut::<WireInputs>() = inputs;
         self.last = t;
         self.totals.add(&t);
