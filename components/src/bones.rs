@@ -87,6 +87,8 @@ fn slots(lo: IVec3, hi: IVec3) -> u64 {
 /// Attribution lanes: one accumulator per trigger kind, then the last trigger's code.
 const CAUSE_LANES: usize = Trigger::ALL.len() + 1;
 const LAST_LANE: usize = Trigger::ALL.len();
+/// The attribution of a chunk with none recorded.
+static ZERO_CAUSES: [f32; CAUSE_LANES * 512] = [0.0; CAUSE_LANES * 512];
 
 /// Which triggers moved a bone and by how much.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -615,6 +617,75 @@ impl BoneStorage {
         let (x, rest) = d.split_at(Self::CHUNK_LEN);
         let (y, z) = rest.split_at(Self::CHUNK_LEN);
         Some([x, y, z])
+    }
+
+    /// The whole state of stored chunk `chunk`: its offsets (x, y, z planes of 512 values
+    /// each, local (z, y, x) order: 1,536 values) and its attribution (one plane of 512 per
+    /// trigger kind in [`Trigger::ALL`] order, then the last-trigger codes: 3,072 values).
+    pub fn chunk_state(&self, chunk: IVec3) -> Option<(&[f32], &[f32])> {
+        let bones = self.bones.chunk_data(chunk)?;
+        let causes = self.causes.chunk_data(chunk);
+        // Attribution is allocated with the bones; a chunk without it has none recorded.
+        Some((bones, causes.unwrap_or(&ZERO_CAUSES[..])))
+    }
+
+    /// Values of a chunk's offsets in [`Self::chunk_state`] (3 planes of 512).
+    pub const CHUNK_OFFSET_VALUES: usize = 3 * Self::CHUNK_LEN;
+    /// Values of a chunk's attribution in [`Self::chunk_state`] (6 planes of 512).
+    pub const CHUNK_CAUSE_VALUES: usize = CAUSE_LANES * Self::CHUNK_LEN;
+
+    /// Allocates chunk `chunk` (with its attribution) if it is not stored, and marks nothing
+    /// touched: restoring saved storage.
+    ///
+    /// # Errors
+    /// When the chunk index would grow past its size limit.
+    pub fn ensure_chunk(&mut self, chunk: IVec3) -> Result<(), VolumeTooLarge> {
+        let base = chunk * Self::CHUNK_EDGE;
+        self.ensure_box(base, base + IVec3::splat(Self::CHUNK_EDGE - 1))
+    }
+
+    /// Overwrites the whole state of chunk `chunk` (the layout of [`Self::chunk_state`]),
+    /// allocating it if needed; marks nothing touched. Restoring saved storage: the values are
+    /// taken bit for bit.
+    ///
+    /// # Errors
+    /// When the chunk index would grow past its size limit.
+    ///
+    /// # Panics
+    /// When `offsets` or `causes` is not [`Self::CHUNK_OFFSET_VALUES`] or
+    /// [`Self::CHUNK_CAUSE_VALUES`] long.
+    pub fn write_chunk(
+        &mut self,
+        chunk: IVec3,
+        offsets: &[f32],
+        causes: &[f32],
+    ) -> Result<(), VolumeTooLarge> {
+        self.ensure_chunk(chunk)?;
+        let n = self.bones.chunk_number(chunk).expect("allocated");
+        self.bones.chunk_by_number_mut(n).copy_from_slice(offsets);
+        let m = self.causes.ensure_chunk(chunk)?;
+        self.causes.chunk_by_number_mut(m).copy_from_slice(causes);
+        Ok(())
+    }
+
+    /// Makes the chunk index of empty storage cover exactly the chunk box `lo..=hi`, so that
+    /// restored storage clips touched boxes as the saved one did (see
+    /// [`Self::chunk_box`]). Does nothing once a chunk is stored.
+    ///
+    /// # Errors
+    /// When the box holds more chunks than a chunk index may.
+    pub fn reserve_chunk_box(&mut self, lo: IVec3, hi: IVec3) -> Result<(), VolumeTooLarge> {
+        if self.bones.chunk_count() > 0 {
+            return Ok(());
+        }
+        self.bones.reserve_index_box(lo, hi)?;
+        self.causes.reserve_index_box(lo, hi)
+    }
+
+    /// Replaces the log of boxes written since the last no-inversion pass (restoring a saved
+    /// state: empty between ticks, as the pass drains it).
+    pub fn set_touched(&mut self, boxes: Vec<(IVec3, IVec3)>) {
+        self.touched = boxes;
     }
 
     /// Clamps every stored bone longer than `max_len` to that length, keeping its direction

@@ -220,6 +220,18 @@ impl<T: Copy + Default, const LOG2: u32, const LANES: usize> ChunkedVolume<T, LO
         Ok(())
     }
 
+    /// Grows the index to cover the chunk box `lo..=hi`: exactly that box when the volume
+    /// is empty (restoring a saved volume's index), the usual growth otherwise.
+    ///
+    /// # Errors
+    /// When the box holds more chunks than [`MAX_INDEX_ENTRIES`].
+    pub fn reserve_index_box(&mut self, lo: IVec3, hi: IVec3) -> Result<(), VolumeTooLarge> {
+        if lo.cmpgt(hi).any() {
+            return Ok(());
+        }
+        self.grow_index(lo, hi, lo << LOG2)
+    }
+
     /// Calls `f(chunk_base, l0, l1, entries)` for every allocated chunk that intersects the
     /// inclusive box `lo..=hi` (canonical order): `entries` is the chunk's whole array (lane by
     /// lane, each in (z, y, x) order), and `l0..=l1` the part of the box inside it, in

@@ -163,6 +163,17 @@ impl BlockGrid {
         self.cells.chunk_number(chunk).is_some()
     }
 
+    /// Sets the box [`Self::cell_bounds`] reports (restoring a saved grid: the box covers
+    /// every cell a block has covered, and does not shrink when blocks leave). A box that
+    /// does not hold every block's cells is widened to hold them.
+    pub fn set_cell_bounds(&mut self, bounds: Option<(IVec3, IVec3)>) {
+        self.bounds = match (bounds, self.bounds) {
+            (Some((lo, hi)), Some((blo, bhi))) => Some((lo.min(blo), hi.max(bhi))),
+            (b, None) => b,
+            (None, b) => b,
+        };
+    }
+
     /// Whether the grid has no blocks.
     pub fn is_empty(&self) -> bool {
         self.count == 0

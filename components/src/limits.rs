@@ -68,6 +68,12 @@ pub const MAX_TICKS: u64 = 10_000_000;
 /// The most seeds one `dentlab sweep` runs.
 pub const MAX_SWEEP_SEEDS: u64 = 1_000_000;
 
+/// The most stored bone chunks (8³ bones, 18 KiB with their attribution) a snapshot may
+/// restore, over all its grids: 2¹⁶ chunks, 33.5 M bones, about 1.2 GiB in memory.
+pub const MAX_SNAPSHOT_BONE_CHUNKS: u64 = 1 << 16;
+/// The most bytes a snapshot's payload may hold once decompressed (1 GiB).
+pub const MAX_SNAPSHOT_PAYLOAD_BYTES: u64 = 1 << 30;
+
 fn push(issues: &mut Vec<FieldIssue>, path: &str, message: String) -> bool {
     issues.push(FieldIssue { path: path.to_string(), message });
     false

@@ -231,10 +231,17 @@ pub fn build_simulation(
 impl BuiltScenario {
     /// Runs `ticks` ticks, feeding the timeline (its `Configure` changes at the start of their
     /// ticks, before any system runs); calls `each(tick_done, sim)` after every tick.
-    pub fn run(&mut self, ticks: u64, mut each: impl FnMut(u64, &mut Simulation)) {
-        let mut next = 0;
-        let mut next_config = 0;
-        for t in 0..ticks {
+    pub fn run(&mut self, ticks: u64, each: impl FnMut(u64, &mut Simulation)) {
+        self.run_range(0, ticks, each);
+    }
+
+    /// Runs ticks `from..to` (the simulation is at tick `from`, e.g. restored from a
+    /// snapshot), feeding the timeline's entries of those ticks as [`Self::run`] does; the
+    /// entries before `from` are taken as already applied.
+    pub fn run_range(&mut self, from: u64, to: u64, mut each: impl FnMut(u64, &mut Simulation)) {
+        let mut next = self.timeline.partition_point(|e| e.0 < from);
+        let mut next_config = self.configs.partition_point(|c| c.0 < from);
+        for t in from..to {
             self.configure(t, &mut next_config);
             while next < self.timeline.len() && self.timeline[next].0 == t {
                 self.sim.push_event(self.timeline[next].1.clone());
