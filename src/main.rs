@@ -97,6 +97,12 @@ enum Command {
         /// Record the run as a replay (its inputs and hash per tick).
         #[arg(long, value_name = "FILE")]
         record: Option<PathBuf>,
+        /// Save the whole simulation state (a snapshot) to FILE, at the end or --at-tick.
+        #[arg(long, value_name = "FILE")]
+        save_state: Option<PathBuf>,
+        /// With --save-state, the tick to save at (0 to the run's ticks; default: the end).
+        #[arg(long, value_name = "N", requires = "save_state")]
+        at_tick: Option<u64>,
         /// Render the final state offscreen to a PNG.
         #[arg(long, value_name = "FILE")]
         png: Option<PathBuf>,
@@ -208,6 +214,56 @@ fn run_replay(path: &std::path::Path) -> ExitCode {
     }
 }
 
+/// Whether `path` starts like a snapshot file (`dentlab-snapshot `).
+fn is_snapshot(path: &std::path::Path) -> bool {
+    use std::io::Read as _;
+    let mut head = [0u8; 17];
+    std::fs::File::open(path)
+        .and_then(|mut f| f.read_exact(&mut head))
+        .is_ok_and(|_| dentlab::snapshot::looks_like_snapshot(&head))
+}
+
+/// `dentlab run SNAPSHOT`: the world's summary.
+fn show_snapshot(path: &std::path::Path) -> ExitCode {
+    match dentlab::snapshot::load_state(path) {
+        Ok(s) => {
+            let bytes = std::fs::metadata(path).map_or(0, |m| m.len());
+            print!("{}", dentlab::snapshot::summary_text(path, &s, bytes));
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+/// What is wrong with `--save-state`/`--at-tick` (and `--record` of a scenario that starts
+/// from a snapshot), checked before the run.
+fn check_save_state(
+    loaded: &dentlab::scenario::LoadedScenario,
+    opts: &RunOptions,
+    record: &Option<PathBuf>,
+    save_state: &Option<PathBuf>,
+    at_tick: Option<u64>,
+) -> Option<String> {
+    let ticks = opts.ticks.unwrap_or(loaded.scenario.ticks);
+    if let (Some(_), Some(n)) = (save_state, at_tick)
+        && n > ticks
+    {
+        return Some(format!("--at-tick {n} is beyond the run's {ticks} ticks"));
+    }
+    if record.is_some() && loaded.scenario.start_from.is_some() {
+        return Some(format!(
+            "{}: --record cannot record a scenario with start_from: a replay carries only the \
+             scenario's text, not the snapshot it starts from; record the run the snapshot was \
+             saved from instead",
+            loaded.path.display()
+        ));
+    }
+    None
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let default = Command::Sandbox {
@@ -257,6 +313,8 @@ fn main() -> ExitCode {
             hash,
             dump_bones,
             record,
+            save_state,
+            at_tick,
             png,
             png_every,
             size,
@@ -278,6 +336,9 @@ fn main() -> ExitCode {
                 }
                 return run_replay(&scenario);
             }
+            if is_snapshot(&scenario) {
+                return show_snapshot(&scenario);
+            }
             let loaded = match load_scenario(&scenario) {
                 Ok(l) => l,
                 Err(e) => return input_error(e),
@@ -286,8 +347,12 @@ fn main() -> ExitCode {
             if let Err(e) = opts.validate(&loaded) {
                 return input_error(e);
             }
+            if let Some(e) = check_save_state(&loaded, &opts, &record, &save_state, at_tick) {
+                eprintln!("error: {e}");
+                return ExitCode::from(2);
+            }
             // Every output can be written, checked before the run rather than after it.
-            let outputs = [&dump_bones, &record, &png].into_iter().flatten();
+            let outputs = [&dump_bones, &record, &png, &save_state].into_iter().flatten();
             if let Some(e) = outputs.filter_map(|p| dentlab::output::check_writable(p).err()).next()
             {
                 eprintln!("error: {e}");
@@ -313,6 +378,24 @@ fn main() -> ExitCode {
                 // The run recorded is the one above: the same ticks and seed.
                 match dentlab::replay::record_to_file(&loaded, &opts, &path) {
                     Ok(n) => println!("  replay of {n} ticks written to {}", path.display()),
+                    Err(e) => {
+                        eprintln!("error: {e}");
+                        return ExitCode::from(2);
+                    }
+                }
+            }
+            if let Some(path) = save_state {
+                let at = at_tick.unwrap_or(report.ticks);
+                match dentlab::snapshot::save_scenario_state(&loaded, &opts, at, &path) {
+                    Ok((snap, n)) => {
+                        let d = snap.deformed_bones();
+                        let per = if d == 0 { 0.0 } else { n as f64 / d as f64 };
+                        println!(
+                            "  state at tick {at} written to {} ({n} bytes, {d} deformed bones, \
+                             {per:.1} bytes each)",
+                            path.display()
+                        );
+                    }
                     Err(e) => {
                         eprintln!("error: {e}");
                         return ExitCode::from(2);

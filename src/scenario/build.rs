@@ -182,8 +182,23 @@ pub fn build_simulation(
     seed: Option<u64>,
 ) -> Result<BuiltScenario, ScenarioError> {
     let s = &loaded.scenario;
-    let mut sim = Simulation::new(loaded.config.clone(), seed.unwrap_or(s.seed));
-    sim.world.insert_resource(FixedStep(1.0 / s.tick_rate as f32));
+    let mut sim = match &s.start_from {
+        // The snapshot's world, seed and step (`--seed` still overrides the seed).
+        Some(file) => {
+            let path = super::start_from_path(&loaded.path, file);
+            let mut sim =
+                crate::snapshot::load_state(&path)?.restore().map_err(|e| e.in_file(&path))?;
+            if let Some(seed) = seed {
+                sim.world.insert_resource(ScenarioSeed(seed));
+            }
+            sim
+        }
+        None => {
+            let mut sim = Simulation::new(loaded.config.clone(), seed.unwrap_or(s.seed));
+            sim.world.insert_resource(FixedStep(1.0 / s.tick_rate as f32));
+            sim
+        }
+    };
     let mut issues = Vec::new();
     for (gi, g) in s.grids.iter().enumerate() {
         let grid = sim.spawn_grid(GridId(g.id));

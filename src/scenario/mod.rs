@@ -222,6 +222,9 @@ pub fn ron_options() -> ron::Options {
 /// Parses scenario text (`path` names it in errors and anchors a relative `config_file`).
 pub fn parse_scenario(path: &Path, text: &str) -> Result<LoadedScenario, ScenarioError> {
     let scenario: Scenario = ron_options().from_str(text).map_err(|e| syntax(path, e))?;
+    if scenario.start_from.is_some() {
+        return parse_started_from_snapshot(path, scenario);
+    }
     let mut issues = Vec::new();
     let mut config = SimulationConfiguration::standard();
     let mut cfg_path = None;
@@ -255,6 +258,50 @@ pub fn parse_scenario(path: &Path, text: &str) -> Result<LoadedScenario, Scenari
                 .map(|i| FieldIssue { path: format!("config.{}", i.path), message: i.message }),
         );
     }
+    scenario.check(&config, &mut issues);
+    if issues.is_empty() {
+        Ok(LoadedScenario { path: path.to_path_buf(), scenario, config })
+    } else {
+        Err(ScenarioError::Invalid { path: path.to_path_buf(), issues })
+    }
+}
+
+/// The snapshot file a scenario's `start_from` names, relative to the scenario file.
+pub fn start_from_path(loaded_path: &Path, file: &str) -> PathBuf {
+    loaded_path.parent().unwrap_or(Path::new(".")).join(file)
+}
+
+/// A scenario with `start_from`: the snapshot is read and checked now (its errors name the
+/// snapshot file), its configuration is the one the scenario's events are checked under, and
+/// the scenario may not build grids or set a configuration of its own.
+fn parse_started_from_snapshot(
+    path: &Path,
+    scenario: Scenario,
+) -> Result<LoadedScenario, ScenarioError> {
+    let file = scenario.start_from.clone().unwrap_or_default();
+    let mut issues = Vec::new();
+    let own = |what: &str| FieldIssue {
+        path: what.into(),
+        message: format!(
+            "a scenario with start_from takes its {} from the snapshot; remove it \
+             (a Configure event at tick 0 changes the configuration)",
+            if what == "grids" { "grids" } else { "configuration" }
+        ),
+    };
+    if !scenario.grids.is_empty() {
+        issues.push(own("grids"));
+    }
+    if scenario.config_file.is_some() {
+        issues.push(own("config_file"));
+    }
+    if scenario.config.is_some() {
+        issues.push(own("config"));
+    }
+    if !issues.is_empty() {
+        return Err(ScenarioError::Invalid { path: path.to_path_buf(), issues });
+    }
+    let snapshot = crate::snapshot::load_state(&start_from_path(path, &file))?;
+    let config = snapshot.config;
     scenario.check(&config, &mut issues);
     if issues.is_empty() {
         Ok(LoadedScenario { path: path.to_path_buf(), scenario, config })

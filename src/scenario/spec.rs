@@ -40,6 +40,12 @@ pub struct Scenario {
     /// Inline configuration sections; each one given replaces the file's (or default) section.
     #[serde(default)]
     pub config: Option<ConfigSections>,
+    /// A snapshot file (`dentlab run --save-state`), relative to the scenario file, to start
+    /// from instead of building grids: its world, configuration, seed and tick rate are in
+    /// force, and the scenario's ticks (events, `ticks`, expectations) count from it. Such a
+    /// scenario has no grids, `config_file` or `config` of its own (docs/scenarios.md).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub start_from: Option<String>,
     /// The grids and their blocks.
     pub grids: Vec<GridSpec>,
     /// The timeline, in tick order.

@@ -12,6 +12,7 @@
 
 use super::{BlockState, ChunkState, GridState, Snapshot, SnapshotError};
 use crate::formats::{FileKind, STATE_HASH_VERSION};
+use crate::scenario::ConfigSections;
 use dentlab_components::limits;
 use dentlab_systems::prelude::*;
 use glam::{IVec3, Vec3};
@@ -25,16 +26,23 @@ pub const SNAPSHOT: FileKind = FileKind { name: "snapshot", reads: &[1], writes:
 pub enum Compression {
     /// As it is.
     None,
+    /// A zstd frame at this level (1..=22; the level is not stored, any level reads back).
+    Zstd(i32),
 }
 
 /// The compression byte of [`Compression::None`].
 pub const COMPRESSION_NONE: u8 = 0;
+/// The compression byte of [`Compression::Zstd`].
+pub const COMPRESSION_ZSTD: u8 = 1;
+/// The zstd level [`encode`] uses (zstd's default: docs/snapshots.md has the measurement).
+pub const ZSTD_LEVEL: i32 = 3;
 
 impl Compression {
     /// Its byte in the header.
     pub fn byte(self) -> u8 {
         match self {
             Self::None => COMPRESSION_NONE,
+            Self::Zstd(_) => COMPRESSION_ZSTD,
         }
     }
 
@@ -42,6 +50,7 @@ impl Compression {
     pub fn from_byte(b: u8) -> Option<Self> {
         match b {
             COMPRESSION_NONE => Some(Self::None),
+            COMPRESSION_ZSTD => Some(Self::Zstd(ZSTD_LEVEL)),
             _ => None,
         }
     }
@@ -49,6 +58,8 @@ impl Compression {
     fn compress(self, raw: &[u8]) -> Vec<u8> {
         match self {
             Self::None => raw.to_vec(),
+            // Compressing a buffer in memory fails only on a bad level; store it as it is then.
+            Self::Zstd(level) => zstd::bulk::compress(raw, level).unwrap_or_else(|_| raw.to_vec()),
         }
     }
 
@@ -60,12 +71,24 @@ impl Compression {
                 }
                 Ok(stored.to_vec())
             }
+            Self::Zstd(_) => {
+                use std::io::Read as _;
+                // Memory grows with what really decompresses, never past the declared length
+                // (itself bounded before this is called).
+                let d = zstd::stream::read::Decoder::with_buffer(stored)
+                    .map_err(|e| format!("not a zstd frame: {e}"))?;
+                let mut out = Vec::new();
+                d.take(raw_len as u64 + 1)
+                    .read_to_end(&mut out)
+                    .map_err(|e| format!("corrupt zstd data: {e}"))?;
+                Ok(out)
+            }
         }
     }
 }
 
 /// The compression [`encode`] uses.
-pub const DEFAULT_COMPRESSION: Compression = Compression::None;
+pub const DEFAULT_COMPRESSION: Compression = Compression::Zstd(ZSTD_LEVEL);
 
 /// Bytes of the binary header after the first line.
 const HEADER_BYTES: usize = 4 + 1 + 8 + 8 + 8;
@@ -110,7 +133,10 @@ pub fn encode_payload(s: &Snapshot) -> Vec<u8> {
             w.f32(g);
         }
     }
-    w.ron(&s.config);
+    // Only the sections that differ from the standard configuration, and a digest of the
+    // whole, so that a build whose standard differs refuses the file instead of guessing.
+    w.ron(&config_sections(&s.config));
+    w.u64(config_digest(&s.config));
     w.var(s.pending.len() as u64);
     for e in &s.pending {
         w.ron(e);
@@ -155,6 +181,43 @@ pub fn encode_payload(s: &Snapshot) -> Vec<u8> {
         w.u32(i.age_ticks);
     }
     w.0
+}
+
+/// The sections of `c` that differ from [`SimulationConfiguration::standard`].
+fn config_sections(c: &SimulationConfiguration) -> ConfigSections {
+    let std = SimulationConfiguration::standard();
+    let mut d = ConfigSections::all_of(c);
+    if c.cube_grid_deformation == std.cube_grid_deformation {
+        d.cube_grid_deformation = None;
+    }
+    if c.bone_deformation == std.bone_deformation {
+        d.bone_deformation = None;
+    }
+    if c.random_deformation == std.random_deformation {
+        d.random_deformation = None;
+    }
+    if c.explosion == std.explosion {
+        d.explosion = None;
+    }
+    if c.projectiles == std.projectiles {
+        d.projectiles = None;
+    }
+    if c.grid_impact_damage_settings == std.grid_impact_damage_settings {
+        d.grid_impact_damage_settings = None;
+    }
+    if c.blocks == std.blocks {
+        d.blocks = None;
+    }
+    d
+}
+
+/// The canonical digest of a configuration (the state hash's encoding of it).
+pub fn config_digest(c: &SimulationConfiguration) -> u64 {
+    let mut h = dentlab_components::StateHasher::new();
+    if dentlab_components::canonical::feed(&mut h, c).is_err() {
+        return 0;
+    }
+    h.finish()
 }
 
 fn encode_grid(w: &mut Writer, g: &GridState, config: &SimulationConfiguration) {
@@ -323,7 +386,18 @@ pub fn decode_payload(raw: &[u8]) -> Result<Snapshot, SnapshotError> {
         1 => Some((r.f32("applied_limits")?, r.f32("applied_limits")?)),
         x => return Err(r.bad("applied_limits", format!("flag {x} is not 0 or 1"))),
     };
-    let config: SimulationConfiguration = r.ron("config")?;
+    let sections: ConfigSections = r.ron("config")?;
+    let mut config = SimulationConfiguration::standard();
+    sections.apply(&mut config);
+    let digest = r.u64("config")?;
+    if digest != config_digest(&config) {
+        return Err(r.bad(
+            "config",
+            "the configuration does not match its digest: the file was saved by a dentlab whose \
+             standard configuration differs from this one's (or it is corrupt)"
+                .into(),
+        ));
+    }
     let n = r.count("pending", limits::MAX_EVENTS as u64, 1)?;
     let mut pending = Vec::with_capacity(n);
     for i in 0..n {

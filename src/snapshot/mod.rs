@@ -23,8 +23,8 @@
 mod codec;
 
 pub use codec::{
-    COMPRESSION_NONE, Compression, DEFAULT_COMPRESSION, SNAPSHOT, decode, decode_payload, encode,
-    encode_payload, encode_with,
+    COMPRESSION_NONE, COMPRESSION_ZSTD, Compression, DEFAULT_COMPRESSION, SNAPSHOT, ZSTD_LEVEL,
+    config_digest, decode, decode_payload, encode, encode_payload, encode_with,
 };
 
 use crate::output::{OutputError, write_atomic};
@@ -169,6 +169,9 @@ impl SnapshotError {
 impl From<SnapshotError> for ScenarioError {
     fn from(e: SnapshotError) -> Self {
         let path = e.path.clone().unwrap_or_default();
+        if e.at == "file" {
+            return ScenarioError::Io { path, message: e.message };
+        }
         ScenarioError::Invalid { path, issues: vec![FieldIssue { path: e.at, message: e.message }] }
     }
 }
@@ -616,6 +619,57 @@ pub fn load_state(path: &Path) -> Result<Snapshot, SnapshotError> {
     let snapshot = decode(&bytes).map_err(|e| e.in_file(path))?;
     snapshot.check().map_err(|e| e.in_file(path))?;
     Ok(snapshot)
+}
+
+/// What `dentlab run SNAPSHOT` prints: the world's summary and the file's size.
+pub fn summary_text(path: &Path, s: &Snapshot, file_bytes: u64) -> String {
+    let deformed = s.deformed_bones();
+    let name = if s.config == SimulationConfiguration::standard() {
+        "standard".to_string()
+    } else {
+        format!("custom, digest {:#018x}", config_digest(&s.config))
+    };
+    let per_bone = if deformed == 0 {
+        "no deformed bone".to_string()
+    } else {
+        format!("{:.1} bytes per deformed bone", file_bytes as f64 / deformed as f64)
+    };
+    let mut out = format!(
+        "{}: snapshot at tick {}, seed {}, {} grid(s), {} block(s), {} deformed bone(s), \
+         largest offset {:.4} m\n",
+        path.display(),
+        s.tick,
+        s.seed,
+        s.grids.len(),
+        s.block_count(),
+        deformed,
+        s.largest_offset_m()
+    );
+    out += &format!(
+        "  in flight: {} projectile(s), {} thrown bod(ies); {} event(s) queued\n",
+        s.projectiles.len(),
+        s.impactors.len(),
+        s.pending.len()
+    );
+    out += &format!("  configuration: {name}; tick rate {:.0}/s\n", 1.0 / f64::from(s.fixed_step));
+    out += &format!("  file: {file_bytes} bytes, {per_bone}\n");
+    out
+}
+
+/// Runs `loaded` (with `opts`' seed) to tick `at` and saves its state to `path`; returns the
+/// snapshot and the bytes written. `at` is counted like the scenario's ticks (from its start).
+pub fn save_scenario_state(
+    loaded: &crate::scenario::LoadedScenario,
+    opts: &crate::runner::RunOptions,
+    at: u64,
+    path: &Path,
+) -> Result<(Snapshot, u64), String> {
+    let mut built =
+        crate::scenario::build_simulation(loaded, opts.seed).map_err(|e| e.to_string())?;
+    built.run(at, |_, _| {});
+    let snap = Snapshot::capture(&mut built.sim);
+    let n = save_state(path, &snap).map_err(|e| e.to_string())?;
+    Ok((snap, n))
 }
 
 /// Whether `bytes` start like a snapshot file (`dentlab-snapshot `), whatever its version.
