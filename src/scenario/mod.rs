@@ -302,7 +302,11 @@ fn parse_started_from_snapshot(
     }
     let snapshot = crate::snapshot::load_state(&start_from_path(path, &file))?;
     let config = snapshot.config;
-    scenario.check(&config, &mut issues);
+    // Events name the snapshot's grids: checked as if the scenario had them (empty).
+    let mut as_checked = scenario.clone();
+    as_checked.grids =
+        snapshot.grids.iter().map(|g| GridSpec { id: g.id.0, blocks: Vec::new() }).collect();
+    as_checked.check(&config, &mut issues);
     if issues.is_empty() {
         Ok(LoadedScenario { path: path.to_path_buf(), scenario, config })
     } else {
