@@ -34,7 +34,9 @@ fn main() {
         .filter(|p| p.extension().is_some_and(|x| x == "ron"))
         .collect();
     paths.sort();
-    println!("snapshot size at each shipped scenario's end (budget 24 B a deformed bone + 4 B a block)");
+    println!(
+        "snapshot size at each shipped scenario's end (budget 24 B a deformed bone + 4 B a block)"
+    );
     println!(
         "  {:<26} {:>7} {:>8} {:>9} {:>9} {:>10} {:>6}  target",
         "scenario", "blocks", "deformed", "bytes", "budget", "raw 36 B/b", "ratio"
@@ -91,7 +93,9 @@ fn main() {
         snap.deformed_bones()
     );
     println!("  building the world from its scenario (baseline): {:>8.2} ms", build * 1e3);
-    for (what, t) in [("save (encode + atomic write)", save), ("load (read + decode + restore)", load)] {
+    for (what, t) in
+        [("save (encode + atomic write)", save), ("load (read + decode + restore)", load)]
+    {
         println!(
             "  {what:<32} {:>8.2} ms  ({:.2}× the build)  < 100 ms: {}",
             t * 1e3,

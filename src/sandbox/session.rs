@@ -448,6 +448,30 @@ impl Session {
         Ok(())
     }
 
+    /// Replaces the session with the state in snapshot file `path`, as a scenario that starts
+    /// from it (`start_from`, no events of its own): Reset goes back to it. The loaded session
+    /// is not journalled (a replay carries its scenario's text, not a snapshot); the current
+    /// journal is finished. Nothing changes on an error.
+    pub fn load_state(&mut self, path: &Path) -> Result<(), ScenarioError> {
+        let abs = std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf());
+        let file = abs.file_name().map(|f| f.to_string_lossy().into_owned()).unwrap_or_default();
+        let text = format!(
+            "(name: {:?}, start_from: {:?}, grids: [], ticks: {})",
+            format!("{} from {file}", self.loaded.scenario.name),
+            file,
+            self.loaded.scenario.ticks
+        );
+        // The scenario stands beside the snapshot, so its `start_from` is the file itself.
+        let loaded = crate::scenario::parse_scenario(&abs, &text)?;
+        let mut next = Self::new(loaded, None, None)?;
+        next.speed = self.speed;
+        if let Some(old) = self.journal.take() {
+            let _ = old.finish();
+        }
+        *self = next;
+        Ok(())
+    }
+
     /// Every grid entity with its id, by id.
     pub fn grids(&mut self) -> Vec<(GridId, Entity)> {
         let w = &mut self.built.sim.world;

@@ -97,6 +97,8 @@ pub struct SandboxUi {
     pub hover: Option<Hit>,
     /// The configuration file (save/load, reloaded when edited on disk).
     pub config_path: String,
+    /// The snapshot file Save state writes and Load state reads.
+    pub state_path: String,
     config_mtime: Option<SystemTime>,
     /// The scenario file the session came from (reloaded when edited on disk).
     pub scenario_path: Option<PathBuf>,
@@ -144,6 +146,7 @@ impl SandboxUi {
             status: "ready: pick a tool, click the hull; Space plays, F1 for help".into(),
             hover: None,
             config_path: "dentlab-config.ron".into(),
+            state_path: "dentlab-state.snap".into(),
             config_mtime: None,
             scenario_path,
             scenario_mtime,
@@ -333,6 +336,42 @@ impl SandboxUi {
                 self.status = format!("configuration loaded from {}", p.display());
             }
             Err(e) => self.status = format!("load failed: {e}"),
+        }
+    }
+
+    /// Saves the whole simulation state now to [`Self::state_path`] (a snapshot, written
+    /// atomically).
+    pub fn save_state(&mut self) {
+        let p = PathBuf::from(&self.state_path);
+        let snap = crate::snapshot::Snapshot::capture(&mut self.session.built.sim);
+        match crate::snapshot::save_state(&p, &snap) {
+            Ok(n) => {
+                self.status =
+                    format!("state at tick {} saved to {} ({n} bytes)", snap.tick, p.display())
+            }
+            Err(e) => self.status = format!("save state failed: {e}"),
+        }
+    }
+
+    /// Loads the snapshot [`Self::state_path`] as the session (Reset goes back to it; not
+    /// journalled). A file that is not a valid snapshot changes nothing.
+    pub fn load_state(&mut self) {
+        let p = PathBuf::from(&self.state_path);
+        match self.session.load_state(&p) {
+            Ok(()) => {
+                self.generation += 1;
+                self.requests.rebuild = true;
+                self.compare = None;
+                self.draft = self.session.config().clone();
+                self.draft_of = self.draft.clone();
+                self.draft_error = None;
+                self.status = format!(
+                    "state at tick {} loaded from {} (not journalled)",
+                    self.session.tick(),
+                    p.display()
+                );
+            }
+            Err(e) => self.status = format!("load state failed: {e}"),
         }
     }
 
@@ -613,6 +652,14 @@ impl SandboxUi {
             if ui.button("Export").on_hover_text("write the session as a scenario file").clicked() {
                 self.export();
             }
+            if ui.button("Save state").on_hover_text("write the whole state now as a snapshot").clicked() {
+                self.save_state();
+            }
+            if ui.button("Load state").on_hover_text("continue from the snapshot file").clicked() {
+                self.load_state();
+            }
+            ui.add(egui::TextEdit::singleline(&mut self.state_path).desired_width(140.0))
+                .on_hover_text("the snapshot file of Save state and Load state");
         });
     }
 
