@@ -809,6 +809,40 @@ pub trait RowSums {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_chunk_written_whole_reads_back_bit_for_bit_with_its_attribution() {
+        let mut s = BoneStorage::new();
+        let mut offsets = vec![0.0f32; BoneStorage::CHUNK_OFFSET_VALUES];
+        let mut causes = vec![0.0f32; BoneStorage::CHUNK_CAUSE_VALUES];
+        offsets[0] = -0.0; // a negative zero keeps its sign
+        offsets[512 + 9] = 0.25; // y of local bone 9 = (1, 1, 0)
+        causes[Trigger::Explosion.lane() * 512 + 9] = 0.5;
+        causes[5 * 512 + 9] = Trigger::Explosion.code();
+        s.write_chunk(IVec3::new(-1, 0, 2), &offsets, &causes).unwrap();
+        let (o, c) = s.chunk_state(IVec3::new(-1, 0, 2)).unwrap();
+        assert_eq!(o[0].to_bits(), (-0.0f32).to_bits());
+        assert_eq!(s.get(IVec3::new(-7, 1, 16)), Vec3::new(0.0, 0.25, 0.0));
+        assert_eq!(c[512 + 9], 0.5);
+        let cause = s.cause(IVec3::new(-7, 1, 16));
+        assert_eq!((cause.last, cause.moved_m[1]), (Some(Trigger::Explosion), 0.5));
+        assert!(s.touched().is_empty(), "restoring marks nothing touched");
+        assert!(s.chunk_state(IVec3::ZERO).is_none());
+    }
+
+    #[test]
+    fn a_reserved_chunk_box_is_exactly_the_box_asked_for() {
+        let mut s = BoneStorage::new();
+        s.reserve_chunk_box(IVec3::new(-2, 0, 0), IVec3::new(3, 1, 0)).unwrap();
+        assert_eq!(s.chunk_box(), Some((IVec3::new(-2, 0, 0), IVec3::new(3, 1, 0))));
+        // Chunks inside it do not grow it (growing adds slack).
+        s.ensure_chunk(IVec3::new(3, 1, 0)).unwrap();
+        s.ensure_chunk(IVec3::new(-2, 0, 0)).unwrap();
+        assert_eq!(s.chunk_box(), Some((IVec3::new(-2, 0, 0), IVec3::new(3, 1, 0))));
+        assert_eq!(s.chunk_count(), 2);
+        s.set_touched(vec![(IVec3::ZERO, IVec3::ONE)]);
+        assert_eq!(s.touched(), &[(IVec3::ZERO, IVec3::ONE)]);
+    }
     use crate::block::{BlockKindId, BlockSize};
 
     fn block(min: IVec3, size: BlockSize) -> Block {

@@ -593,6 +593,18 @@ impl<const A: usize> RunsAlong<'_, A> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn set_cell_bounds_restores_a_box_larger_than_the_blocks_and_never_smaller() {
+        let mut g = BlockGrid::new();
+        let b = Block { min: IVec3::new(4, 0, 0), size: BlockSize::One, kind: BlockKindId(0) };
+        g.insert(Entity::from_raw_u32(1).unwrap(), b).unwrap();
+        g.set_cell_bounds(Some((IVec3::new(-8, 0, 0), IVec3::new(20, 3, 3))));
+        assert_eq!(g.cell_bounds(), Some((IVec3::new(-8, 0, 0), IVec3::new(20, 3, 3))));
+        // A box that misses the block's cells is widened to hold them.
+        g.set_cell_bounds(Some((IVec3::ZERO, IVec3::ONE)));
+        assert_eq!(g.cell_bounds(), Some((IVec3::new(-8, 0, 0), IVec3::new(20, 3, 3))));
+    }
     use crate::block::BlockKindId;
 
     fn block(min: IVec3, size: BlockSize) -> Block {

@@ -176,10 +176,6 @@ impl From<SnapshotError> for ScenarioError {
     }
 }
 
-fn sorted_box(b: (IVec3, IVec3)) -> (i32, i32, i32, i32, i32, i32) {
-    (b.0.z, b.0.y, b.0.x, b.1.z, b.1.y, b.1.x)
-}
-
 impl Snapshot {
     /// The state of `sim` now (between ticks).
     pub fn capture(sim: &mut Simulation) -> Snapshot {
@@ -455,7 +451,6 @@ impl Snapshot {
                 })
             };
             if let Some(i) = boxes.iter().position(|b| !ok(b)) {
-                let _ = sorted_box;
                 return bad(
                     at(&format!("{name}[{i}]")),
                     "a bone box must lie within the grid's storage".into(),
