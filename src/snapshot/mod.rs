@@ -485,13 +485,32 @@ impl Snapshot {
                 let mut bones = sim.world.get_mut::<BoneStorage>(e).expect("grid");
                 bones.reserve_chunk_box(lo, hi).map_err(|x| too_far("chunk_box", x))?;
             }
-            for (bi, b) in g.blocks.iter().enumerate() {
-                let placed = spawn_block(&mut sim.world, e, b.min, b.kind)
-                    .map_err(|x| SnapshotError::new(at(&format!("blocks[{bi}]")), x.to_string()))?;
-                sim.world.get_mut::<Integrity>(placed).expect("a block has integrity").0 =
-                    b.integrity;
-            }
+            // The blocks' entities in one batch, then each into the grid's occupancy (which
+            // refuses an overlap) and its bones' storage: what `spawn_block` does per block.
+            let entities: Vec<Entity> = sim
+                .world
+                .spawn_batch(g.blocks.iter().map(|b| {
+                    (
+                        Block { min: b.min, size: b.size, kind: b.kind },
+                        Integrity(b.integrity),
+                        GridMember(e),
+                    )
+                }))
+                .collect();
+            let multipliers = self.config.kind_multipliers();
             let mut ent = sim.world.entity_mut(e);
+            ent.get_mut::<BlockGrid>().expect("grid").set_kind_multipliers(&multipliers);
+            for (bi, (b, &be)) in g.blocks.iter().zip(&entities).enumerate() {
+                let block = Block { min: b.min, size: b.size, kind: b.kind };
+                let placed = ent
+                    .get_mut::<BoneStorage>()
+                    .expect("grid")
+                    .ensure_block(&block)
+                    .map_err(PlaceError::from)
+                    .and_then(|_| ent.get_mut::<BlockGrid>().expect("grid").insert(be, block));
+                placed
+                    .map_err(|x| SnapshotError::new(at(&format!("blocks[{bi}]")), x.to_string()))?;
+            }
             let mut bones = ent.get_mut::<BoneStorage>().expect("grid");
             for (ci, &c) in g.stored_chunks.iter().enumerate() {
                 bones.ensure_chunk(c).map_err(|x| too_far(&format!("stored_chunks[{ci}]"), x))?;
