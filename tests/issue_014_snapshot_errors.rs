@@ -203,3 +203,43 @@ fn the_command_line_exits_2_naming_the_file() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("cli_corrupt.snap") && err.contains("checksum"), "{err}");
 }
+
+#[test]
+fn thousands_of_mutated_files_and_payloads_are_refused_or_restored_never_a_panic() {
+    use rand_core::Rng;
+    let s = dented();
+    let file = encode(&s);
+    let payload = dentlab::snapshot::encode_payload(&s);
+    let mut rng = rand_pcg::Pcg32::new(0x5eed, 14);
+    let (mut restored, mut refused) = (0u32, 0u32);
+    for i in 0..3000 {
+        let mut b = if i % 2 == 0 { file.clone() } else { payload.clone() };
+        // A few bytes flipped, set to extremes, or the tail cut off.
+        for _ in 0..1 + rng.next_u32() % 4 {
+            let at = rng.next_u32() as usize % b.len();
+            b[at] = match rng.next_u32() % 3 {
+                0 => b[at] ^ (1 << (rng.next_u32() % 8)),
+                1 => 0xff,
+                _ => 0,
+            };
+        }
+        if rng.next_u32() % 4 == 0 {
+            b.truncate(rng.next_u32() as usize % b.len());
+        }
+        let decoded = if i % 2 == 0 {
+            dentlab::snapshot::decode(&b)
+        } else {
+            dentlab::snapshot::decode_payload(&b)
+        };
+        match decoded.map(|d| d.restore()) {
+            Ok(Ok(mut sim)) => {
+                sim.step();
+                restored += 1;
+            }
+            _ => refused += 1,
+        }
+    }
+    // The checksum refuses every mutated file; a mutated payload restores when the change
+    // is to a value that stays valid (an integrity, a bone's offset).
+    assert!(refused >= 1500 && restored > 0, "{restored} restored, {refused} refused");
+}
