@@ -223,7 +223,7 @@ fn thousands_of_mutated_files_and_payloads_are_refused_or_restored_never_a_panic
                 _ => 0,
             };
         }
-        if rng.next_u32() % 4 == 0 {
+        if rng.next_u32().is_multiple_of(4) {
             b.truncate(rng.next_u32() as usize % b.len());
         }
         let decoded = if i % 2 == 0 {
