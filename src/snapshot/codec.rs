@@ -488,18 +488,23 @@ fn decode_grid(
     let n = r.count(&f("blocks"), limits::MAX_BLOCKS, 4)?;
     let mut mins = Vec::with_capacity(n);
     let mut prev = IVec3::ZERO;
+    let blocks_at = f("blocks");
+    // Field paths name the block only on an error (none is made for a block that reads).
+    let nth = |e: SnapshotError, i: usize, field: &str| SnapshotError {
+        at: format!("{blocks_at}[{i}].{field}"),
+        ..e
+    };
     for i in 0..n {
-        let d = r.ivec3_delta(&f(&format!("blocks[{i}].min")))?;
+        let d = r.ivec3_delta(&blocks_at).map_err(|e| nth(e, i, "min"))?;
         prev = add3(prev, d).ok_or_else(|| r.bad(&f("blocks"), "position out of range".into()))?;
         mins.push(prev);
     }
     let mut blocks = Vec::with_capacity(n);
     for (i, min) in mins.into_iter().enumerate() {
-        let at = f(&format!("blocks[{i}].kind"));
-        let k = r.var(&at)?;
+        let k = r.var(&blocks_at).map_err(|e| nth(e, i, "kind"))?;
         let Some(def) = u16::try_from(k).ok().and_then(|k| config.blocks.get(k as usize)) else {
             return Err(r.bad(
-                &at,
+                &format!("{blocks_at}[{i}].kind"),
                 format!(
                     "block type {k} is not one of the configuration's {} types",
                     config.blocks.len()
@@ -516,15 +521,18 @@ fn decode_grid(
     let flags = r.take(&f("blocks"), n.div_ceil(8))?.to_vec();
     for (i, b) in blocks.iter_mut().enumerate() {
         if flags[i / 8] & (1 << (i % 8)) != 0 {
-            b.integrity = r.f32(&f(&format!("blocks[{i}].integrity")))?;
+            b.integrity = r.f32(&blocks_at).map_err(|e| nth(e, i, "integrity"))?;
         }
     }
     let n = r.count(&f("stored_chunks"), *chunks_left, 3)?;
     *chunks_left -= n as u64;
     let mut stored_chunks = Vec::with_capacity(n);
+    let chunks_at = f("stored_chunks");
     let mut prev = IVec3::ZERO;
     for i in 0..n {
-        let d = r.ivec3_delta(&f(&format!("stored_chunks[{i}]")))?;
+        let d = r
+            .ivec3_delta(&chunks_at)
+            .map_err(|e| SnapshotError { at: format!("{chunks_at}[{i}]"), ..e })?;
         prev = add3(prev, d).ok_or_else(|| r.bad(&f("stored_chunks"), "out of range".into()))?;
         stored_chunks.push(prev);
     }

@@ -318,10 +318,23 @@ impl Snapshot {
         let bad = |at: String, message: String| Err(SnapshotError::new(at, message));
         let at = |f: &str| format!("grids[{gi}].{f}");
         let mut issues = Vec::new();
+        let lim = IVec3::splat(limits::MAX_COORD);
         for (bi, b) in g.blocks.iter().enumerate() {
+            let far = b.min.saturating_add(IVec3::splat(b.size.cells() - 1));
+            // The checks below, without making a field path for a block that passes them.
+            let key = |m: IVec3| (m.z, m.y, m.x);
+            let fine = b.min.cmpge(-lim).all()
+                && far.cmple(lim).all()
+                && self.config.blocks.get(b.kind.0 as usize).is_some_and(|d| d.size == b.size)
+                && b.integrity.is_finite()
+                && b.integrity > 0.0
+                && b.integrity <= limits::MAX_AMOUNT
+                && (bi == 0 || key(g.blocks[bi - 1].min) < key(b.min));
+            if fine {
+                continue;
+            }
             let path = at(&format!("blocks[{bi}]"));
             limits::cell(&mut issues, &limits::join(&path, "min"), b.min.to_array());
-            let far = b.min + IVec3::splat(b.size.cells() - 1);
             limits::cell(&mut issues, &limits::join(&path, "min"), far.to_array());
             match self.config.blocks.get(b.kind.0 as usize) {
                 None => {
