@@ -70,6 +70,7 @@ fn main() {
     std::fs::create_dir_all(&dir).expect("temp dir");
     let file = dir.join("large_ship.snap");
     let (mut save, mut load, mut build) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut read, mut restore) = (Vec::new(), Vec::new());
     let mut bytes = 0;
     for _ in 0..samples {
         let t = Instant::now();
@@ -79,6 +80,13 @@ fn main() {
         let back = load_state(&file).expect("loads").restore().expect("restores");
         load.push(t.elapsed().as_secs_f64());
         std::hint::black_box(back);
+        // The parts of a load: read + decode + check, then restore (which checks again).
+        let t = Instant::now();
+        let decoded = load_state(&file).expect("loads");
+        read.push(t.elapsed().as_secs_f64());
+        let t = Instant::now();
+        std::hint::black_box(decoded.restore().expect("restores"));
+        restore.push(t.elapsed().as_secs_f64());
         let t = Instant::now();
         let built = build_simulation(&loaded, None).expect("builds");
         build.push(t.elapsed().as_secs_f64());
@@ -86,6 +94,7 @@ fn main() {
     }
     let _ = std::fs::remove_dir_all(&dir);
     let (save, load, build) = (median(save), median(load), median(build));
+    let (read, restore) = (median(read), median(restore));
     println!(
         "large_ship at tick {} ({} blocks, {} deformed bones, {bytes} bytes): median of {samples}",
         snap.tick,
@@ -93,6 +102,11 @@ fn main() {
         snap.deformed_bones()
     );
     println!("  building the world from its scenario (baseline): {:>8.2} ms", build * 1e3);
+    println!(
+        "  of a load: read + decode + check {:.2} ms, restore {:.2} ms",
+        read * 1e3,
+        restore * 1e3
+    );
     for (what, t) in
         [("save (encode + atomic write)", save), ("load (read + decode + restore)", load)]
     {
