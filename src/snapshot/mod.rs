@@ -1,5 +1,5 @@
 //! Exact snapshots: the whole simulation state between two ticks, in memory ([`Snapshot`])
-//! and as a versioned binary file (`dentlab-snapshot 1`, [docs/snapshots.md]).
+//! and as a versioned binary file (`dentlab-snapshot 1`, described in `docs/snapshots.md`).
 //!
 //! [`Snapshot::capture`] reads everything a later tick can depend on; [`Snapshot::restore`]
 //! builds a fresh simulation from it whose continued run is, hash for hash, the uninterrupted
@@ -17,8 +17,6 @@
 //!   start of the phase that writes them and never read by a later tick;
 //! - entity ids: nothing the systems compute depends on them (blocks are processed by
 //!   position, bodies by spawn number, grids by [`GridId`]).
-//!
-//! [docs/snapshots.md]: https://example.invalid/dentlab/docs/snapshots.md
 
 mod codec;
 
