@@ -193,7 +193,7 @@ impl<T: Copy + Default, const LOG2: u32, const LANES: usize> ChunkedVolume<T, LO
             new_max = IVec3::select(hi.cmpgt(cur_max), new_max + slack, new_max);
         }
         let dims = new_max - new_min + IVec3::ONE;
-        let total = dims.x as i64 * dims.y as i64 * dims.z as i64;
+        let total = (dims.x as i64).saturating_mul(dims.y as i64).saturating_mul(dims.z as i64);
         if total > MAX_INDEX_ENTRIES as i64 {
             // Retry without slack before refusing.
             let (tight_min, tight_max) = if self.index.is_empty() {
@@ -202,7 +202,9 @@ impl<T: Copy + Default, const LOG2: u32, const LANES: usize> ChunkedVolume<T, LO
                 (self.index_min.min(lo), cur_max.max(hi))
             };
             let td = tight_max - tight_min + IVec3::ONE;
-            if td.x as i64 * td.y as i64 * td.z as i64 > MAX_INDEX_ENTRIES as i64 {
+            if (td.x as i64).saturating_mul(td.y as i64).saturating_mul(td.z as i64)
+                > MAX_INDEX_ENTRIES as i64
+            {
                 return Err(VolumeTooLarge { coord });
             }
             new_min = tight_min;

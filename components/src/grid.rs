@@ -236,6 +236,174 @@ impl BlockGrid {
         Ok(())
     }
 
+    /// Records many blocks at once: the same grid as [`Self::insert`] for each `(entity,
+    /// block)` in order (cells, occupancy bits, slots, owner counts, multipliers, bounds, and
+    /// the generation bumped once per block), but each 16³ chunk of cells and each 8³ chunk
+    /// of bones is filled once for all the blocks it holds: the blocks are grouped by chunk
+    /// (a sort of one key per block and chunk), so the order of `blocks` costs nothing.
+    ///
+    /// All or nothing: when one block could not be inserted one by one (it overlaps a block
+    /// already in the grid or an earlier one of `blocks`, or the grid cannot grow that far),
+    /// returns its index in `blocks` and the error [`Self::insert`] would give, and the grid
+    /// is left as it was. Working that error out inserts one by one into a copy of the grid
+    /// (only on that path, or where the bulk check cannot tell).
+    ///
+    /// # Errors
+    /// The first block, in the order of `blocks`, that [`Self::insert`] would refuse.
+    pub fn insert_many(&mut self, blocks: &[(Entity, Block)]) -> Result<(), (usize, PlaceError)> {
+        if blocks.is_empty() {
+            return Ok(());
+        }
+        match self.plan_many(blocks) {
+            Some(plan) => self.fill_many(blocks, &plan),
+            None => self.insert_one_by_one(blocks)?,
+        }
+        Ok(())
+    }
+
+    /// [`Self::insert`] for each block in turn, into a copy that replaces this grid only if
+    /// every block goes in: the path of a batch the bulk check refused.
+    #[cold]
+    fn insert_one_by_one(&mut self, blocks: &[(Entity, Block)]) -> Result<(), (usize, PlaceError)> {
+        let mut copy = self.clone();
+        for (i, &(e, b)) in blocks.iter().enumerate() {
+            copy.insert(e, b).map_err(|err| (i, err))?;
+        }
+        *self = copy;
+        Ok(())
+    }
+
+    /// Checks that every block of `blocks` fits (no overlap with the grid or each other, every
+    /// cell within reach of the chunk index) without changing the grid; `None` when one does
+    /// not. The plan groups the blocks by the cell chunks and bone chunks they cover.
+    fn plan_many(&self, blocks: &[(Entity, Block)]) -> Option<ManyPlan> {
+        // Cell boxes, with the far corner checked (a corner past i32 cannot be stored).
+        let mut boxes = Vec::with_capacity(blocks.len());
+        for (_, b) in blocks {
+            let hi = IVec3::new(
+                b.min.x.checked_add(b.size.cells() - 1)?,
+                b.min.y.checked_add(b.size.cells() - 1)?,
+                b.min.z.checked_add(b.size.cells() - 1)?,
+            );
+            boxes.push((b.min, hi));
+        }
+        let cells = chunk_groups::<4>(&boxes, self.cells.index_box())?;
+        // Overlap: each chunk's occupied rows (along x) from the grid, then each block's rows
+        // in turn; a row bit already set is an overlap.
+        for group in cells.groups() {
+            let mut rows = match self.cells.chunk_number(group.chunk) {
+                Some(n) => self.bits[n].0[0],
+                None => [0u16; 256],
+            };
+            let base = group.chunk << 4i32;
+            for &i in group.members {
+                let (l0, l1) = local_box::<4>(boxes[i as usize], base);
+                let mask = row_mask(l0.x, l1.x);
+                for z in l0.z..=l1.z {
+                    for y in l0.y..=l1.y {
+                        let r = &mut rows[(z * 16 + y) as usize];
+                        if *r & mask != 0 {
+                            return None;
+                        }
+                        *r |= mask;
+                    }
+                }
+            }
+        }
+        let bone_boxes: Vec<(IVec3, IVec3)> =
+            blocks.iter().map(|(_, b)| crate::bones::bone_range_of_block(b)).collect();
+        let bones = chunk_groups::<3>(&bone_boxes, self.owners.index_box())?;
+        let (mut lo, mut hi) = boxes[0];
+        for &(l, h) in &boxes {
+            (lo, hi) = (lo.min(l), hi.max(h));
+        }
+        Some(ManyPlan { boxes, bone_boxes, cells, bones, bounds: (lo, hi) })
+    }
+
+    /// Writes the blocks `plan_many` accepted, chunk by chunk.
+    fn fill_many(&mut self, blocks: &[(Entity, Block)], plan: &ManyPlan) {
+        // Slots in the order `insert` takes them: freed ones first (last freed first).
+        let mut slot_of = Vec::with_capacity(blocks.len());
+        for &(e, b) in blocks {
+            let s = match self.free.pop() {
+                Some(s) => {
+                    self.slots[s as usize] = Some((e, b));
+                    s
+                }
+                None => {
+                    self.slots.push(Some((e, b)));
+                    (self.slots.len() - 1) as u32
+                }
+            };
+            slot_of.push(s + 1);
+        }
+        // Cells and their bit rows, a chunk at a time (the index grown once for them all).
+        let (clo, chi) = plan.cells.chunk_box;
+        self.cells.reserve_index_box(clo, chi).expect("planned within the index limit");
+        for group in plan.cells.groups() {
+            let n = self.cells.ensure_chunk(group.chunk).expect("index holds the chunk");
+            self.bits.resize(self.cells.chunk_count(), NO_BITS);
+            let base = group.chunk << 4i32;
+            let (data, bits) = (self.cells.chunk_by_number_mut(n), &mut self.bits[n].0);
+            for &i in group.members {
+                let (l0, l1) = local_box::<4>(plan.boxes[i as usize], base);
+                let slot = slot_of[i as usize];
+                let (mx, my, mz) =
+                    (row_mask(l0.x, l1.x), row_mask(l0.y, l1.y), row_mask(l0.z, l1.z));
+                for z in l0.z..=l1.z {
+                    for y in l0.y..=l1.y {
+                        let row = ((z * 16 + y) * 16) as usize;
+                        data[row + l0.x as usize..=row + l1.x as usize].fill(slot);
+                        bits[0][(z * 16 + y) as usize] |= mx;
+                    }
+                    for x in l0.x..=l1.x {
+                        bits[1][(z * 16 + x) as usize] |= my;
+                    }
+                }
+                for y in l0.y..=l1.y {
+                    for x in l0.x..=l1.x {
+                        bits[2][(y * 16 + x) as usize] |= mz;
+                    }
+                }
+            }
+        }
+        let (lo, hi) = plan.bounds;
+        self.bounds = Some(match self.bounds {
+            None => (lo, hi),
+            Some((blo, bhi)) => (blo.min(lo), bhi.max(hi)),
+        });
+        // Owner counts and multipliers, a bone chunk at a time; new multiplier chunks start
+        // at 1 and are numbered as the owner counts' are.
+        let (blo, bhi) = plan.bones.chunk_box;
+        self.owners.reserve_index_box(blo, bhi).expect("planned within the index limit");
+        let mus: Vec<f32> = blocks.iter().map(|(_, b)| self.kind_multiplier(b.kind)).collect();
+        for group in plan.bones.groups() {
+            let n = self.owners.ensure_chunk(group.chunk).expect("index holds the chunk");
+            for &c in &self.owners.chunk_coords()[self.multipliers.chunk_count()..] {
+                let m = self.multipliers.ensure_chunk(c).expect("as the owner counts");
+                self.multipliers.chunk_by_number_mut(m).fill(1.0);
+            }
+            let base = group.chunk << 3i32;
+            let counts = self.owners.chunk_by_number_mut(n);
+            for &i in group.members {
+                let (l0, l1) = local_box::<3>(plan.bone_boxes[i as usize], base);
+                for_each_local(l0, l1, |k| counts[k] = counts[k].wrapping_add(1));
+            }
+            let m = self.multipliers.chunk_number(group.chunk).expect("as the owner counts");
+            let d = self.multipliers.chunk_by_number_mut(m);
+            for &i in group.members {
+                let mu = mus[i as usize];
+                if mu < 1.0 {
+                    let (l0, l1) = local_box::<3>(plan.bone_boxes[i as usize], base);
+                    for_each_local(l0, l1, |k| d[k] = d[k].min(mu));
+                }
+            }
+        }
+        self.soft_blocks += mus.iter().filter(|&&mu| mu < 1.0).count();
+        self.count += blocks.len();
+        self.generation += blocks.len() as u64;
+    }
+
     /// Removes the block whose minimum cell is `min`; returns its entity and data.
     pub fn remove(&mut self, min: IVec3) -> Option<(Entity, Block)> {
         let s = self.cells.get(min);
@@ -436,6 +604,103 @@ impl BlockGrid {
 }
 
 type Cells = ChunkedVolume<u32, 4>;
+
+/// What [`BlockGrid::insert_many`] checked and will write: each block's cell and bone boxes,
+/// grouped by chunk.
+struct ManyPlan {
+    boxes: Vec<(IVec3, IVec3)>,
+    bone_boxes: Vec<(IVec3, IVec3)>,
+    cells: ChunkGroups,
+    bones: ChunkGroups,
+    /// The box of every new block's cells.
+    bounds: (IVec3, IVec3),
+}
+
+/// Boxes grouped by the chunks (of `2^LOG2` a side) they meet, chunks in (z, y, x) order and
+/// each chunk's boxes in box order.
+struct ChunkGroups {
+    /// The chunk box over the volume's index and every box: what the index grows to.
+    chunk_box: (IVec3, IVec3),
+    /// Box numbers, grouped by chunk.
+    members: Vec<u32>,
+    /// Each group's chunk and the end of its members.
+    ends: Vec<(IVec3, usize)>,
+}
+
+/// One chunk's boxes, in box order.
+struct ChunkGroup<'a> {
+    chunk: IVec3,
+    members: &'a [u32],
+}
+
+impl ChunkGroups {
+    /// The groups, chunk by chunk in (z, y, x) order.
+    fn groups(&self) -> impl Iterator<Item = ChunkGroup<'_>> + '_ {
+        let mut start = 0;
+        self.ends.iter().map(move |&(chunk, end)| {
+            let members = &self.members[start..end];
+            start = end;
+            ChunkGroup { chunk, members }
+        })
+    }
+}
+
+/// Groups `boxes` (inclusive, in entry coordinates) by the chunks of `2^LOG2` entries a side
+/// they meet; `None` when the chunk box over them and `index` (the volume's index box) holds
+/// more than [`crate::chunked::MAX_INDEX_ENTRIES`] chunks (the volume could not hold them).
+fn chunk_groups<const LOG2: u32>(
+    boxes: &[(IVec3, IVec3)],
+    index: Option<(IVec3, IVec3)>,
+) -> Option<ChunkGroups> {
+    let (mut lo, mut hi) = index.unwrap_or((boxes[0].0 >> LOG2, boxes[0].1 >> LOG2));
+    for &(l, h) in boxes {
+        (lo, hi) = (lo.min(l >> LOG2), hi.max(h >> LOG2));
+    }
+    let d = (hi - lo + IVec3::ONE).as_i64vec3();
+    if d.x.saturating_mul(d.y).saturating_mul(d.z) > crate::chunked::MAX_INDEX_ENTRIES as i64 {
+        return None;
+    }
+    let d = d.as_ivec3();
+    // One key per box and chunk: the chunk's slot in the box (below 2^24), then the box.
+    let mut keys: Vec<u64> = Vec::with_capacity(boxes.len() + boxes.len() / 4);
+    for (i, &(l, h)) in boxes.iter().enumerate() {
+        let (cl, ch) = ((l >> LOG2) - lo, (h >> LOG2) - lo);
+        for z in cl.z..=ch.z {
+            for y in cl.y..=ch.y {
+                for x in cl.x..=ch.x {
+                    let slot = ((z * d.y + y) * d.x + x) as u64;
+                    keys.push(slot << 32 | i as u64);
+                }
+            }
+        }
+    }
+    keys.sort_unstable();
+    let mut ends: Vec<(IVec3, usize)> = Vec::new();
+    for (at, &k) in keys.iter().enumerate() {
+        let s = (k >> 32) as i32;
+        let chunk = lo + IVec3::new(s % d.x, (s / d.x) % d.y, s / (d.x * d.y));
+        match ends.last_mut() {
+            Some((c, end)) if *c == chunk => *end = at + 1,
+            _ => ends.push((chunk, at + 1)),
+        }
+    }
+    let members = keys.iter().map(|&k| k as u32).collect();
+    Some(ChunkGroups { chunk_box: (lo, hi), members, ends })
+}
+
+/// The part of the inclusive box `b` inside the chunk (of `2^LOG2` a side) whose first entry
+/// is `base`, in chunk-local coordinates.
+#[inline]
+fn local_box<const LOG2: u32>(b: (IVec3, IVec3), base: IVec3) -> (IVec3, IVec3) {
+    let top = IVec3::splat((1 << LOG2) - 1);
+    ((b.0 - base).max(IVec3::ZERO), (b.1 - base).min(top))
+}
+
+/// Bits `a..=b` of a row word.
+#[inline]
+fn row_mask(a: i32, b: i32) -> u16 {
+    ((((1u32 << (b - a + 1)) - 1) << a) & 0xffff) as u16
+}
 
 /// Calls `f` with the local index of every bone of the chunk-local box `l0..=l1`.
 #[inline]
@@ -666,6 +931,178 @@ mod tests {
                 check::<2>(&g, &nb, min, len, &around);
             }
         }
+    }
+
+    /// Everything a reader of the grid can see, over the cells `lo..=hi` and their bones.
+    fn observed(g: &BlockGrid, lo: IVec3, hi: IVec3) -> Vec<String> {
+        let mut out = vec![format!(
+            "len {} generation {} bounds {:?} soft {}",
+            g.len(),
+            g.generation(),
+            g.cell_bounds(),
+            g.has_soft_blocks()
+        )];
+        out.push(format!("{:?}", g.blocks().collect::<Vec<_>>()));
+        for z in lo.z..=hi.z {
+            for y in lo.y..=hi.y {
+                for x in lo.x..=hi.x {
+                    let c = IVec3::new(x, y, z);
+                    let runs: Vec<bool> = (0..3).map(|a| g.run_occupied(c, a, 3)).collect();
+                    out.push(format!(
+                        "{c} {:?} {runs:?} {}",
+                        g.block_at(c),
+                        g.has_cell_chunk(c >> 4)
+                    ));
+                }
+            }
+        }
+        for z in (lo.z >> 2)..=(hi.z >> 2) + 1 {
+            for y in (lo.y >> 2)..=(hi.y >> 2) + 1 {
+                for x in (lo.x >> 2)..=(hi.x >> 2) + 1 {
+                    let b = IVec3::new(x, y, z);
+                    out.push(format!("{b} {} {}", g.bone_owners(b), g.bone_multiplier(b)));
+                }
+            }
+        }
+        out
+    }
+
+    fn kinded(min: IVec3, size: BlockSize, kind: u16) -> Block {
+        Block { min, size, kind: BlockKindId(kind) }
+    }
+
+    fn ent(i: u32) -> Entity {
+        Entity::from_raw_u32(i).unwrap()
+    }
+
+    #[test]
+    fn insert_many_fills_cells_owners_and_multipliers_as_written_out() {
+        let mut g = BlockGrid::new();
+        g.set_kind_multipliers(&[1.0, 0.5]);
+        // Two 1 m blocks side by side along x, the second soft, and a quarter block across
+        // the chunk boundary at x = 16 (given out of order: order costs nothing).
+        let a = kinded(IVec3::ZERO, BlockSize::One, 0);
+        let b = kinded(IVec3::new(4, 0, 0), BlockSize::One, 1);
+        let q = kinded(IVec3::new(16, 0, 0), BlockSize::Quarter, 0);
+        g.insert_many(&[(ent(3), q), (ent(1), a), (ent(2), b)]).unwrap();
+        assert_eq!(g.len(), 3);
+        assert_eq!(g.generation(), 3, "one bump per block, as one by one");
+        assert_eq!(g.cell_bounds(), Some((IVec3::ZERO, IVec3::new(16, 3, 3))));
+        assert_eq!(g.block_at(IVec3::new(3, 3, 3)), Some((ent(1), a)));
+        assert_eq!(g.block_at(IVec3::new(4, 0, 0)), Some((ent(2), b)));
+        assert_eq!(g.block_at(IVec3::new(7, 3, 3)), Some((ent(2), b)));
+        assert_eq!(g.block_at(IVec3::new(8, 0, 0)), None);
+        assert_eq!(g.block_at(IVec3::new(16, 0, 0)), Some((ent(3), q)));
+        assert_eq!(g.block_at(IVec3::new(16, 1, 0)), None);
+        assert!(g.run_occupied(IVec3::ZERO, 0, 8));
+        assert!(!g.run_occupied(IVec3::ZERO, 0, 9));
+        assert!(g.run_occupied(IVec3::new(5, 0, 0), 1, 4));
+        assert!(g.run_occupied(IVec3::new(6, 3, 0), 2, 4));
+        assert!(!g.run_occupied(IVec3::new(6, 3, 0), 2, 5));
+        // Bones: block a owns bones 0..=1 along x, b owns 1..=2, q owns 4..=4 (cells 16..=19
+        // widened: (16 + 1 + 3) >> 2 = 5, so 4..=5).
+        assert_eq!(g.bone_owners(IVec3::new(0, 0, 0)), 1);
+        assert_eq!(g.bone_owners(IVec3::new(1, 1, 1)), 2);
+        assert_eq!(g.bone_owners(IVec3::new(2, 0, 0)), 1);
+        assert_eq!(g.bone_owners(IVec3::new(3, 0, 0)), 0);
+        assert_eq!(g.bone_owners(IVec3::new(4, 0, 0)), 1);
+        assert_eq!(g.bone_owners(IVec3::new(5, 1, 1)), 1);
+        assert_eq!(g.bone_owners(IVec3::new(5, 2, 0)), 0);
+        assert_eq!(g.bone_multiplier(IVec3::new(0, 0, 0)), 1.0);
+        assert_eq!(g.bone_multiplier(IVec3::new(1, 0, 0)), 0.5);
+        assert_eq!(g.bone_multiplier(IVec3::new(2, 1, 1)), 0.5);
+        assert_eq!(g.bone_multiplier(IVec3::new(3, 0, 0)), 1.0);
+        assert!(g.has_soft_blocks());
+        // Slots in the order given: q, a, b.
+        let order: Vec<Entity> = g.blocks().map(|(e, _)| e).collect();
+        assert_eq!(order, vec![ent(3), ent(1), ent(2)]);
+    }
+
+    #[test]
+    fn insert_many_equals_inserting_one_by_one_into_a_used_grid() {
+        // A grid with blocks and freed slots; then a scattered batch of every size, negative
+        // coordinates and chunk corners included, soft kinds among them.
+        let mut first = BlockGrid::new();
+        first.set_kind_multipliers(&[1.0, 0.25, 0.75]);
+        let old = [
+            kinded(IVec3::new(-4, -4, -4), BlockSize::One, 1),
+            kinded(IVec3::new(30, 0, 0), BlockSize::TwoAndHalf, 0),
+            kinded(IVec3::new(0, 12, 0), BlockSize::Half, 2),
+        ];
+        for (i, &b) in old.iter().enumerate() {
+            first.insert(ent(100 + i as u32), b).unwrap();
+        }
+        first.remove(old[1].min).unwrap();
+        first.remove(old[0].min).unwrap();
+        let mut batch = Vec::new();
+        let mut n = 11u32;
+        let mut probe = first.clone();
+        for z in -3..4 {
+            for y in -3..4 {
+                for x in -3..5 {
+                    n = n.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+                    let size = BlockSize::ALL[(n >> 28) as usize % 4];
+                    let b = kinded(
+                        IVec3::new(x, y, z) * 6 + IVec3::splat(-5),
+                        size,
+                        (n >> 20) as u16 % 3,
+                    );
+                    // Keep the blocks that fit (checked on a probe, one by one).
+                    if probe.insert(ent(batch.len() as u32 + 1), b).is_ok() {
+                        batch.push((ent(batch.len() as u32 + 1), b));
+                    }
+                }
+            }
+        }
+        assert!(batch.len() > 100, "{} blocks", batch.len());
+        let mut one_by_one = first.clone();
+        for &(e, b) in &batch {
+            one_by_one.insert(e, b).unwrap();
+        }
+        let mut bulk = first;
+        bulk.insert_many(&batch).unwrap();
+        let (lo, hi) = (IVec3::splat(-26), IVec3::splat(28));
+        assert_eq!(observed(&bulk, lo, hi), observed(&one_by_one, lo, hi));
+        // The same again after a removal that recomputes multipliers.
+        let gone = batch[batch.len() / 2].1.min;
+        assert!(bulk.remove(gone).is_some() && one_by_one.remove(gone).is_some());
+        assert_eq!(observed(&bulk, lo, hi), observed(&one_by_one, lo, hi));
+    }
+
+    #[test]
+    fn insert_many_refuses_the_first_overlapping_block_and_changes_nothing() {
+        let mut g = BlockGrid::new();
+        g.insert(ent(1), block(IVec3::ZERO, BlockSize::One)).unwrap();
+        let before = observed(&g, IVec3::splat(-2), IVec3::splat(40));
+        // Block 1 overlaps block 0 of the batch (not the grid); block 2 overlaps the grid.
+        let batch = [
+            (ent(2), block(IVec3::new(32, 32, 32), BlockSize::One)),
+            (ent(3), block(IVec3::new(34, 34, 34), BlockSize::Quarter)),
+            (ent(4), block(IVec3::new(3, 3, 3), BlockSize::Quarter)),
+        ];
+        let (i, err) = g.insert_many(&batch).unwrap_err();
+        assert_eq!(i, 1);
+        assert!(
+            matches!(err, PlaceError::Overlap { other_min, .. } if other_min == IVec3::splat(32)),
+            "{err}"
+        );
+        assert_eq!(observed(&g, IVec3::splat(-2), IVec3::splat(40)), before);
+        assert!(!g.has_cell_chunk(IVec3::splat(2)), "no chunk allocated for the refused batch");
+        let (i, err) = g.insert_many(&batch[2..]).unwrap_err();
+        assert_eq!(i, 0);
+        assert!(matches!(err, PlaceError::Overlap { other_min, .. } if other_min == IVec3::ZERO));
+        // Too far apart for the chunk index: refused as one by one refuses it.
+        let far = [
+            (ent(5), block(IVec3::new(64, 0, 0), BlockSize::One)),
+            (ent(6), block(IVec3::splat(i32::MAX / 2), BlockSize::One)),
+        ];
+        let (i, err) = g.insert_many(&far).unwrap_err();
+        assert_eq!(i, 1);
+        assert!(matches!(err, PlaceError::TooLarge(_)), "{err}");
+        assert_eq!(observed(&g, IVec3::splat(-2), IVec3::splat(40)), before);
+        // An empty batch is no change at all.
+        g.insert_many(&[]).unwrap();
+        assert_eq!(g.generation(), 1);
     }
 
     #[test]

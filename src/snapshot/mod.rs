@@ -496,8 +496,9 @@ impl Snapshot {
                 let mut bones = sim.world.get_mut::<BoneStorage>(e).expect("grid");
                 bones.reserve_chunk_box(lo, hi).map_err(|x| too_far("chunk_box", x))?;
             }
-            // The blocks' entities in one batch, then each into the grid's occupancy (which
-            // refuses an overlap) and its bones' storage: what `spawn_block` does per block.
+            // The blocks' entities in one batch, their bones' storage, then all of them into
+            // the grid's occupancy at once (which refuses an overlap): what `spawn_block` does
+            // per block, with the first refusal in block order reported as it would be.
             let entities: Vec<Entity> = sim
                 .world
                 .spawn_batch(g.blocks.iter().map(|b| {
@@ -508,19 +509,20 @@ impl Snapshot {
                     )
                 }))
                 .collect();
+            let placed: Vec<(Entity, Block)> = (g.blocks.iter().zip(&entities))
+                .map(|(b, &be)| (be, Block { min: b.min, size: b.size, kind: b.kind }))
+                .collect();
             let multipliers = self.config.kind_multipliers();
             let mut ent = sim.world.entity_mut(e);
-            ent.get_mut::<BlockGrid>().expect("grid").set_kind_multipliers(&multipliers);
-            for (bi, (b, &be)) in g.blocks.iter().zip(&entities).enumerate() {
-                let block = Block { min: b.min, size: b.size, kind: b.kind };
-                let placed = ent
-                    .get_mut::<BoneStorage>()
-                    .expect("grid")
-                    .ensure_block(&block)
-                    .map_err(PlaceError::from)
-                    .and_then(|_| ent.get_mut::<BlockGrid>().expect("grid").insert(be, block));
-                placed
-                    .map_err(|x| SnapshotError::new(at(&format!("blocks[{bi}]")), x.to_string()))?;
+            let mut bones = ent.get_mut::<BoneStorage>().expect("grid");
+            let stored = placed.iter().enumerate().find_map(|(bi, (_, block))| {
+                bones.ensure_block(block).err().map(|x| (bi, PlaceError::from(x)))
+            });
+            let fits = stored.as_ref().map_or(placed.len(), |(bi, _)| *bi);
+            let mut grid = ent.get_mut::<BlockGrid>().expect("grid");
+            grid.set_kind_multipliers(&multipliers);
+            if let Some((bi, x)) = grid.insert_many(&placed[..fits]).err().or(stored) {
+                return Err(SnapshotError::new(at(&format!("blocks[{bi}]")), x.to_string()));
             }
             let mut bones = ent.get_mut::<BoneStorage>().expect("grid");
             for (ci, &c) in g.stored_chunks.iter().enumerate() {
