@@ -202,6 +202,22 @@ pub fn build_simulation(
     let mut issues = Vec::new();
     for (gi, g) in s.grids.iter().enumerate() {
         let grid = sim.spawn_grid(GridId(g.id));
+        // Every block of the grid at once when all its kinds are known and it all fits (the
+        // same world as placing them one by one); otherwise one by one, for every error.
+        let config = sim.world.resource::<SimulationConfiguration>();
+        let kinds: Option<Vec<(IVec3, BlockKindId)>> = g
+            .blocks
+            .iter()
+            .map(|spec| {
+                let (kind, size, mins) = expand(spec);
+                let kind = config.block_kind(&kind, size)?;
+                Some(mins.into_iter().map(move |m| (m, kind)))
+            })
+            .collect::<Option<Vec<_>>>()
+            .map(|all| all.into_iter().flatten().collect());
+        if kinds.is_some_and(|k| sim.place_many(grid, &k).is_ok()) {
+            continue;
+        }
         for (bi, spec) in g.blocks.iter().enumerate() {
             let (kind, size, mins) = expand(spec);
             for min in mins {

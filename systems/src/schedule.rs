@@ -175,6 +175,20 @@ impl Simulation {
         Ok(spawn_block(&mut self.world, grid, min, kind)?)
     }
 
+    /// Places many blocks of already resolved kinds at once ([`spawn_blocks`]: the same world
+    /// as placing them one by one, in order); all or nothing, with the index of the first
+    /// block refused.
+    ///
+    /// # Errors
+    /// The first block that would not fit, with its index in `blocks`.
+    pub fn place_many(
+        &mut self,
+        grid: Entity,
+        blocks: &[(IVec3, BlockKindId)],
+    ) -> Result<Vec<Entity>, (usize, SimulationError)> {
+        spawn_blocks(&mut self.world, grid, blocks).map_err(|(i, e)| (i, e.into()))
+    }
+
     /// The bones of a grid.
     pub fn bones(&self, grid: Entity) -> &BoneStorage {
         self.world.get::<BoneStorage>(grid).expect("grid entity")
