@@ -12,3 +12,4 @@ pub mod runner;
 pub mod sandbox;
 pub mod scenario;
 pub mod wire;
+pub mod snapshot;

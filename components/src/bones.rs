@@ -87,6 +87,8 @@ fn slots(lo: IVec3, hi: IVec3) -> u64 {
 /// Attribution lanes: one accumulator per trigger kind, then the last trigger's code.
 const CAUSE_LANES: usize = Trigger::ALL.len() + 1;
 const LAST_LANE: usize = Trigger::ALL.len();
+/// The attribution of a chunk with none recorded.
+static ZERO_CAUSES: [f32; CAUSE_LANES * 512] = [0.0; CAUSE_LANES * 512];
 
 /// Which triggers moved a bone and by how much.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -617,6 +619,75 @@ impl BoneStorage {
         Some([x, y, z])
     }
 
+    /// The whole state of stored chunk `chunk`: its offsets (x, y, z planes of 512 values
+    /// each, local (z, y, x) order: 1,536 values) and its attribution (one plane of 512 per
+    /// trigger kind in [`Trigger::ALL`] order, then the last-trigger codes: 3,072 values).
+    pub fn chunk_state(&self, chunk: IVec3) -> Option<(&[f32], &[f32])> {
+        let bones = self.bones.chunk_data(chunk)?;
+        let causes = self.causes.chunk_data(chunk);
+        // Attribution is allocated with the bones; a chunk without it has none recorded.
+        Some((bones, causes.unwrap_or(&ZERO_CAUSES[..])))
+    }
+
+    /// Values of a chunk's offsets in [`Self::chunk_state`] (3 planes of 512).
+    pub const CHUNK_OFFSET_VALUES: usize = 3 * Self::CHUNK_LEN;
+    /// Values of a chunk's attribution in [`Self::chunk_state`] (6 planes of 512).
+    pub const CHUNK_CAUSE_VALUES: usize = CAUSE_LANES * Self::CHUNK_LEN;
+
+    /// Allocates chunk `chunk` (with its attribution) if it is not stored, and marks nothing
+    /// touched: restoring saved storage.
+    ///
+    /// # Errors
+    /// When the chunk index would grow past its size limit.
+    pub fn ensure_chunk(&mut self, chunk: IVec3) -> Result<(), VolumeTooLarge> {
+        let base = chunk * Self::CHUNK_EDGE;
+        self.ensure_box(base, base + IVec3::splat(Self::CHUNK_EDGE - 1))
+    }
+
+    /// Overwrites the whole state of chunk `chunk` (the layout of [`Self::chunk_state`]),
+    /// allocating it if needed; marks nothing touched. Restoring saved storage: the values are
+    /// taken bit for bit.
+    ///
+    /// # Errors
+    /// When the chunk index would grow past its size limit.
+    ///
+    /// # Panics
+    /// When `offsets` or `causes` is not [`Self::CHUNK_OFFSET_VALUES`] or
+    /// [`Self::CHUNK_CAUSE_VALUES`] long.
+    pub fn write_chunk(
+        &mut self,
+        chunk: IVec3,
+        offsets: &[f32],
+        causes: &[f32],
+    ) -> Result<(), VolumeTooLarge> {
+        self.ensure_chunk(chunk)?;
+        let n = self.bones.chunk_number(chunk).expect("allocated");
+        self.bones.chunk_by_number_mut(n).copy_from_slice(offsets);
+        let m = self.causes.ensure_chunk(chunk)?;
+        self.causes.chunk_by_number_mut(m).copy_from_slice(causes);
+        Ok(())
+    }
+
+    /// Makes the chunk index of empty storage cover exactly the chunk box `lo..=hi`, so that
+    /// restored storage clips touched boxes as the saved one did (see
+    /// [`Self::chunk_box`]). Does nothing once a chunk is stored.
+    ///
+    /// # Errors
+    /// When the box holds more chunks than a chunk index may.
+    pub fn reserve_chunk_box(&mut self, lo: IVec3, hi: IVec3) -> Result<(), VolumeTooLarge> {
+        if self.bones.chunk_count() > 0 {
+            return Ok(());
+        }
+        self.bones.reserve_index_box(lo, hi)?;
+        self.causes.reserve_index_box(lo, hi)
+    }
+
+    /// Replaces the log of boxes written since the last no-inversion pass (restoring a saved
+    /// state: empty between ticks, as the pass drains it).
+    pub fn set_touched(&mut self, boxes: Vec<(IVec3, IVec3)>) {
+        self.touched = boxes;
+    }
+
     /// Clamps every stored bone longer than `max_len` to that length, keeping its direction
     /// (the rule of [`Self::push`]: `v · (max_len / |v|)`), and logs the chunks it changed as
     /// touched. No attribution: no trigger moved them. Returns the bones clamped. A `max_len`
@@ -738,6 +809,40 @@ pub trait RowSums {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_chunk_written_whole_reads_back_bit_for_bit_with_its_attribution() {
+        let mut s = BoneStorage::new();
+        let mut offsets = vec![0.0f32; BoneStorage::CHUNK_OFFSET_VALUES];
+        let mut causes = vec![0.0f32; BoneStorage::CHUNK_CAUSE_VALUES];
+        offsets[0] = -0.0; // a negative zero keeps its sign
+        offsets[512 + 9] = 0.25; // y of local bone 9 = (1, 1, 0)
+        causes[Trigger::Explosion.lane() * 512 + 9] = 0.5;
+        causes[5 * 512 + 9] = Trigger::Explosion.code();
+        s.write_chunk(IVec3::new(-1, 0, 2), &offsets, &causes).unwrap();
+        let (o, c) = s.chunk_state(IVec3::new(-1, 0, 2)).unwrap();
+        assert_eq!(o[0].to_bits(), (-0.0f32).to_bits());
+        assert_eq!(s.get(IVec3::new(-7, 1, 16)), Vec3::new(0.0, 0.25, 0.0));
+        assert_eq!(c[512 + 9], 0.5);
+        let cause = s.cause(IVec3::new(-7, 1, 16));
+        assert_eq!((cause.last, cause.moved_m[1]), (Some(Trigger::Explosion), 0.5));
+        assert!(s.touched().is_empty(), "restoring marks nothing touched");
+        assert!(s.chunk_state(IVec3::ZERO).is_none());
+    }
+
+    #[test]
+    fn a_reserved_chunk_box_is_exactly_the_box_asked_for() {
+        let mut s = BoneStorage::new();
+        s.reserve_chunk_box(IVec3::new(-2, 0, 0), IVec3::new(3, 1, 0)).unwrap();
+        assert_eq!(s.chunk_box(), Some((IVec3::new(-2, 0, 0), IVec3::new(3, 1, 0))));
+        // Chunks inside it do not grow it (growing adds slack).
+        s.ensure_chunk(IVec3::new(3, 1, 0)).unwrap();
+        s.ensure_chunk(IVec3::new(-2, 0, 0)).unwrap();
+        assert_eq!(s.chunk_box(), Some((IVec3::new(-2, 0, 0), IVec3::new(3, 1, 0))));
+        assert_eq!(s.chunk_count(), 2);
+        s.set_touched(vec![(IVec3::ZERO, IVec3::ONE)]);
+        assert_eq!(s.touched(), &[(IVec3::ZERO, IVec3::ONE)]);
+    }
     use crate::block::{BlockKindId, BlockSize};
 
     fn block(min: IVec3, size: BlockSize) -> Block {

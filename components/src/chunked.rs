@@ -193,7 +193,7 @@ impl<T: Copy + Default, const LOG2: u32, const LANES: usize> ChunkedVolume<T, LO
             new_max = IVec3::select(hi.cmpgt(cur_max), new_max + slack, new_max);
         }
         let dims = new_max - new_min + IVec3::ONE;
-        let total = dims.x as i64 * dims.y as i64 * dims.z as i64;
+        let total = (dims.x as i64).saturating_mul(dims.y as i64).saturating_mul(dims.z as i64);
         if total > MAX_INDEX_ENTRIES as i64 {
             // Retry without slack before refusing.
             let (tight_min, tight_max) = if self.index.is_empty() {
@@ -202,7 +202,9 @@ impl<T: Copy + Default, const LOG2: u32, const LANES: usize> ChunkedVolume<T, LO
                 (self.index_min.min(lo), cur_max.max(hi))
             };
             let td = tight_max - tight_min + IVec3::ONE;
-            if td.x as i64 * td.y as i64 * td.z as i64 > MAX_INDEX_ENTRIES as i64 {
+            if (td.x as i64).saturating_mul(td.y as i64).saturating_mul(td.z as i64)
+                > MAX_INDEX_ENTRIES as i64
+            {
                 return Err(VolumeTooLarge { coord });
             }
             new_min = tight_min;
@@ -218,6 +220,18 @@ impl<T: Copy + Default, const LOG2: u32, const LANES: usize> ChunkedVolume<T, LO
         self.index_min = new_min;
         self.index_dims = dims;
         Ok(())
+    }
+
+    /// Grows the index to cover the chunk box `lo..=hi`: exactly that box when the volume
+    /// is empty (restoring a saved volume's index), the usual growth otherwise.
+    ///
+    /// # Errors
+    /// When the box holds more chunks than [`MAX_INDEX_ENTRIES`].
+    pub fn reserve_index_box(&mut self, lo: IVec3, hi: IVec3) -> Result<(), VolumeTooLarge> {
+        if lo.cmpgt(hi).any() {
+            return Ok(());
+        }
+        self.grow_index(lo, hi, lo << LOG2)
     }
 
     /// Calls `f(chunk_base, l0, l1, entries)` for every allocated chunk that intersects the

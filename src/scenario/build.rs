@@ -182,11 +182,42 @@ pub fn build_simulation(
     seed: Option<u64>,
 ) -> Result<BuiltScenario, ScenarioError> {
     let s = &loaded.scenario;
-    let mut sim = Simulation::new(loaded.config.clone(), seed.unwrap_or(s.seed));
-    sim.world.insert_resource(FixedStep(1.0 / s.tick_rate as f32));
+    let mut sim = match &s.start_from {
+        // The snapshot's world, seed and step (`--seed` still overrides the seed).
+        Some(file) => {
+            let path = super::start_from_path(&loaded.path, file);
+            let mut sim =
+                crate::snapshot::load_state(&path)?.restore().map_err(|e| e.in_file(&path))?;
+            if let Some(seed) = seed {
+                sim.world.insert_resource(ScenarioSeed(seed));
+            }
+            sim
+        }
+        None => {
+            let mut sim = Simulation::new(loaded.config.clone(), seed.unwrap_or(s.seed));
+            sim.world.insert_resource(FixedStep(1.0 / s.tick_rate as f32));
+            sim
+        }
+    };
     let mut issues = Vec::new();
     for (gi, g) in s.grids.iter().enumerate() {
         let grid = sim.spawn_grid(GridId(g.id));
+        // Every block of the grid at once when all its kinds are known and it all fits (the
+        // same world as placing them one by one); otherwise one by one, for every error.
+        let config = sim.world.resource::<SimulationConfiguration>();
+        let kinds: Option<Vec<(IVec3, BlockKindId)>> = g
+            .blocks
+            .iter()
+            .map(|spec| {
+                let (kind, size, mins) = expand(spec);
+                let kind = config.block_kind(&kind, size)?;
+                Some(mins.into_iter().map(move |m| (m, kind)))
+            })
+            .collect::<Option<Vec<_>>>()
+            .map(|all| all.into_iter().flatten().collect());
+        if kinds.is_some_and(|k| sim.place_many(grid, &k).is_ok()) {
+            continue;
+        }
         for (bi, spec) in g.blocks.iter().enumerate() {
             let (kind, size, mins) = expand(spec);
             for min in mins {
@@ -231,10 +262,17 @@ pub fn build_simulation(
 impl BuiltScenario {
     /// Runs `ticks` ticks, feeding the timeline (its `Configure` changes at the start of their
     /// ticks, before any system runs); calls `each(tick_done, sim)` after every tick.
-    pub fn run(&mut self, ticks: u64, mut each: impl FnMut(u64, &mut Simulation)) {
-        let mut next = 0;
-        let mut next_config = 0;
-        for t in 0..ticks {
+    pub fn run(&mut self, ticks: u64, each: impl FnMut(u64, &mut Simulation)) {
+        self.run_range(0, ticks, each);
+    }
+
+    /// Runs ticks `from..to` (the simulation is at tick `from`, e.g. restored from a
+    /// snapshot), feeding the timeline's entries of those ticks as [`Self::run`] does; the
+    /// entries before `from` are taken as already applied.
+    pub fn run_range(&mut self, from: u64, to: u64, mut each: impl FnMut(u64, &mut Simulation)) {
+        let mut next = self.timeline.partition_point(|e| e.0 < from);
+        let mut next_config = self.configs.partition_point(|c| c.0 < from);
+        for t in from..to {
             self.configure(t, &mut next_config);
             while next < self.timeline.len() && self.timeline[next].0 == t {
                 self.sim.push_event(self.timeline[next].1.clone());
