@@ -46,8 +46,9 @@ pub enum PlaceError {
 /// Each cell stores a 4-byte slot number (0 = empty); slots name block entities. Beside each
 /// chunk of cells, its occupancy as bit rows along each axis (1.5 KB a chunk) answers "is
 /// this run of cells occupied" — the corner test — in one word per chunk, from memory a tenth
-/// the size of the slots. The occupancy is filled by [`crate::spawn_block`]; the systems that
-/// destroy, remove or grind a block take it out here as they despawn its entity.
+/// the size of the slots. The occupancy is filled by [`crate::spawn_block`] (or, many blocks
+/// at once, [`crate::spawn_blocks`]); the systems that destroy, remove or grind a block take
+/// it out here as they despawn its entity.
 #[derive(Component, Clone, Debug, Default)]
 pub struct BlockGrid {
     cells: ChunkedVolume<u32, 4>,
