@@ -381,8 +381,10 @@ impl BlockGrid {
         for group in plan.bones.groups() {
             let n = self.owners.ensure_chunk(group.chunk).expect("index holds the chunk");
             for &c in &self.owners.chunk_coords()[self.multipliers.chunk_count()..] {
-                let m = self.multipliers.ensure_chunk(c).expect("as the owner counts");
-                self.multipliers.chunk_by_number_mut(m).fill(1.0);
+                // As `insert`: a chunk its index cannot reach is left out (bones read 1).
+                if let Ok(m) = self.multipliers.ensure_chunk(c) {
+                    self.multipliers.chunk_by_number_mut(m).fill(1.0);
+                }
             }
             let base = group.chunk << 3i32;
             let counts = self.owners.chunk_by_number_mut(n);
@@ -390,7 +392,9 @@ impl BlockGrid {
                 let (l0, l1) = local_box::<3>(plan.bone_boxes[i as usize], base);
                 for_each_local(l0, l1, |k| counts[k] = counts[k].wrapping_add(1));
             }
-            let m = self.multipliers.chunk_number(group.chunk).expect("as the owner counts");
+            let Some(m) = self.multipliers.chunk_number(group.chunk) else {
+                continue;
+            };
             let d = self.multipliers.chunk_by_number_mut(m);
             for &i in group.members {
                 let mu = mus[i as usize];
