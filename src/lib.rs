@@ -11,5 +11,5 @@ pub mod replay;
 pub mod runner;
 pub mod sandbox;
 pub mod scenario;
-pub mod wire;
 pub mod snapshot;
+pub mod wire;

@@ -58,7 +58,7 @@ fn a_scenario_started_from_a_snapshot_runs_its_events_at_ticks_counted_from_the_
         &d,
         "rest.ron",
         &format!(
-            "(name: \"rest\", start_from: \"at9.snap\", grids: [], events: [(tick: 3, event: {BLAST})], ticks: 11)"
+            "(name: \"rest\", start_from: \"at9.snap\", events: [(tick: 3, event: {BLAST})], ticks: 11)"
         ),
     );
     let whole = hashes(&whole);

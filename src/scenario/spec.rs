@@ -46,7 +46,9 @@ pub struct Scenario {
     /// scenario has no grids, `config_file` or `config` of its own (docs/scenarios.md).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub start_from: Option<String>,
-    /// The grids and their blocks.
+    /// The grids and their blocks (none when the scenario has `start_from`, so it may be left
+    /// out).
+    #[serde(default)]
     pub grids: Vec<GridSpec>,
     /// The timeline, in tick order.
     #[serde(default)]
