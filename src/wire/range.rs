@@ -91,7 +91,8 @@ impl RangeEncoder {
         }
     }
 
-    /// Ends the stream on the shortest tail that decodes (trailing zero bytes dropped).
+    /// Ends the stream on the shortest tail that decodes (trailing zero bytes dropped, at most
+    /// [`MAX_PADDING`] of them).
     pub fn finish(mut self) -> Vec<u8> {
         // Any value in [low, low + range) decodes alike; take the one with the most trailing
         // zero bytes (range ≥ 2^24 here, so one with its low 24 bits zero is in it).
@@ -99,8 +100,12 @@ impl RangeEncoder {
         for _ in 0..5 {
             self.shift_low();
         }
-        while self.out.last() == Some(&0) {
+        // The decoder reads at most MAX_PADDING zeros past the end: drop no more than that
+        // (a body of many zero bits ends in a longer run of zero bytes).
+        let mut dropped = 0;
+        while dropped < MAX_PADDING && self.out.last() == Some(&0) {
             self.out.pop();
+            dropped += 1;
         }
         self.out
     }
