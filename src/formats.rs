@@ -31,6 +31,9 @@ pub struct FileKind {
 /// Replays (`dentlab run --record`) and sandbox journals: one format.
 pub const REPLAY: FileKind = FileKind { name: "replay", reads: &[1, 2], writes: 2 };
 
+/// Keyframe caches (`src/seek/cache.rs`): a replay's keyframes, kept between opens.
+pub const KEYFRAMES: FileKind = FileKind { name: "keyframes", reads: &[1], writes: 1 };
+
 impl FileKind {
     /// The first line of a file of this kind as written now (`dentlab-replay 2`).
     pub fn magic(&self) -> String {

@@ -11,3 +11,4 @@ pub mod replay;
 pub mod runner;
 pub mod sandbox;
 pub mod scenario;
+pub mod seek;

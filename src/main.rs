@@ -97,9 +97,13 @@ enum Command {
         /// Record the run as a replay (its inputs and hash per tick).
         #[arg(long, value_name = "FILE")]
         record: Option<PathBuf>,
-        /// Render the final state offscreen to a PNG.
+        /// Render the final state offscreen to a PNG (for a replay, with --to-tick: tick N).
         #[arg(long, value_name = "FILE")]
         png: Option<PathBuf>,
+        /// For a replay: reach tick N from the nearest keyframe, print its state hash and
+        /// whether it is the recorded one.
+        #[arg(long, value_name = "N")]
+        to_tick: Option<u64>,
         /// With --png, also write FILE-stem_NNNNNN.png every N ticks (from tick 0).
         #[arg(long, value_name = "N", requires = "png", value_parser = clap::value_parser!(u64).range(1..))]
         png_every: Option<u64>,
@@ -208,6 +212,135 @@ fn run_replay(path: &std::path::Path) -> ExitCode {
     }
 }
 
+/// `dentlab run REPLAY --to-tick N [--png FILE]`.
+fn seek_replay(path: &std::path::Path, n: u64, png: Option<&PngOptions>) -> ExitCode {
+    use dentlab::seek::{SeekError, SeekOptions, Seeker};
+    let read = dentlab::scenario::read_file_bytes(path, dentlab::scenario::MAX_REPLAY_BYTES);
+    let bytes = match read {
+        Ok(b) => b,
+        Err(e) => return input_error(e),
+    };
+    let replay = match dentlab::replay::parse_replay_bytes(path, &bytes) {
+        Ok(r) => r,
+        Err(e) => return input_error(e),
+    };
+    let recorded = replay.ticks.len() as u64;
+    if let Some(why) = replay.warning() {
+        let what = if replay.is_cut_off() { "seeking within its" } else { "seeking within all" };
+        eprintln!("warning: {}: {why}; {what} {recorded} whole ticks", path.display());
+    }
+    if n == 0 || n > recorded {
+        let valid = match recorded {
+            0 => "it holds no whole tick".to_string(),
+            r => format!("expected a tick in 1..={r}"),
+        };
+        eprintln!("error: {}: --to-tick {n}: {valid}", path.display());
+        return ExitCode::from(2);
+    }
+    if let Some(p) = png
+        && let Err(e) = dentlab::output::check_writable(&p.file)
+    {
+        eprintln!("error: {e}");
+        return ExitCode::from(2);
+    }
+    // The seeker takes its own copy: the replay stays for its divergence notes.
+    let copy = dentlab::replay::Replay {
+        scenario: replay.scenario.clone(),
+        ticks: replay.ticks.clone(),
+        version: replay.version,
+        hash_version: replay.hash_version,
+        ending: replay.ending.clone(),
+    };
+    let opts = SeekOptions { codec: dentlab::seek::default_codec(), ..SeekOptions::default() };
+    let cache = dentlab::seek::cache::cache_path(dentlab::seek::cache::replay_key(&bytes).1);
+    let opened = match (&cache, opts.codec.is_some()) {
+        (Some(c), true) => Seeker::open_cached(copy, &bytes, opts, c),
+        (None, true) => {
+            eprintln!("note: no keyframe cache folder (set DENTLAB_KEYFRAME_CACHE or HOME)");
+            Seeker::open(copy, opts)
+        }
+        (_, false) => Seeker::open(copy, opts),
+    };
+    let (mut seeker, open) = match opened {
+        Ok(s) => s,
+        Err(e) => return input_error(e),
+    };
+    if let Some(note) = &open.cache_note {
+        eprintln!("note: {note}");
+    }
+    let kept = format!(
+        "{} keyframe(s) every {} ticks ({} bytes)",
+        open.keyframes, open.every, open.keyframe_bytes
+    );
+    if open.from_cache {
+        let t = open.time.as_secs_f64();
+        println!("{}: opened from its keyframe cache in {t:.2} s: {kept}", path.display());
+    } else {
+        let (t, n) = (open.time.as_secs_f64(), open.checked);
+        println!("{}: opened in {t:.2} s: {n} ticks checked, {kept}", path.display());
+    }
+    let diverged = |(tick, want, got): (u64, u64, u64)| {
+        println!(
+            "{}: diverges at tick {tick}: recorded {want:#018x}, got {got:#018x}",
+            path.display()
+        );
+        if let Some(note) = replay.divergence_note(tick) {
+            println!("  note: {note}");
+        }
+        ExitCode::FAILURE
+    };
+    if let Some(d) = open.first_divergence
+        && d.0 <= n
+    {
+        return diverged(d);
+    }
+    let r = match seeker.seek(n) {
+        Ok(r) => r,
+        Err(SeekError::Scenario(e)) => return input_error(e),
+        Err(e) => {
+            eprintln!("error: {}: --to-tick {n}: {e}", path.display());
+            return ExitCode::from(2);
+        }
+    };
+    let how = format!("from tick {}, {} ticks simulated", r.from, r.simulated);
+    let mut code = ExitCode::SUCCESS;
+    match r.recorded {
+        Some(want) if want != r.hash => {
+            println!(
+                "{}: tick {n}: state hash {:#018x}, recorded {want:#018x}: DIFFERS ({how})",
+                path.display(),
+                r.hash
+            );
+            code = ExitCode::FAILURE;
+        }
+        _ => println!(
+            "{}: tick {n}: state hash {:#018x}, the recorded one ({how})",
+            path.display(),
+            r.hash
+        ),
+    }
+    if let Some(opts) = png {
+        let scenario = seeker.scenario().clone();
+        match dentlab::render::headless::render_state(&scenario, seeker.simulation(), opts) {
+            Ok(p) => println!(
+                "  tick {n} on {}: {} quads, {:.1} ms drawing; {}",
+                p.adapter,
+                p.quads,
+                p.render_time.as_secs_f64() * 1e3,
+                opts.file.display()
+            ),
+            Err(e) => {
+                eprintln!("error: {e}");
+                return ExitCode::from(2);
+            }
+        }
+    }
+    if let Some(d) = open.first_divergence {
+        return diverged(d);
+    }
+    code
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let default = Command::Sandbox {
@@ -258,6 +391,7 @@ fn main() -> ExitCode {
             dump_bones,
             record,
             png,
+            to_tick,
             png_every,
             size,
             view,
@@ -269,14 +403,32 @@ fn main() -> ExitCode {
                 return input_error(e);
             }
             if dentlab::replay::is_replay(&scenario) {
+                if let Some(n) = to_tick {
+                    let png = png.map(|file| PngOptions {
+                        size,
+                        view,
+                        eye: camera_eye,
+                        target: camera_target,
+                        ..PngOptions::new(file)
+                    });
+                    return seek_replay(&scenario, n, png.as_ref());
+                }
                 if png.is_some() {
                     eprintln!(
-                        "error: --png renders a scenario; {} is a replay",
+                        "error: --png renders a scenario, or with --to-tick N a replay's tick N; \
+                         {} is a replay",
                         scenario.display()
                     );
                     return ExitCode::from(2);
                 }
                 return run_replay(&scenario);
+            }
+            if to_tick.is_some() {
+                eprintln!(
+                    "error: --to-tick seeks a replay; {} is a scenario (record one with --record)",
+                    scenario.display()
+                );
+                return ExitCode::from(2);
             }
             let loaded = match load_scenario(&scenario) {
                 Ok(l) => l,

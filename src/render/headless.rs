@@ -196,6 +196,35 @@ pub fn render_scenario(
     })
 }
 
+/// Draws `sim` as it stands (a replay's tick reached by a seek) to `opts.file`, framed as
+/// [`render_scenario`] frames `loaded` (`opts.every`, `ticks` and `seed` are not used).
+pub fn render_state(
+    loaded: &LoadedScenario,
+    sim: &mut dentlab_systems::prelude::Simulation,
+    opts: &PngOptions,
+) -> Result<PngReport, RenderError> {
+    let assets = load_assets(&loaded.config, opts.assets.as_deref())?;
+    let gpu = Gpu::new()?;
+    let adapter = format!("{} ({:?}, {:?})", gpu.info.name, gpu.info.backend, gpu.info.device_type);
+    let mut renderer = Renderer::new(gpu, &loaded.config, &assets);
+    let camera = resolve_camera(loaded, world_bounds_m(&mut sim.world), opts.eye, opts.target);
+    let t = Instant::now();
+    let img = renderer.frame(&mut sim.world, &camera, opts.view, opts.size);
+    let render_time = t.elapsed();
+    if let Some(why) = renderer.refused() {
+        return Err(RenderError::TooLarge(why.to_string()));
+    }
+    save(&img, &opts.file)?;
+    Ok(PngReport {
+        written: vec![opts.file.clone()],
+        adapter,
+        quads: renderer.quad_count(),
+        uploaded: renderer.uploaded,
+        render_time,
+        camera,
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -1,0 +1,191 @@
+//! Seekable replays (issue 14, point 2). Makes a recording of the 100,000-block ship
+//! (`scenarios/large_ship.ron`'s grid) under one round every tick, its aim walking over the
+//! hull's face deterministically, then measures:
+//!
+//! - opening it for seeking (`Seeker::open`: parse, run once checking every recorded hash,
+//!   keep a keyframe every K ticks);
+//! - the time to reach a sample of ticks (first, last, each side of keyframes, and ticks from
+//!   a fixed stream, in a scattered order), worst and median; target: every one under 1 s;
+//! - keyframe bytes over replay bytes; target: at most 25 %;
+//! - the baseline, measured in the same run: reaching each sampled tick by simulating from
+//!   tick 0 (one pass, no hash but the sampled ticks').
+//!
+//! `cargo bench --bench seek` (100,000 ticks); `-- --ticks N` or `DENTLAB_SEEK_TICKS=N` for a
+//! shorter recording, `--every K` for another keyframe spacing, `--samples N` (default 40).
+#![allow(missing_docs)]
+
+use dentlab::replay::{ReplayWriter, parse_replay_bytes, replay_scenario_text};
+use dentlab::scenario::{build_simulation, load_scenario};
+use dentlab::seek::{DEFAULT_KEYFRAME_EVERY, SeekOptions, Seeker, default_codec};
+use dentlab_systems::prelude::*;
+use glam::Vec3;
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+/// The round fired before tick `t` (0-based): from 20 m in front of the ship's x = 0 face,
+/// along +x, at a point of the face that walks over it (coprime strides), alternating
+/// calibres.
+fn round(t: u64) -> SimEvent {
+    let y = 0.1 + ((t * 37) % 1000) as f32 / 10.0;
+    let z = 0.1 + ((t * 53) % 500) as f32 / 10.0;
+    let kind = if t % 3 == 0 { "large_caliber" } else { "small_caliber" };
+    SimEvent::FireProjectile(FireProjectile {
+        grid: GridId(0),
+        origin_m: Vec3::new(-20.0, y, z),
+        direction: Vec3::X,
+        kind: kind.into(),
+        speed_mps: None,
+    })
+}
+
+fn median(v: &mut [Duration]) -> Duration {
+    v.sort();
+    v[v.len() / 2]
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let value = |name: &str| {
+        args.iter().position(|a| a == name).and_then(|i| args.get(i + 1)).map(|v| {
+            v.parse::<u64>().unwrap_or_else(|_| {
+                eprintln!("{name} expects a whole number, got {v:?}");
+                std::process::exit(2)
+            })
+        })
+    };
+    let ticks = value("--ticks")
+        .or_else(|| std::env::var("DENTLAB_SEEK_TICKS").ok().and_then(|v| v.parse().ok()))
+        .unwrap_or(100_000)
+        .max(2);
+    let every = value("--every").unwrap_or(DEFAULT_KEYFRAME_EVERY);
+    let samples = value("--samples").unwrap_or(40).max(4);
+
+    // The recording.
+    let mut loaded = load_scenario(Path::new("scenarios/large_ship.ron")).expect("large_ship");
+    loaded.scenario.events.clear();
+    loaded.scenario.expect.clear();
+    loaded.scenario.ticks = ticks;
+    let start = Instant::now();
+    let mut built = build_simulation(&loaded, None).expect("builds");
+    let built_in = start.elapsed();
+    let mut w = ReplayWriter::new(Vec::new(), &replay_scenario_text(&loaded)).expect("header");
+    let start = Instant::now();
+    for t in 0..ticks {
+        let e = round(t);
+        built.sim.push_event(e.clone());
+        built.sim.step();
+        w.tick(t + 1, built.sim.state_hash(), &[e]).expect("in memory");
+    }
+    let bytes = w.finish().expect("in memory");
+    let recorded_in = start.elapsed();
+    drop(built);
+    println!(
+        "seek: ship of 100,000 blocks (built in {:.2} s), {ticks} ticks of one round each \
+         recorded in {:.1} s: {} bytes ({:.1} a tick)",
+        built_in.as_secs_f64(),
+        recorded_in.as_secs_f64(),
+        bytes.len(),
+        bytes.len() as f64 / ticks as f64
+    );
+
+    // Opening.
+    let path = Path::new("bench-seek.replay");
+    let start = Instant::now();
+    let replay = parse_replay_bytes(path, &bytes).expect("parses");
+    let parsed_in = start.elapsed();
+    let hashes: Vec<u64> = replay.ticks.iter().map(|t| t.hash).collect();
+    let codec = default_codec();
+    let has_codec = codec.is_some();
+    let (mut seeker, open) = Seeker::open(replay, SeekOptions { every, codec }).expect("opens");
+    assert_eq!(open.first_divergence, None, "the recording replays");
+    println!(
+        "  open: parse {:.2} s, run and check every hash {:.2} s; {} keyframes every {} ticks \
+         ({} bytes){}",
+        parsed_in.as_secs_f64(),
+        open.time.as_secs_f64(),
+        open.keyframes,
+        open.every,
+        open.keyframe_bytes,
+        if has_codec { "" } else { " — no snapshot codec in this build: no keyframes" }
+    );
+
+    // The sample: first, last, each side of three keyframes, the rest from a fixed stream.
+    let k = open.every;
+    let mut sample = vec![1, ticks, ticks / 2];
+    for m in [1, ticks / k / 2, ticks / k] {
+        let at = (m * k).clamp(2, ticks - 1);
+        sample.extend([at - 1, at, at + 1]);
+    }
+    let mut x: u64 = 0x9e37_79b9_7f4a_7c15;
+    while (sample.len() as u64) < samples {
+        x = x.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+        sample.push(1 + (x >> 33) % ticks);
+    }
+    sample.retain(|t| (1..=ticks).contains(t));
+
+    // Seeks, in the order above (back and forth).
+    let mut seek_times = Vec::new();
+    let mut worst = (Duration::ZERO, 0);
+    for &t in &sample {
+        let s = Instant::now();
+        let r = seeker.seek(t).expect("in range");
+        let d = s.elapsed();
+        assert!(r.matches(), "tick {t}: {:#018x}, recorded {:?}", r.hash, r.recorded);
+        if d > worst.0 {
+            worst = (d, t);
+        }
+        seek_times.push(d);
+    }
+    drop(seeker);
+
+    // Baseline: from tick 0, one pass, the time at each sampled tick.
+    let mut sorted = sample.clone();
+    sorted.sort();
+    sorted.dedup();
+    let mut built = build_simulation(&parse_replay_bytes(path, &bytes).unwrap().scenario, None)
+        .expect("builds");
+    let mut base_times = Vec::new();
+    let start = Instant::now();
+    let mut next = 0;
+    for t in 0..ticks {
+        built.sim.push_event(round(t));
+        built.sim.step();
+        if next < sorted.len() && sorted[next] == t + 1 {
+            let d = start.elapsed();
+            assert_eq!(built.sim.state_hash(), hashes[t as usize]);
+            base_times.push(d);
+            next += 1;
+        }
+    }
+    let base_worst = *base_times.iter().max().unwrap();
+    let base_median = median(&mut base_times);
+    let seek_median = median(&mut seek_times);
+    let ratio = open.keyframe_bytes as f64 / bytes.len() as f64;
+    let reach_met = worst.0 < Duration::from_secs(1);
+    let size_met = ratio <= 0.25;
+    println!(
+        "  reach {} ticks: worst {:.3} s (tick {}), median {:.3} s; from tick 0: worst {:.3} s, \
+         median {:.3} s ({:.0}x faster at the median)",
+        sample.len(),
+        worst.0.as_secs_f64(),
+        worst.1,
+        seek_median.as_secs_f64(),
+        base_worst.as_secs_f64(),
+        base_median.as_secs_f64(),
+        base_median.as_secs_f64() / seek_median.as_secs_f64().max(1e-9)
+    );
+    println!(
+        "  every tick reached in < 1 s once open: {}",
+        if reach_met { "met" } else { "NOT met" }
+    );
+    println!(
+        "  keyframes {} bytes / replay {} bytes = {:.1} % (target <= 25 %): {}",
+        open.keyframe_bytes,
+        bytes.len(),
+        ratio * 100.0,
+        if size_met { "met" } else { "NOT met" }
+    );
+    if !(reach_met && size_met) {
+        std::process::exit(1);
+    }
+}
