@@ -12,3 +12,4 @@ pub mod runner;
 pub mod sandbox;
 pub mod scenario;
 pub mod seek;
+pub mod snapshot;

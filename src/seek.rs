@@ -391,7 +391,24 @@ impl Seeker {
     }
 }
 
+/// Keyframes as snapshots (`crate::snapshot`, docs/snapshots.md): captured whole, encoded as
+/// a snapshot file's bytes.
+pub struct SnapshotCodec;
+
+impl StateCodec for SnapshotCodec {
+    fn version(&self) -> u32 {
+        crate::snapshot::SNAPSHOT.writes
+    }
+    fn capture(&self, sim: &mut Simulation) -> Result<Vec<u8>, String> {
+        Ok(crate::snapshot::encode(&crate::snapshot::Snapshot::capture(sim)))
+    }
+    fn restore(&self, bytes: &[u8]) -> Result<Simulation, String> {
+        let snapshot = crate::snapshot::decode(bytes).map_err(|e| e.to_string())?;
+        snapshot.restore().map_err(|e| e.to_string())
+    }
+}
+
 /// The codec `dentlab run REPLAY --to-tick` and the sandbox keep keyframes with.
 pub fn default_codec() -> Option<Box<dyn StateCodec>> {
-    None
+    Some(Box::new(SnapshotCodec))
 }

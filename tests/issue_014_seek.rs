@@ -5,15 +5,16 @@
 //! keyframe which does not restore to its recorded hash is dropped rather than trusted, and
 //! the `dentlab run REPLAY --to-tick N` command line.
 //!
-//! The keyframe machinery is tested with `ReplayCodec`, a stand-in codec whose "state" is the
-//! tick number and which restores by simulating the replay to it: slow, but exact whatever
-//! the state holds, so the seeker's choices (which keyframe, when to go on from where it
-//! stands, when to fall back) are checked apart from any snapshot format.
+//! Seeks over shipped scenarios use the keyframes `dentlab` keeps (snapshots). The seeker's
+//! choices (which keyframe, when to go on from where it stands, when to fall back, the cache)
+//! are tested with `ReplayCodec`, a stand-in codec whose "state" is the tick number and which
+//! restores by simulating the replay to it: exact whatever the state holds, and easy to make
+//! wrong on purpose.
 
 use dentlab::replay::{RecordedTick, load_replay, record_scenario, record_scenario_with};
 use dentlab::runner::RunOptions;
 use dentlab::scenario::{LoadedScenario, build_simulation, load_scenario, parse_scenario};
-use dentlab::seek::{SeekError, SeekOptions, Seeker, StateCodec};
+use dentlab::seek::{SeekError, SeekOptions, Seeker, SnapshotCodec, StateCodec};
 use dentlab_systems::prelude::Simulation;
 use std::cell::Cell;
 use std::path::{Path, PathBuf};
@@ -71,7 +72,8 @@ struct Opened {
     restores: Rc<Cell<u32>>,
 }
 
-fn open(path: &Path, every: u64) -> Opened {
+/// Opens `path` with a keyframe every `every` ticks: snapshots, or the stand-in codec.
+fn open_as(path: &Path, every: u64, snapshots: bool) -> Opened {
     let replay = load_replay(path).unwrap();
     let ticks = replay.ticks.clone();
     let corrupt = Rc::new(Cell::new(0));
@@ -82,12 +84,18 @@ fn open(path: &Path, every: u64) -> Opened {
         corrupt: corrupt.clone(),
         restores: restores.clone(),
     };
-    let (seeker, report) =
-        Seeker::open(replay, SeekOptions { every, codec: Some(Box::new(codec)) }).unwrap();
+    let codec: Box<dyn StateCodec> =
+        if snapshots { Box::new(SnapshotCodec) } else { Box::new(codec) };
+    let (seeker, report) = Seeker::open(replay, SeekOptions { every, codec: Some(codec) }).unwrap();
     assert_eq!(report.first_divergence, None, "{}", path.display());
     assert_eq!(report.checked, ticks.len() as u64);
     assert_eq!(report.keyframes as u64, ticks.len() as u64 / every);
     Opened { seeker, ticks, corrupt, restores }
+}
+
+/// Opens `path` with the stand-in codec.
+fn open(path: &Path, every: u64) -> Opened {
+    open_as(path, every, false)
 }
 
 fn record(scenario: &Path, name: &str) -> PathBuf {
@@ -126,7 +134,7 @@ fn every_shipped_scenario_reaches_its_recorded_hash_at_first_last_keyframe_and_r
     for (n, f) in files.iter().enumerate() {
         let path = record(f, &format!("shipped-{n}.replay"));
         let every = 4;
-        let mut o = open(&path, every);
+        let mut o = open_as(&path, every, true);
         let last = o.ticks.len() as u64;
         assert_eq!(o.seeker.last_tick(), last);
         // A fixed sample: first, last, each side of the keyframes at 4 and 8, then ticks from
@@ -150,7 +158,7 @@ fn the_large_ship_reaches_its_recorded_hash_backwards_and_forwards() {
     let path = tmp("large.replay");
     let opts = RunOptions { ticks: Some(24), ..RunOptions::default() };
     record_scenario_with(&loaded, &opts, std::fs::File::create(&path).unwrap()).unwrap();
-    let mut o = open(&path, 8);
+    let mut o = open_as(&path, 8, true);
     for t in [24, 3, 17, 16, 9, 1, 24] {
         reach(&mut o, t);
     }
@@ -250,14 +258,19 @@ fn a_replay_with_configuration_changes_mid_run_reaches_every_tick_from_every_key
     assert_eq!(text.matches("\nconfig ").count(), 2);
     // Keyframes at 3, 6, 9, 12, 15: the changes before ticks 5 and 10 fall inside spans, and
     // a seek from a keyframe after a change must keep the changed configuration.
-    let mut o = open(&path, 3);
+    let mut o = open_as(&path, 3, true);
     for t in [16, 4, 5, 6, 7, 10, 9, 11, 2, 13, 5] {
         reach(&mut o, t);
     }
 }
 
 fn dentlab(args: &[&std::ffi::OsStr]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_dentlab")).args(args).output().unwrap();
+    // Keyframe caches go to this test run's folder, not the user's.
+    let out = Command::new(env!("CARGO_BIN_EXE_dentlab"))
+        .args(args)
+        .env("DENTLAB_KEYFRAME_CACHE", tmp("keyframe-cache"))
+        .output()
+        .unwrap();
     (
         out.status.code().unwrap_or(-1),
         String::from_utf8_lossy(&out.stdout).into_owned(),
@@ -275,6 +288,12 @@ fn run_to_tick_prints_the_hash_and_that_it_is_the_recorded_one() {
     let want = format!("tick 13: state hash {:#018x}, the recorded one", ticks[12].hash);
     assert!(out.contains(&want), "{out}");
     assert!(out.contains("20 ticks checked"), "{out}");
+    // The second time, from the keyframe cache the first wrote: the same hash, no tick run
+    // on opening.
+    let (code, again, err) =
+        dentlab(&["run".as_ref(), path.as_os_str(), "--to-tick".as_ref(), "13".as_ref()]);
+    assert_eq!(code, 0, "{again}{err}");
+    assert!(again.contains("opened from its keyframe cache") && again.contains(&want), "{again}");
 }
 
 #[test]
