@@ -16,7 +16,7 @@
 
 use dentlab::replay::{ReplayWriter, parse_replay_bytes, replay_scenario_text};
 use dentlab::scenario::{build_simulation, load_scenario};
-use dentlab::seek::{DEFAULT_KEYFRAME_EVERY, SeekOptions, Seeker, default_codec};
+use dentlab::seek::{DEFAULT_KEYFRAME_EVERY, KEYFRAME_SHARE, SeekOptions, Seeker, default_codec};
 use dentlab_systems::prelude::*;
 use glam::Vec3;
 use std::path::Path;
@@ -96,24 +96,39 @@ fn main() {
     let hashes: Vec<u64> = replay.ticks.iter().map(|t| t.hash).collect();
     let codec = default_codec();
     let has_codec = codec.is_some();
-    let (mut seeker, open) = Seeker::open(replay, SeekOptions { every, codec }).expect("opens");
+    // As `dentlab run REPLAY --to-tick` opens it: at most a quarter of the replay's bytes.
+    let budget = Some(bytes.len() as u64 / KEYFRAME_SHARE);
+    let (mut seeker, open) =
+        Seeker::open(replay, SeekOptions { every, codec, budget }).expect("opens");
     assert_eq!(open.first_divergence, None, "the recording replays");
     println!(
-        "  open: parse {:.2} s, run and check every hash {:.2} s; {} keyframes every {} ticks \
-         ({} bytes){}",
+        "  open: parse {:.2} s, run and check every hash and keep keyframes {:.2} s; {} keyframes \
+         of {} captured every {} ticks ({} bytes){}",
         parsed_in.as_secs_f64(),
         open.time.as_secs_f64(),
         open.keyframes,
+        open.keyframes + open.skipped,
         open.every,
         open.keyframe_bytes,
         if has_codec { "" } else { " — no snapshot codec in this build: no keyframes" }
     );
 
     // The sample: first, last, each side of three keyframes, the rest from a fixed stream.
-    let k = open.every;
+    let kept: Vec<u64> = seeker.keyframes().iter().map(|k| k.tick).collect();
+    let gap = kept
+        .iter()
+        .chain([&ticks])
+        .scan(0, |prev, t| {
+            let g = t - *prev;
+            *prev = *t;
+            Some(g)
+        })
+        .max()
+        .unwrap_or(ticks);
+    println!("  largest span without a keyframe: {gap} ticks");
     let mut sample = vec![1, ticks, ticks / 2];
-    for m in [1, ticks / k / 2, ticks / k] {
-        let at = (m * k).clamp(2, ticks - 1);
+    for at in [kept.first(), kept.get(kept.len() / 2), kept.last()].into_iter().flatten() {
+        let at = (*at).clamp(2, ticks - 1);
         sample.extend([at - 1, at, at + 1]);
     }
     let mut x: u64 = 0x9e37_79b9_7f4a_7c15;

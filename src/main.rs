@@ -251,7 +251,7 @@ fn seek_replay(path: &std::path::Path, n: u64, png: Option<&PngOptions>) -> Exit
         hash_version: replay.hash_version,
         ending: replay.ending.clone(),
     };
-    let opts = SeekOptions { codec: dentlab::seek::default_codec(), ..SeekOptions::default() };
+    let opts = SeekOptions::for_replay(bytes.len() as u64);
     let cache = dentlab::seek::cache::cache_path(dentlab::seek::cache::replay_key(&bytes).1);
     let opened = match (&cache, opts.codec.is_some()) {
         (Some(c), true) => Seeker::open_cached(copy, &bytes, opts, c),

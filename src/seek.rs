@@ -55,11 +55,33 @@ pub struct SeekOptions {
     pub every: u64,
     /// The codec keyframes are stored with; `None`: no keyframes.
     pub codec: Option<Box<dyn StateCodec>>,
+    /// The most bytes the keyframes may take in all, spread over the replay: a keyframe
+    /// captured at tick `t` of `n` is kept only if the keyframes up to it take at most
+    /// `budget · t / n` (so a replay whose states are large for its length gets them further
+    /// apart). `None`: no bound. The command line gives a quarter of the replay's bytes
+    /// ([`KEYFRAME_SHARE`]).
+    pub budget: Option<u64>,
 }
+
+/// The share of a replay's bytes its keyframes may take: one part in this many (4: 25 %).
+pub const KEYFRAME_SHARE: u64 = 4;
 
 impl Default for SeekOptions {
     fn default() -> Self {
-        Self { every: DEFAULT_KEYFRAME_EVERY, codec: None }
+        Self { every: DEFAULT_KEYFRAME_EVERY, codec: None, budget: None }
+    }
+}
+
+impl SeekOptions {
+    /// The options `dentlab run REPLAY --to-tick` opens a replay of `replay_bytes` bytes with:
+    /// snapshots every [`DEFAULT_KEYFRAME_EVERY`] ticks, at most a [`KEYFRAME_SHARE`]th of
+    /// the replay's bytes in all.
+    pub fn for_replay(replay_bytes: u64) -> Self {
+        Self {
+            every: DEFAULT_KEYFRAME_EVERY,
+            codec: default_codec(),
+            budget: Some(replay_bytes / KEYFRAME_SHARE),
+        }
     }
 }
 
@@ -82,6 +104,8 @@ pub struct OpenReport {
     pub first_divergence: Option<(u64, u64, u64)>,
     /// Keyframes kept.
     pub keyframes: usize,
+    /// Keyframes captured but not kept (over the budget).
+    pub skipped: usize,
     /// Their bytes in all.
     pub keyframe_bytes: u64,
     /// The spacing used.
@@ -204,8 +228,15 @@ impl Seeker {
                 && let Some(codec) = &s.codec
                 && let Ok(bytes) = codec.capture(&mut s.sim)
             {
-                report.keyframe_bytes += bytes.len() as u64;
-                s.keyframes.push(Keyframe { tick: s.at, bytes });
+                let total = report.keyframe_bytes.saturating_add(bytes.len() as u64);
+                // By tick t of n, at most budget · t / n (in u128: no overflow).
+                let allowed = opts.budget.map(|b| u128::from(b) * u128::from(s.at) / u128::from(n));
+                if allowed.is_none_or(|a| u128::from(total) <= a) {
+                    report.keyframe_bytes = total;
+                    s.keyframes.push(Keyframe { tick: s.at, bytes });
+                } else {
+                    report.skipped += 1;
+                }
             }
         }
         if s.at != s.last {

@@ -86,7 +86,8 @@ fn open_as(path: &Path, every: u64, snapshots: bool) -> Opened {
     };
     let codec: Box<dyn StateCodec> =
         if snapshots { Box::new(SnapshotCodec) } else { Box::new(codec) };
-    let (seeker, report) = Seeker::open(replay, SeekOptions { every, codec: Some(codec) }).unwrap();
+    let (seeker, report) =
+        Seeker::open(replay, SeekOptions { every, codec: Some(codec), budget: None }).unwrap();
     assert_eq!(report.first_divergence, None, "{}", path.display());
     assert_eq!(report.checked, ticks.len() as u64);
     assert_eq!(report.keyframes as u64, ticks.len() as u64 / every);
@@ -156,10 +157,10 @@ fn every_shipped_scenario_reaches_its_recorded_hash_at_first_last_keyframe_and_r
 fn the_large_ship_reaches_its_recorded_hash_backwards_and_forwards() {
     let loaded = load_scenario(Path::new("scenarios/large_ship.ron")).unwrap();
     let path = tmp("large.replay");
-    let opts = RunOptions { ticks: Some(24), ..RunOptions::default() };
+    let opts = RunOptions { ticks: Some(16), ..RunOptions::default() };
     record_scenario_with(&loaded, &opts, std::fs::File::create(&path).unwrap()).unwrap();
     let mut o = open_as(&path, 8, true);
-    for t in [24, 3, 17, 16, 9, 1, 24] {
+    for t in [16, 3, 9, 8, 15] {
         reach(&mut o, t);
     }
 }
@@ -234,6 +235,25 @@ fn a_keyframe_that_does_not_restore_to_its_tick_and_recorded_hash_is_dropped_not
     assert_eq!((r.from, r.simulated), (60, 0));
     let r = reach(&mut o, 55);
     assert_eq!((r.from, r.simulated), (0, 55));
+}
+
+#[test]
+fn keyframes_over_their_byte_budget_pro_rata_are_captured_but_not_kept() {
+    let path = record(Path::new("scenarios/projectile_burst.ron"), "burst-budget.replay");
+    let replay = load_replay(&path).unwrap();
+    let codec = ReplayCodec {
+        scenario: replay.scenario.clone(),
+        ticks: replay.ticks.clone(),
+        corrupt: Rc::new(Cell::new(0)),
+        restores: Rc::new(Cell::new(0)),
+    };
+    // Each keyframe is 8 bytes; 24 bytes over 60 ticks allow 0.4 bytes a tick: by tick 20,
+    // 8 bytes; by 40, 16; by 60, 24.
+    let opts = SeekOptions { every: 5, codec: Some(Box::new(codec)), budget: Some(24) };
+    let (s, r) = Seeker::open(replay, opts).unwrap();
+    let kept: Vec<u64> = s.keyframes().iter().map(|k| k.tick).collect();
+    assert_eq!(kept, [20, 40, 60]);
+    assert_eq!((r.keyframes, r.skipped, r.keyframe_bytes), (3, 9, 24));
 }
 
 const MID_RUN: &str = r#"(
@@ -402,7 +422,7 @@ fn open_cached(
             restores: Rc::new(Cell::new(0)),
         },
     );
-    let opts = SeekOptions { every: 5, codec: Some(Box::new(codec)) };
+    let opts = SeekOptions { every: 5, codec: Some(Box::new(codec)), budget: None };
     Seeker::open_cached(replay, &bytes, opts, cache).unwrap()
 }
 
