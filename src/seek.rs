@@ -269,34 +269,23 @@ impl Seeker {
         let (len, xxh3) = cache::replay_key(replay_bytes);
         let note = match cache::load(path, replay_bytes, codec_version) {
             Ok(c) => {
-                let version = check_hash_version(replay.hash_version).map_err(|message| {
-                    ScenarioError::Invalid {
-                        path: replay.scenario.path.clone(),
-                        issues: vec![FieldIssue { path: "hash-version".into(), message }],
-                    }
-                })?;
-                let sim = build_simulation(&replay.scenario, None)?.sim;
-                let last = replay.ticks.len() as u64;
-                let mut keyframes = c.keyframes;
-                keyframes.retain(|k| k.tick <= last);
+                let mut s = Self::from_keyframes(
+                    replay.scenario,
+                    replay.ticks,
+                    replay.hash_version,
+                    opts.codec,
+                    c.keyframes,
+                )?;
                 let report = OpenReport {
-                    keyframes: keyframes.len(),
-                    keyframe_bytes: keyframes.iter().map(|k| k.bytes.len() as u64).sum(),
+                    keyframes: s.keyframes.len(),
+                    keyframe_bytes: s.keyframes.iter().map(|k| k.bytes.len() as u64).sum(),
                     every: c.every,
                     from_cache: true,
+                    time: started.elapsed(),
                     ..OpenReport::default()
                 };
-                let s = Self {
-                    scenario: replay.scenario,
-                    ticks: replay.ticks,
-                    version,
-                    codec: opts.codec,
-                    keyframes,
-                    last,
-                    sim,
-                    at: 0,
-                };
-                return Ok((s, OpenReport { time: started.elapsed(), ..report }));
+                s.keyframes.shrink_to_fit();
+                return Ok((s, report));
             }
             // No cache yet.
             Err(_) if std::fs::metadata(path).is_err() => None,
@@ -322,6 +311,37 @@ impl Seeker {
         };
         r.time = started.elapsed();
         Ok((s, r))
+    }
+
+    /// A seeker over `ticks` with `keyframes` already made (a cache's, or a sandbox
+    /// session's own), standing at tick 0; nothing is run. Keyframes past the last tick are
+    /// dropped, the others are checked when a seek starts from them.
+    ///
+    /// # Errors
+    /// As [`Self::open`].
+    pub fn from_keyframes(
+        scenario: LoadedScenario,
+        ticks: Vec<RecordedTick>,
+        hash_version: u32,
+        codec: Option<Box<dyn StateCodec>>,
+        mut keyframes: Vec<Keyframe>,
+    ) -> Result<Self, ScenarioError> {
+        let version =
+            check_hash_version(hash_version).map_err(|message| ScenarioError::Invalid {
+                path: scenario.path.clone(),
+                issues: vec![FieldIssue { path: "hash-version".into(), message }],
+            })?;
+        let sim = build_simulation(&scenario, None)?.sim;
+        let last = ticks.len() as u64;
+        keyframes.retain(|k| (1..=last).contains(&k.tick));
+        keyframes.sort_by_key(|k| k.tick);
+        keyframes.dedup_by_key(|k| k.tick);
+        Ok(Self { scenario, ticks, version, codec, keyframes, last, sim, at: 0 })
+    }
+
+    /// The simulation as it stands, the seeker given up.
+    pub fn into_simulation(self) -> Simulation {
+        self.sim
     }
 
     /// Runs recorded tick `i` (0-based: tick `i + 1`) from the tick before it.

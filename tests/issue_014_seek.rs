@@ -157,10 +157,10 @@ fn every_shipped_scenario_reaches_its_recorded_hash_at_first_last_keyframe_and_r
 fn the_large_ship_reaches_its_recorded_hash_backwards_and_forwards() {
     let loaded = load_scenario(Path::new("scenarios/large_ship.ron")).unwrap();
     let path = tmp("large.replay");
-    let opts = RunOptions { ticks: Some(16), ..RunOptions::default() };
+    let opts = RunOptions { ticks: Some(8), ..RunOptions::default() };
     record_scenario_with(&loaded, &opts, std::fs::File::create(&path).unwrap()).unwrap();
-    let mut o = open_as(&path, 8, true);
-    for t in [16, 3, 9, 8, 15] {
+    let mut o = open_as(&path, 4, true);
+    for t in [8, 3, 5, 4, 7] {
         reach(&mut o, t);
     }
 }

@@ -82,6 +82,9 @@ pub struct Session {
     tuned: Vec<(u64, ConfigSections)>,
     /// The last tick's state hash.
     pub hash: u64,
+    /// A snapshot every [`crate::seek::DEFAULT_KEYFRAME_EVERY`] ticks of this run, for
+    /// [`Self::jump_to`].
+    keyframes: Vec<crate::seek::Keyframe>,
 }
 
 impl Session {
@@ -115,6 +118,7 @@ impl Session {
             last_config,
             tuned: Vec::new(),
             hash: 0,
+            keyframes: Vec::new(),
         };
         s.hash = s.built.sim.state_hash();
         s.open_journal();
@@ -309,6 +313,13 @@ impl Session {
             j.tick(tick, hash, &given);
         }
         self.recorded.push(RecordedTick { tick, hash, events: given, config });
+        if tick % crate::seek::DEFAULT_KEYFRAME_EVERY == 0
+            && (self.keyframes.len() as u64) < crate::seek::MAX_KEYFRAMES
+            && let Some(codec) = crate::seek::default_codec()
+            && let Ok(bytes) = codec.capture(&mut self.built.sim)
+        {
+            self.keyframes.push(crate::seek::Keyframe { tick, bytes });
+        }
         let w = &self.built.sim.world;
         let counts = tick_counts(w);
         let spent = w.resource::<PhaseClock>().spent;
@@ -383,9 +394,74 @@ impl Session {
         self.accumulator = None;
         self.last_config = self.loaded.config.clone();
         self.tuned.clear();
+        self.keyframes.clear();
         self.hash = self.built.sim.state_hash();
         self.open_journal_file(same_journal);
         Ok(())
+    }
+
+    /// Goes back to `tick` of this run (0 ..= [`Self::tick`]), from the nearest keyframe the
+    /// session kept (a snapshot every [`crate::seek::DEFAULT_KEYFRAME_EVERY`] ticks) and the
+    /// recorded inputs after it, the reached hash checked against the recorded one. The
+    /// ticks after it are dropped, with the tuning made after it; the journal starts over in
+    /// its file holding ticks 1 ..= `tick`; the scenario's own events and configuration
+    /// changes after `tick` come again on their ticks. Paused afterwards.
+    ///
+    /// # Errors
+    /// A tick past [`Self::tick`], or a state that does not reproduce the recorded hash
+    /// (nothing changes then).
+    pub fn jump_to(&mut self, tick: u64) -> Result<crate::seek::SeekReport, String> {
+        use crate::seek::{Seeker, default_codec};
+        let now = self.tick();
+        if tick > now {
+            return Err(format!("tick {tick} is past this run: expected a tick in 0..={now}"));
+        }
+        let mut start = self.loaded.clone();
+        start.scenario.seed = self.seed;
+        let mut seeker = Seeker::from_keyframes(
+            start,
+            self.recorded.clone(),
+            crate::formats::STATE_HASH_VERSION,
+            default_codec(),
+            self.keyframes.clone(),
+        )
+        .map_err(|e| e.to_string())?;
+        let report = seeker.seek(tick).map_err(|e| e.to_string())?;
+        if !report.matches() {
+            return Err(format!(
+                "tick {tick} reached hash {:#018x}, recorded {:#018x}: the session does not \
+                 reproduce",
+                report.hash,
+                report.recorded.unwrap_or_default()
+            ));
+        }
+        let mut sim = seeker.into_simulation();
+        crate::render::bones::attach(&mut sim);
+        add_phase_clock(&mut sim);
+        self.built.sim = sim;
+        let tl = &self.built.timeline;
+        self.next_scripted = tl.partition_point(|(t, _)| *t < tick);
+        self.next_config = self.built.configs.partition_point(|(t, _)| *t < tick);
+        self.recorded.truncate(tick as usize);
+        self.keyframes.retain(|k| k.tick <= tick);
+        self.tuned.retain(|(at, _)| *at < tick);
+        self.queued.clear();
+        self.costs.clear();
+        self.last_spent = [Duration::ZERO; 7];
+        self.accumulator = None;
+        self.playing = false;
+        self.last_config = self.config().clone();
+        self.hash = self.built.sim.state_hash();
+        self.open_journal_file(true);
+        if let Some(j) = &mut self.journal {
+            for r in &self.recorded {
+                if let Some(c) = &r.config {
+                    j.configure(c);
+                }
+                j.tick(r.tick, r.hash, &r.events);
+            }
+        }
+        Ok(report)
     }
 
     /// Changes the seed and resets.

@@ -119,6 +119,8 @@ pub struct SandboxUi {
     pub tick_fraction: f32,
     /// Where screenshots go.
     pub screenshot_dir: PathBuf,
+    /// The timeline's tick field (Jump goes there).
+    pub jump_field: u64,
 }
 
 impl SandboxUi {
@@ -157,6 +159,7 @@ impl SandboxUi {
             generation: 0,
             tick_fraction: 1.0,
             screenshot_dir: PathBuf::from("."),
+            jump_field: 0,
         }
     }
 
@@ -355,6 +358,21 @@ impl SandboxUi {
                 );
             }
             Err(e) => self.status = format!("reset failed: {e}"),
+        }
+    }
+
+    /// Jumps the session to [`Self::jump_field`]'s tick of this run (`Session::jump_to`).
+    pub fn jump(&mut self) {
+        match self.session.jump_to(self.jump_field) {
+            Ok(r) => {
+                self.generation += 1;
+                self.requests.rebuild = true;
+                self.status = format!(
+                    "at tick {} (from tick {}, {} ticks simulated); the ticks after it are gone",
+                    r.tick, r.from, r.simulated
+                );
+            }
+            Err(e) => self.status = format!("jump failed: {e}"),
         }
     }
 
@@ -590,6 +608,17 @@ impl SandboxUi {
                 self.requests.rebuild = true;
             }
             ui.separator();
+            let now = self.session.tick();
+            self.jump_field = self.jump_field.min(now);
+            ui.add(egui::DragValue::new(&mut self.jump_field).range(0..=now))
+                .on_hover_text("a tick of this run to go back to");
+            if ui
+                .button("Jump")
+                .on_hover_text("go back to that tick (from the nearest keyframe); later ticks go")
+                .clicked()
+            {
+                self.jump();
+            }
             ui.monospace(format!("tick {:>6}", self.session.tick()));
             ui.monospace(format!("hash {:#018x}", self.session.hash)).on_hover_text(
                 "the state hash after the last tick: equal to `dentlab run --hash 1` of the journal",
