@@ -1,7 +1,9 @@
 //! Fuzzes the keyframe cache loader: any bytes are a cache or refused with an error — never a
-//! panic, never unbounded memory. A cache that decodes has its first keyframes restored the
-//! way a seek would (snapshot decode and restore), so bytes that pass the cache's own checks
-//! reach the snapshot reader too.
+//! panic, never unbounded memory. Each input is tried as it is and re-sealed (its last eight
+//! bytes replaced by the checksum of the rest), so mutations reach the fields behind the
+//! checksum too. A cache that decodes has its first keyframes restored the way a seek would
+//! (snapshot decode and restore), so bytes that pass the cache's own checks reach the
+//! snapshot reader.
 #![no_main]
 
 use dentlab::seek::cache::KeyframeCache;
@@ -9,10 +11,22 @@ use dentlab::seek::{SnapshotCodec, StateCodec};
 use libfuzzer_sys::fuzz_target;
 use std::path::Path;
 
-fuzz_target!(|data: &[u8]| {
-    let Ok(cache) = KeyframeCache::decode(Path::new("fuzz.keyframes"), data) else { return };
-    let _ = cache.check_for(Path::new("fuzz.keyframes"), data, 1);
+fn try_cache(bytes: &[u8]) {
+    let path = Path::new("fuzz.keyframes");
+    let Ok(cache) = KeyframeCache::decode(path, bytes) else { return };
+    let _ = cache.check_for(path, bytes, 1);
     for k in cache.keyframes.iter().take(2) {
         let _ = SnapshotCodec.restore(&k.bytes);
+    }
+}
+
+fuzz_target!(|data: &[u8]| {
+    try_cache(data);
+    if data.len() >= 8 {
+        let mut sealed = data.to_vec();
+        let body = data.len() - 8;
+        let sum = xxhash_rust::xxh3::xxh3_64(&data[..body]);
+        sealed[body..].copy_from_slice(&sum.to_le_bytes());
+        try_cache(&sealed);
     }
 });
