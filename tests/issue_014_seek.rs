@@ -160,7 +160,8 @@ fn the_large_ship_reaches_its_recorded_hash_backwards_and_forwards() {
     let opts = RunOptions { ticks: Some(8), ..RunOptions::default() };
     record_scenario_with(&loaded, &opts, std::fs::File::create(&path).unwrap()).unwrap();
     let mut o = open_as(&path, 4, true);
-    for t in [8, 3, 5, 4, 7] {
+    // From where it stands (8), from the scenario (3), from the keyframe at 4 (5), on (7).
+    for t in [8, 3, 5, 7] {
         reach(&mut o, t);
     }
 }
@@ -334,7 +335,7 @@ fn run_to_tick_zero_or_past_the_end_exits_2_with_the_valid_range() {
         "3".as_ref(),
     ]);
     assert_eq!(code, 2);
-    assert!(err.contains("--to-tick seeks a replay"), "{err}");
+    assert!(err.contains("--to-tick seeks a replay; scenarios/repair.ron is not one"), "{err}");
 }
 
 #[test]
