@@ -28,7 +28,7 @@ use std::time::{Duration, Instant};
 fn round(t: u64) -> SimEvent {
     let y = 0.1 + ((t * 37) % 1000) as f32 / 10.0;
     let z = 0.1 + ((t * 53) % 500) as f32 / 10.0;
-    let kind = if t % 3 == 0 { "large_caliber" } else { "small_caliber" };
+    let kind = if t.is_multiple_of(3) { "large_caliber" } else { "small_caliber" };
     SimEvent::FireProjectile(FireProjectile {
         grid: GridId(0),
         origin_m: Vec3::new(-20.0, y, z),

@@ -224,7 +224,7 @@ impl Seeker {
                 break;
             }
             s.last = s.at;
-            if s.at % every == 0
+            if s.at.is_multiple_of(every)
                 && let Some(codec) = &s.codec
                 && let Ok(bytes) = codec.capture(&mut s.sim)
             {

@@ -313,7 +313,7 @@ impl Session {
             j.tick(tick, hash, &given);
         }
         self.recorded.push(RecordedTick { tick, hash, events: given, config });
-        if tick % crate::seek::DEFAULT_KEYFRAME_EVERY == 0
+        if tick.is_multiple_of(crate::seek::DEFAULT_KEYFRAME_EVERY)
             && (self.keyframes.len() as u64) < crate::seek::MAX_KEYFRAMES
             && let Some(codec) = crate::seek::default_codec()
             && let Ok(bytes) = codec.capture(&mut self.built.sim)
