@@ -19,43 +19,17 @@ use xxhash_rust::xxh3::Xxh3;
 /// Floats are hashed by their bits with −0.0 folded to +0.0, so equal values always hash
 /// equally; `std`'s `DefaultHasher` is never used because its output may change between
 /// Rust releases.
-pub struct StateHasher {
-    xxh3: Xxh3,
-    /// Bytes fed so far.
-    len: u64,
-    /// Bytes gathered for xxh3's next update: the state is fed a few bytes at a time, and one
-    /// update per few bytes costs more than the hashing (the digest does not depend on how
-    /// the bytes are split into updates).
-    buf: [u8; HASH_BUFFER],
-    used: usize,
-}
-
-/// Bytes a [`StateHasher`] gathers before one xxh3 update.
-const HASH_BUFFER: usize = 2048;
-
-impl Default for StateHasher {
-    fn default() -> Self {
-        Self::new()
-    }
-}
+#[derive(Default)]
+pub struct StateHasher(Xxh3, u64);
 
 impl StateHasher {
     /// A fresh hasher.
     pub fn new() -> Self {
-        Self { xxh3: Xxh3::new(), len: 0, buf: [0; HASH_BUFFER], used: 0 }
+        Self(Xxh3::new(), 0)
     }
     fn feed(&mut self, b: &[u8]) {
-        self.len += b.len() as u64;
-        if self.used + b.len() > HASH_BUFFER {
-            self.xxh3.update(&self.buf[..self.used]);
-            self.used = 0;
-            if b.len() > HASH_BUFFER {
-                self.xxh3.update(b);
-                return;
-            }
-        }
-        self.buf[self.used..self.used + b.len()].copy_from_slice(b);
-        self.used += b.len();
+        self.0.update(b);
+        self.1 += b.len() as u64;
     }
     /// Feeds bytes as they are (no length prefix): the canonical encoder's tags.
     pub(crate) fn raw(&mut self, b: &[u8]) {
@@ -63,11 +37,11 @@ impl StateHasher {
     }
     /// Bytes fed so far: with the digest, the golden `(byte length, digest)` pair.
     pub fn len(&self) -> u64 {
-        self.len
+        self.1
     }
     /// Whether nothing was fed.
     pub fn is_empty(&self) -> bool {
-        self.len == 0
+        self.1 == 0
     }
     /// Feeds a `u32`.
     pub fn u32(&mut self, x: u32) {
@@ -105,9 +79,7 @@ impl StateHasher {
     }
     /// The digest.
     pub fn finish(&self) -> u64 {
-        let mut x = self.xxh3.clone();
-        x.update(&self.buf[..self.used]);
-        x.digest()
+        self.0.digest()
     }
 }
 
@@ -282,27 +254,6 @@ mod tests {
         a.f32(0.0);
         b.f32(-0.0);
         assert_eq!(a.finish(), b.finish());
-    }
-
-    #[test]
-    fn the_digest_is_xxh3_of_all_bytes_fed_however_they_cross_the_buffer() {
-        // 3,000 small pieces, then one piece longer than the buffer, then more small ones.
-        let mut h = StateHasher::new();
-        let mut raw = Vec::new();
-        for i in 0..3_000u32 {
-            h.u32(i);
-            raw.extend_from_slice(&i.to_le_bytes());
-        }
-        let long: Vec<u8> = (0..5_000u32).map(|i| (i % 251) as u8).collect();
-        h.bytes(&long);
-        raw.extend_from_slice(&(long.len() as u64).to_le_bytes());
-        raw.extend_from_slice(&long);
-        assert_eq!(h.finish(), xxhash_rust::xxh3::xxh3_64(&raw));
-        for i in 0..700u32 {
-            h.u32(i);
-            raw.extend_from_slice(&i.to_le_bytes());
-        }
-        assert_eq!((h.len(), h.finish()), (raw.len() as u64, xxhash_rust::xxh3::xxh3_64(&raw)));
     }
 
     #[test]
