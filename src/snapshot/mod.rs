@@ -1,5 +1,5 @@
 //! Exact snapshots: the whole simulation state between two ticks, in memory ([`Snapshot`])
-//! and as a versioned binary file (`dentlab-snapshot 1`, [docs/snapshots.md]).
+//! and as a versioned binary file (`dentlab-snapshot 1`, described in `docs/snapshots.md`).
 //!
 //! [`Snapshot::capture`] reads everything a later tick can depend on; [`Snapshot::restore`]
 //! builds a fresh simulation from it whose continued run is, hash for hash, the uninterrupted
@@ -17,8 +17,6 @@
 //!   start of the phase that writes them and never read by a later tick;
 //! - entity ids: nothing the systems compute depends on them (blocks are processed by
 //!   position, bodies by spawn number, grids by [`GridId`]).
-//!
-//! [docs/snapshots.md]: https://example.invalid/dentlab/docs/snapshots.md
 
 mod codec;
 
@@ -176,10 +174,6 @@ impl From<SnapshotError> for ScenarioError {
     }
 }
 
-fn sorted_box(b: (IVec3, IVec3)) -> (i32, i32, i32, i32, i32, i32) {
-    (b.0.z, b.0.y, b.0.x, b.1.z, b.1.y, b.1.x)
-}
-
 impl Snapshot {
     /// The state of `sim` now (between ticks).
     pub fn capture(sim: &mut Simulation) -> Snapshot {
@@ -322,10 +316,23 @@ impl Snapshot {
         let bad = |at: String, message: String| Err(SnapshotError::new(at, message));
         let at = |f: &str| format!("grids[{gi}].{f}");
         let mut issues = Vec::new();
+        let lim = IVec3::splat(limits::MAX_COORD);
         for (bi, b) in g.blocks.iter().enumerate() {
+            let far = b.min.saturating_add(IVec3::splat(b.size.cells() - 1));
+            // The checks below, without making a field path for a block that passes them.
+            let key = |m: IVec3| (m.z, m.y, m.x);
+            let fine = b.min.cmpge(-lim).all()
+                && far.cmple(lim).all()
+                && self.config.blocks.get(b.kind.0 as usize).is_some_and(|d| d.size == b.size)
+                && b.integrity.is_finite()
+                && b.integrity > 0.0
+                && b.integrity <= limits::MAX_AMOUNT
+                && (bi == 0 || key(g.blocks[bi - 1].min) < key(b.min));
+            if fine {
+                continue;
+            }
             let path = at(&format!("blocks[{bi}]"));
             limits::cell(&mut issues, &limits::join(&path, "min"), b.min.to_array());
-            let far = b.min + IVec3::splat(b.size.cells() - 1);
             limits::cell(&mut issues, &limits::join(&path, "min"), far.to_array());
             match self.config.blocks.get(b.kind.0 as usize) {
                 None => {
@@ -455,7 +462,6 @@ impl Snapshot {
                 })
             };
             if let Some(i) = boxes.iter().position(|b| !ok(b)) {
-                let _ = sorted_box;
                 return bad(
                     at(&format!("{name}[{i}]")),
                     "a bone box must lie within the grid's storage".into(),
@@ -490,13 +496,32 @@ impl Snapshot {
                 let mut bones = sim.world.get_mut::<BoneStorage>(e).expect("grid");
                 bones.reserve_chunk_box(lo, hi).map_err(|x| too_far("chunk_box", x))?;
             }
-            for (bi, b) in g.blocks.iter().enumerate() {
-                let placed = spawn_block(&mut sim.world, e, b.min, b.kind)
-                    .map_err(|x| SnapshotError::new(at(&format!("blocks[{bi}]")), x.to_string()))?;
-                sim.world.get_mut::<Integrity>(placed).expect("a block has integrity").0 =
-                    b.integrity;
-            }
+            // The blocks' entities in one batch, then each into the grid's occupancy (which
+            // refuses an overlap) and its bones' storage: what `spawn_block` does per block.
+            let entities: Vec<Entity> = sim
+                .world
+                .spawn_batch(g.blocks.iter().map(|b| {
+                    (
+                        Block { min: b.min, size: b.size, kind: b.kind },
+                        Integrity(b.integrity),
+                        GridMember(e),
+                    )
+                }))
+                .collect();
+            let multipliers = self.config.kind_multipliers();
             let mut ent = sim.world.entity_mut(e);
+            ent.get_mut::<BlockGrid>().expect("grid").set_kind_multipliers(&multipliers);
+            for (bi, (b, &be)) in g.blocks.iter().zip(&entities).enumerate() {
+                let block = Block { min: b.min, size: b.size, kind: b.kind };
+                let placed = ent
+                    .get_mut::<BoneStorage>()
+                    .expect("grid")
+                    .ensure_block(&block)
+                    .map_err(PlaceError::from)
+                    .and_then(|_| ent.get_mut::<BlockGrid>().expect("grid").insert(be, block));
+                placed
+                    .map_err(|x| SnapshotError::new(at(&format!("blocks[{bi}]")), x.to_string()))?;
+            }
             let mut bones = ent.get_mut::<BoneStorage>().expect("grid");
             for (ci, &c) in g.stored_chunks.iter().enumerate() {
                 bones.ensure_chunk(c).map_err(|x| too_far(&format!("stored_chunks[{ci}]"), x))?;
