@@ -19,17 +19,42 @@ use xxhash_rust::xxh3::Xxh3;
 /// Floats are hashed by their bits with −0.0 folded to +0.0, so equal values always hash
 /// equally; `std`'s `DefaultHasher` is never used because its output may change between
 /// Rust releases.
-#[derive(Default)]
-pub struct StateHasher(Xxh3, u64);
+pub struct StateHasher {
+    xxh3: Xxh3,
+    /// Bytes fed so far.
+    len: u64,
+    /// Bytes gathered for xxh3's next update: the state is fed a few bytes at a time, and an
+    /// update per few bytes costs more than the hashing itself (the digest does not depend on
+    /// how the bytes are split into updates).
+    buf: Vec<u8>,
+}
+
+/// Bytes a [`StateHasher`] gathers before one xxh3 update.
+const HASH_BUFFER: usize = 64 * 1024;
+
+impl Default for StateHasher {
+    fn default() -> Self {
+        Self::new()
+    }
+}
 
 impl StateHasher {
     /// A fresh hasher.
     pub fn new() -> Self {
-        Self(Xxh3::new(), 0)
+        Self { xxh3: Xxh3::new(), len: 0, buf: Vec::with_capacity(HASH_BUFFER) }
     }
+    #[inline(always)]
     fn feed(&mut self, b: &[u8]) {
-        self.0.update(b);
-        self.1 += b.len() as u64;
+        self.len += b.len() as u64;
+        if self.buf.len() + b.len() > HASH_BUFFER {
+            self.xxh3.update(&self.buf);
+            self.buf.clear();
+            if b.len() > HASH_BUFFER {
+                self.xxh3.update(b);
+                return;
+            }
+        }
+        self.buf.extend_from_slice(b);
     }
     /// Feeds bytes as they are (no length prefix): the canonical encoder's tags.
     pub(crate) fn raw(&mut self, b: &[u8]) {
@@ -37,11 +62,11 @@ impl StateHasher {
     }
     /// Bytes fed so far: with the digest, the golden `(byte length, digest)` pair.
     pub fn len(&self) -> u64 {
-        self.1
+        self.len
     }
     /// Whether nothing was fed.
     pub fn is_empty(&self) -> bool {
-        self.1 == 0
+        self.len == 0
     }
     /// Feeds a `u32`.
     pub fn u32(&mut self, x: u32) {
@@ -57,20 +82,23 @@ impl StateHasher {
     }
     /// Feeds an `f32` canonically (−0.0 → +0.0).
     pub fn f32(&mut self, x: f32) {
-        let x = if x == 0.0 { 0.0f32 } else { x };
-        self.u32(x.to_bits());
+        self.u32(canonical_bits(x));
     }
     /// Feeds an integer vector.
     pub fn ivec3(&mut self, v: IVec3) {
-        self.i32(v.x);
-        self.i32(v.y);
-        self.i32(v.z);
+        let mut b = [0u8; 12];
+        b[0..4].copy_from_slice(&v.x.to_le_bytes());
+        b[4..8].copy_from_slice(&v.y.to_le_bytes());
+        b[8..12].copy_from_slice(&v.z.to_le_bytes());
+        self.feed(&b);
     }
     /// Feeds a float vector.
     pub fn vec3(&mut self, v: Vec3) {
-        self.f32(v.x);
-        self.f32(v.y);
-        self.f32(v.z);
+        let mut b = [0u8; 12];
+        b[0..4].copy_from_slice(&canonical_bits(v.x).to_le_bytes());
+        b[4..8].copy_from_slice(&canonical_bits(v.y).to_le_bytes());
+        b[8..12].copy_from_slice(&canonical_bits(v.z).to_le_bytes());
+        self.feed(&b);
     }
     /// Feeds bytes, prefixed by their length.
     pub fn bytes(&mut self, b: &[u8]) {
@@ -79,8 +107,17 @@ impl StateHasher {
     }
     /// The digest.
     pub fn finish(&self) -> u64 {
-        self.0.digest()
+        let mut x = self.xxh3.clone();
+        x.update(&self.buf);
+        x.digest()
     }
+}
+
+/// A float's hashed bits: −0.0 folded to +0.0.
+#[inline(always)]
+fn canonical_bits(x: f32) -> u32 {
+    let x = if x == 0.0 { 0.0f32 } else { x };
+    x.to_bits()
 }
 
 /// Feeds one grid's bones: every non-zero bone with its lattice index, in canonical order.
@@ -88,8 +125,14 @@ impl StateHasher {
 pub fn hash_bones(h: &mut StateHasher, bones: &BoneStorage) {
     let mut count = 0u64;
     for (b, v) in bones.iter_nonzero() {
-        h.ivec3(b);
-        h.vec3(v);
+        let mut x = [0u8; 24];
+        x[0..4].copy_from_slice(&b.x.to_le_bytes());
+        x[4..8].copy_from_slice(&b.y.to_le_bytes());
+        x[8..12].copy_from_slice(&b.z.to_le_bytes());
+        x[12..16].copy_from_slice(&canonical_bits(v.x).to_le_bytes());
+        x[16..20].copy_from_slice(&canonical_bits(v.y).to_le_bytes());
+        x[20..24].copy_from_slice(&canonical_bits(v.z).to_le_bytes());
+        h.feed(&x);
         count += 1;
     }
     h.u64(count);
@@ -149,27 +192,43 @@ pub fn state_digest(world: &mut World) -> (u64, u64) {
 pub fn state_digest_v(world: &mut World, version: StateHashVersion) -> (u64, u64) {
     let mut grids: Vec<(GridId, Entity)> =
         world.query::<(Entity, &GridId)>().iter(world).map(|(e, id)| (*id, e)).collect();
-    grids.sort();
-    let mut blocks: Vec<(Entity, Block, f32)> = world
-        .query::<(&GridMember, &Block, &Integrity)>()
-        .iter(world)
-        .map(|(g, b, i)| (g.0, *b, i.0))
-        .collect();
-    blocks.sort_by_key(|(g, b, _)| (*g, b.min.z, b.min.y, b.min.x));
+    grids.sort_unstable();
+    let mut query = world.query::<(&GridMember, &Block, &Integrity)>();
+    let mut blocks: Vec<(Entity, Block, f32)> = Vec::with_capacity(query.iter(world).len());
+    blocks.extend(query.iter(world).map(|(g, b, i)| (g.0, *b, i.0)));
+    // Keys are unique (blocks of a grid never share a minimum corner), so an unstable sort
+    // gives the stable sort's order.
+    blocks.sort_unstable_by_key(|(g, b, _)| (*g, b.min.z, b.min.y, b.min.x));
     let cfg = world.get_resource::<SimulationConfiguration>();
+    // Each block type's hashed name, encoded once (length prefix and bytes).
+    let names: Vec<Vec<u8>> = cfg.map_or_else(Vec::new, |c| {
+        c.blocks
+            .iter()
+            .map(|t| {
+                let mut v = (t.name.len() as u64).to_le_bytes().to_vec();
+                v.extend_from_slice(t.name.as_bytes());
+                v
+            })
+            .collect()
+    });
     let mut h = StateHasher::new();
     for (id, grid) in grids {
         h.u32(id.0);
-        let mine: Vec<_> = blocks.iter().filter(|(g, _, _)| *g == grid).collect();
+        // `blocks` is sorted by grid entity first: this grid's blocks are one run of it.
+        let from = blocks.partition_point(|(g, _, _)| *g < grid);
+        let to = blocks.partition_point(|(g, _, _)| *g <= grid);
+        let mine = &blocks[from..to];
         h.u64(mine.len() as u64);
         for (_, b, integrity) in mine {
-            h.ivec3(b.min);
-            h.i32(b.size.cells());
-            match cfg {
-                Some(c) if (b.kind.0 as usize) < c.blocks.len() => {
-                    h.bytes(c.block(b.kind).name.as_bytes())
-                }
-                _ => h.u32(b.kind.0 as u32),
+            let mut x = [0u8; 16];
+            x[0..4].copy_from_slice(&b.min.x.to_le_bytes());
+            x[4..8].copy_from_slice(&b.min.y.to_le_bytes());
+            x[8..12].copy_from_slice(&b.min.z.to_le_bytes());
+            x[12..16].copy_from_slice(&b.size.cells().to_le_bytes());
+            h.feed(&x);
+            match names.get(b.kind.0 as usize) {
+                Some(name) => h.feed(name),
+                None => h.u32(b.kind.0 as u32),
             }
             h.f32(*integrity);
         }
@@ -254,6 +313,27 @@ mod tests {
         a.f32(0.0);
         b.f32(-0.0);
         assert_eq!(a.finish(), b.finish());
+    }
+
+    #[test]
+    fn the_digest_is_xxh3_of_all_bytes_fed_however_they_cross_the_buffer() {
+        // 30,000 small pieces (past one buffer), one piece longer than the buffer, more small.
+        let mut h = StateHasher::new();
+        let mut raw = Vec::new();
+        for i in 0..30_000u32 {
+            h.u32(i);
+            raw.extend_from_slice(&i.to_le_bytes());
+        }
+        let long: Vec<u8> = (0..70_000u32).map(|i| (i % 251) as u8).collect();
+        h.bytes(&long);
+        raw.extend_from_slice(&(long.len() as u64).to_le_bytes());
+        raw.extend_from_slice(&long);
+        assert_eq!(h.finish(), xxhash_rust::xxh3::xxh3_64(&raw));
+        for i in 0..700u32 {
+            h.u32(i);
+            raw.extend_from_slice(&i.to_le_bytes());
+        }
+        assert_eq!((h.len(), h.finish()), (raw.len() as u64, xxhash_rust::xxh3::xxh3_64(&raw)));
     }
 
     #[test]
