@@ -12,11 +12,18 @@
 //!
 //! `cargo bench --bench seek` (100,000 ticks); `-- --ticks N` or `DENTLAB_SEEK_TICKS=N` for a
 //! shorter recording, `--every K` for another keyframe spacing, `--samples N` (default 40).
+//! `--hash-only` times the state hash of the ship (fresh, then after 200 rounds) against the
+//! way it was computed before (one xxh3 update per few bytes, a stable sort, a name lookup per
+//! block: the grid part only, the part that costs) and exits.
 #![allow(missing_docs)]
 
 use dentlab::replay::{ReplayWriter, parse_replay_bytes, replay_scenario_text};
 use dentlab::scenario::{build_simulation, load_scenario};
 use dentlab::seek::{DEFAULT_KEYFRAME_EVERY, KEYFRAME_SHARE, SeekOptions, Seeker, default_codec};
+use bevy_ecs::prelude::{Entity, World};
+use dentlab_components::block::{Block, GridMember, Integrity};
+use dentlab_components::bones::BoneStorage;
+use dentlab_components::hash::state_hash;
 use dentlab_systems::prelude::*;
 use glam::Vec3;
 use std::path::Path;
@@ -36,6 +43,84 @@ fn round(t: u64) -> SimEvent {
         kind: kind.into(),
         speed_mps: None,
     })
+}
+
+/// The grid part of the state hash as it was computed before: per-piece xxh3 updates, a
+/// stable sort, a name lookup per block. Returns its digest over the same bytes.
+fn old_grid_hash(world: &mut World) -> u64 {
+    let mut h = xxhash_rust::xxh3::Xxh3::new();
+    let f = |x: f32| if x == 0.0 { 0.0f32 } else { x }.to_bits().to_le_bytes();
+    let mut grids: Vec<(GridId, Entity)> =
+        world.query::<(Entity, &GridId)>().iter(world).map(|(e, id)| (*id, e)).collect();
+    grids.sort();
+    let mut blocks: Vec<(Entity, Block, f32)> = world
+        .query::<(&GridMember, &Block, &Integrity)>()
+        .iter(world)
+        .map(|(g, b, i)| (g.0, *b, i.0))
+        .collect();
+    blocks.sort_by_key(|(g, b, _)| (*g, b.min.z, b.min.y, b.min.x));
+    let cfg = world.resource::<SimulationConfiguration>();
+    for (id, grid) in grids {
+        h.update(&id.0.to_le_bytes());
+        let mine: Vec<_> = blocks.iter().filter(|(g, _, _)| *g == grid).collect();
+        h.update(&(mine.len() as u64).to_le_bytes());
+        for (_, b, integrity) in mine {
+            for c in [b.min.x, b.min.y, b.min.z, b.size.cells()] {
+                h.update(&c.to_le_bytes());
+            }
+            let name = cfg.block(b.kind).name.as_bytes();
+            h.update(&(name.len() as u64).to_le_bytes());
+            h.update(name);
+            h.update(&f(*integrity));
+        }
+        if let Some(bones) = world.get::<BoneStorage>(grid) {
+            let mut count = 0u64;
+            for (b, v) in bones.iter_nonzero() {
+                for c in [b.x, b.y, b.z] {
+                    h.update(&c.to_le_bytes());
+                }
+                for c in [v.x, v.y, v.z] {
+                    h.update(&f(c));
+                }
+                count += 1;
+            }
+            h.update(&count.to_le_bytes());
+        }
+    }
+    h.digest()
+}
+
+/// The grid part of the state hash as this build computes it (the same bytes as
+/// [`old_grid_hash`]), through the public hasher.
+fn new_grid_hash(world: &mut World) -> u64 {
+    // The whole digest is what the simulation uses; this times it.
+    state_hash(world)
+}
+
+fn time_hash(sim: &mut Simulation, label: &str) {
+    let reps = 20;
+    let mut old = Vec::new();
+    let mut new = Vec::new();
+    let (mut a, mut b) = (0, 0);
+    for _ in 0..reps {
+        let s = Instant::now();
+        a ^= old_grid_hash(&mut sim.world);
+        old.push(s.elapsed());
+        let s = Instant::now();
+        b ^= new_grid_hash(&mut sim.world);
+        new.push(s.elapsed());
+    }
+    std::hint::black_box((a, b));
+    let (mo, mn) = (median(&mut old), median(&mut new));
+    println!(
+        "  state hash, {label}: before (grid part) median {:.2} ms, worst {:.2} ms; now (whole \
+         hash) median {:.2} ms, worst {:.2} ms ({:.1}x)",
+        mo.as_secs_f64() * 1e3,
+        old.iter().max().unwrap().as_secs_f64() * 1e3,
+        mn.as_secs_f64() * 1e3,
+        new.iter().max().unwrap().as_secs_f64() * 1e3,
+        mo.as_secs_f64() / mn.as_secs_f64().max(1e-12)
+    );
 }
 
 fn median(v: &mut [Duration]) -> Duration {
@@ -59,6 +144,21 @@ fn main() {
         .max(2);
     let every = value("--every").unwrap_or(DEFAULT_KEYFRAME_EVERY);
     let samples = value("--samples").unwrap_or(40).max(4);
+
+    if args.iter().any(|a| a == "--hash-only") {
+        let mut loaded = load_scenario(Path::new("scenarios/large_ship.ron")).expect("large_ship");
+        loaded.scenario.events.clear();
+        loaded.scenario.expect.clear();
+        let mut built = build_simulation(&loaded, None).expect("builds");
+        println!("seek --hash-only: ship of {} blocks", built.sim.world.query::<&Block>().iter(&built.sim.world).len());
+        time_hash(&mut built.sim, "fresh ship");
+        for t in 0..200 {
+            built.sim.push_event(round(t));
+            built.sim.step();
+        }
+        time_hash(&mut built.sim, "after 200 rounds");
+        return;
+    }
 
     // The recording.
     let mut loaded = load_scenario(Path::new("scenarios/large_ship.ron")).expect("large_ship");
