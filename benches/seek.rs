@@ -17,10 +17,10 @@
 //! block: the grid part only, the part that costs) and exits.
 #![allow(missing_docs)]
 
+use bevy_ecs::prelude::{Entity, World};
 use dentlab::replay::{ReplayWriter, parse_replay_bytes, replay_scenario_text};
 use dentlab::scenario::{build_simulation, load_scenario};
 use dentlab::seek::{DEFAULT_KEYFRAME_EVERY, KEYFRAME_SHARE, SeekOptions, Seeker, default_codec};
-use bevy_ecs::prelude::{Entity, World};
 use dentlab_components::block::{Block, GridMember, Integrity};
 use dentlab_components::bones::BoneStorage;
 use dentlab_components::hash::state_hash;
@@ -150,7 +150,10 @@ fn main() {
         loaded.scenario.events.clear();
         loaded.scenario.expect.clear();
         let mut built = build_simulation(&loaded, None).expect("builds");
-        println!("seek --hash-only: ship of {} blocks", built.sim.world.query::<&Block>().iter(&built.sim.world).len());
+        println!(
+            "seek --hash-only: ship of {} blocks",
+            built.sim.world.query::<&Block>().iter(&built.sim.world).len()
+        );
         time_hash(&mut built.sim, "fresh ship");
         for t in 0..200 {
             built.sim.push_event(round(t));
