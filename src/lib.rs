@@ -11,5 +11,6 @@ pub mod replay;
 pub mod runner;
 pub mod sandbox;
 pub mod scenario;
+pub mod seek;
 pub mod snapshot;
 pub mod wire;
