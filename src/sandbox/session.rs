@@ -447,6 +447,8 @@ impl Session {
         crate::render::bones::attach(&mut sim);
         add_phase_clock(&mut sim);
         self.built.sim = sim;
+        // What clients have is the state jumped to: the next message starts from it.
+        self.wire = crate::wire::WireMeasurer::new(&mut self.built.sim);
         let tl = &self.built.timeline;
         self.next_scripted = tl.partition_point(|(t, _)| *t < tick);
         self.next_config = self.built.configs.partition_point(|(t, _)| *t < tick);
