@@ -204,18 +204,23 @@ fn run_replay(path: &std::path::Path) -> ExitCode {
                 );
                 ExitCode::SUCCESS
             }
-            Some((tick, want, got)) => {
-                println!(
-                    "{}: diverges at tick {tick}: recorded {want:#018x}, got {got:#018x}",
-                    path.display()
-                );
-                if let Some(note) = replay.divergence_note(tick) {
-                    println!("  note: {note}");
-                }
-                ExitCode::FAILURE
-            }
+            Some(d) => report_divergence(path, &replay, d),
         },
     }
+}
+
+/// Prints where a replay first diverged, `(tick, recorded, got)`, with why that may be
+/// expected; the exit status of a replay that does not reproduce.
+fn report_divergence(
+    path: &std::path::Path,
+    replay: &dentlab::replay::Replay,
+    (tick, want, got): (u64, u64, u64),
+) -> ExitCode {
+    println!("{}: diverges at tick {tick}: recorded {want:#018x}, got {got:#018x}", path.display());
+    if let Some(note) = replay.divergence_note(tick) {
+        println!("  note: {note}");
+    }
+    ExitCode::FAILURE
 }
 
 /// `dentlab run REPLAY --to-tick N [--png FILE]`.
@@ -285,20 +290,10 @@ fn seek_replay(path: &std::path::Path, n: u64, png: Option<&PngOptions>) -> Exit
         let (t, n) = (open.time.as_secs_f64(), open.checked);
         println!("{}: opened in {t:.2} s: {n} ticks checked, {kept}", path.display());
     }
-    let diverged = |(tick, want, got): (u64, u64, u64)| {
-        println!(
-            "{}: diverges at tick {tick}: recorded {want:#018x}, got {got:#018x}",
-            path.display()
-        );
-        if let Some(note) = replay.divergence_note(tick) {
-            println!("  note: {note}");
-        }
-        ExitCode::FAILURE
-    };
     if let Some(d) = open.first_divergence
         && d.0 <= n
     {
-        return diverged(d);
+        return report_divergence(path, &replay, d);
     }
     let r = match seeker.seek(n) {
         Ok(r) => r,
@@ -342,7 +337,7 @@ fn seek_replay(path: &std::path::Path, n: u64, png: Option<&PngOptions>) -> Exit
         }
     }
     if let Some(d) = open.first_divergence {
-        return diverged(d);
+        return report_divergence(path, &replay, d);
     }
     code
 }

@@ -9,9 +9,11 @@ use dentlab::sandbox::default_scenario;
 use dentlab::sandbox::session::Session;
 use dentlab::sandbox::ui::SandboxUi;
 use dentlab_systems::prelude::*;
-use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
-use glam::{IVec3, Vec2};
+use glam::IVec3;
+
+mod sandbox_support;
+use sandbox_support::harness;
 
 fn temp(name: &str) -> std::path::PathBuf {
     let dir = std::env::temp_dir().join(format!("dentlab-jump-test-{}", std::process::id()));
@@ -66,16 +68,7 @@ fn the_tick_field_and_jump_button_go_back_to_that_tick() {
     }
     let hash5 = s.recorded[4].hash;
     let ui = SandboxUi::new(s, None);
-    let mut h = Harness::builder()
-        .with_accessibility_check(false)
-        .with_size(Vec2::new(1400.0, 900.0).to_array())
-        .build_ui_state(
-            |ui, state: &mut SandboxUi| {
-                state.logic(0.0, 0.0);
-                state.show(ui, None, None, None);
-            },
-            ui,
-        );
+    let mut h = harness(ui);
     h.run_steps(2);
     h.state_mut().jump_field = 5;
     h.run_steps(2);

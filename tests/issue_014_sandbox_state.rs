@@ -9,20 +9,10 @@ use dentlab::sandbox::view::Hit;
 use dentlab_systems::prelude::*;
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
-use glam::{IVec3, Vec2, Vec3};
+use glam::{IVec3, Vec3};
 
-fn harness(ui: SandboxUi) -> Harness<'static, SandboxUi> {
-    Harness::builder()
-        .with_accessibility_check(false)
-        .with_size(Vec2::new(1400.0, 900.0).to_array())
-        .build_ui_state(
-            |ui, state: &mut SandboxUi| {
-                state.logic(0.0, 0.0);
-                state.show(ui, None, None, None);
-            },
-            ui,
-        )
-}
+mod sandbox_support;
+use sandbox_support::harness;
 
 fn dir(name: &str) -> std::path::PathBuf {
     let d =

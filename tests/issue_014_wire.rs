@@ -20,6 +20,8 @@ use glam::IVec3;
 use proptest::prelude::*;
 use std::path::{Path, PathBuf};
 
+mod sandbox_support;
+
 /// The largest error a client may have, per component, under `max` (the quantiser's bound,
 /// plus the rounding of one `f64` product).
 fn bound(max: f32) -> f64 {
@@ -287,7 +289,6 @@ fn dequantised_values_are_multiples_of_max_over_127() {
 fn the_sandbox_cost_panel_shows_both_encodings_beside_se1_boxes() {
     use dentlab::sandbox::session::Session;
     use dentlab::sandbox::ui::{SandboxUi, Tab};
-    use egui_kittest::Harness;
     use egui_kittest::kittest::Queryable;
     let loaded = load_scenario(Path::new("scenarios/hole_in_wall.ron")).unwrap();
     let mut ui = SandboxUi::new(Session::new(loaded, None, None).unwrap(), None);
@@ -301,16 +302,7 @@ fn the_sandbox_cost_panel_shows_both_encodings_beside_se1_boxes() {
         "the session measures every tick: {changed} bones, {bytes} B"
     );
     ui.tab = Tab::Inspect;
-    let mut h = Harness::builder()
-        .with_accessibility_check(false)
-        .with_size([1400.0, 2400.0])
-        .build_ui_state(
-            |ui, state: &mut SandboxUi| {
-                state.logic(0.0, 0.0);
-                state.show(ui, None, None, None);
-            },
-            ui,
-        );
+    let mut h = sandbox_support::harness_sized(ui, 1400.0, 2400.0);
     h.run_steps(2);
     for label in ["events only", "bone state", "SE1 dense boxes", "B/tick", "B/event"] {
         assert!(h.query_by_label(label).is_some(), "{label} is shown");

@@ -9,9 +9,11 @@ use dentlab::sandbox::ui::{SandboxUi, Tab};
 use dentlab::sandbox::view::{Hit, OrbitCamera, pick, ray_through};
 use dentlab::sandbox::{default_scenario, tools::ToolParams};
 use dentlab_systems::prelude::*;
-use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
 use glam::{IVec3, Vec2, Vec3};
+
+mod sandbox_support;
+use sandbox_support::harness;
 
 fn temp(name: &str) -> std::path::PathBuf {
     let dir = std::env::temp_dir().join(format!("dentlab-sandbox-test-{}", std::process::id()));
@@ -20,20 +22,6 @@ fn temp(name: &str) -> std::path::PathBuf {
     let path = dir.join(name);
     let _ = std::fs::remove_file(&path);
     path
-}
-
-fn harness(ui: SandboxUi) -> Harness<'static, SandboxUi> {
-    Harness::builder()
-        // Unlabelled number fields in the tables are labelled by their column headers.
-        .with_accessibility_check(false)
-        .with_size(Vec2::new(1400.0, 900.0).to_array())
-        .build_ui_state(
-            |ui, state: &mut SandboxUi| {
-                state.logic(0.0, 0.0);
-                state.show(ui, None, None, None);
-            },
-            ui,
-        )
 }
 
 fn hit_at(cell: IVec3) -> Hit {
