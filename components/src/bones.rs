@@ -168,7 +168,8 @@ impl BoneChunkMut<'_> {
 impl BoneStorage {
     /// Edge of a bone chunk.
     pub const CHUNK_EDGE: i32 = 8;
-    const CHUNK_LEN: usize = 512;
+    /// Bones in a chunk (8³).
+    pub const CHUNK_LEN: usize = 512;
 
     /// Empty storage: every bone at rest.
     pub fn new() -> Self {
@@ -579,6 +580,12 @@ impl BoneStorage {
     /// Every stored bone, zero or not, in canonical order.
     pub fn iter_stored(&self) -> impl Iterator<Item = (IVec3, Vec3)> + '_ {
         self.bones.iter_canonical().map(|(b, v)| (b, Vec3::from_array(v)))
+    }
+
+    /// Chunk coordinates of the stored chunks in canonical (z, y, x) order: the order of
+    /// [`Self::iter_stored`], chunk by chunk.
+    pub fn chunks_canonical(&self) -> impl Iterator<Item = IVec3> + '_ {
+        self.bones.chunks_canonical()
     }
 
     /// Whether bone chunk `chunk` (chunk coordinates: bone / 8, rounded down) has storage.

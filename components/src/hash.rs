@@ -123,19 +123,114 @@ fn canonical_bits(x: f32) -> u32 {
 /// Feeds one grid's bones: every non-zero bone with its lattice index, in canonical order.
 /// Zero bones are skipped so that how much storage was allocated never changes the hash.
 pub fn hash_bones(h: &mut StateHasher, bones: &BoneStorage) {
+    const N: usize = BoneStorage::CHUNK_LEN;
     let mut count = 0u64;
-    for (b, v) in bones.iter_nonzero() {
-        let mut x = [0u8; 24];
-        x[0..4].copy_from_slice(&b.x.to_le_bytes());
-        x[4..8].copy_from_slice(&b.y.to_le_bytes());
-        x[8..12].copy_from_slice(&b.z.to_le_bytes());
-        x[12..16].copy_from_slice(&canonical_bits(v.x).to_le_bytes());
-        x[16..20].copy_from_slice(&canonical_bits(v.y).to_le_bytes());
-        x[20..24].copy_from_slice(&canonical_bits(v.z).to_le_bytes());
-        h.feed(&x);
-        count += 1;
+    for chunk in bones.chunks_canonical() {
+        let Some([px, py, pz]) = bones.chunk_planes(chunk) else { continue };
+        let base = chunk * 8;
+        // Plane by plane over the chunk's 512 bones, local (z, y, x) order: the order of
+        // `iter_nonzero` (what a bone's bytes are fed in), without its per-bone iterator.
+        for (i, ((&x, &y), &z)) in px[..N].iter().zip(&py[..N]).zip(&pz[..N]).enumerate() {
+            // `!= 0.0` is false for −0.0 too, as `Vec3 != Vec3::ZERO` is.
+            if x == 0.0 && y == 0.0 && z == 0.0 {
+                continue;
+            }
+            let k = i as i32;
+            let b = base + IVec3::new(k & 7, (k >> 3) & 7, k >> 6);
+            let mut v = [0u8; 24];
+            v[0..4].copy_from_slice(&b.x.to_le_bytes());
+            v[4..8].copy_from_slice(&b.y.to_le_bytes());
+            v[8..12].copy_from_slice(&b.z.to_le_bytes());
+            v[12..16].copy_from_slice(&canonical_bits(x).to_le_bytes());
+            v[16..20].copy_from_slice(&canonical_bits(y).to_le_bytes());
+            v[20..24].copy_from_slice(&canonical_bits(z).to_le_bytes());
+            h.feed(&v);
+            count += 1;
+        }
     }
     h.u64(count);
+}
+
+/// A block as the hash reads it: its grid's place among the grids (by [`GridId`]), the block
+/// and its integrity.
+struct HashedBlock {
+    place: u32,
+    block: Block,
+    integrity: f32,
+}
+
+/// Buffers the state hash reuses between calls on one thread: a large world's 100,000 blocks
+/// fill megabytes, and fresh pages each tick cost more than the hashing.
+#[derive(Default)]
+struct HashScratch {
+    blocks: Vec<HashedBlock>,
+    /// Indices into `blocks` in hash order.
+    order: Vec<u32>,
+    /// Sort keys packed into 64 bits.
+    keys: Vec<u64>,
+    /// Sort keys when they do not pack into 64 bits.
+    wide: Vec<(u128, u32)>,
+}
+
+thread_local! {
+    static SCRATCH: std::cell::RefCell<HashScratch> = std::cell::RefCell::new(HashScratch::default());
+}
+
+/// Bits that hold `0..=n`.
+fn bits_for(n: u64) -> u32 {
+    u64::BITS - n.leading_zeros()
+}
+
+/// Fills `order` with the indices of `blocks` sorted by (grid place, min z, y, x), the order
+/// the hash reads them in; `lo` and `hi` bound those four over `blocks`. Keys are unique (blocks
+/// of a grid never share a minimum corner), so any sort gives the same order. Offsets from `lo`
+/// and the index usually pack into one `u64` (the ship: 2 + 8 + 9 + 9 + 17 bits), sorted by
+/// radix in a few passes; a comparison sort of 100,000 blocks cost most of the hash. Otherwise
+/// (grids far apart) a comparison sort of 128-bit keys.
+fn sort_blocks(
+    blocks: &[HashedBlock],
+    order: &mut Vec<u32>,
+    keys: &mut Vec<u64>,
+    wide: &mut Vec<(u128, u32)>,
+    lo: [i64; 4],
+    hi: [i64; 4],
+) {
+    order.clear();
+    if blocks.is_empty() {
+        return;
+    }
+    let span: [u32; 4] = core::array::from_fn(|k| bits_for((hi[k] - lo[k]) as u64));
+    let index_bits = bits_for(blocks.len() as u64 - 1);
+    if span.iter().sum::<u32>() + index_bits <= 64 {
+        keys.clear();
+        keys.extend(blocks.iter().enumerate().map(|(i, b)| {
+            let c = [
+                i64::from(b.place),
+                i64::from(b.block.min.z),
+                i64::from(b.block.min.y),
+                i64::from(b.block.min.x),
+            ];
+            let mut key = 0u64;
+            for k in 0..4 {
+                // `checked_shl`: a span of 64 bits leaves no room to shift (then it is the
+                // only nonzero span and the key is 0 before it).
+                key = key.checked_shl(span[k]).unwrap_or(0) | (c[k] - lo[k]) as u64;
+            }
+            key.checked_shl(index_bits).unwrap_or(0) | i as u64
+        }));
+        radsort::sort(keys);
+        let mask = (1u64 << index_bits) - 1;
+        order.extend(keys.iter().map(|k| (k & mask) as u32));
+    } else {
+        wide.clear();
+        wide.extend(blocks.iter().enumerate().map(|(i, b)| {
+            let u = |c: i32| u128::from((c as u32) ^ 0x8000_0000);
+            let m = b.block.min;
+            ((u128::from(b.place) << 96) | (u(m.z) << 64) | (u(m.y) << 32) | u(m.x), i as u32)
+        }));
+        wide.sort_unstable();
+        order.extend(wide.iter().map(|(_, i)| *i));
+    }
 }
 
 /// A version of the state hash: which canonical bytes it reads. Every version stays
@@ -193,12 +288,10 @@ pub fn state_digest_v(world: &mut World, version: StateHashVersion) -> (u64, u64
     let mut grids: Vec<(GridId, Entity)> =
         world.query::<(Entity, &GridId)>().iter(world).map(|(e, id)| (*id, e)).collect();
     grids.sort_unstable();
-    let mut query = world.query::<(&GridMember, &Block, &Integrity)>();
-    let mut blocks: Vec<(Entity, Block, f32)> = Vec::with_capacity(query.iter(world).len());
-    blocks.extend(query.iter(world).map(|(g, b, i)| (g.0, *b, i.0)));
-    // Keys are unique (blocks of a grid never share a minimum corner), so an unstable sort
-    // gives the stable sort's order.
-    blocks.sort_unstable_by_key(|(g, b, _)| (*g, b.min.z, b.min.y, b.min.x));
+    // Grid entities by entity, with their place in `grids`: a block finds its grid's place.
+    let mut by_entity: Vec<(Entity, u32)> =
+        grids.iter().enumerate().map(|(i, (_, e))| (*e, i as u32)).collect();
+    by_entity.sort_unstable();
     let cfg = world.get_resource::<SimulationConfiguration>();
     // Each block type's hashed name, encoded once (length prefix and bytes).
     let names: Vec<Vec<u8>> = cfg.map_or_else(Vec::new, |c| {
@@ -212,30 +305,65 @@ pub fn state_digest_v(world: &mut World, version: StateHashVersion) -> (u64, u64
             .collect()
     });
     let mut h = StateHasher::new();
-    for (id, grid) in grids {
-        h.u32(id.0);
-        // `blocks` is sorted by grid entity first: this grid's blocks are one run of it.
-        let from = blocks.partition_point(|(g, _, _)| *g < grid);
-        let to = blocks.partition_point(|(g, _, _)| *g <= grid);
-        let mine = &blocks[from..to];
-        h.u64(mine.len() as u64);
-        for (_, b, integrity) in mine {
-            let mut x = [0u8; 16];
-            x[0..4].copy_from_slice(&b.min.x.to_le_bytes());
-            x[4..8].copy_from_slice(&b.min.y.to_le_bytes());
-            x[8..12].copy_from_slice(&b.min.z.to_le_bytes());
-            x[12..16].copy_from_slice(&b.size.cells().to_le_bytes());
-            h.feed(&x);
-            match names.get(b.kind.0 as usize) {
-                Some(name) => h.feed(name),
-                None => h.u32(b.kind.0 as u32),
+    SCRATCH.with_borrow_mut(|scratch| {
+        let HashScratch { blocks, order, keys, wide } = scratch;
+        blocks.clear();
+        let mut counts = vec![0u64; grids.len()];
+        let mut query = world.query::<(&GridMember, &Block, &Integrity)>();
+        blocks.reserve(query.iter(world).len());
+        // Blocks of one grid mostly come together: remember the last grid found.
+        let mut last: Option<(Entity, u32)> = None;
+        let (mut lo, mut hi) = ([i64::MAX; 4], [i64::MIN; 4]);
+        for (g, b, i) in query.iter(world) {
+            let place = match last {
+                Some((e, p)) if e == g.0 => p,
+                _ => match by_entity.binary_search_by_key(&g.0, |(e, _)| *e) {
+                    Ok(k) => {
+                        last = Some(by_entity[k]);
+                        by_entity[k].1
+                    }
+                    // A member of no grid is in no grid's hash.
+                    Err(_) => continue,
+                },
+            };
+            counts[place as usize] += 1;
+            let c = [i64::from(place), i64::from(b.min.z), i64::from(b.min.y), i64::from(b.min.x)];
+            for k in 0..4 {
+                lo[k] = lo[k].min(c[k]);
+                hi[k] = hi[k].max(c[k]);
             }
-            h.f32(*integrity);
+            blocks.push(HashedBlock { place, block: *b, integrity: i.0 });
         }
-        if let Some(bones) = world.get::<BoneStorage>(grid) {
-            hash_bones(&mut h, bones);
+        sort_blocks(blocks, order, keys, wide, lo, hi);
+        let mut sorted = order.iter().map(|&i| &blocks[i as usize]);
+        for ((id, grid), &n) in grids.iter().zip(&counts) {
+            h.u32(id.0);
+            h.u64(n);
+            // A block's bytes gathered, then fed at once: position, size, type name (or
+            // number, for a type the configuration does not hold), integrity.
+            for HashedBlock { block: b, integrity, .. } in sorted.by_ref().take(n as usize) {
+                let mut x = [0u8; 16];
+                x[0..4].copy_from_slice(&b.min.x.to_le_bytes());
+                x[4..8].copy_from_slice(&b.min.y.to_le_bytes());
+                x[8..12].copy_from_slice(&b.min.z.to_le_bytes());
+                x[12..16].copy_from_slice(&b.size.cells().to_le_bytes());
+                h.feed(&x);
+                match names.get(b.kind.0 as usize) {
+                    Some(name) => h.feed(name),
+                    None => h.u32(u32::from(b.kind.0)),
+                }
+                h.f32(*integrity);
+            }
+            if let Some(bones) = world.get::<BoneStorage>(*grid) {
+                hash_bones(&mut h, bones);
+            }
         }
-    }
+        // A large world's buffers are kept for the next hash; given back only when far
+        // larger than needed.
+        if blocks.capacity() > 4 * blocks.len().max(1 << 16) {
+            *scratch = HashScratch::default();
+        }
+    });
     // Bodies in flight, by spawn number.
     let mut projectiles: Vec<Projectile> =
         world.query::<&Projectile>().iter(world).cloned().collect();
@@ -365,5 +493,68 @@ mod tests {
         hash_bones(&mut ha, &a);
         hash_bones(&mut hb, &b);
         assert_eq!(ha.finish(), hb.finish());
+    }
+
+    /// Blocks of two grids, spawned out of order: the hash reads grid by grid in `GridId`
+    /// order, each grid's blocks by (z, y, x) of their minimum cell, whether the sort keys pack
+    /// into 64 bits (`near`) or not (one block at the coordinate limit: `far`).
+    fn blocks_in_hash_order(far: bool) {
+        use crate::block::{BlockKindId, BlockSize};
+        let mut world = World::new();
+        let g7 = world.spawn(GridId(7)).id();
+        let g2 = world.spawn(GridId(2)).id();
+        // Far: spans of 2^21 cells on every axis, 66 bits before the index.
+        let (edge, low) =
+            if far { (crate::limits::MAX_COORD - 4, -crate::limits::MAX_COORD) } else { (40, -8) };
+        let block = |x, y, z| Block {
+            min: IVec3::new(x, y, z),
+            size: BlockSize::One,
+            kind: BlockKindId(3),
+        };
+        // (grid, min, integrity), in spawn order.
+        let spawned = [
+            (g7, block(0, 0, 1), 0.5),
+            (g2, block(edge, edge, 0), 1.0),
+            (g7, block(4, 0, 0), 0.25),
+            (g2, block(0, 4, 0), 2.0),
+            (g7, block(0, 4, 0), 0.75),
+            (g2, block(low, low, low), 3.0),
+        ];
+        for (g, b, i) in spawned {
+            world.spawn((GridMember(g), b, Integrity(i)));
+        }
+        // Written out: grid 2 first (id, count, then (low,low,low) < (0,4,0) < (edge,edge,0) by
+        // z, y, x), then grid 7 ((4,0,0) < (0,4,0) < (0,0,1)). Each block: x, y, z, cells (4), type
+        // number (no configuration: 3), integrity bits. Then no projectiles (0u64), no thrown
+        // bodies (0u64), spawn counter 0u64, fixed step 0.0, no configuration (0u32).
+        let mut raw = Vec::new();
+        let mut put = |grid: u32, blocks: &[([i32; 3], f32)]| {
+            raw.extend_from_slice(&grid.to_le_bytes());
+            raw.extend_from_slice(&(blocks.len() as u64).to_le_bytes());
+            for (m, i) in blocks {
+                for c in m.iter().chain(&[4]) {
+                    raw.extend_from_slice(&c.to_le_bytes());
+                }
+                raw.extend_from_slice(&3u32.to_le_bytes());
+                raw.extend_from_slice(&i.to_bits().to_le_bytes());
+            }
+        };
+        put(2, &[([low, low, low], 3.0), ([0, 4, 0], 2.0), ([edge, edge, 0], 1.0)]);
+        put(7, &[([4, 0, 0], 0.25), ([0, 4, 0], 0.75), ([0, 0, 1], 0.5)]);
+        raw.extend_from_slice(&[0u8; 8 + 8 + 8 + 4 + 4]);
+        let want = (raw.len() as u64, xxhash_rust::xxh3::xxh3_64(&raw));
+        assert_eq!(state_digest(&mut world), want);
+        // The same again: the reused buffers change nothing.
+        assert_eq!(state_digest(&mut world), want);
+    }
+
+    #[test]
+    fn blocks_are_hashed_by_grid_then_z_y_x_when_keys_pack() {
+        blocks_in_hash_order(false);
+    }
+
+    #[test]
+    fn blocks_are_hashed_by_grid_then_z_y_x_at_the_coordinate_limit() {
+        blocks_in_hash_order(true);
     }
 }
