@@ -2,8 +2,8 @@
 //! (`scenarios/large_ship.ron`'s grid) under one round every tick, its aim walking over the
 //! hull's face deterministically, then measures:
 //!
-//! - opening it for seeking (`Seeker::open`: parse, run once checking every recorded hash,
-//!   keep a keyframe every K ticks);
+//! - opening it for seeking (`Seeker::open`: parse, run once, keep a keyframe every K ticks
+//!   (a whole snapshot, then deltas), checking the recorded hash at each and at the end);
 //! - the time to reach a sample of ticks (first, last, each side of keyframes, and ticks from
 //!   a fixed stream, in a scattered order), worst and median; target: every one under 1 s;
 //! - keyframe bytes over replay bytes; target: at most 25 %;
@@ -12,7 +12,7 @@
 //!
 //! `cargo bench --bench seek` (100,000 ticks); `-- --ticks N` or `DENTLAB_SEEK_TICKS=N` for a
 //! shorter recording, `--every K` for another keyframe spacing, `--samples N` (default 40).
-//! `--hash-only` times the state hash of the ship (fresh, then after 200 rounds) against the
+//! `--record-only` makes (or finds) the recording and exits. `--hash-only` times the state hash of the ship (fresh, then after 200 rounds) against the
 //! way it was computed before (one xxh3 update per few bytes, a stable sort, a name lookup per
 //! block: the grid part only, the part that costs) and exits.
 #![allow(missing_docs)]
@@ -20,7 +20,7 @@
 use bevy_ecs::prelude::{Entity, World};
 use dentlab::replay::{ReplayWriter, parse_replay_bytes, replay_scenario_text};
 use dentlab::scenario::{build_simulation, load_scenario};
-use dentlab::seek::{DEFAULT_KEYFRAME_EVERY, KEYFRAME_SHARE, SeekOptions, Seeker, default_codec};
+use dentlab::seek::{SeekOptions, Seeker};
 use dentlab_components::block::{Block, GridMember, Integrity};
 use dentlab_components::bones::BoneStorage;
 use dentlab_components::hash::state_hash;
@@ -128,6 +128,13 @@ fn median(v: &mut [Duration]) -> Duration {
     v[v.len() / 2]
 }
 
+/// Where the recording of `ticks` ticks is kept between runs: beside the build
+/// (`CARGO_TARGET_DIR`, else `target/`).
+fn recording_path(ticks: u64) -> std::path::PathBuf {
+    let dir = std::env::var_os("CARGO_TARGET_DIR").unwrap_or_else(|| "target".into());
+    std::path::PathBuf::from(dir).join("bench-seek").join(format!("ship-{ticks}-ticks.replay"))
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let value = |name: &str| {
@@ -142,7 +149,7 @@ fn main() {
         .or_else(|| std::env::var("DENTLAB_SEEK_TICKS").ok().and_then(|v| v.parse().ok()))
         .unwrap_or(100_000)
         .max(2);
-    let every = value("--every").unwrap_or(DEFAULT_KEYFRAME_EVERY);
+    let every = value("--every");
     let samples = value("--samples").unwrap_or(40).max(4);
 
     if args.iter().any(|a| a == "--hash-only") {
@@ -163,33 +170,61 @@ fn main() {
         return;
     }
 
-    // The recording.
+    // The recording: made once per length and kept beside the build (making 100,000 ticks
+    // takes minutes: a state hash a tick), reused while it still parses and this build's
+    // scenario text is its scenario's.
     let mut loaded = load_scenario(Path::new("scenarios/large_ship.ron")).expect("large_ship");
     loaded.scenario.events.clear();
     loaded.scenario.expect.clear();
     loaded.scenario.ticks = ticks;
-    let start = Instant::now();
-    let mut built = build_simulation(&loaded, None).expect("builds");
-    let built_in = start.elapsed();
-    let mut w = ReplayWriter::new(Vec::new(), &replay_scenario_text(&loaded)).expect("header");
-    let start = Instant::now();
-    for t in 0..ticks {
-        let e = round(t);
-        built.sim.push_event(e.clone());
-        built.sim.step();
-        w.tick(t + 1, built.sim.state_hash(), &[e]).expect("in memory");
+    let scenario_text = replay_scenario_text(&loaded);
+    let kept = recording_path(ticks);
+    let reused = std::fs::read(&kept).ok().filter(|b| {
+        b.starts_with(dentlab::replay::header_text(&scenario_text).as_bytes())
+            && parse_replay_bytes(&kept, b).is_ok_and(|r| r.ticks.len() as u64 == ticks)
+    });
+    let bytes = if let Some(bytes) = reused {
+        println!(
+            "seek: ship of 100,000 blocks, {ticks} ticks of one round each, recording reused from \
+             {}: {} bytes ({:.1} a tick)",
+            kept.display(),
+            bytes.len(),
+            bytes.len() as f64 / ticks as f64
+        );
+        bytes
+    } else {
+        let start = Instant::now();
+        let mut built = build_simulation(&loaded, None).expect("builds");
+        let built_in = start.elapsed();
+        let mut w = ReplayWriter::new(Vec::new(), &scenario_text).expect("header");
+        let start = Instant::now();
+        for t in 0..ticks {
+            let e = round(t);
+            built.sim.push_event(e.clone());
+            built.sim.step();
+            w.tick(t + 1, built.sim.state_hash(), &[e]).expect("in memory");
+        }
+        let bytes = w.finish().expect("in memory");
+        let recorded_in = start.elapsed();
+        drop(built);
+        if let Some(dir) = kept.parent() {
+            let _ = std::fs::create_dir_all(dir);
+        }
+        let _ = std::fs::write(&kept, &bytes);
+        println!(
+            "seek: ship of 100,000 blocks (built in {:.2} s), {ticks} ticks of one round each \
+             recorded in {:.1} s: {} bytes ({:.1} a tick), kept in {}",
+            built_in.as_secs_f64(),
+            recorded_in.as_secs_f64(),
+            bytes.len(),
+            bytes.len() as f64 / ticks as f64,
+            kept.display()
+        );
+        bytes
+    };
+    if args.iter().any(|a| a == "--record-only") {
+        return;
     }
-    let bytes = w.finish().expect("in memory");
-    let recorded_in = start.elapsed();
-    drop(built);
-    println!(
-        "seek: ship of 100,000 blocks (built in {:.2} s), {ticks} ticks of one round each \
-         recorded in {:.1} s: {} bytes ({:.1} a tick)",
-        built_in.as_secs_f64(),
-        recorded_in.as_secs_f64(),
-        bytes.len(),
-        bytes.len() as f64 / ticks as f64
-    );
 
     // Opening.
     let path = Path::new("bench-seek.replay");
@@ -197,19 +232,25 @@ fn main() {
     let replay = parse_replay_bytes(path, &bytes).expect("parses");
     let parsed_in = start.elapsed();
     let hashes: Vec<u64> = replay.ticks.iter().map(|t| t.hash).collect();
-    let codec = default_codec();
-    let has_codec = codec.is_some();
-    // As `dentlab run REPLAY --to-tick` opens it: at most a quarter of the replay's bytes.
-    let budget = Some(bytes.len() as u64 / KEYFRAME_SHARE);
-    let (mut seeker, open) =
-        Seeker::open(replay, SeekOptions { every, codec, budget }).expect("opens");
+    // As `dentlab run REPLAY --to-tick` opens it (its spacing, at most a quarter of the
+    // replay's bytes), unless `--every` says otherwise.
+    let mut opts = SeekOptions::for_replay(bytes.len() as u64, replay.ticks.len() as u64);
+    if let Some(every) = every {
+        opts.every = every;
+    }
+    let has_codec = opts.codec.is_some();
+    let (mut seeker, open) = Seeker::open(replay, opts).expect("opens");
     assert_eq!(open.first_divergence, None, "the recording replays");
     println!(
-        "  open: parse {:.2} s, run and check every hash and keep keyframes {:.2} s; {} keyframes \
-         of {} captured every {} ticks ({} bytes){}",
+        "  open: parse {:.2} s; run {} ticks, check the recorded hash at {} of them (each \
+         keyframe's tick and the last) and keep keyframes: {:.2} s; {} keyframes ({} whole, the \
+         others deltas) of {} captured every {} ticks ({} bytes){}",
         parsed_in.as_secs_f64(),
+        open.ran,
+        open.checked,
         open.time.as_secs_f64(),
         open.keyframes,
+        open.whole,
         open.keyframes + open.skipped,
         open.every,
         open.keyframe_bytes,

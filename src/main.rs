@@ -262,7 +262,7 @@ fn seek_replay(path: &std::path::Path, n: u64, png: Option<&PngOptions>) -> Exit
         hash_version: replay.hash_version,
         ending: replay.ending.clone(),
     };
-    let opts = SeekOptions::for_replay(bytes.len() as u64);
+    let opts = SeekOptions::for_replay(bytes.len() as u64, replay.ticks.len() as u64);
     let cache = dentlab::seek::cache::cache_path(dentlab::seek::cache::replay_key(&bytes).1);
     let opened = match (&cache, opts.codec.is_some()) {
         (Some(c), true) => Seeker::open_cached(copy, &bytes, opts, c),
@@ -280,15 +280,20 @@ fn seek_replay(path: &std::path::Path, n: u64, png: Option<&PngOptions>) -> Exit
         eprintln!("note: {note}");
     }
     let kept = format!(
-        "{} keyframe(s) every {} ticks ({} bytes)",
-        open.keyframes, open.every, open.keyframe_bytes
+        "{} keyframe(s) every {} ticks, {} of them whole ({} bytes)",
+        open.keyframes, open.every, open.whole, open.keyframe_bytes
     );
     if open.from_cache {
         let t = open.time.as_secs_f64();
         println!("{}: opened from its keyframe cache in {t:.2} s: {kept}", path.display());
     } else {
-        let (t, n) = (open.time.as_secs_f64(), open.checked);
-        println!("{}: opened in {t:.2} s: {n} ticks checked, {kept}", path.display());
+        let t = open.time.as_secs_f64();
+        println!(
+            "{}: opened in {t:.2} s: {} ticks run, the recorded hash checked at {} of them, {kept}",
+            path.display(),
+            open.ran,
+            open.checked
+        );
     }
     if let Some(d) = open.first_divergence
         && d.0 <= n

@@ -1,17 +1,23 @@
 //! Seekable replays: any recorded tick of a replay (or of the sandbox's journal, the same
 //! format) reached from the nearest keyframe before it instead of from tick 0.
 //!
-//! Opening a replay ([`Seeker::open`]) runs it once from the start, checking every recorded
-//! hash as `dentlab run REPLAY` does, and keeps a keyframe (the whole state, encoded by a
-//! [`StateCodec`]) every [`SeekOptions::every`] ticks. [`Seeker::seek`] then restores the
-//! nearest keyframe at or before the tick asked for — or, when that is closer, goes on from
-//! the tick the seeker stands at — simulates the rest of the way with the recorded inputs and
-//! checks the tick's hash against the recorded one. A keyframe is never trusted: a restored
-//! one that is not at its tick, or whose state hash is not the one recorded at its tick, is
-//! dropped and an earlier one (in the end tick 0, the scenario itself) is used.
+//! Opening a replay ([`Seeker::open`]) runs it once from the start and takes a keyframe every
+//! [`SeekOptions::every`] ticks, checking the recorded hash there and at the last tick; where
+//! one differs, the first tick that differs is found tick by tick from the keyframe before it.
+//! With the snapshot codec the first keyframe is a whole snapshot and the next ones are deltas
+//! ([`crate::snapshot::encode_delta`]), each the change from the keyframe kept before it, with
+//! a whole one again after [`MAX_DELTA_CHAIN`] deltas; a keyframe is kept while all kept stay
+//! within [`SeekOptions::budget`]. [`Seeker::seek`] then restores the nearest keyframe at or
+//! before the tick asked for (its whole snapshot and the deltas up to it) — or, when that is
+//! closer, goes on from the tick the seeker stands at — simulates the rest of the way with the
+//! recorded inputs and checks the tick's hash against the recorded one. A keyframe is never
+//! trusted: a restored one that is not at its tick, or whose state hash is not the one recorded
+//! at its tick, is dropped (with the deltas after it) and an earlier one (in the end tick 0,
+//! the scenario itself) is used.
 //!
 //! Work per seek is bounded by the keyframe spacing: at most `every` ticks are simulated
-//! (plus one restore), whatever the tick; opening is bounded by the replay's ticks.
+//! after one whole snapshot and at most [`MAX_DELTA_CHAIN`] deltas are restored, whatever the
+//! tick (a skipped keyframe widens a span); opening is bounded by the replay's ticks.
 //! Without a codec ([`SeekOptions::codec`] `None`) there are no keyframes and a seek
 //! backwards simulates from tick 0.
 
@@ -46,7 +52,18 @@ pub trait StateCodec {
     /// # Errors
     /// Why they do not hold one.
     fn restore(&self, bytes: &[u8]) -> Result<Simulation, String>;
+    /// The snapshot codec, when this is it: its keyframes after the first may be deltas
+    /// ([`crate::snapshot::encode_delta`]), each the change from the keyframe before it.
+    /// Other codecs keep every keyframe whole.
+    fn snapshots(&self) -> Option<&SnapshotCodec> {
+        None
+    }
 }
+
+/// Keyframes in a row that may be deltas before a whole one is kept again: a seek applies at
+/// most this many deltas (each holds only what changed, so applying them costs about what
+/// their bytes do).
+pub const MAX_DELTA_CHAIN: usize = 255;
 
 /// How a replay is opened for seeking.
 pub struct SeekOptions {
@@ -55,16 +72,21 @@ pub struct SeekOptions {
     pub every: u64,
     /// The codec keyframes are stored with; `None`: no keyframes.
     pub codec: Option<Box<dyn StateCodec>>,
-    /// The most bytes the keyframes may take in all, spread over the replay: a keyframe
-    /// captured at tick `t` of `n` is kept only if the keyframes up to it take at most
-    /// `budget · t / n` (so a replay whose states are large for its length gets them further
-    /// apart). `None`: no bound. The command line gives a quarter of the replay's bytes
-    /// ([`KEYFRAME_SHARE`]).
+    /// The most bytes the keyframes may take in all: a keyframe captured is kept only while
+    /// the keyframes kept, it included, stay within it (a delta that does not fit is not
+    /// kept, and the next one is taken from the last kept). `None`: no bound. The command
+    /// line gives a quarter of the replay's bytes ([`KEYFRAME_SHARE`]).
     pub budget: Option<u64>,
 }
 
 /// The share of a replay's bytes its keyframes may take: one part in this many (4: 25 %).
 pub const KEYFRAME_SHARE: u64 = 4;
+
+/// The spans a long replay's keyframes cut it into: the command line takes a keyframe every
+/// [`DEFAULT_KEYFRAME_EVERY`] ticks, or every `ticks / KEYFRAME_SPANS` when that is more, so
+/// that a seek simulates at most a 32nd of the replay while few enough keyframes are taken for
+/// the budget to hold them (docs/keyframes.md has the measurement).
+pub const KEYFRAME_SPANS: u64 = 32;
 
 impl Default for SeekOptions {
     fn default() -> Self {
@@ -73,12 +95,13 @@ impl Default for SeekOptions {
 }
 
 impl SeekOptions {
-    /// The options `dentlab run REPLAY --to-tick` opens a replay of `replay_bytes` bytes with:
-    /// snapshots every [`DEFAULT_KEYFRAME_EVERY`] ticks, at most a [`KEYFRAME_SHARE`]th of
-    /// the replay's bytes in all.
-    pub fn for_replay(replay_bytes: u64) -> Self {
+    /// The options `dentlab run REPLAY --to-tick` opens a replay of `replay_bytes` bytes and
+    /// `ticks` ticks with: snapshots every [`DEFAULT_KEYFRAME_EVERY`] ticks or every
+    /// `ticks / KEYFRAME_SPANS` when that is more, at most a [`KEYFRAME_SHARE`]th of the
+    /// replay's bytes in all.
+    pub fn for_replay(replay_bytes: u64, ticks: u64) -> Self {
         Self {
-            every: DEFAULT_KEYFRAME_EVERY,
+            every: DEFAULT_KEYFRAME_EVERY.max(ticks.div_ceil(KEYFRAME_SPANS)),
             codec: default_codec(),
             budget: Some(replay_bytes / KEYFRAME_SHARE),
         }
@@ -97,9 +120,14 @@ pub struct Keyframe {
 /// What opening a replay found and cost.
 #[derive(Clone, Debug, Default)]
 pub struct OpenReport {
-    /// Ticks run and checked.
+    /// Recorded hashes checked: every keyframe's tick and the last one (and, where they differ
+    /// from the recording, every tick from the keyframe before the difference up to it).
     pub checked: u64,
-    /// The first tick whose hash differed from the recording: (tick, recorded, got). Ticks
+    /// Ticks run.
+    pub ran: u64,
+    /// Keyframes kept whole (the others are deltas).
+    pub whole: usize,
+    /// The first tick whose hash differs from the recording: (tick, recorded, got). Ticks
     /// from there on cannot be reached.
     pub first_divergence: Option<(u64, u64, u64)>,
     /// Keyframes kept.
@@ -214,29 +242,60 @@ impl Seeker {
             at: 0,
         };
         let mut report = OpenReport { every, ..OpenReport::default() };
+        // The state of the last keyframe kept and the deltas since its whole one.
+        let mut previous: Option<crate::snapshot::Snapshot> = None;
+        let mut chain = 0usize;
+        let budget = opts.budget;
         for i in 0..s.ticks.len() {
             s.step_one(i);
+            report.ran += 1;
+            let capture = s.at.is_multiple_of(every);
+            // Hashes are checked where a keyframe may be taken, and at the end: a difference
+            // between two checks is then found tick by tick (`locate_divergence`).
+            if !capture && i + 1 != s.ticks.len() {
+                continue;
+            }
             report.checked += 1;
             let want = s.ticks[i].hash;
             let got = s.sim.state_hash_v(s.version);
             if got != want {
-                report.first_divergence = Some((s.at, want, got));
+                let (d, checked) = s.locate_divergence(s.last, (s.at, want, got))?;
+                report.checked += checked;
+                report.first_divergence = Some(d);
+                s.last = d.0 - 1;
                 break;
             }
             s.last = s.at;
-            if s.at.is_multiple_of(every)
-                && let Some(codec) = &s.codec
-                && let Ok(bytes) = codec.capture(&mut s.sim)
-            {
-                let total = report.keyframe_bytes.saturating_add(bytes.len() as u64);
-                // By tick t of n, at most budget · t / n (in u128: no overflow).
-                let allowed = opts.budget.map(|b| u128::from(b) * u128::from(s.at) / u128::from(n));
-                if allowed.is_none_or(|a| u128::from(total) <= a) {
-                    report.keyframe_bytes = total;
-                    s.keyframes.push(Keyframe { tick: s.at, bytes });
-                } else {
-                    report.skipped += 1;
+            if !capture {
+                continue;
+            }
+            let Some(codec) = &s.codec else { continue };
+            let captured = match codec.snapshots() {
+                Some(_) => {
+                    let state = crate::snapshot::Snapshot::capture(&mut s.sim);
+                    let whole = chain >= MAX_DELTA_CHAIN || previous.is_none();
+                    let bytes = match &previous {
+                        Some(p) if !whole => crate::snapshot::encode_delta(p, &state),
+                        _ => crate::snapshot::encode(&state),
+                    };
+                    Some((bytes, Some((state, whole))))
                 }
+                None => codec.capture(&mut s.sim).ok().map(|b| (b, None)),
+            };
+            let Some((bytes, state)) = captured else { continue };
+            let total = report.keyframe_bytes.saturating_add(bytes.len() as u64);
+            if budget.is_none_or(|b| total <= b) {
+                report.keyframe_bytes = total;
+                s.keyframes.push(Keyframe { tick: s.at, bytes });
+                if let Some((state, whole)) = state {
+                    chain = if whole { 0 } else { chain + 1 };
+                    report.whole += usize::from(whole);
+                    previous = Some(state);
+                } else {
+                    report.whole += 1;
+                }
+            } else {
+                report.skipped += 1;
             }
         }
         if s.at != s.last {
@@ -279,6 +338,11 @@ impl Seeker {
                 let report = OpenReport {
                     keyframes: s.keyframes.len(),
                     keyframe_bytes: s.keyframes.iter().map(|k| k.bytes.len() as u64).sum(),
+                    whole: s
+                        .keyframes
+                        .iter()
+                        .filter(|k| !crate::snapshot::is_delta(&k.bytes))
+                        .count(),
                     every: c.every,
                     from_cache: true,
                     time: started.elapsed(),
@@ -413,25 +477,31 @@ impl Seeker {
     }
 
     /// Restores the last good keyframe at or before `tick` and after `floor` (dropping any
-    /// that do not restore to their tick and its recorded hash); failing that, stays at
-    /// `floor` (the tick the seeker stands at) when given, or goes back to tick 0. Returns the
-    /// tick it stands at.
+    /// that do not restore to their tick and its recorded hash, with the deltas that follow
+    /// from them); failing that, stays at `floor` (the tick the seeker stands at) when given,
+    /// or goes back to tick 0. Returns the tick it stands at.
     fn restore_nearest(&mut self, tick: u64, floor: Option<u64>) -> Result<u64, SeekError> {
         while let Some(i) = self.keyframes.partition_point(|k| k.tick <= tick).checked_sub(1) {
             let k = &self.keyframes[i];
             if let Some(at) = floor.filter(|at| *at >= k.tick) {
                 return Ok(at);
             }
-            if let Some(codec) = &self.codec
-                && let Ok(mut sim) = codec.restore(&k.bytes)
-                && sim.tick() == k.tick
-                && sim.state_hash_v(self.version) == self.ticks[k.tick as usize - 1].hash
-            {
-                self.sim = sim;
-                self.at = k.tick;
-                return Ok(k.tick);
-            }
-            self.keyframes.remove(i);
+            let failed = match self.restore_keyframe(i) {
+                Ok(sim) => {
+                    self.sim = sim;
+                    self.at = self.keyframes[i].tick;
+                    return Ok(self.at);
+                }
+                Err(failed) => failed,
+            };
+            // Keyframe `failed` and the deltas after it, which it leads to.
+            let end = failed
+                + 1
+                + self.keyframes[failed + 1..]
+                    .iter()
+                    .take_while(|k| crate::snapshot::is_delta(&k.bytes))
+                    .count();
+            self.keyframes.drain(failed..end);
         }
         if let Some(at) = floor {
             return Ok(at);
@@ -440,15 +510,76 @@ impl Seeker {
         self.at = 0;
         Ok(0)
     }
+
+    /// The simulation keyframe `i` holds, checked against its tick's recorded hash: a whole
+    /// keyframe restored, or a delta's whole keyframe before it with the deltas up to it
+    /// applied. `Err`: the keyframe that could not be used (`i`, or the one its chain broke
+    /// at).
+    fn restore_keyframe(&self, i: usize) -> Result<Simulation, usize> {
+        let codec = self.codec.as_ref().ok_or(i)?;
+        let k = &self.keyframes[i];
+        let sim = if codec.snapshots().is_some() {
+            let is_delta = |j: usize| crate::snapshot::is_delta(&self.keyframes[j].bytes);
+            let first = (0..=i).rev().find(|&j| !is_delta(j)).ok_or(0usize)?;
+            let mut state =
+                crate::snapshot::decode(&self.keyframes[first].bytes).map_err(|_| first)?;
+            for j in first + 1..=i {
+                crate::snapshot::apply_delta(&mut state, &self.keyframes[j].bytes)
+                    .map_err(|_| j)?;
+            }
+            state.restore().map_err(|_| i)?
+        } else {
+            codec.restore(&k.bytes).map_err(|_| i)?
+        };
+        let mut sim = sim;
+        let recorded = self.ticks.get((k.tick as usize).wrapping_sub(1)).map(|t| t.hash);
+        if sim.tick() == k.tick && Some(sim.state_hash_v(self.version)) == recorded {
+            Ok(sim)
+        } else {
+            Err(i)
+        }
+    }
+
+    /// The first tick whose hash differs from the recording, when every hash checked up to
+    /// tick `good` matched and `bad` (tick, recorded, computed) did not: found from the last
+    /// keyframe at or before `good` (or tick 0), tick by tick. Returns it with the hashes
+    /// checked to find it; the seeker stands on the tick before it.
+    ///
+    /// # Errors
+    /// The scenario cannot be built again.
+    fn locate_divergence(
+        &mut self,
+        good: u64,
+        bad: (u64, u64, u64),
+    ) -> Result<((u64, u64, u64), u64), ScenarioError> {
+        match self.restore_nearest(good, None) {
+            Ok(_) => {}
+            Err(SeekError::Scenario(e)) => return Err(e),
+            Err(SeekError::OutOfRange { .. }) => unreachable!("restoring asks for no range"),
+        }
+        let mut checked = 0;
+        while self.at < bad.0 {
+            let i = self.at as usize;
+            self.step_one(i);
+            checked += 1;
+            let (want, got) = (self.ticks[i].hash, self.sim.state_hash_v(self.version));
+            if got != want {
+                return Ok(((self.at, want, got), checked));
+            }
+        }
+        Ok((bad, checked))
+    }
 }
 
-/// Keyframes as snapshots (`crate::snapshot`, docs/snapshots.md): captured whole, encoded as
-/// a snapshot file's bytes.
+/// Keyframes as snapshots (`crate::snapshot`, docs/snapshots.md): a snapshot file's bytes, or
+/// (when a seeker opens a replay) a delta from the keyframe before (`dentlab-snapshot-delta 1`).
 pub struct SnapshotCodec;
 
 impl StateCodec for SnapshotCodec {
+    /// The snapshot format's version times 1,000, plus the delta format's (1): a cache made
+    /// before deltas (version 1) is stale.
     fn version(&self) -> u32 {
-        crate::snapshot::SNAPSHOT.writes
+        crate::snapshot::SNAPSHOT.writes * 1_000 + 1
     }
     fn capture(&self, sim: &mut Simulation) -> Result<Vec<u8>, String> {
         Ok(crate::snapshot::encode(&crate::snapshot::Snapshot::capture(sim)))
@@ -456,6 +587,9 @@ impl StateCodec for SnapshotCodec {
     fn restore(&self, bytes: &[u8]) -> Result<Simulation, String> {
         let snapshot = crate::snapshot::decode(bytes).map_err(|e| e.to_string())?;
         snapshot.restore().map_err(|e| e.to_string())
+    }
+    fn snapshots(&self) -> Option<&SnapshotCodec> {
+        Some(self)
     }
 }
 

@@ -89,8 +89,18 @@ fn open_as(path: &Path, every: u64, snapshots: bool) -> Opened {
     let (seeker, report) =
         Seeker::open(replay, SeekOptions { every, codec: Some(codec), budget: None }).unwrap();
     assert_eq!(report.first_divergence, None, "{}", path.display());
-    assert_eq!(report.checked, ticks.len() as u64);
-    assert_eq!(report.keyframes as u64, ticks.len() as u64 / every);
+    // Every tick run; hashes checked at each keyframe's tick and the last.
+    let n = ticks.len() as u64;
+    assert_eq!(report.ran, n);
+    assert_eq!(report.checked, n / every + u64::from(!n.is_multiple_of(every)));
+    assert_eq!(report.keyframes as u64, n / every);
+    if snapshots {
+        // The first keyframe whole, the others the change from the one before.
+        let deltas: Vec<bool> =
+            seeker.keyframes().iter().map(|k| dentlab::snapshot::is_delta(&k.bytes)).collect();
+        assert!(deltas.iter().enumerate().all(|(i, d)| *d == (i > 0)), "{deltas:?}");
+        assert_eq!(report.whole, usize::from(!deltas.is_empty()));
+    }
     Opened { seeker, ticks, corrupt, restores }
 }
 
@@ -239,7 +249,7 @@ fn a_keyframe_that_does_not_restore_to_its_tick_and_recorded_hash_is_dropped_not
 }
 
 #[test]
-fn keyframes_over_their_byte_budget_pro_rata_are_captured_but_not_kept() {
+fn keyframes_over_their_byte_budget_are_captured_but_not_kept() {
     let path = record(Path::new("scenarios/projectile_burst.ron"), "burst-budget.replay");
     let replay = load_replay(&path).unwrap();
     let codec = ReplayCodec {
@@ -248,12 +258,12 @@ fn keyframes_over_their_byte_budget_pro_rata_are_captured_but_not_kept() {
         corrupt: Rc::new(Cell::new(0)),
         restores: Rc::new(Cell::new(0)),
     };
-    // Each keyframe is 8 bytes; 24 bytes over 60 ticks allow 0.4 bytes a tick: by tick 20,
-    // 8 bytes; by 40, 16; by 60, 24.
+    // Each keyframe is 8 bytes; 24 bytes hold the first three (5, 10, 15), the 9 after them
+    // are captured and not kept.
     let opts = SeekOptions { every: 5, codec: Some(Box::new(codec)), budget: Some(24) };
     let (s, r) = Seeker::open(replay, opts).unwrap();
     let kept: Vec<u64> = s.keyframes().iter().map(|k| k.tick).collect();
-    assert_eq!(kept, [20, 40, 60]);
+    assert_eq!(kept, [5, 10, 15]);
     assert_eq!((r.keyframes, r.skipped, r.keyframe_bytes), (3, 9, 24));
 }
 
@@ -308,7 +318,8 @@ fn run_to_tick_prints_the_hash_and_that_it_is_the_recorded_one() {
     assert_eq!(code, 0, "{out}{err}");
     let want = format!("tick 13: state hash {:#018x}, the recorded one", ticks[12].hash);
     assert!(out.contains(&want), "{out}");
-    assert!(out.contains("20 ticks checked"), "{out}");
+    // 20 ticks and no keyframe (one every 1,000): the hash checked at the last tick only.
+    assert!(out.contains("20 ticks run, the recorded hash checked at 1 of them"), "{out}");
     // The second time, from the keyframe cache the first wrote: the same hash, no tick run
     // on opening.
     let (code, again, err) =
@@ -364,13 +375,29 @@ fn run_to_tick_on_a_cut_off_replay_seeks_within_its_whole_ticks() {
     assert!(err.contains("expected a tick in 1..=40"), "{err}");
 }
 
+/// `text` (a replay) as if the run had gone otherwise from tick `from` on: every tick's
+/// recorded hash from there replaced (by `0x…01`, `0x…02`, …), as a real divergence leaves it.
+fn diverged_from(text: &str, from: u64) -> String {
+    let mut out = String::new();
+    for line in text.split_inclusive('\n') {
+        let f: Vec<&str> = line.split(' ').collect();
+        match f.as_slice() {
+            ["tick", t, _, rest] if t.parse::<u64>().is_ok_and(|t| t >= from) => {
+                let t: u64 = t.parse().unwrap();
+                out.push_str(&format!("tick {t} {:#018x} {rest}", t - from + 1));
+            }
+            _ => out.push_str(line),
+        }
+    }
+    out
+}
+
 #[test]
 fn run_to_tick_reports_a_divergence_before_the_tick_as_run_does() {
     let path = record(Path::new("scenarios/interior_block.ron"), "interior-div.replay");
     let text = std::fs::read_to_string(&path).unwrap();
-    let line = text.lines().find(|l| l.starts_with("tick 4 ")).unwrap().to_string();
     let bad = tmp("interior-tampered.replay");
-    std::fs::write(&bad, text.replace(&line, "tick 4 0x0000000000000001 0")).unwrap();
+    std::fs::write(&bad, diverged_from(&text, 4)).unwrap();
     let (code, out, _) =
         dentlab(&["run".as_ref(), bad.as_os_str(), "--to-tick".as_ref(), "8".as_ref()]);
     assert_eq!(code, 1, "{out}");
@@ -446,11 +473,12 @@ fn a_keyframe_cache_is_used_when_it_fits_and_rebuilt_when_stale_or_corrupt() {
     let path = record(Path::new("scenarios/projectile_burst.ron"), "burst-cached.replay");
     let cache = tmp("burst.keyframes");
     let _ = std::fs::remove_file(&cache);
-    // No cache: a full open (60 ticks checked), and the cache written.
+    // No cache: a full open (60 ticks run, the 12 keyframes' hashes checked, the last one
+    // among them), and the cache written.
     let (_, r) = open_cached(&path, &cache, 1);
     assert_eq!(
-        (r.from_cache, r.checked, r.keyframes, r.cache_note.as_deref()),
-        (false, 60, 12, None)
+        (r.from_cache, r.ran, r.checked, r.keyframes, r.cache_note.as_deref()),
+        (false, 60, 12, 12, None)
     );
     let written = std::fs::read(&cache).unwrap();
     // 20 + 32 header bytes, 12 keyframes of 16 + 8 bytes, the checksum.
@@ -469,7 +497,7 @@ fn a_keyframe_cache_is_used_when_it_fits_and_rebuilt_when_stale_or_corrupt() {
     bad[60] ^= 1;
     std::fs::write(&cache, &bad).unwrap();
     let (_, r) = open_cached(&path, &cache, 1);
-    assert_eq!((r.from_cache, r.checked), (false, 60));
+    assert_eq!((r.from_cache, r.ran, r.checked), (false, 60, 12));
     let note = r.cache_note.unwrap();
     assert!(note.contains("checksum does not match") && note.ends_with("; rebuilt"), "{note}");
     assert_eq!(std::fs::read(&cache).unwrap(), written);
@@ -489,20 +517,42 @@ fn a_keyframe_cache_is_used_when_it_fits_and_rebuilt_when_stale_or_corrupt() {
     let want =
         format!("stale: made for a replay of {} bytes", std::fs::metadata(&path).unwrap().len());
     assert!(!r.from_cache && note.contains(&want), "{note}");
-    assert_eq!((r.checked, r.keyframes), (10, 2));
+    assert_eq!((r.ran, r.checked, r.keyframes), (10, 2, 2));
 }
 
 #[test]
 fn a_replay_that_diverges_leaves_no_keyframe_cache() {
     let path = record(Path::new("scenarios/interior_block.ron"), "interior-nocache.replay");
     let text = std::fs::read_to_string(&path).unwrap();
-    let line = text.lines().find(|l| l.starts_with("tick 7 ")).unwrap().to_string();
     let bad = tmp("interior-nocache-tampered.replay");
-    std::fs::write(&bad, text.replace(&line, "tick 7 0x0000000000000001 0")).unwrap();
+    std::fs::write(&bad, diverged_from(&text, 7)).unwrap();
     let cache = tmp("interior-tampered.keyframes");
     let _ = std::fs::remove_file(&cache);
     let (s, r) = open_cached(&bad, &cache, 1);
     assert_eq!(r.first_divergence.map(|d| d.0), Some(7));
+    // Checked at the keyframes' ticks 5 (matches) and 10 (differs), then tick by tick from
+    // the keyframe at 5: 6 and 7.
+    assert_eq!(r.checked, 4);
     assert_eq!(s.last_tick(), 6);
     assert!(std::fs::metadata(&cache).is_err());
+}
+
+#[test]
+fn a_recorded_hash_wrong_at_one_tick_only_is_found_when_that_tick_is_reached() {
+    // Opening checks the keyframes' ticks and the last one: a single wrong line between
+    // them (the states agree again after it) is not seen there, but reaching its tick is
+    // checked like every tick reached, and `dentlab run` checks every tick.
+    let path = record(Path::new("scenarios/interior_block.ron"), "interior-one-line.replay");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let line = text.lines().find(|l| l.starts_with("tick 7 ")).unwrap().to_string();
+    let bad = tmp("interior-one-line-tampered.replay");
+    std::fs::write(&bad, text.replace(&line, "tick 7 0x0000000000000001 0")).unwrap();
+    let cache = tmp("interior-one-line.keyframes");
+    let _ = std::fs::remove_file(&cache);
+    let (mut s, r) = open_cached(&bad, &cache, 1);
+    assert_eq!(r.first_divergence, None);
+    let got = s.seek(7).unwrap();
+    assert_eq!(got.recorded, Some(1));
+    assert!(!got.matches());
+    assert!(s.seek(6).unwrap().matches() && s.seek(8).unwrap().matches());
 }

@@ -589,46 +589,46 @@ fn decode_chunk(r: &mut Reader<'_>, at: &str, coord: IVec3) -> Result<ChunkState
 }
 
 /// `a + d`, or `None` past `i32`.
-fn add3(a: IVec3, d: IVec3) -> Option<IVec3> {
+pub(super) fn add3(a: IVec3, d: IVec3) -> Option<IVec3> {
     Some(IVec3::new(a.x.checked_add(d.x)?, a.y.checked_add(d.y)?, a.z.checked_add(d.z)?))
 }
 
-struct Writer(Vec<u8>);
+pub(super) struct Writer(pub(super) Vec<u8>);
 
 impl Writer {
-    fn u8(&mut self, x: u8) {
+    pub(super) fn u8(&mut self, x: u8) {
         self.0.push(x);
     }
-    fn u32(&mut self, x: u32) {
+    pub(super) fn u32(&mut self, x: u32) {
         self.0.extend_from_slice(&x.to_le_bytes());
     }
-    fn u64(&mut self, x: u64) {
+    pub(super) fn u64(&mut self, x: u64) {
         self.0.extend_from_slice(&x.to_le_bytes());
     }
-    fn f32(&mut self, x: f32) {
+    pub(super) fn f32(&mut self, x: f32) {
         self.u32(x.to_bits());
     }
-    fn vec3(&mut self, v: Vec3) {
+    pub(super) fn vec3(&mut self, v: Vec3) {
         self.f32(v.x);
         self.f32(v.y);
         self.f32(v.z);
     }
-    fn var(&mut self, mut x: u64) {
+    pub(super) fn var(&mut self, mut x: u64) {
         while x >= 0x80 {
             self.0.push((x as u8) | 0x80);
             x >>= 7;
         }
         self.0.push(x as u8);
     }
-    fn zig(&mut self, x: i64) {
+    pub(super) fn zig(&mut self, x: i64) {
         self.var(((x << 1) ^ (x >> 63)) as u64);
     }
-    fn ivec3_delta(&mut self, d: IVec3) {
+    pub(super) fn ivec3_delta(&mut self, d: IVec3) {
         self.zig(i64::from(d.x));
         self.zig(i64::from(d.y));
         self.zig(i64::from(d.z));
     }
-    fn opt_box(&mut self, b: Option<(IVec3, IVec3)>) {
+    pub(super) fn opt_box(&mut self, b: Option<(IVec3, IVec3)>) {
         match b {
             None => self.u8(0),
             Some((lo, hi)) => {
@@ -638,14 +638,14 @@ impl Writer {
             }
         }
     }
-    fn boxes(&mut self, b: &[(IVec3, IVec3)]) {
+    pub(super) fn boxes(&mut self, b: &[(IVec3, IVec3)]) {
         self.var(b.len() as u64);
         for (lo, hi) in b {
             self.ivec3_delta(*lo);
             self.ivec3_delta(*hi);
         }
     }
-    fn ron<T: serde::Serialize>(&mut self, v: &T) {
+    pub(super) fn ron<T: serde::Serialize>(&mut self, v: &T) {
         // dentlab's types always serialise; an empty string would fail to decode, loudly.
         let s = ron::to_string(v).unwrap_or_default();
         self.var(s.len() as u64);
@@ -653,16 +653,16 @@ impl Writer {
     }
 }
 
-struct Reader<'a> {
-    b: &'a [u8],
-    at: usize,
+pub(super) struct Reader<'a> {
+    pub(super) b: &'a [u8],
+    pub(super) at: usize,
 }
 
 impl<'a> Reader<'a> {
-    fn bad(&self, at: &str, message: String) -> SnapshotError {
+    pub(super) fn bad(&self, at: &str, message: String) -> SnapshotError {
         SnapshotError::new(at, format!("{message} (payload byte {})", self.at))
     }
-    fn take(&mut self, at: &str, n: usize) -> Result<&'a [u8], SnapshotError> {
+    pub(super) fn take(&mut self, at: &str, n: usize) -> Result<&'a [u8], SnapshotError> {
         if self.b.len() - self.at < n {
             return Err(self
                 .bad(at, format!("cut short: {n} bytes needed, {} left", self.b.len() - self.at)));
@@ -671,22 +671,22 @@ impl<'a> Reader<'a> {
         self.at += n;
         Ok(s)
     }
-    fn u8(&mut self, at: &str) -> Result<u8, SnapshotError> {
+    pub(super) fn u8(&mut self, at: &str) -> Result<u8, SnapshotError> {
         Ok(self.take(at, 1)?[0])
     }
-    fn u32(&mut self, at: &str) -> Result<u32, SnapshotError> {
+    pub(super) fn u32(&mut self, at: &str) -> Result<u32, SnapshotError> {
         Ok(u32::from_le_bytes(self.take(at, 4)?.try_into().expect("4 bytes")))
     }
-    fn u64(&mut self, at: &str) -> Result<u64, SnapshotError> {
+    pub(super) fn u64(&mut self, at: &str) -> Result<u64, SnapshotError> {
         Ok(u64::from_le_bytes(self.take(at, 8)?.try_into().expect("8 bytes")))
     }
-    fn f32(&mut self, at: &str) -> Result<f32, SnapshotError> {
+    pub(super) fn f32(&mut self, at: &str) -> Result<f32, SnapshotError> {
         Ok(f32::from_bits(self.u32(at)?))
     }
-    fn vec3(&mut self, at: &str) -> Result<Vec3, SnapshotError> {
+    pub(super) fn vec3(&mut self, at: &str) -> Result<Vec3, SnapshotError> {
         Ok(Vec3::new(self.f32(at)?, self.f32(at)?, self.f32(at)?))
     }
-    fn var(&mut self, at: &str) -> Result<u64, SnapshotError> {
+    pub(super) fn var(&mut self, at: &str) -> Result<u64, SnapshotError> {
         let mut x = 0u64;
         for shift in (0..64).step_by(7) {
             let b = self.u8(at)?;
@@ -701,18 +701,18 @@ impl<'a> Reader<'a> {
         }
         Err(self.bad(at, "a varint longer than 64 bits".into()))
     }
-    fn zig(&mut self, at: &str) -> Result<i64, SnapshotError> {
+    pub(super) fn zig(&mut self, at: &str) -> Result<i64, SnapshotError> {
         let v = self.var(at)?;
         Ok(((v >> 1) as i64) ^ -((v & 1) as i64))
     }
-    fn i32z(&mut self, at: &str) -> Result<i32, SnapshotError> {
+    pub(super) fn i32z(&mut self, at: &str) -> Result<i32, SnapshotError> {
         let v = self.zig(at)?;
         i32::try_from(v).map_err(|_| self.bad(at, format!("{v} is out of range")))
     }
-    fn ivec3_delta(&mut self, at: &str) -> Result<IVec3, SnapshotError> {
+    pub(super) fn ivec3_delta(&mut self, at: &str) -> Result<IVec3, SnapshotError> {
         Ok(IVec3::new(self.i32z(at)?, self.i32z(at)?, self.i32z(at)?))
     }
-    fn opt_box(&mut self, at: &str) -> Result<Option<(IVec3, IVec3)>, SnapshotError> {
+    pub(super) fn opt_box(&mut self, at: &str) -> Result<Option<(IVec3, IVec3)>, SnapshotError> {
         match self.u8(at)? {
             0 => Ok(None),
             1 => Ok(Some((self.ivec3_delta(at)?, self.ivec3_delta(at)?))),
@@ -720,7 +720,12 @@ impl<'a> Reader<'a> {
         }
     }
     /// A count of at most `max` entries, each at least `min_bytes` long in what is left.
-    fn count(&mut self, at: &str, max: u64, min_bytes: u64) -> Result<usize, SnapshotError> {
+    pub(super) fn count(
+        &mut self,
+        at: &str,
+        max: u64,
+        min_bytes: u64,
+    ) -> Result<usize, SnapshotError> {
         let n = self.var(at)?;
         if n > max {
             return Err(self.bad(at, format!("{n} entries is over the limit of {max}")));
@@ -731,7 +736,7 @@ impl<'a> Reader<'a> {
         }
         Ok(n as usize)
     }
-    fn boxes(&mut self, at: &str) -> Result<Vec<(IVec3, IVec3)>, SnapshotError> {
+    pub(super) fn boxes(&mut self, at: &str) -> Result<Vec<(IVec3, IVec3)>, SnapshotError> {
         let n = self.count(at, super::MAX_BOXES_PER_GRID as u64, 6)?;
         let mut v = Vec::with_capacity(n);
         for _ in 0..n {
@@ -739,7 +744,10 @@ impl<'a> Reader<'a> {
         }
         Ok(v)
     }
-    fn ron<T: serde::de::DeserializeOwned>(&mut self, at: &str) -> Result<T, SnapshotError> {
+    pub(super) fn ron<T: serde::de::DeserializeOwned>(
+        &mut self,
+        at: &str,
+    ) -> Result<T, SnapshotError> {
         let left = (self.b.len() - self.at) as u64;
         let n = self.count(at, left, 1)?;
         let bytes = self.take(at, n)?;

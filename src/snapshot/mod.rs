@@ -19,6 +19,9 @@
 //!   position, bodies by spawn number, grids by [`GridId`]).
 
 mod codec;
+mod delta;
+
+pub use delta::{DELTA_MAGIC, apply_delta, encode_delta, is_delta};
 
 pub use codec::{
     COMPRESSION_NONE, COMPRESSION_ZSTD, Compression, DEFAULT_COMPRESSION, SNAPSHOT, ZSTD_LEVEL,
