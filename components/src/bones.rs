@@ -67,6 +67,17 @@ impl Trigger {
     pub const ALL: [Trigger; 5] =
         [Self::Destruction, Self::Explosion, Self::Projectile, Self::Impact, Self::Repair];
 
+    /// What a person reads: `destruction`, `explosion`, `projectile`, `light impact`, `repair`.
+    pub const fn label(self) -> &'static str {
+        match self {
+            Self::Destruction => "destruction",
+            Self::Explosion => "explosion",
+            Self::Projectile => "projectile",
+            Self::Impact => "light impact",
+            Self::Repair => "repair",
+        }
+    }
+
     /// Lane of this kind in the attribution planes.
     pub const fn lane(self) -> usize {
         self as usize

@@ -10,6 +10,7 @@
 
 pub mod app;
 pub mod calibration;
+pub mod files;
 pub mod journal;
 pub mod session;
 pub mod tools;
@@ -169,7 +170,7 @@ pub fn run(opts: &SandboxOptions) -> std::process::ExitCode {
             None => eprintln!("warning: no tab {name:?} (tuning, calibration, inspect, ab, help)"),
         }
     }
-    ui.screenshot_dir = std::env::current_dir().unwrap_or_else(|_| PathBuf::from("."));
+    ui.files_dir = sessions_dir().display().to_string();
     let mut app = app::SandboxApp::new(ui);
     app.exit_after = opts.frames;
     app.exit_screenshot = opts.screenshot.clone();

@@ -8,7 +8,9 @@ use super::tools::{Tool, ToolAction, ToolParams, act, with_block};
 use super::view::{Hit, OrbitCamera, nearest_bone, pick, project, ray_through};
 use crate::render::View;
 use crate::render::renderer::world_bounds_m;
-use dentlab_components::config::{CORNER_TABLE_KEYS, SimulationConfiguration};
+use dentlab_components::config::{
+    CORNER_TABLE_KEYS, CubeGridDeformationConfiguration, SimulationConfiguration,
+};
 use dentlab_systems::impact::{ImpactResponse, impact_response};
 use dentlab_systems::prelude::*;
 use egui::{Color32, Pos2, Rect, Sense, Stroke, Vec2};
@@ -119,8 +121,9 @@ pub struct SandboxUi {
     /// Where the picture stands between the tick before the last (0) and the last (1): the
     /// fraction of the next tick elapsed at the last frame while playing, 1 when paused.
     pub tick_fraction: f32,
-    /// Where screenshots go.
-    pub screenshot_dir: PathBuf,
+    /// Where screenshots and the game-form table go (the sessions folder unless the designer
+    /// types another); exports go beside the journal when there is one, else here too.
+    pub files_dir: String,
     /// The timeline's tick field (Jump goes there).
     pub jump_field: u64,
 }
@@ -161,7 +164,7 @@ impl SandboxUi {
             seed_field,
             generation: 0,
             tick_fraction: 1.0,
-            screenshot_dir: PathBuf::from("."),
+            files_dir: ".".into(),
             jump_field: 0,
         }
     }
@@ -176,10 +179,10 @@ impl SandboxUi {
                     self.session.queue(e);
                 }
                 self.status = format!(
-                    "{}: {n} event(s) for tick {} at cell {:?}",
+                    "{}: {n} event(s) for tick {} at cell {}",
                     self.tool.label(),
                     self.session.tick() + 1,
-                    hit.cell.to_array()
+                    cell_text(hit.cell)
                 );
                 if !self.session.playing {
                     // Paused, a click still shows its effect: one tick runs.
@@ -200,7 +203,7 @@ impl SandboxUi {
             ToolAction::Inspect(g, b) => {
                 self.inspected = Some((g, b));
                 self.tab = Tab::Inspect;
-                self.status = format!("inspecting bone {:?} of grid {}", b.to_array(), g.0);
+                self.status = format!("inspecting bone {} of grid {}", bone_text(b), g.0);
             }
             ToolAction::Refused(why) => self.status = why,
             ToolAction::None => {}
@@ -421,8 +424,9 @@ impl SandboxUi {
             .session
             .current_journal()
             .and_then(|p| p.parent().map(|d| d.to_path_buf()))
-            .unwrap_or_else(|| PathBuf::from("."));
-        let path = dir.join(format!("session-tick{}.ron", self.session.tick()));
+            .unwrap_or_else(|| self.files_folder());
+        let stem = format!("session-tick{}", self.session.tick());
+        let path = super::files::unique_path(&dir, &stem, "ron");
         match crate::output::write_atomic(&path, self.session.export_scenario().as_bytes()) {
             Ok(()) => {
                 self.status = format!("exported the session as {}", path.display());
@@ -556,9 +560,41 @@ impl SandboxUi {
         self.session.journal_error().map(|e| format!("journal not written: {e}"))
     }
 
-    /// Where the next screenshot goes.
+    /// The folder files go to ([`Self::files_dir`]), created if missing.
+    fn files_folder(&self) -> PathBuf {
+        let dir = PathBuf::from(&self.files_dir);
+        // A folder that cannot be made is reported by the write that follows.
+        let _ = std::fs::create_dir_all(&dir);
+        dir
+    }
+
+    /// Where the next screenshot goes: `dentlab-tickNNNNNN.png` in [`Self::files_dir`], numbered
+    /// on (`-2`, `-3`, …) when taken, so that no screenshot replaces another.
     pub fn screenshot_path(&self) -> PathBuf {
-        self.screenshot_dir.join(format!("dentlab-tick{:06}.png", self.session.tick()))
+        let stem = format!("dentlab-tick{:06}", self.session.tick());
+        super::files::unique_path(&self.files_folder(), &stem, "png")
+    }
+
+    /// Writes the draft's deformation table in the game's own form
+    /// ([`super::files::game_table_text`]) to `deformation-table.cs` in [`Self::files_dir`]
+    /// (numbered on when taken) and, given a context, copies it to the clipboard.
+    pub fn export_game_table(&mut self, clipboard: Option<&egui::Context>) -> Option<PathBuf> {
+        let text = super::files::game_table_text(&self.draft.cube_grid_deformation);
+        if let Some(ctx) = clipboard {
+            ctx.copy_text(text.clone());
+        }
+        let path = super::files::unique_path(&self.files_folder(), "deformation-table", "cs");
+        match crate::output::write_atomic(&path, text.as_bytes()) {
+            Ok(()) => {
+                let copied = if clipboard.is_some() { "copied, and " } else { "" };
+                self.status = format!("deformation table {copied}written as {}", path.display());
+                Some(path)
+            }
+            Err(e) => {
+                self.status = format!("table export failed: {e}");
+                None
+            }
+        }
     }
 
     /// The whole window: top bar, tools, tabs, status, and the viewport showing `texture` (if
@@ -583,10 +619,12 @@ impl SandboxUi {
                 if let Some(h) = &self.hover {
                     ui.separator();
                     ui.monospace(format!(
-                        "cursor: grid {} cell {:?} at {:.2?} m",
+                        "cursor: grid {} cell {} at ({:.2}, {:.2}, {:.2}) m",
                         h.grid.0,
-                        h.cell.to_array(),
-                        h.point.to_array()
+                        cell_text(h.cell),
+                        h.point.x,
+                        h.point.y,
+                        h.point.z
                     ));
                 }
             });
@@ -681,6 +719,8 @@ impl SandboxUi {
             if ui.button("Export").on_hover_text("write the session as a scenario file").clicked() {
                 self.export();
             }
+            ui.add(egui::TextEdit::singleline(&mut self.files_dir).desired_width(120.0))
+                .on_hover_text("the folder screenshots and table exports go to");
             if ui.button("Save state").on_hover_text("write the whole state now as a snapshot").clicked() {
                 self.save_state();
             }
@@ -845,6 +885,14 @@ impl SandboxUi {
         } else {
             ui.weak("changes apply from the next tick");
         }
+        ui.horizontal(|ui| {
+            let copy = ui.button("Copy table for the game").on_hover_text(
+                "the deformation table as the game's source writes it, to the clipboard and a .cs file",
+            );
+            if copy.clicked() {
+                self.export_game_table(Some(ui.ctx()));
+            }
+        });
         let d = &mut self.draft;
         egui::CollapsingHeader::new("Bones").default_open(true).show(ui, |ui| {
             ui.add(
@@ -880,19 +928,46 @@ impl SandboxUi {
                     ui.label("closer").on_hover_text("the bones beside it along the nearer face");
                     ui.label("further").on_hover_text("the bones beyond");
                     ui.end_row();
+                    let standard = CubeGridDeformationConfiguration::default();
                     for e in &mut d.cube_grid_deformation.corner_deformation_intensities {
                         ui.monospace(format!("({}, {})", e.offset.0, e.offset.1));
-                        for v in [
-                            &mut e.intensities.corner_bone_intensity,
-                            &mut e.intensities.closer_bone_intensity,
-                            &mut e.intensities.further_bone_intensity,
-                        ] {
-                            ui.add(
-                                egui::DragValue::new(v)
-                                    .speed(0.005)
-                                    .range(0.0..=2.0)
-                                    .fixed_decimals(3),
+                        let was = standard.entry(e.offset);
+                        let cells = [
+                            (
+                                "corner",
+                                &mut e.intensities.corner_bone_intensity,
+                                was.map(|w| w.corner_bone_intensity),
+                            ),
+                            (
+                                "closer",
+                                &mut e.intensities.closer_bone_intensity,
+                                was.map(|w| w.closer_bone_intensity),
+                            ),
+                            (
+                                "further",
+                                &mut e.intensities.further_bone_intensity,
+                                was.map(|w| w.further_bone_intensity),
+                            ),
+                        ];
+                        for (name, v, default) in cells {
+                            let changed = default.is_some_and(|w| w.to_bits() != v.to_bits());
+                            let tip = format!(
+                                "key ({}, {}): {name} bone intensity, a fraction of MaxBoneOffset \
+                                 for a 2.5 m block; default {}{}",
+                                e.offset.0,
+                                e.offset.1,
+                                default.map_or("none".into(), |w| format!("{w}")),
+                                if changed { " (changed)" } else { "" }
                             );
+                            let mut value = egui::DragValue::new(v)
+                                .speed(0.005)
+                                .range(0.0..=2.0)
+                                .fixed_decimals(3);
+                            if changed {
+                                // Values changed from the defaults are marked with a dot.
+                                value = value.prefix("• ");
+                            }
+                            ui.add(value).on_hover_text(tip);
                         }
                         ui.end_row();
                     }
@@ -1094,13 +1169,16 @@ impl SandboxUi {
                     let bones = self.session.built.sim.bones(e);
                     let v = bones.get(b);
                     let cause = bones.cause(b);
-                    ui.monospace(format!("grid {} bone {:?}", g.0, b.to_array()));
+                    ui.monospace(format!("grid {} bone {}", g.0, bone_text(b)));
                     ui.monospace(format!("offset ({:+.4}, {:+.4}, {:+.4}) m", v.x, v.y, v.z));
                     ui.monospace(format!("length {:.4} m", v.length()));
-                    ui.monospace(format!("last moved by {:?}", cause.last));
+                    ui.monospace(match cause.last {
+                        Some(t) => format!("last moved by {}", t.label()),
+                        None => "never moved".to_string(),
+                    });
                     egui::Grid::new("cause").show(ui, |ui| {
                         for (t, m) in Trigger::ALL.iter().zip(cause.moved_m) {
-                            ui.label(format!("{t:?}"));
+                            ui.label(t.label());
                             ui.monospace(format!("{m:.4} m"));
                             ui.end_row();
                         }
@@ -1512,6 +1590,20 @@ fn corner_diagram(ui: &mut egui::Ui) {
         }
     }
     ui.weak("the corner's offset (ou across, ov up) in quarter cells from a bone, and the table key it uses");
+}
+
+/// A cell as a person reads it: its index on the 0.25 m grid and where its minimum corner is.
+fn cell_text(c: glam::IVec3) -> String {
+    let m = c.as_vec3() * dentlab_components::block::CELL_SIZE_M;
+    format!(
+        "({}, {}, {}) (0.25 m cells; corner at ({:.2}, {:.2}, {:.2}) m)",
+        c.x, c.y, c.z, m.x, m.y, m.z
+    )
+}
+
+/// A bone as a person reads it: its lattice index and where it stands (bones are 1 m apart).
+fn bone_text(b: glam::IVec3) -> String {
+    format!("({}, {}, {}) (1 m lattice; at ({}, {}, {}) m)", b.x, b.y, b.z, b.x, b.y, b.z)
 }
 
 fn falloff_combo(ui: &mut egui::Ui, label: &str, f: &mut Falloff) {

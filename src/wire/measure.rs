@@ -113,6 +113,16 @@ impl WireTotals {
         if n == 0 { 0.0 } else { bytes as f64 / n as f64 }
     }
 
+    /// `part` as a share of `whole` (`"47 %"`), or a dash when `whole` is 0 (nothing sent:
+    /// no share to give).
+    fn share(part: u64, whole: u64) -> String {
+        if whole == 0 {
+            "—".into()
+        } else {
+            format!("{:.0} %", 100.0 * part as f64 / whole as f64)
+        }
+    }
+
     /// The summary's lines: both encodings per tick and per event, beside SE1's boxes.
     pub fn lines(&self) -> Vec<String> {
         let s = &self.sum;
@@ -134,20 +144,20 @@ impl WireTotals {
                 s.sent_bones
             ),
             format!(
-                "  SE1 dense boxes:   {} B ({:.1} B/tick, {:.1} B/event, {:.2} B/changed bone; {} boxes of {} dirty bones); bone state is {:.0} % of it",
+                "  SE1 dense boxes:   {} B ({:.1} B/tick, {:.1} B/event, {:.2} B/changed bone; {} boxes of {} dirty bones); bone state is {} of it",
                 s.se1_bytes,
                 Self::per(s.se1_bytes, t),
                 Self::per(s.se1_bytes, e),
                 Self::per(s.se1_bytes, s.changed_bones),
                 s.se1_boxes,
                 s.dirty_bones,
-                100.0 * Self::per(s.bone_bytes, s.se1_bytes)
+                Self::share(s.bone_bytes, s.se1_bytes)
             ),
             format!(
-                "  (SE1 boxes of the changed bones alone: {} B, {:.2} B/changed bone; bone state is {:.0} % of it)",
+                "  (SE1 boxes of the changed bones alone: {} B, {:.2} B/changed bone; bone state is {} of it)",
                 s.se1_changed_bytes,
                 Self::per(s.se1_changed_bytes, s.changed_bones),
-                100.0 * Self::per(s.bone_bytes, s.se1_changed_bytes)
+                Self::share(s.bone_bytes, s.se1_changed_bytes)
             ),
         ]
     }
@@ -404,5 +414,18 @@ fn visit_box(
                 }
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::WireTotals;
+
+    #[test]
+    fn a_share_is_a_whole_percentage_and_a_dash_when_nothing_was_sent() {
+        // 47 of 100 bytes: 47 %; 2 of 3: 66.7, shown 67 %; of nothing: no share.
+        assert_eq!(WireTotals::share(47, 100), "47 %");
+        assert_eq!(WireTotals::share(2, 3), "67 %");
+        assert_eq!(WireTotals::share(0, 0), "—");
     }
 }
