@@ -113,6 +113,9 @@ pub struct Renderer {
     synced_tick: Option<u64>,
     /// Bumped whenever a sync changes what the GPU holds ([`Self::content_version`]).
     content_version: u64,
+    /// Whether [`Self::frame`] draws the heatmap's legend into the picture
+    /// ([`Self::draw_legend`]).
+    legend: bool,
 }
 
 /// The distinct type names of a configuration's block definitions, in first-seen order, and
@@ -329,9 +332,16 @@ impl Renderer {
             last_upload: UploadStats::default(),
             refused: None,
             keep_previous: false,
+            legend: true,
             synced_tick: None,
             content_version: 0,
         }
+    }
+
+    /// Whether [`Self::frame`] draws the heatmap's legend into the picture (on by default;
+    /// the sandbox shows it in a panel instead, off the hull).
+    pub fn draw_legend(&mut self, on: bool) {
+        self.legend = on;
     }
 
     /// Whether to keep each grid's bones of the previous tick on the GPU too (a second bone
@@ -742,7 +752,7 @@ impl Renderer {
         let lines = if view == View::Gizmos { gizmo_lines(world) } else { Vec::new() };
         self.draw_between(camera, view, size, scale, &lines, alpha);
         let mut img = self.read_back();
-        if view == View::Heatmap {
+        if view == View::Heatmap && self.legend {
             super::legend::draw_heat_legend(&mut img, scale);
         }
         img
