@@ -56,6 +56,10 @@ fn the_session_hash_after_n_ticks_equals_the_headless_run() {
 #[test]
 fn a_slow_frame_runs_at_most_the_clamp() {
     let mut s = Session::new(default_scenario(), None, None).unwrap();
+    // The tick count's clamp alone (the wall-time budget would stop a debug build sooner, and
+    // the built-in scenario's end, 60 ticks, before 64).
+    s.frame_budget = false;
+    s.play_on = true;
     s.playing = true;
     let (n, _) = s.advance(10.0);
     assert_eq!(n, dentlab::sandbox::session::MAX_TICKS_PER_FRAME);

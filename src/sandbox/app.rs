@@ -124,6 +124,8 @@ impl SandboxApp {
             let assets = load_assets(config, None).map_err(|e| e.to_string())?;
             let mut r = Renderer::new(gpu, config, &assets);
             r.keep_previous_tick(true);
+            // The heatmap's legend is in the tool panel, off the hull (and in screenshots).
+            r.draw_legend(false);
             vp.renderer = Some(r);
         }
         Ok(())
@@ -231,7 +233,16 @@ impl SandboxApp {
         }
         if let Some(path) = req.screenshot {
             match &self.a.last_image {
-                Some(img) => match crate::output::write_png(&path, img) {
+                Some(img) => match crate::output::write_png(&path, &{
+                    // A picture file carries its own legend (the window shows it in a panel).
+                    let mut img = img.clone();
+                    if let Some(scale) =
+                        self.ui.heat_scale_m.filter(|_| self.ui.view == View::Heatmap)
+                    {
+                        crate::render::legend::draw_heat_legend(&mut img, scale);
+                    }
+                    img
+                }) {
                     Ok(()) => self.ui.status = format!("screenshot: {}", path.display()),
                     Err(e) => self.ui.status = format!("screenshot failed: {e}"),
                 },

@@ -17,8 +17,43 @@ use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 /// The most ticks one frame may run: a slow frame makes the simulation fall behind rather than
-/// spiral (the accumulator is clamped to this many steps).
-pub const MAX_TICKS_PER_FRAME: u32 = 8;
+/// spiral (the accumulator is clamped to this many steps). 64 lets 16× speed of a 60 Hz
+/// scenario keep up at 15 frames a second.
+pub const MAX_TICKS_PER_FRAME: u32 = 64;
+
+/// Wall time one frame may spend running ticks (with [`Session::frame_budget`] on, the
+/// default): ticks owed past it are dropped, and the pace shows the session behind.
+pub const FRAME_TICK_BUDGET: Duration = Duration::from_millis(50);
+
+/// How much wall time of play the pace is measured over, in seconds.
+pub const PACE_WINDOW_S: f64 = 1.0;
+
+/// Ticks per second run against ticks per second asked for, over the last
+/// [`PACE_WINDOW_S`] of play ([`Session::pace`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Pace {
+    /// Ticks run per second of wall time.
+    pub achieved: f64,
+    /// Ticks per second asked for: the scenario's tick rate times the speed.
+    pub target: f64,
+}
+
+impl Pace {
+    /// Whether the session runs fewer ticks than asked for (by more than 5 % and more than one
+    /// tick a second).
+    pub fn behind(&self) -> bool {
+        self.achieved < self.target * 0.95 && self.target - self.achieved > 1.0
+    }
+
+    /// `behind: 32 of 60 ticks/s`, or `60 ticks/s`.
+    pub fn text(&self) -> String {
+        if self.behind() {
+            format!("behind: {:.0} of {:.0} ticks/s", self.achieved, self.target)
+        } else {
+            format!("{:.0} ticks/s", self.target)
+        }
+    }
+}
 
 /// How many ticks the cost panel remembers.
 pub const COST_HISTORY: usize = 120;
@@ -69,6 +104,16 @@ pub struct Session {
     pub playing: bool,
     /// Ticks per second of wall time, as a multiple of the scenario's tick rate.
     pub speed: f32,
+    /// Whether playing goes on past the scenario's `ticks` (set by pressing Play there; a
+    /// reset or a jump clears it).
+    pub play_on: bool,
+    /// Set when playing stopped at the scenario's `ticks` (cleared by [`Self::take_stopped`]).
+    stopped_at_end: bool,
+    /// Cap a frame's ticks by wall time ([`FRAME_TICK_BUDGET`]); off, only
+    /// [`MAX_TICKS_PER_FRAME`] bounds them (tests driving an explicit clock).
+    pub frame_budget: bool,
+    /// Recent frames of play: (seconds of wall time, ticks run, ticks asked for).
+    pace_window: VecDeque<(f64, u32, f64)>,
     /// Ticks owed (fractional), or `None` while paused: playing starts a whole tick ahead,
     /// so the picture goes on from the paused tick rather than stepping back.
     accumulator: Option<f64>,
@@ -117,6 +162,10 @@ impl Session {
             journal_problem: None,
             playing: false,
             speed: 1.0,
+            play_on: false,
+            stopped_at_end: false,
+            frame_budget: true,
+            pace_window: VecDeque::new(),
             accumulator: None,
             costs: VecDeque::new(),
             last_spent: [Duration::ZERO; 7],
@@ -344,7 +393,9 @@ impl Session {
     }
 
     /// Advances by `dt` seconds of wall time when playing: fixed ticks at the scenario's rate
-    /// times `speed`, whatever the frame rate, at most [`MAX_TICKS_PER_FRAME`] a call.
+    /// times `speed`, whatever the frame rate, at most [`MAX_TICKS_PER_FRAME`] a call (and,
+    /// with [`Self::frame_budget`], no more than [`FRAME_TICK_BUDGET`] of wall time). Playing
+    /// stops (pauses) at the scenario's `ticks` unless [`Self::play_on`].
     /// Returns the ticks run and `alpha`, where the picture stands between the tick before
     /// the last and the last (see [`tick_alpha`]).
     pub fn advance(&mut self, dt: f64) -> (u32, f32) {
@@ -356,18 +407,85 @@ impl Session {
     pub fn advance_with(&mut self, dt: f64, mut after_tick: impl FnMut(&mut Self)) -> (u32, f32) {
         if !self.playing {
             self.accumulator = None;
+            self.pace_window.clear();
             return (0, 1.0);
         }
-        let rate = self.loaded.scenario.tick_rate.max(1) as f64 * self.speed.max(0.01) as f64;
-        let (due, owed) = ticks_due(self.accumulator.unwrap_or(1.0), dt * rate);
+        let rate = self.target_rate();
+        let asked = dt.max(0.0) * rate;
+        let (mut due, owed) = ticks_due(self.accumulator.unwrap_or(1.0), asked);
+        let started = std::time::Instant::now();
         let mut n = 0;
+        let at_end = |s: &Self| !s.play_on && s.tick() >= s.end_tick();
+        if at_end(self) {
+            due = 0;
+        }
         for _ in 0..due {
             self.step();
             after_tick(self);
             n += 1;
+            if at_end(self) {
+                break;
+            }
+            if self.frame_budget && started.elapsed() >= FRAME_TICK_BUDGET {
+                // Out of time: the whole ticks still due are dropped (the pace says so).
+                break;
+            }
+        }
+        if at_end(self) {
+            self.playing = false;
+            self.stopped_at_end = true;
+        }
+        if !self.playing {
+            self.accumulator = None;
+            self.pace_window.clear();
+            return (n, 1.0);
+        }
+        self.pace_window.push_back((dt.max(0.0), n, asked));
+        let mut span: f64 = self.pace_window.iter().map(|f| f.0).sum();
+        while self.pace_window.len() > 1
+            && let Some(&(front, _, _)) = self.pace_window.front()
+            && span - front >= PACE_WINDOW_S
+        {
+            span -= front;
+            self.pace_window.pop_front();
         }
         self.accumulator = Some(owed);
         (n, tick_alpha(owed))
+    }
+
+    /// Ticks per second asked for: the scenario's tick rate times the speed.
+    pub fn target_rate(&self) -> f64 {
+        self.loaded.scenario.tick_rate.max(1) as f64 * self.speed.max(0.01) as f64
+    }
+
+    /// The tick playing stops at: the scenario's `ticks` (a replay's last tick).
+    pub fn end_tick(&self) -> u64 {
+        self.loaded.scenario.ticks
+    }
+
+    /// Starts or stops playing; started at or past [`Self::end_tick`], it plays on.
+    pub fn toggle_play(&mut self) {
+        self.playing = !self.playing;
+        if self.playing && self.tick() >= self.end_tick() {
+            self.play_on = true;
+        }
+    }
+
+    /// Whether playing stopped at the scenario's end since the last call (then clears it).
+    pub fn take_stopped(&mut self) -> bool {
+        std::mem::take(&mut self.stopped_at_end)
+    }
+
+    /// Ticks run against ticks asked for over the last [`PACE_WINDOW_S`] of play: `None`
+    /// while paused or before half of that window has been measured.
+    pub fn pace(&self) -> Option<Pace> {
+        let span: f64 = self.pace_window.iter().map(|f| f.0).sum();
+        if !self.playing || span < PACE_WINDOW_S * 0.5 {
+            return None;
+        }
+        let ran: u64 = self.pace_window.iter().map(|f| f.1 as u64).sum();
+        let asked: f64 = self.pace_window.iter().map(|f| f.2).sum();
+        Some(Pace { achieved: ran as f64 / span, target: asked / span })
     }
 
     /// Back to the scenario's start (with the current seed, and the run's start configuration
@@ -400,6 +518,9 @@ impl Session {
         self.costs.clear();
         self.last_spent = [Duration::ZERO; 7];
         self.accumulator = None;
+        self.play_on = false;
+        self.stopped_at_end = false;
+        self.pace_window.clear();
         self.last_config = self.loaded.config.clone();
         self.tuned.clear();
         self.keyframes.clear();
@@ -460,6 +581,8 @@ impl Session {
         self.last_spent = [Duration::ZERO; 7];
         self.accumulator = None;
         self.playing = false;
+        self.play_on = false;
+        self.pace_window.clear();
         self.last_config = self.config().clone();
         self.hash = self.built.sim.state_hash();
         self.open_journal_file(true);

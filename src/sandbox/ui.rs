@@ -43,6 +43,40 @@ impl Tab {
     ];
 }
 
+/// Where the last frame put the panels, in points (what tests measure).
+#[derive(Clone, Debug, PartialEq)]
+pub struct PanelRects {
+    /// The tool panel (left).
+    pub tools: Rect,
+    /// The tabbed panel (right).
+    pub tabs: Rect,
+    /// The viewport: the space between the panels.
+    pub viewport: Rect,
+    /// The heatmap legend, in the tool panel (heatmap view only).
+    pub legend: Option<Rect>,
+    /// Every plot drawn, by its id.
+    pub plots: Vec<(String, Rect)>,
+}
+
+impl Default for PanelRects {
+    fn default() -> Self {
+        Self {
+            tools: Rect::NOTHING,
+            tabs: Rect::NOTHING,
+            viewport: Rect::NOTHING,
+            legend: None,
+            plots: Vec::new(),
+        }
+    }
+}
+
+/// The tool panel's width at the start, in points (resizable by its edge; whatever it shows
+/// scrolls and wraps inside it rather than widening it).
+pub const TOOLS_WIDTH: f32 = 250.0;
+
+/// The tabbed panel's width at the start, in points (as [`TOOLS_WIDTH`]).
+pub const TABS_WIDTH: f32 = 380.0;
+
 /// A/B compare: the same inputs under configuration B.
 pub struct Compare {
     /// Configuration B.
@@ -55,6 +89,9 @@ pub struct Compare {
     pub side_by_side: bool,
     /// Bumped whenever B is re-run (a new world: its renderer must forget the old one).
     pub generation: u64,
+    /// A's [`SandboxUi::generation`] B was last re-run for: A's world rebuilt since (a reset,
+    /// a jump, a placed block, a reload) re-runs B.
+    pub of_generation: u64,
 }
 
 /// What the GPU layer is asked to do after the frame.
@@ -123,6 +160,11 @@ pub struct SandboxUi {
     pub screenshot_dir: PathBuf,
     /// The timeline's tick field (Jump goes there).
     pub jump_field: u64,
+    /// Where the last frame put the panels.
+    pub layout: PanelRects,
+    /// The heatmap's full scale in metres (the largest offset, at least 1 cm), kept while the
+    /// heatmap view is on.
+    pub heat_scale_m: Option<f32>,
 }
 
 impl SandboxUi {
@@ -163,6 +205,8 @@ impl SandboxUi {
             tick_fraction: 1.0,
             screenshot_dir: PathBuf::from("."),
             jump_field: 0,
+            layout: PanelRects::default(),
+            heat_scale_m: None,
         }
     }
 
@@ -223,9 +267,23 @@ impl SandboxUi {
         self.apply_draft();
         let (_, alpha) = self.session.advance_with(dt, |s| after_tick(&mut s.built.sim.world));
         self.tick_fraction = alpha;
+        if self.session.take_stopped() {
+            let end = self.session.end_tick();
+            self.status = format!(
+                "stopped at tick {end}, the scenario's end (ticks: {end}); press Play to play on"
+            );
+        }
         if now - self.last_poll >= 1.0 {
             self.last_poll = now;
             self.poll_files();
+        }
+        if self.compare.as_ref().is_some_and(|c| {
+            c.of_generation != self.generation
+                || c.session.as_ref().is_some_and(|b| b.tick() > self.session.tick())
+        }) {
+            // A's world was rebuilt (reset, jump, placed block, reload) or went back: B is
+            // re-run to A's tick, so the bone diff and the hashes are of the same ticks.
+            self.rerun_compare();
         }
         if let Some(c) = &mut self.compare
             && let Some(b) = &mut c.session
@@ -384,10 +442,8 @@ impl SandboxUi {
             Ok(()) => {
                 self.generation += 1;
                 self.requests.rebuild = true;
-                if let Some(c) = &mut self.compare {
-                    c.session = None;
-                    c.deltas.clear();
-                }
+                // B starts over with A (its hashes and bone diff at tick 0, then following).
+                self.rerun_compare();
                 self.status = format!(
                     "reset to tick 0; journal {}",
                     self.session
@@ -443,6 +499,7 @@ impl SandboxUi {
             deltas: Vec::new(),
             side_by_side: false,
             generation: 0,
+            of_generation: self.generation,
         });
         self.rerun_compare();
     }
@@ -464,8 +521,14 @@ impl SandboxUi {
                 c.deltas = deltas(&mut self.session, &mut b);
                 c.session = Some(b);
                 c.generation += 1;
+                c.of_generation = self.generation;
             }
-            Err(e) => self.status = format!("compare failed: {e}"),
+            Err(e) => {
+                c.session = None;
+                c.deltas.clear();
+                c.of_generation = self.generation;
+                self.status = format!("compare failed: {e}");
+            }
         }
     }
 
@@ -477,7 +540,7 @@ impl SandboxUi {
         use egui::Key;
         let pressed = |k| ctx.input(|i| i.key_pressed(k));
         if pressed(Key::Space) {
-            self.session.playing = !self.session.playing;
+            self.session.toggle_play();
         }
         if pressed(Key::Period) || pressed(Key::N) {
             self.session.playing = false;
@@ -591,28 +654,56 @@ impl SandboxUi {
                 }
             });
         });
-        egui::Panel::left("tools").resizable(true).default_size(230.0).show(ui, |ui| {
-            egui::ScrollArea::vertical().show(ui, |ui| self.tools_ui(ui));
+        self.layout.plots.clear();
+        self.layout.legend = None;
+        self.heat_scale_m = (self.view == View::Heatmap).then(|| {
+            crate::render::renderer::heat_scale(crate::render::renderer::largest_offset(
+                &mut self.session.built.sim.world,
+            ))
         });
-        egui::Panel::right("tabs").resizable(true).default_size(380.0).show(ui, |ui| {
-            ui.horizontal_wrapped(|ui| {
-                for (t, name) in Tab::ALL {
-                    ui.selectable_value(&mut self.tab, t, name);
+        // Both side panels keep their width whatever they show: their contents scroll (both
+        // ways) and wrap inside them, so no tool, tab or table widens a panel and moves the
+        // viewport under the cursor.
+        let tools = egui::Panel::left("tools")
+            .resizable(true)
+            .default_size(TOOLS_WIDTH)
+            .size_range(160.0..=600.0)
+            .show(ui, |ui| {
+                if let Some(scale) = self.heat_scale_m {
+                    egui::Panel::bottom("legend").show(ui, |ui| {
+                        self.layout.legend = Some(heat_legend_ui(ui, scale));
+                    });
                 }
+                egui::ScrollArea::both()
+                    .auto_shrink([false, true])
+                    .show(ui, |ui| self.tools_ui(ui));
             });
-            ui.separator();
-            egui::ScrollArea::vertical().show(ui, |ui| match self.tab {
-                Tab::Tuning => self.tuning_ui(ui),
-                Tab::Calibration => self.calibration_ui(ui, sheet_texture),
-                Tab::Inspect => self.inspect_ui(ui),
-                Tab::Compare => self.compare_ui(ui),
-                Tab::Help => help_ui(ui),
+        self.layout.tools = tools.response.rect;
+        let tabs = egui::Panel::right("tabs")
+            .resizable(true)
+            .default_size(TABS_WIDTH)
+            .size_range(220.0..=900.0)
+            .show(ui, |ui| {
+                ui.horizontal_wrapped(|ui| {
+                    for (t, name) in Tab::ALL {
+                        ui.selectable_value(&mut self.tab, t, name);
+                    }
+                });
+                ui.separator();
+                egui::ScrollArea::both().auto_shrink([false, true]).show(ui, |ui| match self.tab {
+                    Tab::Tuning => self.tuning_ui(ui),
+                    Tab::Calibration => self.calibration_ui(ui, sheet_texture),
+                    Tab::Inspect => self.inspect_ui(ui),
+                    Tab::Compare => self.compare_ui(ui),
+                    Tab::Help => help_ui(ui),
+                });
             });
-        });
+        self.layout.tabs = tabs.response.rect;
         let mut size = Vec2::new(640.0, 360.0);
-        egui::CentralPanel::default().show(ui, |ui| {
+        let central = egui::CentralPanel::default().show(ui, |ui| {
             size = self.viewport_ui(ui, texture, compare_texture);
         });
+        self.layout.viewport = central.response.rect;
         size
     }
 
@@ -620,8 +711,12 @@ impl SandboxUi {
         ui.horizontal_wrapped(|ui| {
             let s = &mut self.session;
             let play = if s.playing { "Pause" } else { "Play" };
-            if ui.button(play).on_hover_text("Space").clicked() {
-                s.playing = !s.playing;
+            if ui
+                .button(play)
+                .on_hover_text("Space; at the scenario's end, Play plays on past it")
+                .clicked()
+            {
+                s.toggle_play();
             }
             if ui.button("Step").on_hover_text("one tick (. or N)").clicked() {
                 s.playing = false;
@@ -638,6 +733,18 @@ impl SandboxUi {
                     .suffix("×"),
             )
             .on_hover_text("ticks per second as a multiple of the scenario's tick rate ([ and ])");
+            match self.session.pace() {
+                Some(p) if p.behind() => {
+                    ui.colored_label(Color32::from_rgb(240, 90, 80), p.text()).on_hover_text(
+                        "the sandbox cannot run ticks as fast as the speed asks: it runs fewer \
+                         (the simulation is the same, only slower)",
+                    );
+                }
+                _ => {
+                    ui.weak(format!("{:.0} ticks/s", self.session.target_rate()))
+                        .on_hover_text("the tick rate the speed asks for");
+                }
+            }
             ui.separator();
             ui.label("seed");
             ui.add(egui::DragValue::new(&mut self.seed_field));
@@ -659,6 +766,11 @@ impl SandboxUi {
                 self.jump();
             }
             ui.monospace(format!("tick {:>6}", self.session.tick()));
+            if !self.session.play_on {
+                ui.monospace(format!("/ {}", self.session.end_tick())).on_hover_text(
+                    "the scenario's ticks: playing stops there; Play again plays on",
+                );
+            }
             ui.monospace(format!("hash {:#018x}", self.session.hash)).on_hover_text(
                 "the state hash after the last tick: equal to `dentlab run --hash 1` of the journal",
             );
@@ -716,7 +828,8 @@ impl SandboxUi {
                 );
             }
             Tool::Repair => {
-                ui.add(egui::Slider::new(&mut p.repair, 0.0..=1.0).text("fraction back to rest"));
+                ui.add(egui::Slider::new(&mut p.repair, 0.0..=1.0).text("to rest"))
+                    .on_hover_text("the fraction of the way back to rest its bones move");
             }
             Tool::Shoot => {
                 egui::ComboBox::from_label("projectile")
@@ -759,7 +872,9 @@ impl SandboxUi {
                 ui.add(egui::Slider::new(&mut p.explosion_intensity, 0.0..=1.0).text("intensity"))
                     .on_hover_text("deformation at the centre, as a fraction of MaxBoneOffset");
                 falloff_combo(ui, "explosion falloff", &mut p.explosion_falloff);
-                falloff_plot(ui, "tool_falloff", &mut p.explosion_falloff, p.explosion_radius);
+                let r =
+                    falloff_plot(ui, "tool_falloff", &mut p.explosion_falloff, p.explosion_radius);
+                self.layout.plots.push(("tool_falloff".into(), r));
                 ui.label("rings on the grid: iso-strength at 80, 60, 40, 20 % and the outer edge");
             }
             Tool::Impact => {
@@ -909,7 +1024,9 @@ impl SandboxUi {
                 )
                 .on_hover_text("deformation at the centre, as a fraction of MaxBoneOffset");
                 falloff_combo(ui, &format!("falloff##{i}"), &mut t.falloff);
-                falloff_plot(ui, &format!("xfall{i}"), &mut t.falloff, t.radius_m);
+                let id = format!("xfall{i}");
+                let r = falloff_plot(ui, &id, &mut t.falloff, t.radius_m);
+                self.layout.plots.push((id, r));
             }
         });
         egui::CollapsingHeader::new("Light impacts").show(ui, |ui| {
@@ -941,7 +1058,8 @@ impl SandboxUi {
             );
             ui.add(egui::Slider::new(&mut s.cosmetic_max, 0.0..=1.0).text("dent max"))
                 .on_hover_text("the full cosmetic dent, as a fraction of MaxBoneOffset");
-            impact_plot(ui, s, d.bone_deformation.max_bone_offset_m);
+            let r = impact_plot(ui, s, d.bone_deformation.max_bone_offset_m);
+            self.layout.plots.push(("impact".into(), r));
         });
         egui::CollapsingHeader::new("Projectiles").show(ui, |ui| {
             let blasts: Vec<String> = d.explosion.types.iter().map(|t| t.name.clone()).collect();
@@ -1203,22 +1321,29 @@ impl SandboxUi {
                 }
             }
         });
+        let changed_at: Vec<u64> =
+            self.session.recorded.iter().filter(|t| t.config.is_some()).map(|t| t.tick).collect();
         if let Some(c) = &mut self.compare {
             ui.checkbox(&mut c.side_by_side, "side by side (else a per-bone delta heatmap over A)");
-            let n = c.deltas.iter().filter(|d| d.1 > 1e-6).count();
-            let max = c.deltas.first().map_or(0.0, |d| d.1);
-            ui.monospace(format!("{n} bones differ; largest |A − B| {:.4} m", max));
-            if let Some(b) = &c.session {
-                ui.monospace(format!(
-                    "A hash {:#018x}\nB hash {:#018x}",
-                    self.session.hash, b.hash
-                ));
-            }
+            ui.monospace(compare_summary(c, self.session.hash, self.session.tick()));
             let a = self.session.config();
-            let diff = config_diff(&c.config, a);
-            ui.collapsing(format!("{} setting(s) differ", diff.len()), |ui| {
+            let diff = config_diff(a, &c.config);
+            if !changed_at.is_empty() {
+                let ticks: Vec<String> = changed_at.iter().take(8).map(|t| t.to_string()).collect();
+                let more = if changed_at.len() > 8 { ", …" } else { "" };
+                ui.colored_label(
+                    Color32::from_rgb(230, 180, 60),
+                    format!(
+                        "A's configuration changed during this run (from tick {}{more}); B ran \
+                         configuration B from tick 0, so bones can differ where the settings \
+                         now agree.",
+                        ticks.join(", ")
+                    ),
+                );
+            }
+            ui.collapsing(format!("{} setting(s) differ (A · B)", diff.len()), |ui| {
                 for d in diff {
-                    ui.monospace(d);
+                    ui.add(egui::Label::new(egui::RichText::new(d.to_string()).monospace()).wrap());
                 }
             });
         }
@@ -1374,6 +1499,23 @@ impl Session {
     }
 }
 
+/// The A/B numbers as the panel shows them: bones that differ, the largest difference, and
+/// both sides' tick and hash.
+pub fn compare_summary(c: &Compare, a_hash: u64, a_tick: u64) -> String {
+    let n = c.deltas.iter().filter(|d| d.1 > 1e-6).count();
+    let max = c.deltas.first().map_or(0.0, |d| d.1);
+    let mut text = format!("{n} bones differ; largest |A − B| {max:.4} m");
+    match &c.session {
+        Some(b) => text.push_str(&format!(
+            "\nA hash {a_hash:#018x} (tick {a_tick})\nB hash {:#018x} (tick {})",
+            b.hash,
+            b.tick()
+        )),
+        None => text.push_str("\nB is not running (see the status line)"),
+    }
+    text
+}
+
 /// Per bone still used by a block of A: (its position in A, |A − B| in metres), largest first.
 pub fn deltas(a: &mut Session, b: &mut Session) -> Vec<(Vec3, f32)> {
     let mut out = Vec::new();
@@ -1397,15 +1539,119 @@ pub fn deltas(a: &mut Session, b: &mut Session) -> Vec<(Vec3, f32)> {
     out
 }
 
-/// The settings that differ between two configurations, as `path: a → b` lines.
-pub fn config_diff(a: &SimulationConfiguration, b: &SimulationConfiguration) -> Vec<String> {
-    let ta = a.to_ron_string();
-    let tb = b.to_ron_string();
-    ta.lines()
-        .zip(tb.lines())
-        .filter(|(x, y)| x != y)
-        .map(|(x, y)| format!("{} → {}", x.trim(), y.trim()))
-        .collect()
+/// One setting that differs between configurations A and B.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct SettingDiff {
+    /// Its field path, `explosion.types[grenade].radius_m`: list items are named by their
+    /// `name` (and `size`, for block types) or the table's `offset` when those tell them
+    /// apart, else by index.
+    pub path: String,
+    /// Its value in A (`None`: A has no such item).
+    pub a: Option<String>,
+    /// Its value in B (`None`: B has no such item).
+    pub b: Option<String>,
+}
+
+impl std::fmt::Display for SettingDiff {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let side = |v: &Option<String>| v.clone().unwrap_or_else(|| "(none)".into());
+        write!(f, "{}: A {} · B {}", self.path, side(&self.a), side(&self.b))
+    }
+}
+
+/// The settings that differ between configurations `a` (A) and `b` (B), by field path: both
+/// are walked as trees, so a list that grows in one adds its new items and shifts nothing
+/// else. Fields in name order, list items in list order.
+pub fn config_diff(a: &SimulationConfiguration, b: &SimulationConfiguration) -> Vec<SettingDiff> {
+    let ta = serde_json::to_value(a).unwrap_or(serde_json::Value::Null);
+    let tb = serde_json::to_value(b).unwrap_or(serde_json::Value::Null);
+    let mut out = Vec::new();
+    diff_values("", Some(&ta), Some(&tb), &mut out);
+    out
+}
+
+fn join_path(base: &str, field: &str) -> String {
+    if base.is_empty() { field.to_string() } else { format!("{base}.{field}") }
+}
+
+/// A value as a setting shows it: numbers as the `f32` they were, text without quotes.
+fn value_text(v: &serde_json::Value) -> String {
+    use serde_json::Value;
+    match v {
+        Value::Number(n) if n.is_f64() => {
+            n.as_f64().map_or(n.to_string(), |x| (x as f32).to_string())
+        }
+        Value::String(t) => t.clone(),
+        Value::Array(items) => {
+            format!("[{}]", items.iter().map(value_text).collect::<Vec<_>>().join(", "))
+        }
+        Value::Object(m) => format!(
+            "({})",
+            m.iter().map(|(k, x)| format!("{k}: {}", value_text(x))).collect::<Vec<_>>().join(", ")
+        ),
+        other => other.to_string(),
+    }
+}
+
+/// What names a list item: its `name` (with its `size`, if it has one) or its `offset`.
+fn item_key(v: &serde_json::Value) -> Option<String> {
+    let m = v.as_object()?;
+    if let Some(name) = m.get("name").and_then(|n| n.as_str()) {
+        return Some(match m.get("size") {
+            Some(size) => format!("{name} {} m", value_text(size)),
+            None => name.to_string(),
+        });
+    }
+    m.get("offset").map(value_text)
+}
+
+/// Keys for every item of `items`, if each has one and no two share it.
+fn item_keys(items: &[serde_json::Value]) -> Option<Vec<String>> {
+    let keys: Vec<String> = items.iter().map(item_key).collect::<Option<_>>()?;
+    let unique: std::collections::BTreeSet<&String> = keys.iter().collect();
+    (unique.len() == keys.len()).then_some(keys)
+}
+
+fn diff_values(
+    path: &str,
+    a: Option<&serde_json::Value>,
+    b: Option<&serde_json::Value>,
+    out: &mut Vec<SettingDiff>,
+) {
+    use serde_json::Value;
+    match (a, b) {
+        (Some(Value::Object(ma)), Some(Value::Object(mb))) => {
+            for (k, va) in ma {
+                diff_values(&join_path(path, k), Some(va), mb.get(k), out);
+            }
+            for (k, vb) in mb.iter().filter(|(k, _)| !ma.contains_key(*k)) {
+                diff_values(&join_path(path, k), None, Some(vb), out);
+            }
+        }
+        (Some(Value::Array(la)), Some(Value::Array(lb))) => match (item_keys(la), item_keys(lb)) {
+            (Some(ka), Some(kb)) => {
+                for (key, va) in ka.iter().zip(la) {
+                    let vb = kb.iter().position(|k| k == key).map(|i| &lb[i]);
+                    diff_values(&format!("{path}[{key}]"), Some(va), vb, out);
+                }
+                for (key, vb) in kb.iter().zip(lb).filter(|(k, _)| !ka.contains(k)) {
+                    diff_values(&format!("{path}[{key}]"), None, Some(vb), out);
+                }
+            }
+            _ => {
+                for i in 0..la.len().max(lb.len()) {
+                    diff_values(&format!("{path}[{i}]"), la.get(i), lb.get(i), out);
+                }
+            }
+        },
+        (Some(x), Some(y)) if x == y => {}
+        (None, None) => {}
+        (x, y) => out.push(SettingDiff {
+            path: path.to_string(),
+            a: x.map(value_text),
+            b: y.map(value_text),
+        }),
+    }
 }
 
 fn mtime(p: &std::path::Path) -> Option<SystemTime> {
@@ -1522,7 +1768,9 @@ fn falloff_combo(ui: &mut egui::Ui, label: &str, f: &mut Falloff) {
         Falloff::InverseSquare { .. } => "InverseSquare",
         Falloff::Curve(_) => "Curve",
     };
-    egui::ComboBox::from_label(label.split("##").next().unwrap_or(label))
+    // Salted by the whole label (`falloff##1`), shown without its `##` suffix: each
+    // explosion type's menu has its own id, so each opens.
+    egui::ComboBox::new(label, label.split("##").next().unwrap_or(label))
         .selected_text(name)
         .show_ui(ui, |ui| {
             if ui.selectable_label(matches!(f, Falloff::Linear), "Linear").clicked() {
@@ -1571,8 +1819,14 @@ pub fn drag_curve_point(points: &mut [(f32, f32)], x: f32, y: f32) {
     }
 }
 
-/// The falloff as a plot; a `Curve` falloff's points can be dragged up and down.
-fn falloff_plot(ui: &mut egui::Ui, id: &str, f: &mut Falloff, radius_m: f32) {
+/// The width a plot takes: what is left of the panel's line, less a margin for the scroll bar.
+fn plot_width(ui: &egui::Ui) -> f32 {
+    (ui.available_width() - 12.0).max(64.0)
+}
+
+/// The falloff as a plot, as wide as the panel; a `Curve` falloff's points can be dragged up
+/// and down. Returns where it went.
+fn falloff_plot(ui: &mut egui::Ui, id: &str, f: &mut Falloff, radius_m: f32) -> Rect {
     use egui_plot::{Line, Plot, PlotPoints, Points};
     let pts: Vec<[f64; 2]> = (0..=64)
         .map(|i| {
@@ -1586,6 +1840,7 @@ fn falloff_plot(ui: &mut egui::Ui, id: &str, f: &mut Falloff, radius_m: f32) {
     };
     let editable = curve.is_some();
     let resp = Plot::new(id)
+        .width(plot_width(ui))
         .height(120.0)
         .allow_drag(!editable)
         .allow_zoom(false)
@@ -1612,14 +1867,16 @@ fn falloff_plot(ui: &mut egui::Ui, id: &str, f: &mut Falloff, radius_m: f32) {
     } else {
         "x: d / R, y: strength; choose Curve to draw your own"
     });
+    resp.response.rect
 }
 
-/// Light impacts: impulse → dent depth (m) and the damage threshold.
+/// Light impacts: impulse → dent depth (m) and the damage threshold, as wide as the panel.
+/// Returns where it went.
 fn impact_plot(
     ui: &mut egui::Ui,
     s: &dentlab_components::config::GridImpactDamageSettingsConfiguration,
     max_offset: f32,
-) {
+) -> Rect {
     use egui_plot::{Line, Plot, PlotPoints};
     let top = (s.damage_impulse_threshold * 1.2).max(1.0);
     let pts: Vec<[f64; 2]> = (0..=100)
@@ -1632,9 +1889,13 @@ fn impact_plot(
             [j as f64, y as f64]
         })
         .collect();
-    Plot::new("impact").height(120.0).allow_drag(false).allow_zoom(false).allow_scroll(false).show(
-        ui,
-        |pu| {
+    let resp = Plot::new("impact")
+        .width(plot_width(ui))
+        .height(120.0)
+        .allow_drag(false)
+        .allow_zoom(false)
+        .allow_scroll(false)
+        .show(ui, |pu| {
             pu.line(Line::new("dent (m, 1.0 ratio)", PlotPoints::from(pts)));
             pu.line(
                 Line::new(
@@ -1646,21 +1907,48 @@ fn impact_plot(
                 )
                 .color(Color32::RED),
             );
-        },
-    );
+        });
     ui.weak("x: impulse (N·s), y: dent depth for a deformation ratio of 1");
+    resp.response.rect
 }
 
 /// Keys and mouse.
 pub fn help_ui(ui: &mut egui::Ui) {
     ui.heading("Keys");
-    egui::Grid::new("keys").striped(true).show(ui, |ui| {
-        for (k, what) in HELP {
-            ui.monospace(*k);
-            ui.label(*what);
-            ui.end_row();
+    // One wrapped line per key: the panel's width, never wider (a grid of unwrapped rows
+    // widened the panel for good).
+    for (k, what) in HELP {
+        ui.horizontal_wrapped(|ui| {
+            ui.label(egui::RichText::new(*k).monospace().strong());
+            ui.add(egui::Label::new(*what).wrap());
+        });
+    }
+}
+
+/// The heatmap's legend: a colour bar from 0 to `scale_m` (the largest offset), labelled in
+/// metres. Returns where it went.
+fn heat_legend_ui(ui: &mut egui::Ui, scale_m: f32) -> Rect {
+    ui.vertical(|ui| {
+        ui.label("Heatmap: offset from rest");
+        let w = ui.available_width().max(32.0);
+        let (bar, _) = ui.allocate_exact_size(Vec2::new(w, 12.0), Sense::hover());
+        let p = ui.painter_at(bar);
+        let n = 32;
+        for i in 0..n {
+            let x0 = bar.min.x + bar.width() * i as f32 / n as f32;
+            let x1 = bar.min.x + bar.width() * (i + 1) as f32 / n as f32;
+            let cell = Rect::from_min_max(Pos2::new(x0, bar.min.y), Pos2::new(x1, bar.max.y));
+            p.rect_filled(cell, 0.0, heat((i as f32 + 0.5) / n as f32));
         }
-    });
+        ui.horizontal(|ui| {
+            ui.monospace("0 m");
+            ui.with_layout(egui::Layout::right_to_left(egui::Align::Center), |ui| {
+                ui.monospace(crate::render::legend::format_metres(scale_m));
+            });
+        });
+    })
+    .response
+    .rect
 }
 
 /// The shortcuts, as the help panel and docs/sandbox.md list them.
