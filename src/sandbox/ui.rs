@@ -165,6 +165,9 @@ pub struct SandboxUi {
     /// The heatmap's full scale in metres (the largest offset, at least 1 cm), kept while the
     /// heatmap view is on.
     pub heat_scale_m: Option<f32>,
+    /// The (world generation, tick) [`Self::heat_scale_m`] was measured at: measured again
+    /// only when either changes (it reads every bone).
+    heat_scale_of: Option<(u64, u64)>,
 }
 
 impl SandboxUi {
@@ -207,6 +210,7 @@ impl SandboxUi {
             jump_field: 0,
             layout: PanelRects::default(),
             heat_scale_m: None,
+            heat_scale_of: None,
         }
     }
 
@@ -656,11 +660,15 @@ impl SandboxUi {
         });
         self.layout.plots.clear();
         self.layout.legend = None;
-        self.heat_scale_m = (self.view == View::Heatmap).then(|| {
-            crate::render::renderer::heat_scale(crate::render::renderer::largest_offset(
-                &mut self.session.built.sim.world,
-            ))
-        });
+        if self.view != View::Heatmap {
+            self.heat_scale_m = None;
+            self.heat_scale_of = None;
+        } else if self.heat_scale_of != Some((self.generation, self.session.tick())) {
+            self.heat_scale_of = Some((self.generation, self.session.tick()));
+            self.heat_scale_m = Some(crate::render::renderer::heat_scale(
+                crate::render::renderer::largest_offset(&mut self.session.built.sim.world),
+            ));
+        }
         // Both side panels keep their width whatever they show: their contents scroll (both
         // ways) and wrap inside them, so no tool, tab or table widens a panel and moves the
         // viewport under the cursor.
