@@ -1002,13 +1002,6 @@ impl SandboxUi {
             if ui.button("Defaults").clicked() {
                 self.draft = SimulationConfiguration::standard();
             }
-        });
-        if let Some(e) = &self.draft_error {
-            ui.colored_label(Color32::from_rgb(240, 90, 80), format!("not applied:\n{e}"));
-        } else {
-            ui.weak("changes apply from the next tick");
-        }
-        ui.horizontal(|ui| {
             let copy = ui.button("Copy table for the game").on_hover_text(
                 "the deformation table as the game's source writes it, to the clipboard and a .cs file",
             );
@@ -1016,6 +1009,11 @@ impl SandboxUi {
                 self.export_game_table(Some(ui.ctx()));
             }
         });
+        if let Some(e) = &self.draft_error {
+            ui.colored_label(Color32::from_rgb(240, 90, 80), format!("not applied:\n{e}"));
+        } else {
+            ui.weak("changes apply from the next tick");
+        }
         let d = &mut self.draft;
         egui::CollapsingHeader::new("Bones").default_open(true).show(ui, |ui| {
             ui.add(
