@@ -839,6 +839,7 @@ impl SandboxUi {
             if ui.button("Export").on_hover_text("write the session as a scenario file").clicked() {
                 self.export();
             }
+            ui.label("files in");
             ui.add(egui::TextEdit::singleline(&mut self.files_dir).desired_width(120.0))
                 .on_hover_text("the folder screenshots and table exports go to");
             if ui.button("Save state").on_hover_text("write the whole state now as a snapshot").clicked() {
