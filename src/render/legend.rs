@@ -11,6 +11,21 @@ pub fn heat_colour(t: f32) -> [u8; 3] {
     [r, g, b].map(linear_to_srgb)
 }
 
+/// The cause view's colour of a trigger code (as `cause_colour` in `bones.wgsl`: 1
+/// destruction, 2 explosion, 3 projectile, 4 impact, 5 repair, anything else never moved),
+/// sRGB bytes of the linear value.
+pub fn cause_colour(code: u32) -> [u8; 3] {
+    let linear = match code {
+        1 => [0.90, 0.20, 0.15],
+        2 => [1.00, 0.62, 0.05],
+        3 => [0.20, 0.45, 0.95],
+        4 => [0.25, 0.80, 0.30],
+        5 => [0.75, 0.35, 0.90],
+        _ => [0.55, 0.55, 0.55],
+    };
+    linear.map(linear_to_srgb)
+}
+
 /// sRGB encoding of a linear value in 0..1.
 #[allow(clippy::disallowed_methods)] // rendering only: no simulated state here
 pub fn linear_to_srgb(v: f32) -> u8 {

@@ -116,6 +116,9 @@ pub struct Renderer {
     /// Whether [`Self::frame`] draws the heatmap's legend into the picture
     /// ([`Self::draw_legend`]).
     legend: bool,
+    /// The heatmap's fixed full scale, metres ([`Self::set_heat_scale`]); `None`: the largest
+    /// offset.
+    heat_fixed_m: Option<f32>,
 }
 
 /// The distinct type names of a configuration's block definitions, in first-seen order, and
@@ -333,6 +336,7 @@ impl Renderer {
             refused: None,
             keep_previous: false,
             legend: true,
+            heat_fixed_m: None,
             synced_tick: None,
             content_version: 0,
         }
@@ -342,6 +346,13 @@ impl Renderer {
     /// the sandbox shows it in a panel instead, off the hull).
     pub fn draw_legend(&mut self, on: bool) {
         self.legend = on;
+    }
+
+    /// The heatmap's full scale in [`Self::frame`]: `Some(m)` colours `m` metres red whatever
+    /// the offsets (pictures compare across ticks and runs); `None` (the default) the largest
+    /// offset ([`heat_scale`]).
+    pub fn set_heat_scale(&mut self, fixed_m: Option<f32>) {
+        self.heat_fixed_m = fixed_m;
     }
 
     /// Whether to keep each grid's bones of the previous tick on the GPU too (a second bone
@@ -747,8 +758,10 @@ impl Renderer {
         alpha: f32,
     ) -> image::RgbaImage {
         self.sync(world);
-        let largest = if view == View::Heatmap { largest_offset(world) } else { 0.0 };
-        let scale = heat_scale(largest);
+        let scale = match self.heat_fixed_m {
+            Some(m) => m,
+            None => heat_scale(if view == View::Heatmap { largest_offset(world) } else { 0.0 }),
+        };
         let lines = if view == View::Gizmos { gizmo_lines(world) } else { Vec::new() };
         self.draw_between(camera, view, size, scale, &lines, alpha);
         let mut img = self.read_back();

@@ -25,6 +25,8 @@ struct Shown {
     size: (u32, u32),
     /// Where the picture stands between the last two ticks (1 when paused).
     alpha: f32,
+    /// The heatmap's fixed full scale, metres (`None`: auto).
+    heat_fixed_m: Option<f32>,
 }
 
 /// Where a window's frames go (printed when a `--frames N` run ends).
@@ -164,6 +166,7 @@ impl SandboxApp {
         if vp.shown.as_ref() == Some(&shown) && vp.texture.is_some() {
             return Ok(());
         }
+        r.set_heat_scale(shown.heat_fixed_m);
         let img = r.frame_between(world, &shown.camera, shown.view, shown.size, shown.alpha);
         let ci = ColorImage::from_rgba_unmultiplied(
             [img.width() as usize, img.height() as usize],
@@ -199,6 +202,7 @@ impl SandboxApp {
             view: self.ui.view,
             size: px,
             alpha: self.ui.tick_fraction,
+            heat_fixed_m: self.ui.fixed_heat_scale(),
         };
         let config = self.ui.session.config().clone();
         if let Err(e) = Self::render(

@@ -3,6 +3,7 @@
 //! - [`session`]: the scenario running tick by tick, its controls, journal, export.
 //! - [`journal`]: the session's replay, written by a thread of its own.
 //! - [`tools`]: what a click makes (the scenario runner's own events).
+//! - [`effect`]: what an action did, measured over the tick that applied it.
 //! - [`view`]: orbit camera and picking (the core's cell traversal).
 //! - [`calibration`]: the 16-position calibration sheet.
 //! - [`ui`]: every panel, drawn into an egui `Ui` without a GPU (tested headless).
@@ -10,6 +11,7 @@
 
 pub mod app;
 pub mod calibration;
+pub mod effect;
 pub mod files;
 pub mod journal;
 pub mod session;

@@ -134,6 +134,10 @@ pub struct Session {
     /// A snapshot every [`crate::seek::DEFAULT_KEYFRAME_EVERY`] ticks of this run, for
     /// [`Self::jump_to`].
     keyframes: Vec<crate::seek::Keyframe>,
+    /// What the last tool action did, being measured (see [`Self::measure_next`]).
+    measuring: Option<super::effect::Measuring>,
+    /// The measurement's latest report, until [`Self::take_effect`] takes it.
+    effect: Option<super::effect::Effect>,
 }
 
 impl Session {
@@ -174,6 +178,8 @@ impl Session {
             hash: 0,
             wire,
             keyframes: Vec::new(),
+            measuring: None,
+            effect: None,
         };
         s.hash = s.built.sim.state_hash();
         s.open_journal();
@@ -206,6 +212,7 @@ impl Session {
     fn build(loaded: &LoadedScenario, seed: u64) -> Result<BuiltScenario, ScenarioError> {
         let mut built = build_simulation(loaded, Some(seed))?;
         crate::render::bones::attach(&mut built.sim);
+        super::effect::attach(&mut built.sim);
         add_phase_clock(&mut built.sim);
         Ok(built)
     }
@@ -330,6 +337,22 @@ impl Session {
         self.queued.push(event);
     }
 
+    /// Measures what the next tick does for `tool`'s events on `cell` of `grid` (queue them
+    /// after this): blocks lost, integrity left, bones moved and the largest dent, reported by
+    /// [`Self::take_effect`] once the tick has run (once the round or body in flight is done,
+    /// for Shoot and Throw). A new action replaces the measurement still open.
+    pub fn measure_next(&mut self, tool: super::tools::Tool, grid: GridId, cell: glam::IVec3) {
+        self.measuring =
+            super::effect::Measuring::open(&mut self.built.sim.world, tool, grid, cell);
+        self.effect = None;
+    }
+
+    /// What the last tool action did, once a tick has run since [`Self::measure_next`]
+    /// (each report once; in flight, the final one follows).
+    pub fn take_effect(&mut self) -> Option<super::effect::Effect> {
+        self.effect.take()
+    }
+
     /// Inputs waiting for the next tick.
     pub fn queued(&self) -> &[SimEvent] {
         &self.queued
@@ -361,6 +384,13 @@ impl Session {
         let hash = self.built.sim.state_hash();
         self.hash = hash;
         let tick = t + 1;
+        if let Some(m) = &self.measuring {
+            let effect = m.after_tick(&mut self.built.sim.world, tick);
+            if !effect.in_flight {
+                self.measuring = None;
+            }
+            self.effect = Some(effect);
+        }
         let wire = self.wire.after_tick(&mut self.built.sim, tick, &given);
         if let Some(j) = &mut self.journal {
             if let Some(c) = &config {
@@ -524,6 +554,8 @@ impl Session {
         self.last_config = self.loaded.config.clone();
         self.tuned.clear();
         self.keyframes.clear();
+        self.measuring = None;
+        self.effect = None;
         self.hash = self.built.sim.state_hash();
         self.open_journal_file(same_journal);
         Ok(())
@@ -566,6 +598,7 @@ impl Session {
         }
         let mut sim = seeker.into_simulation();
         crate::render::bones::attach(&mut sim);
+        super::effect::attach(&mut sim);
         add_phase_clock(&mut sim);
         self.built.sim = sim;
         // What clients have is the state jumped to: the next message starts from it.
@@ -577,6 +610,8 @@ impl Session {
         self.keyframes.retain(|k| k.tick <= tick);
         self.tuned.retain(|(at, _)| *at < tick);
         self.queued.clear();
+        self.measuring = None;
+        self.effect = None;
         self.costs.clear();
         self.last_spent = [Duration::ZERO; 7];
         self.accumulator = None;

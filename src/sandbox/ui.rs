@@ -79,6 +79,33 @@ pub const TOOLS_WIDTH: f32 = 250.0;
 /// The tabbed panel's width at the start, in points (as [`TOOLS_WIDTH`]).
 pub const TABS_WIDTH: f32 = 380.0;
 
+/// How the heatmap colours |offset|: blue at 0 m, red at the scale's full value.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum HeatScale {
+    /// Red at the largest offset now (at least 1 cm): the scale follows the hull.
+    #[default]
+    Auto,
+    /// Red at the configuration's `MaxBoneOffset`: pictures of different ticks and runs
+    /// compare colour for colour.
+    MaxBoneOffset,
+    /// Red at a length the designer types, in metres ([`SandboxUi::heat_typed`]).
+    Typed,
+}
+
+impl HeatScale {
+    /// Every choice with its label in the legend's menu.
+    pub const ALL: [(HeatScale, &'static str); 3] = [
+        (HeatScale::Auto, "auto (largest offset now)"),
+        (HeatScale::MaxBoneOffset, "0 … MaxBoneOffset"),
+        (HeatScale::Typed, "typed (metres)"),
+    ];
+
+    /// The menu label.
+    pub fn label(self) -> &'static str {
+        Self::ALL.iter().find(|(c, _)| *c == self).map_or("", |(_, l)| l)
+    }
+}
+
 /// A/B compare: the same inputs under configuration B.
 pub struct Compare {
     /// Configuration B.
@@ -171,6 +198,12 @@ pub struct SandboxUi {
     /// The (world generation, tick) [`Self::heat_scale_m`] was measured at: measured again
     /// only when either changes (it reads every bone).
     heat_scale_of: Option<(u64, u64)>,
+    /// How the heatmap is scaled (the legend's menu).
+    pub heat_scale_choice: HeatScale,
+    /// The typed full scale, metres, as typed ([`HeatScale::Typed`]).
+    pub heat_typed: String,
+    /// The last typed full scale that was a length above 0, metres.
+    pub heat_typed_m: f32,
 }
 
 impl SandboxUi {
@@ -214,6 +247,9 @@ impl SandboxUi {
             layout: PanelRects::default(),
             heat_scale_m: None,
             heat_scale_of: None,
+            heat_scale_choice: HeatScale::Auto,
+            heat_typed: "0.25".into(),
+            heat_typed_m: 0.25,
         }
     }
 
@@ -223,6 +259,7 @@ impl SandboxUi {
         match act(self.tool, &self.params, hit, eye, self.session.config()) {
             ToolAction::Events(events) => {
                 let n = events.len();
+                self.session.measure_next(self.tool, hit.grid, hit.cell);
                 for e in events {
                     self.session.queue(e);
                 }
@@ -235,6 +272,7 @@ impl SandboxUi {
                 if !self.session.playing {
                     // Paused, a click still shows its effect: one tick runs.
                     self.session.step();
+                    self.show_effect();
                 }
             }
             ToolAction::Place(spec) => match with_block(&self.session.loaded, hit.grid, spec) {
@@ -258,6 +296,14 @@ impl SandboxUi {
         }
     }
 
+    /// Puts what the last tool action did on the status line, once a tick has measured it
+    /// (see [`Session::measure_next`]).
+    pub fn show_effect(&mut self) {
+        if let Some(e) = self.session.take_effect() {
+            self.status = e.text();
+        }
+    }
+
     /// Per-frame logic: runs ticks for `dt` seconds, applies the draft, polls files.
     pub fn logic(&mut self, dt: f64, now: f64) {
         self.logic_with(dt, now, |_| {});
@@ -274,6 +320,7 @@ impl SandboxUi {
         self.apply_draft();
         let (_, alpha) = self.session.advance_with(dt, |s| after_tick(&mut s.built.sim.world));
         self.tick_fraction = alpha;
+        self.show_effect();
         if self.session.take_stopped() {
             let end = self.session.end_tick();
             self.status = format!(
@@ -701,6 +748,9 @@ impl SandboxUi {
         if self.view != View::Heatmap {
             self.heat_scale_m = None;
             self.heat_scale_of = None;
+        } else if let Some(fixed) = self.fixed_heat_scale() {
+            self.heat_scale_m = Some(fixed);
+            self.heat_scale_of = None;
         } else if self.heat_scale_of != Some((self.generation, self.session.tick())) {
             self.heat_scale_of = Some((self.generation, self.session.tick()));
             self.heat_scale_m = Some(crate::render::renderer::heat_scale(
@@ -717,7 +767,11 @@ impl SandboxUi {
             .show(ui, |ui| {
                 if let Some(scale) = self.heat_scale_m {
                     egui::Panel::bottom("legend").show(ui, |ui| {
-                        self.layout.legend = Some(heat_legend_ui(ui, scale));
+                        self.layout.legend = Some(self.heat_legend_ui(ui, scale));
+                    });
+                } else if self.view == View::Cause {
+                    egui::Panel::bottom("legend").show(ui, |ui| {
+                        self.layout.legend = Some(cause_legend_ui(ui));
                     });
                 }
                 egui::ScrollArea::both()
@@ -751,6 +805,81 @@ impl SandboxUi {
         });
         self.layout.viewport = central.response.rect;
         size
+    }
+
+    /// The heatmap's full scale when it is fixed (`MaxBoneOffset` or typed), metres; `None`
+    /// on auto.
+    pub fn fixed_heat_scale(&self) -> Option<f32> {
+        match self.heat_scale_choice {
+            HeatScale::Auto => None,
+            HeatScale::MaxBoneOffset => {
+                Some(self.session.config().bone_deformation.max_bone_offset_m.max(0.001))
+            }
+            HeatScale::Typed => Some(self.heat_typed_m.max(0.001)),
+        }
+    }
+
+    /// The heatmap's legend: a colour bar from 0 to `scale_m`, labelled in metres, and the
+    /// menu choosing the scale (auto, `MaxBoneOffset`, typed). Returns where it went.
+    fn heat_legend_ui(&mut self, ui: &mut egui::Ui, scale_m: f32) -> Rect {
+        let max_offset = self.session.config().bone_deformation.max_bone_offset_m;
+        ui.vertical(|ui| {
+            ui.label("Heatmap: |offset| from rest");
+            heat_bar_ui(ui, scale_m);
+            ui.horizontal_wrapped(|ui| {
+                egui::ComboBox::new("heat_scale", "heatmap scale")
+                    .selected_text(self.heat_scale_choice.label())
+                    .show_ui(ui, |ui| {
+                        for (c, l) in HeatScale::ALL {
+                            ui.selectable_value(&mut self.heat_scale_choice, c, l);
+                        }
+                    })
+                    .response
+                    .on_hover_text(
+                        "auto: red at the largest offset now (moves as the hull dents); fixed: \
+                         red at MaxBoneOffset or at the length typed, so pictures compare",
+                    );
+            });
+            match self.heat_scale_choice {
+                HeatScale::Auto => {
+                    ui.weak(format!(
+                        "red at the largest offset now, {}",
+                        crate::render::legend::format_metres(scale_m)
+                    ));
+                }
+                HeatScale::MaxBoneOffset => {
+                    ui.weak(format!(
+                        "red at MaxBoneOffset, {}",
+                        crate::render::legend::format_metres(max_offset)
+                    ));
+                }
+                HeatScale::Typed => {
+                    ui.horizontal(|ui| {
+                        ui.label("red at");
+                        let r = ui.add(
+                            egui::TextEdit::singleline(&mut self.heat_typed).desired_width(60.0),
+                        );
+                        r.accessible_name("heatmap scale in metres")
+                            .on_hover_text("the length coloured red, metres (above 0)");
+                        ui.label("m");
+                    });
+                    match self.heat_typed.trim().parse::<f32>() {
+                        Ok(v) if v.is_finite() && v > 0.0 => self.heat_typed_m = v,
+                        _ => {
+                            ui.colored_label(
+                                Color32::from_rgb(230, 80, 60),
+                                format!(
+                                    "expected a length in metres above 0; using {}",
+                                    crate::render::legend::format_metres(self.heat_typed_m)
+                                ),
+                            );
+                        }
+                    }
+                }
+            }
+        })
+        .response
+        .rect
     }
 
     fn controls_ui(&mut self, ui: &mut egui::Ui) {
@@ -2024,30 +2153,46 @@ pub fn help_ui(ui: &mut egui::Ui) {
     }
 }
 
-/// The heatmap's legend: a colour bar from 0 to `scale_m` (the largest offset), labelled in
-/// metres. Returns where it went.
-fn heat_legend_ui(ui: &mut egui::Ui, scale_m: f32) -> Rect {
+/// The cause view's legend: each trigger's colour and name (and never moved). Returns where
+/// it went.
+fn cause_legend_ui(ui: &mut egui::Ui) -> Rect {
     ui.vertical(|ui| {
-        ui.label("Heatmap: offset from rest");
-        let w = ui.available_width().max(32.0);
-        let (bar, _) = ui.allocate_exact_size(Vec2::new(w, 12.0), Sense::hover());
-        let p = ui.painter_at(bar);
-        let n = 32;
-        for i in 0..n {
-            let x0 = bar.min.x + bar.width() * i as f32 / n as f32;
-            let x1 = bar.min.x + bar.width() * (i + 1) as f32 / n as f32;
-            let cell = Rect::from_min_max(Pos2::new(x0, bar.min.y), Pos2::new(x1, bar.max.y));
-            p.rect_filled(cell, 0.0, heat((i as f32 + 0.5) / n as f32));
-        }
-        ui.horizontal(|ui| {
-            ui.monospace("0 m");
-            ui.with_layout(egui::Layout::right_to_left(egui::Align::Center), |ui| {
-                ui.monospace(crate::render::legend::format_metres(scale_m));
+        ui.label("Cause: the trigger that last moved each bone");
+        let mut rows: Vec<(&str, [u8; 3])> = Trigger::ALL
+            .iter()
+            .map(|t| (t.label(), crate::render::legend::cause_colour(t.code() as u32)))
+            .collect();
+        rows.push(("never moved", crate::render::legend::cause_colour(0)));
+        for (name, [r, g, b]) in rows {
+            ui.horizontal(|ui| {
+                let (sw, _) = ui.allocate_exact_size(Vec2::new(14.0, 14.0), Sense::hover());
+                ui.painter().rect_filled(sw, 2.0, Color32::from_rgb(r, g, b));
+                ui.label(name);
             });
-        });
+        }
     })
     .response
     .rect
+}
+
+/// The heatmap's colour bar from 0 to `scale_m`, its ends labelled in metres.
+fn heat_bar_ui(ui: &mut egui::Ui, scale_m: f32) {
+    let w = ui.available_width().max(32.0);
+    let (bar, _) = ui.allocate_exact_size(Vec2::new(w, 12.0), Sense::hover());
+    let p = ui.painter_at(bar);
+    let n = 32;
+    for i in 0..n {
+        let x0 = bar.min.x + bar.width() * i as f32 / n as f32;
+        let x1 = bar.min.x + bar.width() * (i + 1) as f32 / n as f32;
+        let cell = Rect::from_min_max(Pos2::new(x0, bar.min.y), Pos2::new(x1, bar.max.y));
+        p.rect_filled(cell, 0.0, heat((i as f32 + 0.5) / n as f32));
+    }
+    ui.horizontal(|ui| {
+        ui.monospace("0 m");
+        ui.with_layout(egui::Layout::right_to_left(egui::Align::Center), |ui| {
+            ui.monospace(crate::render::legend::format_metres(scale_m));
+        });
+    });
 }
 
 /// The shortcuts, as the help panel and docs/sandbox.md list them.
