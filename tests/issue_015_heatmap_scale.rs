@@ -74,7 +74,7 @@ fn a_typed_scale_is_used_and_a_bad_one_is_refused() {
     h.run_steps(2);
     h.get_by_label("heatmap scale").click();
     h.run_steps(2);
-    h.get_by_label("typed (metres)").click();
+    h.get_by_label("typed (m)").click();
     h.run_steps(3);
     // The field starts at 0.25 m.
     assert_eq!(h.state().heat_scale_m, Some(0.25));
@@ -114,4 +114,43 @@ fn the_cause_view_has_a_legend_of_trigger_colours() {
     }
     // The colours are the shader's (sRGB of its linear values).
     assert_eq!(dentlab::render::legend::cause_colour(1), [243, 124, 108]);
+}
+
+mod render_support;
+
+/// The renderer's side: a fixed scale equal to the auto one draws the same picture, bit for
+/// bit; `MaxBoneOffset` (1 m, over three times the dent) draws the dent cooler (less red).
+#[test]
+fn the_renderer_draws_the_heatmap_on_the_scale_it_is_given() {
+    use dentlab::render::renderer::{heat_scale, largest_offset};
+    let Some(gpu) =
+        dentlab::render::gpu_or_skip("the_renderer_draws_the_heatmap_on_the_scale_it_is_given")
+    else {
+        return;
+    };
+    let mut ui =
+        SandboxUi::new(Session::new(default_scenario(), None, None).expect("session"), None);
+    ui.tool = Tool::Destroy;
+    ui.click(&roof(12, 8));
+    let config = ui.session.config().clone();
+    let cam = ui.orbit.camera();
+    let world = &mut ui.session.built.sim.world;
+    let auto = heat_scale(largest_offset(world));
+    assert!(auto > 0.01 && auto < 1.0 / 3.0, "{auto}");
+    let mut r = render_support::renderer(gpu, &config);
+    r.draw_legend(false);
+    let size = (320, 240);
+    let a = r.frame(world, &cam, View::Heatmap, size);
+    r.set_heat_scale(Some(auto));
+    let same = r.frame(world, &cam, View::Heatmap, size);
+    assert!(a == same, "a fixed scale equal to the auto one draws the same picture");
+    r.set_heat_scale(Some(1.0));
+    let fixed = r.frame(world, &cam, View::Heatmap, size);
+    let reddest = |img: &image::RgbaImage| img.pixels().map(|p| p.0[0]).max().unwrap_or(0);
+    assert!(
+        reddest(&fixed) < reddest(&a),
+        "on 0 … 1 m the dent is less red: {} vs {}",
+        reddest(&fixed),
+        reddest(&a)
+    );
 }

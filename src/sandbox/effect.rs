@@ -4,7 +4,8 @@
 //!
 //! The bones compared are only those the simulation wrote while the measurement was open (the
 //! boxes `BoneStorage` logs as touched, copied by [`attach`]'s systems), so a measurement costs
-//! what the action touched, not a walk of the grid. The round a Shoot fired keeps the
+//! what the action touched, not a walk of the grid (the grid's bones are copied once when the
+//! measurement opens: a copy, not a walk). The round a Shoot fired keeps the
 //! measurement open while it flies (until it is spent or out of range); the body a Throw threw
 //! until its first contact (a bone moved or a block lost) or until it is gone; either at most
 //! [`EFFECT_MAX_TICKS`] ticks. Nothing here writes simulated state.

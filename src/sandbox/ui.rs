@@ -95,9 +95,9 @@ pub enum HeatScale {
 impl HeatScale {
     /// Every choice with its label in the legend's menu.
     pub const ALL: [(HeatScale, &'static str); 3] = [
-        (HeatScale::Auto, "auto (largest offset now)"),
+        (HeatScale::Auto, "auto"),
         (HeatScale::MaxBoneOffset, "0 … MaxBoneOffset"),
-        (HeatScale::Typed, "typed (metres)"),
+        (HeatScale::Typed, "typed (m)"),
     ];
 
     /// The menu label.
