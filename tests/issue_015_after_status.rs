@@ -195,3 +195,21 @@ fn a_throw_says_what_its_first_contact_did_within_a_few_ticks() {
         format!("throw: 0 blocks lost, {moved} bones moved, largest dent {largest:.3} m")
     );
 }
+
+#[test]
+fn an_explosion_says_what_it_destroyed_and_moved() {
+    let mut ui = new_ui();
+    let (blocks, before) = grid_state(&mut ui);
+    let mut h = harness(ui);
+    click(&mut h, Tool::Explosion, roof(12, 8));
+    let (blocks_after, after) = grid_state(h.state_mut());
+    let (moved, largest) = full_walk(&before, &after);
+    assert!(moved > 0 && blocks_after < blocks);
+    assert_eq!(
+        h.state().status,
+        format!(
+            "explode: {} blocks lost, {moved} bones moved, largest dent {largest:.3} m",
+            blocks - blocks_after
+        )
+    );
+}
