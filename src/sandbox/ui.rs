@@ -736,9 +736,10 @@ impl SandboxUi {
                         "cursor: grid {} cell {} at ({:.2}, {:.2}, {:.2}) m",
                         h.grid.0,
                         cell_text(h.cell),
-                        h.point.x,
-                        h.point.y,
-                        h.point.z
+                        // No "-0.00" for a point a hair below a face's plane.
+                        shown(h.point.x),
+                        shown(h.point.y),
+                        shown(h.point.z)
                     ));
                 }
             });
@@ -1972,6 +1973,11 @@ fn corner_diagram(ui: &mut egui::Ui) {
         }
     }
     ui.weak("the corner's offset (ou across, ov up) in quarter cells from a bone, and the table key it uses");
+}
+
+/// `v` as shown to two decimals: 0 for what would print as "-0.00".
+fn shown(v: f32) -> f32 {
+    if v.abs() < 0.005 { 0.0 } else { v }
 }
 
 /// A cell as a person reads it: its index on the 0.25 m grid and where its minimum corner is.
