@@ -57,6 +57,9 @@ fn after_reset_b_runs_again_and_follows_a_with_both_hashes() {
     h.state_mut().draft.bone_deformation.max_bone_offset_m = 0.5;
     h.run_steps(2);
     h.key_press(egui::Key::R);
+    h.run_steps(3);
+    // A tuning change is work not exported: Reset asks first; its own Reset confirms.
+    h.get_all_by_label("Reset").last().unwrap().click();
     h.run_steps(2);
     step(&mut h);
     step(&mut h);

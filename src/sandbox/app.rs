@@ -90,6 +90,8 @@ pub struct SandboxApp {
     /// Write a screenshot of the whole window here before exiting.
     pub exit_screenshot: Option<PathBuf>,
     screenshot_asked: bool,
+    /// The designer confirmed quitting (or nothing needed confirming): let the window close.
+    quitting: bool,
     shot: Option<std::sync::mpsc::Receiver<std::sync::Arc<ColorImage>>>,
     last_time: Option<f64>,
     /// Frame timing (printed at the end of a `--frames` run).
@@ -110,6 +112,7 @@ impl SandboxApp {
             exit_after: None,
             exit_screenshot: None,
             screenshot_asked: false,
+            quitting: false,
             shot: None,
             last_time: None,
             stats: FrameStats::default(),
@@ -187,6 +190,18 @@ impl SandboxApp {
         let ppp = ctx.pixels_per_point();
         let px = ((size.x * ppp).round().max(16.0) as u32, (size.y * ppp).round().max(16.0) as u32);
         let req = std::mem::take(&mut self.ui.requests);
+        if req.quit {
+            self.quitting = true;
+            ctx.send_viewport_cmd(egui::ViewportCommand::Close);
+        }
+        // The window's close button asks first, as Ctrl+Q does, while work is not exported.
+        if ctx.input(|i| i.viewport().close_requested())
+            && !self.quitting
+            && self.exit_after.is_none()
+            && !self.ui.ask_quit()
+        {
+            ctx.send_viewport_cmd(egui::ViewportCommand::CancelClose);
+        }
         if req.rebuild {
             // Block definitions may have changed: a new renderer with their textures.
             self.a.renderer = None;

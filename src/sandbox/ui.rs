@@ -132,6 +132,17 @@ pub struct Requests {
     pub calibration_sheet: bool,
     /// The scenario or blocks changed: rebuild GPU state.
     pub rebuild: bool,
+    /// Close the window (the designer quit, or confirmed quitting).
+    pub quit: bool,
+}
+
+/// An action that drops work not exported, waiting for the designer to confirm it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Confirm {
+    /// Reset to the scenario's start.
+    Reset,
+    /// Quit the sandbox.
+    Quit,
 }
 
 /// The sandbox, minus the GPU.
@@ -190,6 +201,11 @@ pub struct SandboxUi {
     pub files_dir: String,
     /// The timeline's tick field (Jump goes there).
     pub jump_field: u64,
+    /// Whether the designer changed the session (a tool, tuning, a placed block) since it
+    /// started or was last exported or saved: Reset and quitting ask first while it is.
+    pub unexported: bool,
+    /// The question being asked, if any.
+    pub confirm: Option<Confirm>,
     /// Where the last frame put the panels.
     pub layout: PanelRects,
     /// The heatmap's full scale in metres (the largest offset, at least 1 cm), kept while the
@@ -244,6 +260,8 @@ impl SandboxUi {
             tick_fraction: 1.0,
             files_dir: ".".into(),
             jump_field: 0,
+            unexported: false,
+            confirm: None,
             layout: PanelRects::default(),
             heat_scale_m: None,
             heat_scale_of: None,
@@ -255,6 +273,9 @@ impl SandboxUi {
 
     /// Does what a click with the current tool on `hit` does.
     pub fn click(&mut self, hit: &Hit) {
+        if self.tool != Tool::Inspect {
+            self.unexported = true;
+        }
         let eye = self.orbit.camera().eye;
         match act(self.tool, &self.params, hit, eye, self.session.config()) {
             ToolAction::Events(events) => {
@@ -376,6 +397,7 @@ impl SandboxUi {
                 let blocks_changed = self.draft.blocks != self.session.config().blocks;
                 match self.session.set_config(self.draft.clone()) {
                     Ok(()) => {
+                        self.unexported = true;
                         self.draft_of = self.draft.clone();
                         self.draft_error = None;
                         if blocks_changed {
@@ -461,6 +483,8 @@ impl SandboxUi {
         let snap = crate::snapshot::Snapshot::capture(&mut self.session.built.sim);
         match crate::snapshot::save_state(&p, &snap) {
             Ok(n) => {
+                // The dented world is kept: nothing to ask about before Reset or quitting.
+                self.unexported = false;
                 self.status =
                     format!("state at tick {} saved to {} ({n} bytes)", snap.tick, p.display())
             }
@@ -488,6 +512,68 @@ impl SandboxUi {
             }
             Err(e) => self.status = format!("load state failed: {e}"),
         }
+    }
+
+    /// Reset as the designer asks for it (button or R): at once when nothing is unexported,
+    /// else after a question.
+    pub fn ask_reset(&mut self) {
+        if self.unexported {
+            self.confirm = Some(Confirm::Reset);
+        } else {
+            self.reset();
+        }
+    }
+
+    /// Quit as the designer asks for it (Ctrl+Q or the window's close button): at once when
+    /// nothing is unexported, else after a question. Returns whether to close now.
+    pub fn ask_quit(&mut self) -> bool {
+        if self.unexported {
+            self.confirm = Some(Confirm::Quit);
+            false
+        } else {
+            true
+        }
+    }
+
+    /// The question of [`Self::confirm`], answered by its buttons.
+    fn confirm_ui(&mut self, ctx: &egui::Context) {
+        let Some(what) = self.confirm else { return };
+        let (title, text, yes) = match what {
+            Confirm::Reset => (
+                "Reset?",
+                "Reset drops what was done since the start (the journal keeps it; Export \
+                 writes it as a scenario).",
+                "Reset",
+            ),
+            Confirm::Quit => (
+                "Quit?",
+                "This session has changes not exported (the journal keeps them; Export writes \
+                 them as a scenario).",
+                "Quit",
+            ),
+        };
+        egui::Window::new(title).collapsible(false).resizable(false).show(ctx, |ui| {
+            ui.label(text);
+            ui.horizontal(|ui| {
+                if ui.button("Export first").clicked() {
+                    self.export();
+                    self.confirm = None;
+                }
+                if ui.button(yes).clicked() {
+                    self.confirm = None;
+                    match what {
+                        Confirm::Reset => {
+                            self.reset();
+                            self.unexported = false;
+                        }
+                        Confirm::Quit => self.requests.quit = true,
+                    }
+                }
+                if ui.button("Cancel").clicked() {
+                    self.confirm = None;
+                }
+            });
+        });
     }
 
     /// Back to the scenario's start.
@@ -536,6 +622,7 @@ impl SandboxUi {
         let path = super::files::unique_path(&dir, &stem, "ron");
         match crate::output::write_atomic(&path, self.session.export_scenario().as_bytes()) {
             Ok(()) => {
+                self.unexported = false;
                 self.status = format!("exported the session as {}", path.display());
                 Some(path)
             }
@@ -602,7 +689,10 @@ impl SandboxUi {
             self.session.step();
         }
         if pressed(Key::R) {
-            self.reset();
+            self.ask_reset();
+        }
+        if ctx.input(|i| i.modifiers.command && i.key_pressed(Key::Q)) && self.ask_quit() {
+            self.requests.quit = true;
         }
         if pressed(Key::F) {
             self.frame_grid();
@@ -722,6 +812,7 @@ impl SandboxUi {
     ) -> Vec2 {
         let ctx = ui.ctx().clone();
         self.keys(&ctx);
+        self.confirm_ui(&ctx);
         egui::Panel::top("controls").show(ui, |ui| self.controls_ui(ui));
         egui::Panel::bottom("status").show(ui, |ui| {
             ui.horizontal(|ui| {
@@ -898,8 +989,11 @@ impl SandboxUi {
                 s.playing = false;
                 s.step();
             }
-            if ui.button("Reset").on_hover_text("back to the scenario's start (R)").clicked() {
-                self.reset();
+            let reset = ui.button("Reset").on_hover_text(
+                "back to the scenario's start (R; asks first when there is work not exported)",
+            );
+            if reset.clicked() {
+                self.ask_reset();
             }
             let s = &mut self.session;
             ui.add(
@@ -2206,7 +2300,7 @@ pub const HELP: &[(&str, &str)] = &[
     ("Space", "play / pause"),
     (". or N", "one tick"),
     ("[ ]", "half / double speed"),
-    ("R", "reset to the scenario's start (new journal)"),
+    ("R", "reset to the scenario's start (new journal; asks first when work is not exported)"),
     ("F", "frame the grid"),
     ("V", "next view: shaded, heatmap, gizmos, wireframe, cause"),
     ("P", "screenshot of the viewport (PNG)"),
@@ -2220,6 +2314,7 @@ pub const HELP: &[(&str, &str)] = &[
     ("wheel, + / -", "zoom"),
     ("arrows", "orbit"),
     ("F1 or H", "this help"),
+    ("Ctrl+Q", "quit (asks first when work is not exported, as the window's close button does)"),
 ];
 
 /// Validation issues, one `path: message` a line.
