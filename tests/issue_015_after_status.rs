@@ -14,24 +14,11 @@ use dentlab_components::bones::BoneStorage;
 use dentlab_components::grid::{BlockGrid, GridId};
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
-use glam::{IVec3, Vec3};
+use glam::IVec3;
 use std::collections::BTreeSet;
 
 mod sandbox_support;
-use sandbox_support::harness;
-
-/// A cell on the hull's roof (z = 6.5 m): its block is the 1 m light armour block at
-/// (12, 8, 22).
-fn roof(x: i32, y: i32) -> Hit {
-    let cell = IVec3::new(x, y, 25);
-    Hit {
-        grid: GridId(0),
-        cell,
-        point: cell.as_vec3() * 0.25 + Vec3::new(0.125, 0.125, 0.25),
-        normal: Vec3::Z,
-        distance: 10.0,
-    }
-}
+use sandbox_support::{harness, roof};
 
 fn new_ui() -> SandboxUi {
     SandboxUi::new(Session::new(default_scenario(), None, None).expect("session"), None)

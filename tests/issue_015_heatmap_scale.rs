@@ -9,24 +9,10 @@ use dentlab::sandbox::default_scenario;
 use dentlab::sandbox::session::Session;
 use dentlab::sandbox::tools::Tool;
 use dentlab::sandbox::ui::{HeatScale, SandboxUi};
-use dentlab::sandbox::view::Hit;
-use dentlab_components::grid::GridId;
 use egui_kittest::kittest::Queryable;
-use glam::{IVec3, Vec3};
 
 mod sandbox_support;
-use sandbox_support::harness;
-
-fn roof(x: i32, y: i32) -> Hit {
-    let cell = IVec3::new(x, y, 25);
-    Hit {
-        grid: GridId(0),
-        cell,
-        point: cell.as_vec3() * 0.25 + Vec3::new(0.125, 0.125, 0.25),
-        normal: Vec3::Z,
-        distance: 10.0,
-    }
-}
+use sandbox_support::{harness, roof};
 
 fn heatmap_ui() -> SandboxUi {
     let mut ui =

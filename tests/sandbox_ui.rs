@@ -6,14 +6,14 @@ use dentlab::runner::{RunOptions, run_scenario};
 use dentlab::sandbox::session::Session;
 use dentlab::sandbox::tools::{Tool, ToolAction, act};
 use dentlab::sandbox::ui::{SandboxUi, Tab};
-use dentlab::sandbox::view::{Hit, OrbitCamera, pick, ray_through};
+use dentlab::sandbox::view::{OrbitCamera, pick, ray_through};
 use dentlab::sandbox::{default_scenario, tools::ToolParams};
 use dentlab_systems::prelude::*;
 use egui_kittest::kittest::Queryable;
 use glam::{IVec3, Vec2, Vec3};
 
 mod sandbox_support;
-use sandbox_support::harness;
+use sandbox_support::{harness, hit_at};
 
 fn temp(name: &str) -> std::path::PathBuf {
     let dir = std::env::temp_dir().join(format!("dentlab-sandbox-test-{}", std::process::id()));
@@ -22,16 +22,6 @@ fn temp(name: &str) -> std::path::PathBuf {
     let path = dir.join(name);
     let _ = std::fs::remove_file(&path);
     path
-}
-
-fn hit_at(cell: IVec3) -> Hit {
-    Hit {
-        grid: GridId(0),
-        cell,
-        point: cell.as_vec3() * 0.25 + Vec3::new(0.125, 0.125, 0.25),
-        normal: Vec3::Z,
-        distance: 10.0,
-    }
 }
 
 #[test]

@@ -35,26 +35,26 @@ pub struct EffectTouched {
     pub boxes: Vec<(Entity, IVec3, IVec3)>,
 }
 
-fn record_touched(mut log: ResMut<EffectTouched>, grids: Query<(Entity, &BoneStorage)>) {
+/// Copies every grid's boxes that `boxes` reads into the log, while a measurement is open.
+fn record(
+    log: &mut EffectTouched,
+    grids: &Query<(Entity, &BoneStorage)>,
+    boxes: fn(&BoneStorage) -> &[(IVec3, IVec3)],
+) {
     if !log.on {
         return;
     }
-    for (e, bones) in &grids {
-        for &(lo, hi) in bones.touched() {
-            log.boxes.push((e, lo, hi));
-        }
+    for (e, bones) in grids {
+        log.boxes.extend(boxes(bones).iter().map(|&(lo, hi)| (e, lo, hi)));
     }
 }
 
+fn record_touched(mut log: ResMut<EffectTouched>, grids: Query<(Entity, &BoneStorage)>) {
+    record(&mut log, &grids, BoneStorage::touched);
+}
+
 fn record_settled(mut log: ResMut<EffectTouched>, grids: Query<(Entity, &BoneStorage)>) {
-    if !log.on {
-        return;
-    }
-    for (e, bones) in &grids {
-        for &(lo, hi) in bones.settled() {
-            log.boxes.push((e, lo, hi));
-        }
-    }
+    record(&mut log, &grids, BoneStorage::settled);
 }
 
 /// Adds the systems that copy each tick's touched boxes into [`EffectTouched`] while a

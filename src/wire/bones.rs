@@ -93,6 +93,20 @@ pub fn chunk_and_local(b: IVec3) -> (IVec3, usize) {
     (c, ((l.z * EDGE + l.y) * EDGE + l.x) as usize)
 }
 
+/// Bones (in chunk order) grouped into runs of one chunk each: the chunk and its bones'
+/// local indices, as both encodings write them.
+fn chunk_runs(bones: &[(IVec3, [i8; 3])]) -> Vec<(IVec3, Vec<usize>)> {
+    let mut runs: Vec<(IVec3, Vec<usize>)> = Vec::new();
+    for (b, _) in bones {
+        let (c, l) = chunk_and_local(*b);
+        match runs.last_mut() {
+            Some((lc, ls)) if *lc == c => ls.push(l),
+            _ => runs.push((c, vec![l])),
+        }
+    }
+    runs
+}
+
 /// The ordering key of a chunk: (z, y, x).
 pub fn chunk_key(c: IVec3) -> (i32, i32, i32) {
     (c.z, c.y, c.x)
@@ -123,15 +137,7 @@ fn encode_body(msg: &BoneMessage, w: &mut Writer) {
     w.varint(msg.grids.len() as u64);
     for g in &msg.grids {
         w.varint(u64::from(g.grid));
-        // Chunks and their runs.
-        let mut runs: Vec<(IVec3, Vec<usize>)> = Vec::new();
-        for (b, _) in &g.bones {
-            let (c, l) = chunk_and_local(*b);
-            match runs.last_mut() {
-                Some((lc, ls)) if *lc == c => ls.push(l),
-                _ => runs.push((c, vec![l])),
-            }
-        }
+        let runs = chunk_runs(&g.bones);
         w.varint(runs.len() as u64);
         let mut prev = IVec3::ZERO;
         for (c, ls) in &runs {
@@ -271,14 +277,7 @@ fn encode_body_coded(msg: &BoneMessage, mode: u32) -> Vec<u8> {
         m.grid_gap
             .put(&mut e, prev_grid.map_or(g.grid, |p| g.grid.wrapping_sub(p).wrapping_sub(1)));
         prev_grid = Some(g.grid);
-        let mut runs: Vec<(IVec3, Vec<usize>)> = Vec::new();
-        for (b, _) in &g.bones {
-            let (c, l) = chunk_and_local(*b);
-            match runs.last_mut() {
-                Some((lc, ls)) if *lc == c => ls.push(l),
-                _ => runs.push((c, vec![l])),
-            }
-        }
+        let runs = chunk_runs(&g.bones);
         m.chunks.put(&mut e, runs.len() as u32);
         let mut prev = IVec3::ZERO;
         for (c, ls) in &runs {
