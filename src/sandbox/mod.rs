@@ -6,7 +6,10 @@
 //! - [`effect`]: what an action did, measured over the tick that applied it.
 //! - [`view`]: orbit camera and picking (the core's cell traversal).
 //! - [`calibration`]: the 16-position calibration sheet.
-//! - [`ui`]: every panel, drawn into an egui `Ui` without a GPU (tested headless).
+//! - [`ui`]: every panel, drawn into an egui `Ui` without a GPU (tested headless), one module
+//!   per panel over the shared `SandboxUi` state: `commands` (keys, buttons, files), `controls`
+//!   (the top bar), `tools` (the tool panel, legends), `tuning`, `calibration`, `inspect`,
+//!   `compare`, `help` (the tabs), `viewport` (the picture and its overlays).
 //! - [`app`]: the eframe window; the viewport is the offscreen renderer's picture.
 
 pub mod app;
