@@ -129,10 +129,7 @@ fn ten_minutes_of_tools_tuning_and_views_replay_bit_for_bit() {
     let hash = ui.session.hash;
     let path = ui.session.current_journal().expect("a journal");
     // Finishing the session finishes its journal.
-    drop(std::mem::replace(
-        &mut ui.session,
-        Session::new(default_scenario(), None, None).unwrap(),
-    ));
+    drop(std::mem::replace(&mut ui.session, Session::new(default_scenario(), None, None).unwrap()));
     let replay = load_replay(&path).unwrap();
     assert_eq!(replay.ticks.len() as u64, ticks);
     let check = check_replay(&replay).unwrap();
