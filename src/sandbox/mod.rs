@@ -2,8 +2,10 @@
 //!
 //! - [`session`]: the scenario running tick by tick, its controls, journal, export.
 //! - [`journal`]: the session's replay, written by a thread of its own.
+//! - [`open`]: the files File › Open and a drop open (scenarios, replays, snapshots).
 //! - [`tools`]: what a click makes (the scenario runner's own events).
 //! - [`effect`]: what an action did, measured over the tick that applied it.
+//! - [`undo`]: undo and redo of the designer's actions.
 //! - [`view`]: orbit camera and picking (the core's cell traversal).
 //! - [`calibration`]: the 16-position calibration sheet.
 //! - [`ui`]: every panel, drawn into an egui `Ui` without a GPU (tested headless), one module
@@ -17,9 +19,11 @@ pub mod calibration;
 pub mod effect;
 pub mod files;
 pub mod journal;
+pub mod open;
 pub mod session;
 pub mod tools;
 pub mod ui;
+pub mod undo;
 pub mod view;
 
 use crate::scenario::{LoadedScenario, ScenarioError, load_scenario, parse_scenario};

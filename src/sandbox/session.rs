@@ -89,7 +89,7 @@ pub struct Session {
     next_config: usize,
     /// A replay's inputs and configuration changes, the timeline again after every reset.
     replay_timeline: Option<ReplayTimeline>,
-    queued: Vec<SimEvent>,
+    pub(super) queued: Vec<SimEvent>,
     /// Every tick run since the last reset, with the inputs it got: the session as a replay.
     pub recorded: Vec<RecordedTick>,
     journal: Option<Journal>,
@@ -126,7 +126,9 @@ pub struct Session {
     /// starts from the run's start configuration with these applied, and a re-run after an
     /// edit makes them again on their ticks; the scenario's own `Configure` events come from
     /// its timeline either way).
-    tuned: Vec<(u64, ConfigSections)>,
+    pub(super) tuned: Vec<(u64, ConfigSections)>,
+    /// The designer's actions, for undo and redo (`super::undo`).
+    pub(super) history: super::undo::History,
     /// The last tick's state hash.
     pub hash: u64,
     /// Encodes every tick for clients, for the cost panel (`crate::wire`).
@@ -175,6 +177,7 @@ impl Session {
             last_spent: [Duration::ZERO; 7],
             last_config,
             tuned: Vec::new(),
+            history: Default::default(),
             hash: 0,
             wire,
             keyframes: Vec::new(),
@@ -301,7 +304,24 @@ impl Session {
     /// at its place (placed blocks refer to their type by place); at tick 0 such a change
     /// rebuilds the world from the scenario (types found by name and size again), and fails
     /// when the scenario cannot be built under it. Nothing changes on an error.
+    ///
+    /// A change is an action of the designer's (undo takes it back; the changes until
+    /// [`Self::close_action`] are one action).
     pub fn set_config(&mut self, config: SimulationConfiguration) -> Result<(), ValidationErrors> {
+        if *self.config() == config {
+            return Ok(());
+        }
+        let (before, tuned) = (self.config().clone(), self.tuned.len());
+        self.apply_config(config)?;
+        self.record_tuning(before, tuned);
+        Ok(())
+    }
+
+    /// [`Self::set_config`], not recorded as an action.
+    pub(super) fn apply_config(
+        &mut self,
+        config: SimulationConfiguration,
+    ) -> Result<(), ValidationErrors> {
         if *self.config() == config {
             return Ok(());
         }
@@ -332,7 +352,20 @@ impl Session {
         Ok(())
     }
 
-    /// Queues an input for the next tick (what every tool does).
+    /// Writes `sections` over the live configuration from the next tick on, as the tuning
+    /// made at this tick (a re-run making the designer's change again). A change that no
+    /// longer fits the world's block types is dropped.
+    pub(super) fn retune(&mut self, sections: &ConfigSections) {
+        let mut c = self.config().clone();
+        sections.apply(&mut c);
+        if c.keeps_block_kinds_of(self.config()).is_ok() {
+            self.tuned.push((self.tick(), sections.clone()));
+            self.built.sim.world.insert_resource(c);
+        }
+    }
+
+    /// Queues an input for the next tick (what every tool does; [`Self::queue_action`]
+    /// queues a click's events as one action undo takes back).
     pub fn queue(&mut self, event: SimEvent) {
         self.queued.push(event);
     }
@@ -520,11 +553,13 @@ impl Session {
 
     /// Back to the scenario's start (with the current seed, and the run's start configuration
     /// with every section tuned since then, so tuning survives a reset while the scenario's
-    /// own `Configure` events come again on their ticks); a new journal.
+    /// own `Configure` events come again on their ticks); a new journal. Nothing is left to
+    /// undo or redo.
     pub fn reset(&mut self) -> Result<(), ScenarioError> {
         for (_, sections) in std::mem::take(&mut self.tuned) {
             sections.apply(&mut self.loaded.config);
         }
+        self.history.clear();
         self.restart()
     }
 
@@ -566,7 +601,8 @@ impl Session {
     /// recorded inputs after it, the reached hash checked against the recorded one. The
     /// ticks after it are dropped, with the tuning made after it; the journal starts over in
     /// its file holding ticks 1 ..= `tick`; the scenario's own events and configuration
-    /// changes after `tick` come again on their ticks. Paused afterwards.
+    /// changes after `tick` come again on their ticks. Paused afterwards. The designer's
+    /// actions of the ticks dropped are forgotten (nothing to undo or redo of them).
     ///
     /// # Errors
     /// A tick past [`Self::tick`], or a state that does not reproduce the recorded hash
@@ -609,6 +645,7 @@ impl Session {
         self.recorded.truncate(tick as usize);
         self.keyframes.retain(|k| k.tick <= tick);
         self.tuned.retain(|(at, _)| *at < tick);
+        self.history.forget_from(tick);
         self.queued.clear();
         self.measuring = None;
         self.effect = None;
@@ -666,9 +703,7 @@ impl Session {
             // The user's tuning on its tick, section by section over what the new scenario
             // has in force (a change that no longer fits its block types is dropped).
             for (_, sections) in tuned.iter().filter(|(at, _)| *at == t) {
-                let mut c = self.config().clone();
-                sections.apply(&mut c);
-                let _ = self.set_config(c);
+                self.retune(sections);
             }
             let mut own: Vec<SimEvent> =
                 scripted.iter().filter(|(st, _)| *st == t).map(|(_, e)| e.clone()).collect();
@@ -684,9 +719,7 @@ impl Session {
         // Tuning made after the last whole tick (still waiting for the next one).
         let now = self.tick();
         for (_, sections) in tuned.iter().filter(|(at, _)| *at >= now) {
-            let mut c = self.config().clone();
-            sections.apply(&mut c);
-            let _ = self.set_config(c);
+            self.retune(sections);
         }
         self.queued = queued;
         Ok(())
