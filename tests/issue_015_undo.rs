@@ -377,3 +377,30 @@ fn undo_works_in_a_session_opened_from_a_replay() {
     // The replay's own destroy stays: it is the timeline's, not the designer's.
     assert_eq!((s.hash, &s.recorded[0].events), (plain.hash, &vec![destroy(16, 8)]));
 }
+
+#[test]
+fn undo_works_in_a_session_started_from_a_snapshot() {
+    let mut a = session();
+    a.queue(destroy(16, 8));
+    run(&mut a, 3);
+    let snap = dentlab::snapshot::Snapshot::capture(&mut a.built.sim);
+    let file = temp("start.snap");
+    dentlab::snapshot::save_state(&file, &snap).unwrap();
+    let loaded = || {
+        let mut s = session();
+        s.load_state(&file).unwrap();
+        s
+    };
+    let mut s = loaded();
+    run(&mut s, 2);
+    s.queue_action(vec![destroy(12, 8)]);
+    run(&mut s, 3);
+    let with = s.hash;
+    s.undo().unwrap();
+    let mut plain = loaded();
+    run(&mut plain, 5);
+    assert_eq!((s.tick(), s.hash), (plain.tick(), plain.hash));
+    s.redo().unwrap();
+    assert_eq!(s.hash, with);
+    assert_ne!(with, plain.hash);
+}

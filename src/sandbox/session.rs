@@ -564,7 +564,7 @@ impl Session {
     }
 
     /// Back to the start of [`Self::loaded`] as it is; a new journal.
-    fn restart(&mut self) -> Result<(), ScenarioError> {
+    pub(super) fn restart(&mut self) -> Result<(), ScenarioError> {
         self.restart_with(false)
     }
 
