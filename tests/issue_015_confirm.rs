@@ -41,7 +41,7 @@ fn reset_with_nothing_done_resets_at_once() {
     h.get_by_label("Reset").click();
     // The question's window shows from the second frame after (its first is measured).
     h.run_steps(4);
-    assert_eq!((h.state().session.tick(), h.state().confirm), (0, None));
+    assert_eq!((h.state().session.tick(), h.state().confirm.clone()), (0, None));
 }
 
 #[test]

@@ -32,6 +32,15 @@ impl SandboxUi {
         if ctx.input(|i| i.modifiers.command && i.key_pressed(Key::Q)) && self.ask_quit() {
             self.requests.quit = true;
         }
+        let (command, shift) = ctx.input(|i| (i.modifiers.command, i.modifiers.shift));
+        if command && (pressed(Key::Y) || (shift && pressed(Key::Z))) {
+            self.redo();
+        } else if command && pressed(Key::Z) {
+            self.undo();
+        }
+        if command && pressed(Key::O) {
+            self.show_open_window();
+        }
         if pressed(Key::F) {
             self.frame_grid();
         }
@@ -250,8 +259,9 @@ impl SandboxUi {
 
     /// The question of [`Self::confirm`], answered by its buttons.
     pub(super) fn confirm_ui(&mut self, ctx: &egui::Context) {
-        let Some(what) = self.confirm else { return };
-        let (title, text, yes) = match what {
+        let Some(what) = self.confirm.clone() else { return };
+        let open_text;
+        let (title, text, yes) = match &what {
             Confirm::Reset => (
                 "Reset?",
                 "Reset drops what was done since the start (the journal keeps it; Export \
@@ -264,6 +274,14 @@ impl SandboxUi {
                  them as a scenario).",
                 "Quit",
             ),
+            Confirm::Open(path) => {
+                open_text = format!(
+                    "Opening {} ends this session, which has changes not exported (the journal \
+                     keeps them; Export writes them as a scenario).",
+                    path.display()
+                );
+                ("Open?", open_text.as_str(), "Open")
+            }
         };
         egui::Window::new(title).collapsible(false).resizable(false).show(ctx, |ui| {
             ui.label(text);
@@ -280,6 +298,7 @@ impl SandboxUi {
                             self.unexported = false;
                         }
                         Confirm::Quit => self.requests.quit = true,
+                        Confirm::Open(path) => self.open_path(&path),
                     }
                 }
                 if ui.button("Cancel").clicked() {
@@ -287,6 +306,36 @@ impl SandboxUi {
                 }
             });
         });
+    }
+
+    /// Takes the designer's last action back (Ctrl+Z, Undo): `Session::undo`, which re-runs
+    /// to the tick reached. The status line says what was undone and what it cost.
+    pub fn undo(&mut self) {
+        let r = self.session.undo();
+        self.after_undo(r);
+    }
+
+    /// Puts the last action undone back (Ctrl+Shift+Z or Ctrl+Y, Redo): `Session::redo`.
+    pub fn redo(&mut self) {
+        let r = self.session.redo();
+        self.after_undo(r);
+    }
+
+    fn after_undo(&mut self, r: Result<crate::sandbox::undo::UndoReport, String>) {
+        match r {
+            Ok(r) => {
+                self.generation += 1;
+                self.requests.rebuild = true;
+                self.unexported = true;
+                // The configuration may have changed back: the panels show the live one.
+                self.draft = self.session.config().clone();
+                self.draft_of = self.draft.clone();
+                self.draft_error = None;
+                self.status = r.text();
+            }
+            Err(e) if e.starts_with("nothing to") => self.status = e,
+            Err(e) => self.status = format!("cannot undo or redo: {e}"),
+        }
     }
 
     /// Back to the scenario's start.
@@ -360,7 +409,7 @@ impl SandboxUi {
     }
 
     /// The folder files go to ([`Self::files_dir`]), created if missing.
-    fn files_folder(&self) -> PathBuf {
+    pub(super) fn files_folder(&self) -> PathBuf {
         let dir = PathBuf::from(&self.files_dir);
         // A folder that cannot be made is reported by the write that follows.
         let _ = std::fs::create_dir_all(&dir);

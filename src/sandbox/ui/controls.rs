@@ -7,6 +7,9 @@ use egui::Color32;
 impl SandboxUi {
     pub(super) fn controls_ui(&mut self, ui: &mut egui::Ui) {
         ui.horizontal_wrapped(|ui| {
+            self.file_menu_ui(ui);
+            self.undo_redo_ui(ui);
+            ui.separator();
             let s = &mut self.session;
             let play = if s.playing { "Pause" } else { "Play" };
             if ui
@@ -106,5 +109,27 @@ impl SandboxUi {
             ui.add(egui::TextEdit::singleline(&mut self.state_path).desired_width(140.0))
                 .on_hover_text("the snapshot file of Save state and Load state");
         });
+    }
+
+    /// Undo and Redo, greyed when there is nothing to undo or redo; the hover names the action.
+    fn undo_redo_ui(&mut self, ui: &mut egui::Ui) {
+        let undo = self.session.next_undo();
+        let b = ui.add_enabled(undo.is_some(), egui::Button::new("Undo"));
+        let b = match &undo {
+            Some(what) => b.on_hover_text(format!("undo: {what} (Ctrl+Z)")),
+            None => b.on_disabled_hover_text("nothing to undo (Ctrl+Z)"),
+        };
+        if b.clicked() {
+            self.undo();
+        }
+        let redo = self.session.next_redo();
+        let b = ui.add_enabled(redo.is_some(), egui::Button::new("Redo"));
+        let b = match &redo {
+            Some(what) => b.on_hover_text(format!("redo: {what} (Ctrl+Shift+Z or Ctrl+Y)")),
+            None => b.on_disabled_hover_text("nothing to redo (Ctrl+Shift+Z or Ctrl+Y)"),
+        };
+        if b.clicked() {
+            self.redo();
+        }
     }
 }

@@ -33,4 +33,7 @@ pub const HELP: &[(&str, &str)] = &[
     ("arrows", "orbit"),
     ("F1 or H", "this help"),
     ("Ctrl+Q", "quit (asks first when work is not exported, as the window's close button does)"),
+    ("Ctrl+Z", "undo the last action (a tool click, a tuning change, a placed block)"),
+    ("Ctrl+Shift+Z or Ctrl+Y", "redo"),
+    ("Ctrl+O", "open a scenario, replay or snapshot (File › Open…; or drop a file on the window)"),
 ];

@@ -21,12 +21,14 @@ mod compare;
 mod controls;
 mod help;
 mod inspect;
+mod open;
 mod tools;
 mod tuning;
 mod viewport;
 
 pub use compare::{Compare, SettingDiff, compare_summary, config_diff, deltas};
 pub use help::{HELP, help_ui};
+pub use open::{Opening, file_label};
 pub use tuning::drag_curve_point;
 pub use viewport::iso_rings;
 
@@ -35,7 +37,7 @@ use self::inspect::{bone_text, cell_text, shown};
 use self::tools::cause_legend_ui;
 use super::calibration::SheetEntry;
 use super::session::Session;
-use super::tools::{Tool, ToolAction, ToolParams, act, with_block};
+use super::tools::{Tool, ToolAction, ToolParams, act};
 use super::view::{Hit, OrbitCamera};
 use crate::render::View;
 use crate::render::renderer::world_bounds_m;
@@ -148,12 +150,14 @@ pub struct Requests {
 }
 
 /// An action that drops work not exported, waiting for the designer to confirm it.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, PartialEq, Eq)]
 pub enum Confirm {
     /// Reset to the scenario's start.
     Reset,
     /// Quit the sandbox.
     Quit,
+    /// Open this file as the session (File › Open, a drop).
+    Open(PathBuf),
 }
 
 /// The sandbox, minus the GPU.
@@ -231,6 +235,11 @@ pub struct SandboxUi {
     pub heat_typed: String,
     /// The last typed full scale that was a length above 0, metres.
     pub heat_typed_m: f32,
+    /// The Open window and the File menu's recent files.
+    pub opening: Opening,
+    /// Whether a pointer button was held or a field had the keyboard at the end of the last
+    /// frame: tuning changes made meanwhile are one action to undo.
+    gesture: bool,
 }
 
 impl SandboxUi {
@@ -279,6 +288,8 @@ impl SandboxUi {
             heat_scale_choice: HeatScale::Auto,
             heat_typed: "0.25".into(),
             heat_typed_m: 0.25,
+            opening: Opening::default(),
+            gesture: false,
         }
     }
 
@@ -292,9 +303,8 @@ impl SandboxUi {
             ToolAction::Events(events) => {
                 let n = events.len();
                 self.session.measure_next(self.tool, hit.grid, hit.cell);
-                for e in events {
-                    self.session.queue(e);
-                }
+                // One action: undo takes the click's events back together.
+                self.session.queue_action(events);
                 self.status = format!(
                     "{}: {n} event(s) for tick {} at cell {}",
                     self.tool.label(),
@@ -307,16 +317,13 @@ impl SandboxUi {
                     self.show_effect();
                 }
             }
-            ToolAction::Place(spec) => match with_block(&self.session.loaded, hit.grid, spec) {
-                Some(l) => match self.session.replace_scenario(l) {
-                    Ok(()) => {
-                        self.generation += 1;
-                        self.requests.rebuild = true;
-                        self.status = "placed a block (the scenario's start now has it)".into();
-                    }
-                    Err(e) => self.status = format!("cannot place: {e}"),
-                },
-                None => self.status = "no such grid in the scenario".into(),
+            ToolAction::Place(spec) => match self.session.place_block(hit.grid, spec) {
+                Ok(()) => {
+                    self.generation += 1;
+                    self.requests.rebuild = true;
+                    self.status = "placed a block (the scenario's start now has it)".into();
+                }
+                Err(e) => self.status = format!("cannot place: {e}"),
             },
             ToolAction::Inspect(g, b) => {
                 self.inspected = Some((g, b));
@@ -350,6 +357,10 @@ impl SandboxUi {
         mut after_tick: impl FnMut(&mut bevy_ecs::world::World),
     ) {
         self.apply_draft();
+        if !self.gesture {
+            // The drag or the typing is over: the next tuning change is a new action.
+            self.session.close_action();
+        }
         let (_, alpha) = self.session.advance_with(dt, |s| after_tick(&mut s.built.sim.world));
         self.tick_fraction = alpha;
         self.show_effect();
@@ -398,7 +409,9 @@ impl SandboxUi {
     ) -> Vec2 {
         let ctx = ui.ctx().clone();
         self.keys(&ctx);
+        self.dropped_files_ui(&ctx);
         self.confirm_ui(&ctx);
+        self.open_window_ui(&ctx);
         egui::Panel::top("controls").show(ui, |ui| self.controls_ui(ui));
         egui::Panel::bottom("status").show(ui, |ui| {
             ui.horizontal(|ui| {
@@ -482,6 +495,7 @@ impl SandboxUi {
             size = self.viewport_ui(ui, texture, compare_texture);
         });
         self.layout.viewport = central.response.rect;
+        self.gesture = ctx.input(|i| i.pointer.any_down()) || ctx.memory(|m| m.focused().is_some());
         size
     }
 }
