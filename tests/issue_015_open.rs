@@ -83,7 +83,7 @@ fn opening_a_scenario_starts_a_new_session_with_a_new_journal() {
     let first_journal = s.current_journal().unwrap();
     let p = dir.join("tiny.ron");
     std::fs::write(&p, SCENARIO).unwrap();
-    let opened = open(&p, &mut s).unwrap();
+    let opened = open(&p, &mut s, Some(base.clone())).unwrap();
     assert_eq!(
         (opened.kind, opened.scenario_path.as_deref()),
         (OpenKind::Scenario, Some(p.as_path()))
@@ -92,6 +92,14 @@ fn opening_a_scenario_starts_a_new_session_with_a_new_journal() {
     let journal = s.current_journal().unwrap();
     assert_ne!(journal, first_journal);
     assert_eq!(journal, dir.join("session-1.replay"));
+    // A snapshot is not journalled; a scenario opened after it is again.
+    let snap = dentlab::snapshot::Snapshot::capture(&mut s.built.sim);
+    let state = dir.join("state.snap");
+    dentlab::snapshot::save_state(&state, &snap).unwrap();
+    open(&state, &mut s, Some(base.clone())).unwrap();
+    assert_eq!(s.current_journal(), None);
+    open(&p, &mut s, Some(base.clone())).unwrap();
+    assert_eq!(s.current_journal(), Some(dir.join("session-2.replay")));
 }
 
 #[test]
@@ -106,7 +114,7 @@ fn opening_a_replay_plays_its_inputs_and_a_snapshot_its_state() {
     let (hash, hash_at_2) = (a.hash, a.recorded[1].hash);
     drop(a);
     let mut s = Session::new(default_scenario(), None, None).unwrap();
-    let opened = open(&rec, &mut s).unwrap();
+    let opened = open(&rec, &mut s, None).unwrap();
     assert_eq!((opened.kind, opened.note), (OpenKind::Replay, None));
     for _ in 0..4 {
         s.step();
@@ -121,7 +129,7 @@ fn opening_a_replay_plays_its_inputs_and_a_snapshot_its_state() {
     let snap = dentlab::snapshot::Snapshot::capture(&mut b.built.sim);
     let p = dir.join("state");
     dentlab::snapshot::save_state(&p, &snap).unwrap();
-    assert_eq!(open(&p, &mut s).unwrap().kind, OpenKind::Snapshot);
+    assert_eq!(open(&p, &mut s, None).unwrap().kind, OpenKind::Snapshot);
     assert_eq!((s.tick(), s.hash), (2, hash_at_2));
 }
 
@@ -133,12 +141,12 @@ fn a_failed_open_changes_nothing_and_names_the_file_and_place() {
     let hash = s.hash;
     let p = dir.join("broken.ron");
     std::fs::write(&p, "(name: \"x\",\n  grids: [oops],\n)").unwrap();
-    let e = open(&p, &mut s).unwrap_err();
+    let e = open(&p, &mut s, None).unwrap_err();
     assert!(e.starts_with(&format!("{}:2:", p.display())), "{e}");
     let p = dir.join("notes.md");
     std::fs::write(&p, "# notes\n").unwrap();
     assert_eq!(
-        open(&p, &mut s).unwrap_err(),
+        open(&p, &mut s, None).unwrap_err(),
         format!("{}: line 1:1: expected a scenario (.ron), a replay or a snapshot", p.display())
     );
     assert_eq!((s.tick(), s.hash, s.loaded.scenario.name.as_str()), (1, hash, "sandbox hull"));
@@ -194,6 +202,6 @@ fn a_file_dropped_as_bytes_is_kept_under_its_name_then_opened() {
     let again = keep_dropped(&dir, "../tiny.ron", SCENARIO.as_bytes()).unwrap();
     assert_eq!(again, dir.join("tiny-2.ron"));
     let mut s = Session::new(default_scenario(), None, None).unwrap();
-    assert_eq!(open(&again, &mut s).unwrap().kind, OpenKind::Scenario);
+    assert_eq!(open(&again, &mut s, None).unwrap().kind, OpenKind::Scenario);
     assert_eq!(s.loaded.scenario.name, "tiny");
 }

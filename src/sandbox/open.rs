@@ -123,16 +123,20 @@ pub struct Opened {
     pub note: Option<String>,
 }
 
-/// Opens `path` as the session: a scenario or a replay as a new session with a new journal
-/// (named from the current session's journal, none when it has none), a snapshot as
-/// [`Session::load_state`] does. The speed is kept. Nothing changes on an error.
+/// Opens `path` as the session: a scenario or a replay as a new session journalled to the
+/// first free name of `journal` (`STEM-N.replay`; none without one), a snapshot as
+/// [`Session::load_state`] does (not journalled). The speed is kept. Nothing changes on an
+/// error.
 ///
 /// # Errors
 /// The file's kind is unknown, or it does not load (the error names the file, and line:col
 /// where there is one).
-pub fn open(path: &Path, session: &mut Session) -> Result<Opened, String> {
+pub fn open(
+    path: &Path,
+    session: &mut Session,
+    journal: Option<PathBuf>,
+) -> Result<Opened, String> {
     let kind = kind_of(path)?;
-    let journal = session.journal_path.clone();
     let mut note = None;
     let next = match kind {
         OpenKind::Scenario => {

@@ -251,6 +251,7 @@ impl SandboxUi {
         let params = ToolParams::from_config(&draft);
         let seed_field = session.seed;
         let scenario_mtime = scenario_path.as_deref().and_then(mtime);
+        let opening = Opening { journal: session.journal_path.clone(), ..Default::default() };
         Self {
             session,
             tool: Tool::Destroy,
@@ -288,7 +289,7 @@ impl SandboxUi {
             heat_scale_choice: HeatScale::Auto,
             heat_typed: "0.25".into(),
             heat_typed_m: 0.25,
-            opening: Opening::default(),
+            opening,
             gesture: false,
         }
     }

@@ -18,9 +18,12 @@ pub struct Opening {
     /// The window's path field: a folder to list, or a file to open.
     pub path: String,
     /// The files listed, with the field they were listed for (listed again when it changes).
-    listed: Option<(String, Vec<Openable>)>,
+    pub(super) listed: Option<(String, Vec<Openable>)>,
     /// The File menu's recent files, while the menu is open.
-    recent: Option<Vec<Openable>>,
+    pub(super) recent: Option<Vec<Openable>>,
+    /// Where the sessions opened are journalled: the first free `STEM-N.replay` of the
+    /// sandbox's journal (none when it started without one).
+    pub journal: Option<PathBuf>,
 }
 
 /// How a listed file is labelled: `tiny.ron (scenario)`.
@@ -47,7 +50,7 @@ impl SandboxUi {
     /// (`sandbox::open::open`): a new session with a new journal (a snapshot as Load state).
     /// A file that does not open changes nothing; the status line says why.
     pub fn open_path(&mut self, path: &Path) {
-        match crate::sandbox::open::open(path, &mut self.session) {
+        match crate::sandbox::open::open(path, &mut self.session, self.opening.journal.clone()) {
             Ok(o) => {
                 self.scenario_path = o.scenario_path;
                 self.scenario_mtime = self.scenario_path.as_deref().and_then(mtime);
