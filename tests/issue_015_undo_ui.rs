@@ -62,7 +62,7 @@ fn the_buttons_are_greyed_with_nothing_to_undo_and_undo_then_redo_a_click() {
     let s = h.state();
     assert_eq!((s.session.tick(), s.session.hash), (1, plain_hash(1)));
     assert!(
-        s.status.starts_with("undid destroy at cell (12, 8, 25) on tick 1; 1 ticks re-run in "),
+        s.status.starts_with("undid destroy at cell (12, 8, 25) on tick 1; 1 tick re-run in "),
         "{}",
         s.status
     );

@@ -263,10 +263,11 @@ impl UndoReport {
     /// `undid destroy at cell (12, 8, 25) on tick 42; 12 ticks re-run in 3 ms`.
     pub fn text(&self) -> String {
         format!(
-            "{} {}; {} ticks re-run in {} ms",
+            "{} {}; {} tick{} re-run in {} ms",
             if self.redo { "redid" } else { "undid" },
             self.what,
             self.simulated,
+            if self.simulated == 1 { "" } else { "s" },
             self.took.as_millis()
         )
     }
