@@ -404,3 +404,34 @@ fn undo_works_in_a_session_started_from_a_snapshot() {
     assert_eq!(s.hash, with);
     assert_ne!(with, plain.hash);
 }
+
+#[test]
+fn the_journal_after_undoing_a_tuning_change_replays_to_the_session() {
+    let mut s = Session::new(default_scenario(), None, Some(temp("tuning.replay"))).unwrap();
+    run(&mut s, 4);
+    let mut tight = s.config().clone();
+    tight.bone_deformation.max_bone_offset_m = 0.05;
+    s.set_config(tight).unwrap();
+    s.close_action();
+    run(&mut s, 2);
+    s.queue_action(vec![destroy(12, 8)]);
+    run(&mut s, 3);
+    let mut loose = s.config().clone();
+    loose.bone_deformation.max_bone_offset_m = 0.5;
+    s.set_config(loose).unwrap();
+    s.close_action();
+    run(&mut s, 3);
+    s.undo().unwrap(); // the second change
+    s.undo().unwrap(); // the destroy
+    s.redo().unwrap(); // the destroy again, under the first change only
+    let mut reference = session();
+    run(&mut reference, 4);
+    let mut tight = reference.config().clone();
+    tight.bone_deformation.max_bone_offset_m = 0.05;
+    reference.set_config(tight).unwrap();
+    run(&mut reference, 2);
+    reference.queue(destroy(12, 8));
+    run(&mut reference, 6);
+    assert_eq!(hashes(&s), hashes(&reference));
+    assert_eq!(journal_end(s), (12, reference.hash));
+}
