@@ -197,6 +197,9 @@ pub struct Seeker {
     /// The last tick that can be reached (the replay's last, or the one before its first
     /// divergence).
     last: u64,
+    /// The tick the scenario starts at (0, or a `start_from` snapshot's tick): recorded tick
+    /// `base + 1 + i` is `ticks[i]`.
+    base: u64,
     sim: Simulation,
     at: u64,
 }
@@ -231,15 +234,17 @@ impl Seeker {
         let n = ticks.len() as u64;
         let every = opts.every.max(1).max(n.div_ceil(MAX_KEYFRAMES));
         let sim = build_simulation(&scenario, None)?.sim;
+        let base = sim.tick();
         let mut s = Self {
             scenario,
             ticks,
             version,
             codec: opts.codec,
             keyframes: Vec::new(),
-            last: 0,
+            last: base,
+            base,
             sim,
-            at: 0,
+            at: base,
         };
         let mut report = OpenReport { every, ..OpenReport::default() };
         // The state of the last keyframe kept and the deltas since its whole one.
@@ -396,11 +401,12 @@ impl Seeker {
                 issues: vec![FieldIssue { path: "hash-version".into(), message }],
             })?;
         let sim = build_simulation(&scenario, None)?.sim;
-        let last = ticks.len() as u64;
-        keyframes.retain(|k| (1..=last).contains(&k.tick));
+        let base = sim.tick();
+        let last = base.saturating_add(ticks.len() as u64);
+        keyframes.retain(|k| (base + 1..=last).contains(&k.tick));
         keyframes.sort_by_key(|k| k.tick);
         keyframes.dedup_by_key(|k| k.tick);
-        Ok(Self { scenario, ticks, version, codec, keyframes, last, sim, at: 0 })
+        Ok(Self { scenario, ticks, version, codec, keyframes, last, base, sim, at: base })
     }
 
     /// The simulation as it stands, the seeker given up.
@@ -408,7 +414,7 @@ impl Seeker {
         self.sim
     }
 
-    /// Runs recorded tick `i` (0-based: tick `i + 1`) from the tick before it.
+    /// Runs recorded tick `i` (0-based: tick `base + i + 1`) from the tick before it.
     fn step_one(&mut self, i: usize) {
         let t = &self.ticks[i];
         if let Some(c) = &t.config {
@@ -429,6 +435,18 @@ impl Seeker {
     /// The last tick that can be reached.
     pub fn last_tick(&self) -> u64 {
         self.last
+    }
+
+    /// The first tick that can be reached: the scenario's start (0, or the tick of the
+    /// snapshot it starts from).
+    pub fn first_tick(&self) -> u64 {
+        self.base
+    }
+
+    /// The recorded hash of `tick` (none for the start).
+    fn recorded_hash(&self, tick: u64) -> Option<u64> {
+        let i = tick.checked_sub(self.base)?.checked_sub(1)?;
+        self.ticks.get(usize::try_from(i).ok()?).map(|t| t.hash)
     }
 
     /// The simulation as it stands (at [`Self::tick`]).
@@ -453,8 +471,8 @@ impl Seeker {
     /// # Errors
     /// A tick past [`Self::last_tick`] (nothing moves), or the scenario cannot be rebuilt.
     pub fn seek(&mut self, tick: u64) -> Result<SeekReport, SeekError> {
-        if tick > self.last {
-            return Err(SeekError::OutOfRange { asked: tick, first: 0, last: self.last });
+        if tick > self.last || tick < self.base {
+            return Err(SeekError::OutOfRange { asked: tick, first: self.base, last: self.last });
         }
         let mut from = self.at;
         if tick < self.at || self.nearest_keyframe(tick).is_some_and(|k| k > self.at) {
@@ -463,10 +481,10 @@ impl Seeker {
         }
         let simulated = tick - self.at;
         while self.at < tick {
-            self.step_one(self.at as usize);
+            self.step_one((self.at - self.base) as usize);
         }
         let hash = self.sim.state_hash_v(self.version);
-        let recorded = (tick > 0).then(|| self.ticks[tick as usize - 1].hash);
+        let recorded = self.recorded_hash(tick);
         Ok(SeekReport { tick, hash, recorded, from, simulated })
     }
 
@@ -507,8 +525,8 @@ impl Seeker {
             return Ok(at);
         }
         self.sim = build_simulation(&self.scenario, None)?.sim;
-        self.at = 0;
-        Ok(0)
+        self.at = self.base;
+        Ok(self.base)
     }
 
     /// The simulation keyframe `i` holds, checked against its tick's recorded hash: a whole
@@ -532,7 +550,7 @@ impl Seeker {
             codec.restore(&k.bytes).map_err(|_| i)?
         };
         let mut sim = sim;
-        let recorded = self.ticks.get((k.tick as usize).wrapping_sub(1)).map(|t| t.hash);
+        let recorded = self.recorded_hash(k.tick);
         if sim.tick() == k.tick && Some(sim.state_hash_v(self.version)) == recorded {
             Ok(sim)
         } else {
@@ -559,7 +577,7 @@ impl Seeker {
         }
         let mut checked = 0;
         while self.at < bad.0 {
-            let i = self.at as usize;
+            let i = (self.at - self.base) as usize;
             self.step_one(i);
             checked += 1;
             let (want, got) = (self.ticks[i].hash, self.sim.state_hash_v(self.version));

@@ -610,8 +610,17 @@ impl Session {
     pub fn jump_to(&mut self, tick: u64) -> Result<crate::seek::SeekReport, String> {
         use crate::seek::{Seeker, default_codec};
         let now = self.tick();
+        // The run's first tick: 0, or the tick of the snapshot the scenario starts from.
+        let first = now - self.recorded.len() as u64;
         if tick > now {
-            return Err(format!("tick {tick} is past this run: expected a tick in 0..={now}"));
+            return Err(format!(
+                "tick {tick} is past this run: expected a tick in {first}..={now}"
+            ));
+        }
+        if tick < first {
+            return Err(format!(
+                "tick {tick} is before this run's start: expected a tick in {first}..={now}"
+            ));
         }
         let mut start = self.loaded.clone();
         start.scenario.seed = self.seed;
@@ -642,7 +651,7 @@ impl Session {
         let tl = &self.built.timeline;
         self.next_scripted = tl.partition_point(|(t, _)| *t < tick);
         self.next_config = self.built.configs.partition_point(|(t, _)| *t < tick);
-        self.recorded.truncate(tick as usize);
+        self.recorded.truncate((tick - first) as usize);
         self.keyframes.retain(|k| k.tick <= tick);
         self.tuned.retain(|(at, _)| *at < tick);
         self.history.forget_from(tick);

@@ -474,9 +474,6 @@ impl Session {
     /// The user's inputs from tick `from` on: the events of each recorded tick after the
     /// scenario's own (which come first, from its timeline), the queued ones, and the tuning.
     fn user_inputs(&self, from: u64) -> Inputs {
-        // A run started from a snapshot re-runs from its start (see `rerun`).
-        let start = self.run_start();
-        let from = if start > 0 { start } else { from };
         let tl = &self.built.timeline;
         // Recorded ticks are 1-based; a session started from a snapshot records from there.
         let first = self.recorded.partition_point(|r| r.tick <= from);
@@ -492,26 +489,14 @@ impl Session {
         Inputs { from, events, queued: self.queued.clone(), tuned }
     }
 
-    /// The tick this run started at: 0, or a snapshot's tick (`start_from`, Load state).
-    fn run_start(&self) -> u64 {
-        self.recorded.first().map_or(self.tick(), |r| r.tick - 1)
-    }
-
     /// Goes back to `inputs.from` and runs to the tick reached again with `inputs`; the ticks
     /// simulated. The lists of actions stay as they are (the jump is not the designer's).
     fn rerun(&mut self, inputs: Inputs) -> Result<u64, String> {
         let now = self.tick();
-        let simulated_back = if inputs.from == self.run_start() && inputs.from > 0 {
-            // A run started from a snapshot is not one the keyframes seek in (they count
-            // ticks from 0): it is rebuilt from its start instead.
-            self.restart().map_err(|e| e.to_string())?;
-            0
-        } else {
-            let history = std::mem::take(&mut self.history);
-            let jumped = self.jump_to(inputs.from);
-            self.history = history;
-            jumped?.simulated
-        };
+        let history = std::mem::take(&mut self.history);
+        let jumped = self.jump_to(inputs.from);
+        self.history = history;
+        let simulated_back = jumped?.simulated;
         for (i, events) in inputs.events.into_iter().enumerate() {
             let t = inputs.from + i as u64;
             for (_, sections) in inputs.tuned.iter().filter(|c| c.0 == t) {

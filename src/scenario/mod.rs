@@ -302,6 +302,10 @@ fn parse_started_from_snapshot(
     }
     let snapshot = crate::snapshot::load_state(&start_from_path(path, &file))?;
     let config = snapshot.config;
+    // The run goes on under the snapshot's seed (as `build_simulation` runs it): whoever
+    // reads `scenario.seed` (the sandbox, a seek rebuilding the start) gets that one.
+    let mut scenario = scenario;
+    scenario.seed = snapshot.seed;
     // Events name the snapshot's grids: checked as if the scenario had them (empty).
     let mut as_checked = scenario.clone();
     as_checked.grids =
