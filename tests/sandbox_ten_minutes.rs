@@ -1,7 +1,7 @@
 //! Ten minutes of a designer's session, scripted: the window's own frame (logic, then every
 //! panel) driven by kittest with a clock of 0.25 s a frame, playing at 1× (60 ticks a second),
-//! with a tool action, a tuning change, a view change or a placed block every few seconds —
-//! 36,000 ticks in all. The session's journal, replayed headless, must give every recorded
+//! with a tool action, a tuning change, a view change, an undo, a jump back or a placed block
+//! every few seconds — about 35,400 ticks in all. The session's journal, replayed headless, must give every recorded
 //! tick's hash and the final state hash bit for bit.
 
 use dentlab::replay::{check_replay, load_replay};
@@ -66,7 +66,17 @@ fn act(ui: &mut SandboxUi, n: u32) {
                 dentlab::render::View::Heatmap
             };
         }
+        10 if n % 36 == 10 => ui.undo(),
+        10 if n % 36 == 22 => {
+            ui.undo();
+            ui.redo();
+        }
         10 => tool(ui, Tool::Remove, roof(x, y)),
+        11 if n % 48 == 23 => {
+            // Back 2 s on the timeline: the later ticks go, and playing goes on from there.
+            ui.jump_field = ui.session.tick() - 120;
+            ui.jump();
+        }
         _ => {
             // A block on the keel's top face (z = 2.5 m: cell layer 9, placed in layer 10)
             // once in the session: placing re-runs the whole session so far.
@@ -122,9 +132,10 @@ fn ten_minutes_of_tools_tuning_and_views_replay_bit_for_bit() {
     }
     let ui = &mut h.state_mut().ui;
     let ticks = ui.session.tick();
-    // 600 s at 60 ticks a second, and the tick Play starts ahead with (less any the stop at
-    // the scenario's end took).
-    assert!((35_900..=36_001).contains(&ticks), "{ticks} ticks");
+    // At most 600 s at 60 ticks a second, and the tick Play starts ahead with, less five
+    // jumps back of 120 ticks (each pausing, Play starting a tick ahead again): 36,001 − 600
+    // + 5; less the part of a frame's ticks owed that an undo's re-run or a stop drops.
+    assert!((35_000..=35_406).contains(&ticks), "{ticks} ticks");
     assert!(stops >= 239, "{stops} actions");
     let hash = ui.session.hash;
     let path = ui.session.current_journal().expect("a journal");
