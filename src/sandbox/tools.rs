@@ -270,19 +270,7 @@ fn make(tool: Tool, p: &ToolParams, hit: &Hit, eye: Vec3) -> ToolAction {
             })])
         }
         Tool::Place => {
-            let n = p.place_size.cells();
-            // The cell just outside the face clicked, snapped to the size's own grid.
-            let outside = hit.cell + hit.normal.round().as_ivec3();
-            let mut at = outside.div_euclid(IVec3::splat(n)) * n;
-            // Keep the block off the clicked cell's block along the normal.
-            let nrm = hit.normal.round().as_ivec3();
-            for a in 0..3 {
-                if nrm[a] > 0 {
-                    at[a] = at[a].max(outside[a]);
-                } else if nrm[a] < 0 {
-                    at[a] = at[a].min(outside[a] - n + 1);
-                }
-            }
+            let at = place_min(p.place_size, hit);
             ToolAction::Place(BlockSpec::Block {
                 kind: p.place_kind.clone(),
                 size: p.place_size,
@@ -290,6 +278,24 @@ fn make(tool: Tool, p: &ToolParams, hit: &Hit, eye: Vec3) -> ToolAction {
             })
         }
     }
+}
+
+/// The minimum cell of the block of `size` Place puts on `hit`'s face: the cell just outside
+/// the face clicked, snapped to the size's own grid, kept off the clicked cell's block along
+/// the normal.
+pub fn place_min(size: BlockSize, hit: &Hit) -> IVec3 {
+    let n = size.cells();
+    let nrm = hit.normal.round().as_ivec3();
+    let outside = hit.cell + nrm;
+    let mut at = outside.div_euclid(IVec3::splat(n)) * n;
+    for a in 0..3 {
+        if nrm[a] > 0 {
+            at[a] = at[a].max(outside[a]);
+        } else if nrm[a] < 0 {
+            at[a] = at[a].min(outside[a] - n + 1);
+        }
+    }
+    at
 }
 
 /// The scenario with `spec` added to grid `grid`'s blocks (`None` if there is no such grid).

@@ -220,6 +220,87 @@ fn scan_cells(
     }
 }
 
+/// One tick of a thrown body's flight on `grid` (`dt` seconds): sub-steps of at most half its
+/// radius (and half a cell), so the sphere cannot skip through a block, until the first
+/// contact it is not separating from; there it bounces (restitution) and rests on the
+/// surface, and the impact it makes is returned. Moves only `body`.
+pub fn impactor_step(grid: &BlockGrid, body: &mut Impactor, dt: f32) -> Option<Impact> {
+    let travel = body.velocity_mps * dt;
+    let sub = (body.radius_m.min(CELL_SIZE_M) * 0.5).max(1e-3);
+    let n = ((travel.length() / sub).ceil() as u32).clamp(1, MAX_IMPACTOR_SUBSTEPS);
+    for _ in 0..n {
+        body.position_m += travel / n as f32;
+        let Some((point, normal)) = contact(grid, body.position_m, body.radius_m) else {
+            continue;
+        };
+        let normal =
+            if normal == Vec3::ZERO { -body.velocity_mps.normalize_or_zero() } else { normal };
+        let vn = body.velocity_mps.dot(normal);
+        if vn >= 0.0 {
+            continue; // separating
+        }
+        let impulse = (1.0 + body.restitution) * body.mass_kg * -vn;
+        let bounce = normal * ((1.0 + body.restitution) * vn);
+        body.velocity_mps -= bounce;
+        body.position_m = point + normal * body.radius_m;
+        return Some(Impact { grid: body.grid, point_m: point, normal, impulse });
+    }
+    None
+}
+
+/// A thrown body's flight as [`impactor_flight`] foresees it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ImpactorFlight {
+    /// Its centre at the start and after every tick flown, grid metres.
+    pub positions_m: Vec<Vec3>,
+    /// Its first contact (where it lands), if it makes one within the ticks it may fly.
+    pub landing: Option<Impact>,
+}
+
+/// A pure query: the flight of `body` over `grid` tick by tick, by the impact phase's own
+/// step ([`impactor_step`]), until its first contact, the age at which the phase despawns it
+/// ([`IMPACTOR_MAX_AGE_S`], at most `max_ticks`), leaving [`WORLD_LIMIT_M`], or leaving the
+/// grid's box for good (flying straight away from it: no step can bring it back). Each tick
+/// costs at most [`MAX_IMPACTOR_SUBSTEPS`] contact searches, each bounded by the grid.
+pub fn impactor_flight(
+    grid: &BlockGrid,
+    body: &Impactor,
+    dt: f32,
+    max_ticks: u32,
+) -> ImpactorFlight {
+    let mut b = body.clone();
+    let mut out = ImpactorFlight { positions_m: vec![b.position_m], landing: None };
+    let sound = b.position_m.is_finite()
+        && b.velocity_mps.is_finite()
+        && b.radius_m.is_finite()
+        && b.radius_m >= 0.0
+        && b.mass_kg.is_finite()
+        && b.restitution.is_finite()
+        && dt.is_finite()
+        && dt > 0.0;
+    let Some((lo, hi)) = grid.cell_bounds().filter(|_| sound) else {
+        return out;
+    };
+    let lo_m = lo.as_vec3() * CELL_SIZE_M - Vec3::splat(b.radius_m);
+    let hi_m = (hi + IVec3::ONE).as_vec3() * CELL_SIZE_M + Vec3::splat(b.radius_m);
+    for age in 1..=max_ticks {
+        if let Some(i) = impactor_step(grid, &mut b, dt) {
+            out.positions_m.push(b.position_m);
+            out.landing = Some(i);
+            break;
+        }
+        out.positions_m.push(b.position_m);
+        let (p, v) = (b.position_m, b.velocity_mps);
+        let away =
+            (0..3).any(|a| (p[a] < lo_m[a] && v[a] <= 0.0) || (p[a] > hi_m[a] && v[a] >= 0.0));
+        // As the phase despawns it: after the tick that takes it past its age.
+        if away || age as f32 * dt > IMPACTOR_MAX_AGE_S || p.length() > WORLD_LIMIT_M {
+            break;
+        }
+    }
+    out
+}
+
 /// The impact phase: impactors fly (in spawn order) and queue impacts on contact, then every
 /// queued impact is applied in order.
 pub fn impact_system(
@@ -256,33 +337,13 @@ pub fn impact_system(
         let Some((_, grid, _)) = grids.iter().find(|(id, ..)| **id == body.grid) else {
             continue;
         };
-        // Sub-steps of at most half the radius (and half a cell), so the sphere cannot skip
-        // through a block.
-        let travel = body.velocity_mps * step.0;
-        let sub = (body.radius_m.min(CELL_SIZE_M) * 0.5).max(1e-3);
-        let n = ((travel.length() / sub).ceil() as u32).clamp(1, MAX_IMPACTOR_SUBSTEPS);
         let mut despawn = false;
-        for _ in 0..n {
-            body.position_m += travel / n as f32;
-            let Some((point, normal)) = contact(grid, body.position_m, body.radius_m) else {
-                continue;
-            };
-            let normal =
-                if normal == Vec3::ZERO { -body.velocity_mps.normalize_or_zero() } else { normal };
-            let vn = body.velocity_mps.dot(normal);
-            if vn >= 0.0 {
-                continue; // separating
-            }
-            let impulse = (1.0 + body.restitution) * body.mass_kg * -vn;
-            impacts.0.push(Impact { grid: body.grid, point_m: point, normal, impulse });
+        if let Some(i) = impactor_step(grid, &mut body, step.0) {
+            impacts.0.push(i);
             stats.contacts += 1;
-            let bounce = normal * ((1.0 + body.restitution) * vn);
-            body.velocity_mps -= bounce;
-            body.position_m = point + normal * body.radius_m;
             if body.restitution == 0.0 {
                 despawn = true;
             }
-            break;
         }
         if despawn
             || body.age_ticks as f32 * step.0 > IMPACTOR_MAX_AGE_S
@@ -313,6 +374,86 @@ pub fn impact_system(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn body(at: Vec3, v: Vec3) -> Impactor {
+        Impactor {
+            id: 1,
+            grid: GridId(0),
+            position_m: at,
+            velocity_mps: v,
+            mass_kg: 100.0,
+            radius_m: 0.5,
+            restitution: 0.0,
+            age_ticks: 0,
+        }
+    }
+
+    /// A 1 m block (4 cells) with its minimum cell at the origin: 0 .. 1 m on each axis.
+    fn one_block() -> BlockGrid {
+        let mut g = BlockGrid::new();
+        let b = Block { min: IVec3::ZERO, size: BlockSize::One, kind: BlockKindId(0) };
+        g.insert(Entity::from_raw_u32(1).expect("entity"), b).expect("free");
+        g
+    }
+
+    #[test]
+    fn a_body_thrown_at_a_block_flies_tick_by_tick_and_lands_on_its_face() {
+        // Centre at x = -2.5 m, 10 m/s along +x, 0.5 m radius, 0.1 s ticks: 1 m a tick in
+        // sub-steps of at most half of min(radius, a cell) = 0.125 m, so 8 of 0.125 m. After
+        // tick 1 the centre is at x = -1.5; the sphere first touches the face x = 0 when its
+        // centre reaches x = -0.5, at the 8th sub-step of tick 2. The touching cell first in
+        // (z, y, x) order is (0, 1, 1), whose closest point is (0, 0.5, 0.5).
+        let g = one_block();
+        let f = impactor_flight(
+            &g,
+            &body(Vec3::new(-2.5, 0.5, 0.5), Vec3::new(10.0, 0.0, 0.0)),
+            0.1,
+            600,
+        );
+        let landing = f.landing.expect("lands");
+        assert_eq!(landing.point_m, Vec3::new(0.0, 0.5, 0.5));
+        assert_eq!(landing.normal, Vec3::new(-1.0, 0.0, 0.0));
+        // (1 + e) · m · |v·n| = 1 · 100 · 10.
+        assert_eq!(landing.impulse, 1000.0);
+        assert_eq!(f.positions_m.len(), 3);
+        assert_eq!(f.positions_m[0], Vec3::new(-2.5, 0.5, 0.5));
+        assert!((f.positions_m[1].x - -1.5).abs() < 1e-5, "{:?}", f.positions_m);
+        // Resting on the face: centre one radius out.
+        assert_eq!(f.positions_m[2], Vec3::new(-0.5, 0.5, 0.5));
+    }
+
+    #[test]
+    fn a_body_flying_away_from_the_grid_stops_being_followed_at_once() {
+        let g = one_block();
+        let f = impactor_flight(
+            &g,
+            &body(Vec3::new(-3.0, 0.5, 0.5), Vec3::new(-10.0, 0.0, 0.0)),
+            0.1,
+            600,
+        );
+        assert!(f.landing.is_none());
+        assert_eq!(f.positions_m.len(), 2, "one tick, then it is seen leaving");
+        // One going past the block (above it) is followed until it has left the box.
+        let f = impactor_flight(
+            &g,
+            &body(Vec3::new(-3.0, 0.5, 3.0), Vec3::new(10.0, 0.0, 0.0)),
+            0.1,
+            600,
+        );
+        assert!(f.landing.is_none());
+        assert!(f.positions_m.len() <= 2, "above the box (z > 1.5 m) from the start");
+        // The ticks followed never exceed the age limit: 10 s at 0.1 s is 100 ticks.
+        // Off the block's corner edge (0.64 m from it, radius 0.5 m) inside its widened box,
+        // drifting up: followed until the phase would despawn it, tick 101 (101 · 0.1 > 10).
+        let slow = impactor_flight(
+            &g,
+            &body(Vec3::new(-0.45, -0.45, 0.5), Vec3::new(0.0, 0.0, 0.0001)),
+            0.1,
+            10_000,
+        );
+        assert!(slow.landing.is_none());
+        assert_eq!(slow.positions_m.len(), 1 + 101);
+    }
 
     #[test]
     fn the_impulse_curve_has_its_three_bands() {

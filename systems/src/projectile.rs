@@ -8,7 +8,7 @@
 //! sets it off in flight (after a distance, or at the end of its range) if nothing was hit
 //! first. The explosion runs in the same tick's explosion phase, after every projectile.
 
-use crate::damage::apply_damage;
+use crate::damage::{DamageOutcome, apply_damage, damage_outcome};
 use crate::explosion::MAX_EXPLOSIONS_PER_TICK;
 use crate::traverse::for_each_cell_within;
 use bevy_ecs::prelude::*;
@@ -142,6 +142,89 @@ pub fn dent_block(
     moved
 }
 
+/// Whether a round goes on after a hit that did `outcome` (spec §6): only a plain round (no
+/// warhead) that destroyed the block and has damage left over penetrates; any other stops.
+pub fn round_goes_on(outcome: DamageOutcome, has_warhead: bool) -> bool {
+    outcome.destroyed && outcome.left_over > 0.0 && !has_warhead
+}
+
+/// One block a round would hit on its way, as [`round_path`] finds it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PathHit {
+    /// The block.
+    pub block: Block,
+    /// Where the round enters the block's cell, grid metres.
+    pub point_m: Vec3,
+    /// Damage it carries into the block.
+    pub damage: f32,
+    /// Whether the hit destroys the block.
+    pub destroyed: bool,
+}
+
+/// Where a round would go: the blocks it would hit, in order, and where it would stop.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct RoundPath {
+    /// The blocks hit, in order.
+    pub hits: Vec<PathHit>,
+    /// Where the round stops: at its last hit, else at the end of the segment walked (its
+    /// range or its fuse point).
+    pub stop_m: Vec3,
+    /// Whether it stops at a hit (else it flies on past the segment, or its fuse or range
+    /// ends it there).
+    pub stopped_at_hit: bool,
+}
+
+/// A pure query: the blocks of `grid` a round fired from `from` would hit flying straight to
+/// `to` carrying `damage`, by the projectile phase's own rules — the cells walked exactly, in
+/// order ([`for_each_cell_within`]), a block of integrity `integrity(entity)` taking the
+/// damage ([`damage_outcome`]), a destroyed block gone for the rest of the walk, the round
+/// going on while [`round_goes_on`]. Nothing is changed. The dents are left out (they move
+/// bones, never what the round hits). The walk is bounded by the grid's blocks, whatever the
+/// segment's length; the hits by the blocks it crosses.
+pub fn round_path(
+    grid: &BlockGrid,
+    integrity: impl Fn(Entity) -> Option<f32>,
+    from: Vec3,
+    to: Vec3,
+    damage: f32,
+    has_warhead: bool,
+) -> RoundPath {
+    let mut path = RoundPath { hits: Vec::new(), stop_m: to, stopped_at_hit: false };
+    let Some(bounds) = grid.cell_bounds() else {
+        return path;
+    };
+    let mut damage = damage;
+    for_each_cell_within(from, to, bounds, |c| {
+        let Some((entity, block)) = grid.block_at(c.cell) else {
+            return true;
+        };
+        // Destroyed on this walk: gone, as the phase takes it out of the grid. A block is a
+        // box, so the walk meets its cells in one run: only the last hit can come again.
+        if path.hits.last().is_some_and(|h| h.destroyed && h.block.min == block.min) {
+            return true;
+        }
+        let Some(hp) = integrity(entity) else {
+            return true;
+        };
+        if hp <= 0.0 {
+            return true;
+        }
+        let point = from + (to - from) * c.t;
+        let (outcome, _) = damage_outcome(hp, damage);
+        path.hits.push(PathHit { block, point_m: point, damage, destroyed: outcome.destroyed });
+        if outcome.destroyed {
+            damage = outcome.left_over;
+            if round_goes_on(outcome, has_warhead) {
+                return true;
+            }
+        }
+        path.stop_m = point;
+        path.stopped_at_hit = true;
+        false
+    });
+    path
+}
+
 /// The projectile phase: every projectile in spawn order flies one step.
 pub fn projectile_system(
     step: Res<FixedStep>,
@@ -237,7 +320,7 @@ pub fn projectile_system(
                 if outcome.destroyed {
                     stats.blocks_destroyed += 1;
                     damage = outcome.left_over;
-                    if damage > 0.0 && p.warhead.is_none() {
+                    if round_goes_on(outcome, p.warhead.is_some()) {
                         return true; // penetrates
                     }
                 }
@@ -269,5 +352,82 @@ pub fn projectile_system(
             stats.despawned += 1;
             commands.entity(entity).despawn();
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A grid of 1-cell blocks at `cells`, entity `i` holding block `i`.
+    fn grid_of(cells: &[IVec3]) -> (BlockGrid, Vec<Entity>) {
+        let mut g = BlockGrid::new();
+        let mut es = Vec::new();
+        for (i, c) in cells.iter().enumerate() {
+            let e = Entity::from_raw_u32(i as u32 + 1).expect("entity");
+            g.insert(e, Block { min: *c, size: BlockSize::Quarter, kind: BlockKindId(0) })
+                .expect("free");
+            es.push(e);
+        }
+        (g, es)
+    }
+
+    #[test]
+    fn a_round_destroys_blocks_while_damage_is_left_and_stops_in_the_first_it_cannot() {
+        // Three blocks in a row along +x at cells x = 2, 3, 4 (x = 0.5 .. 1.25 m), each 100
+        // integrity; the round carries 250: 250 → 150 → 50 left, the third keeps 50.
+        let cells = [IVec3::new(2, 0, 0), IVec3::new(3, 0, 0), IVec3::new(4, 0, 0)];
+        let (g, _) = grid_of(&cells);
+        let from = Vec3::new(0.0, 0.125, 0.125);
+        let to = Vec3::new(10.0, 0.125, 0.125);
+        let p = round_path(&g, |_| Some(100.0), from, to, 250.0, false);
+        let got: Vec<(IVec3, f32, bool)> =
+            p.hits.iter().map(|h| (h.block.min, h.damage, h.destroyed)).collect();
+        assert_eq!(
+            got,
+            vec![(cells[0], 250.0, true), (cells[1], 150.0, true), (cells[2], 50.0, false)]
+        );
+        // It enters the cells' faces at x = 0.5, 0.75 and 1.0 m, and stops at the last.
+        let xs: Vec<f32> = p.hits.iter().map(|h| h.point_m.x).collect();
+        assert_eq!(xs, vec![0.5, 0.75, 1.0]);
+        assert!(p.stopped_at_hit);
+        assert_eq!(p.stop_m, Vec3::new(1.0, 0.125, 0.125));
+    }
+
+    #[test]
+    fn a_warhead_round_stops_at_its_first_hit_and_an_exact_kill_stops_too() {
+        let cells = [IVec3::new(2, 0, 0), IVec3::new(3, 0, 0)];
+        let (g, _) = grid_of(&cells);
+        let (from, to) = (Vec3::new(0.0, 0.125, 0.125), Vec3::new(10.0, 0.125, 0.125));
+        let w = round_path(&g, |_| Some(100.0), from, to, 1000.0, true);
+        assert_eq!(w.hits.len(), 1);
+        assert!(w.hits[0].destroyed);
+        assert_eq!(w.stop_m.x, 0.5);
+        // Exactly the integrity: destroyed, nothing left over, no penetration.
+        let exact = round_path(&g, |_| Some(100.0), from, to, 100.0, false);
+        assert_eq!(exact.hits.len(), 1);
+        assert!(exact.hits[0].destroyed && exact.stopped_at_hit);
+    }
+
+    #[test]
+    fn a_round_that_misses_flies_to_the_end_of_its_segment_past_destroyed_blocks() {
+        let cells = [IVec3::new(2, 0, 0)];
+        let (g, es) = grid_of(&cells);
+        let (from, to) = (Vec3::new(0.0, 0.125, 0.125), Vec3::new(3.0, 0.125, 0.125));
+        // A block already at zero integrity is passed through.
+        let e = es[0];
+        let p = round_path(&g, |x| Some(if x == e { 0.0 } else { 100.0 }), from, to, 10.0, false);
+        assert!(p.hits.is_empty() && !p.stopped_at_hit);
+        assert_eq!(p.stop_m, to);
+        // A segment above the block misses it.
+        let above = round_path(
+            &g,
+            |_| Some(100.0),
+            Vec3::new(0.0, 0.125, 1.0),
+            Vec3::new(3.0, 0.125, 1.0),
+            10.0,
+            false,
+        );
+        assert!(above.hits.is_empty());
     }
 }

@@ -14,6 +14,7 @@
 //! - `compare`: A/B compare, its tab, and the settings that differ.
 //! - `help`: the Help tab.
 //! - `viewport`: the viewport and its overlays.
+//! - `preview`: what the tool under the cursor will touch, and the bodies in flight.
 
 mod calibration;
 mod commands;
@@ -21,12 +22,17 @@ mod compare;
 mod controls;
 mod help;
 mod inspect;
+mod preview;
 mod tools;
 mod tuning;
 mod viewport;
 
 pub use compare::{Compare, SettingDiff, compare_summary, config_diff, deltas};
 pub use help::{HELP, help_ui};
+pub use preview::{
+    Body, Flight, ImpactBand, MAX_DRAWN_FLIGHTS, MAX_OUTLINES, Mark, Outline, Preview, TRAIL_TICKS,
+    preview_of,
+};
 pub use tuning::drag_curve_point;
 pub use viewport::iso_rings;
 
@@ -231,6 +237,8 @@ pub struct SandboxUi {
     pub heat_typed: String,
     /// The last typed full scale that was a length above 0, metres.
     pub heat_typed_m: f32,
+    /// The preview under the cursor and the trails of bodies in flight.
+    previews: preview::PreviewState,
 }
 
 impl SandboxUi {
@@ -279,6 +287,7 @@ impl SandboxUi {
             heat_scale_choice: HeatScale::Auto,
             heat_typed: "0.25".into(),
             heat_typed_m: 0.25,
+            previews: preview::PreviewState::default(),
         }
     }
 

@@ -1,4 +1,5 @@
-//! The viewport and its overlays (explosion rings, compare deltas, the picked bone).
+//! The viewport and its overlays (explosion rings, compare deltas, the picked bone, and the
+//! tool's preview and the bodies in flight from `preview`).
 
 use super::SandboxUi;
 use crate::render::View;
@@ -115,6 +116,7 @@ impl SandboxUi {
                 }
             }
         }
+        self.preview_ui(&painter, &to_screen);
         if let Some((_, b)) = self.inspected
             && let Some(s) = to_screen(b.as_vec3())
         {
