@@ -104,6 +104,12 @@ fn place_shows_a_ghost_on_the_face_clicked_and_red_with_why_where_a_block_is() {
         "{}",
         p.label
     );
+    // Past the coordinate limit (±2²⁰ cells): red where it would have gone, with the limit.
+    let far = Hit { cell: IVec3::new(2_000_000_000, 0, 0), ..target() };
+    let p = preview(&mut ui, Tool::Place, &far, above());
+    assert!(!p.ok);
+    assert_eq!(boxes(&p), vec![(IVec3::new(2_000_000_000, 0, 1), Mark::Refused, None)]);
+    assert!(p.label.contains("must be within ±1048576 cells"), "{}", p.label);
 }
 
 #[test]
@@ -134,6 +140,28 @@ fn shoot_follows_the_round_through_the_blocks_it_would_destroy_to_where_it_stops
     let stop = p.point.expect("a stop");
     assert!((stop - Vec3::new(3.125, 2.125, 2.5)).length() < 1e-3, "{stop}");
     assert!(p.label.contains("3 block(s) hit, 2 destroyed"), "{}", p.label);
+}
+
+#[test]
+fn a_missile_stops_at_its_first_hit_and_marks_what_its_warhead_would_destroy() {
+    let mut ui = new_ui();
+    // missile: 50 casing damage leaves the roof block 110 of 160; its warhead
+    // (missile_warhead: radius 4 m, damage 400, smoothstep) explodes at the hit point
+    // (3.125, 2.125, 6.5). 400 · f(d / 4) ≥ 160 needs f ≥ 0.4: d ≤ 2.27 m (3x² − 2x³ = 0.6 at
+    // x = 0.567). The struck block (centre 0.73 m away: f = 0.91, 365 ≥ 110) and its
+    // neighbour at (8, 8, 22) (0.88 m) go; the roof block at (0, 8, 22), centre (0.5, 2.5, 6)
+    // m, 2.70 m away, stays.
+    ui.params.projectile = "missile".into();
+    let p = preview(&mut ui, Tool::Shoot, &target(), above());
+    assert_eq!(p.outlines[0].min_cell, ROOF_BLOCK);
+    assert_eq!((p.outlines[0].mark, p.outlines[0].number), (Mark::Hit, Some(1)));
+    let blast: Vec<IVec3> = p.outlines[1..].iter().map(|o| o.min_cell).collect();
+    assert!(blast.contains(&IVec3::new(8, 8, 22)), "{blast:?}");
+    assert!(!blast.contains(&IVec3::new(0, 8, 22)), "{blast:?}");
+    assert!(p.outlines[1..].iter().all(|o| o.mark == Mark::Destroyed && o.number.is_none()));
+    assert!(p.label.contains("its warhead explodes there (radius 4 m)"), "{}", p.label);
+    let stop = p.point.expect("a stop");
+    assert!((stop - target().point).length() < 1e-3);
 }
 
 #[test]

@@ -112,7 +112,8 @@ pub struct Preview {
     pub path: Vec<Vec3>,
     /// Where the round stops, the body lands, or the impact or explosion is.
     pub point: Option<Vec3>,
-    /// An impact's normal at [`Self::point`].
+    /// An impact's or a landing's normal at [`Self::point`] (drawn as an arrow); for an
+    /// explosion, the normal of the rings' plane.
     pub normal: Option<Vec3>,
     /// An impact's band on the impulse curve.
     pub band: Option<ImpactBand>,
@@ -232,19 +233,28 @@ impl SandboxUi {
             self.previews.preview = None;
             return;
         };
+        let eye = self.orbit.camera().eye;
+        let (generation, tick, hash) = (self.generation, self.session.tick(), self.session.hash);
+        if self.previews.key.as_ref().is_some_and(|k| {
+            k.tool == self.tool
+                && k.hit == hit
+                && k.eye == eye
+                && (k.generation, k.tick, k.hash) == (generation, tick, hash)
+                && k.params == self.params
+                && k.config == *self.session.config()
+        }) {
+            return;
+        }
         let key = Key {
             tool: self.tool,
             params: self.params.clone(),
             hit,
-            eye: self.orbit.camera().eye,
+            eye,
             config: self.session.config().clone(),
-            generation: self.generation,
-            tick: self.session.tick(),
-            hash: self.session.hash,
+            generation,
+            tick,
+            hash,
         };
-        if self.previews.key.as_ref() == Some(&key) {
-            return;
-        }
         self.previews.preview = preview_of(
             key.tool,
             &key.params,
@@ -442,6 +452,8 @@ pub fn preview_of(
                     }
                     SimEvent::Explosion(x) => {
                         p.point = Some(x.centre_m);
+                        // The plane of the rings (no arrow is drawn for an explosion).
+                        p.normal = Some(hit.normal);
                         p.rings.push((0.0, "100 %".into()));
                         for (frac, level) in super::iso_rings(&x.falloff, x.radius_m) {
                             p.rings.push((x.radius_m * frac, format!("{:.0} %", level * 100.0)));
@@ -562,17 +574,40 @@ fn round_preview(
     } else {
         format!("flies on to its range, {} m", number(reach))
     };
-    let boom = if warhead.is_some() && (path.stopped_at_hit || fuse.is_some()) {
-        ", its warhead explodes there"
-    } else {
-        ""
-    };
+    // A warhead explodes where the round stops: the blocks its blast would destroy too, the
+    // block hit with the integrity the round's own damage left it.
+    let mut boom = String::new();
+    if let Some(w) = warhead.as_ref().filter(|_| path.stopped_at_hit || fuse.is_some()) {
+        let struck = path.hits.last().and_then(|h| {
+            let (e, _) = grid.block_at(h.block.min)?;
+            Some((e, damage_outcome(integrity(e)?, h.damage).1))
+        });
+        let left = |e: bevy_ecs::entity::Entity| match struck {
+            Some((s, hp)) if s == e => Some(hp),
+            _ => integrity(e),
+        };
+        let blast = explosion_destroys(&w.explosion(f.grid, path.stop_m), grid, left);
+        let on_path = p.outlines.len();
+        for b in &blast {
+            if p.outlines.len() < MAX_OUTLINES
+                && !p.outlines[..on_path].iter().any(|o| o.min_cell == b.min)
+            {
+                p.outlines.push(Outline::of(b.min, b.size, Mark::Destroyed, None));
+            }
+        }
+        p.destroyed += blast.len();
+        boom = format!(
+            "; its warhead explodes there (radius {} m): {} more block(s) destroyed",
+            number(w.radius_m),
+            blast.len()
+        );
+    }
     p.label = format!(
         "{} (damage {}): {} block(s) hit, {} destroyed; {ends}{boom}",
         def.name,
         number(def.damage),
         path.hits.len(),
-        p.destroyed
+        path.hits.iter().filter(|h| h.destroyed).count()
     );
     p.ok = !path.hits.is_empty() || fuse.is_some();
 }
@@ -664,7 +699,7 @@ fn draw_preview(painter: &egui::Painter, to_screen: &dyn Fn(Vec3) -> Option<Pos2
         && let Some(s) = to_screen(pt)
     {
         painter.circle_filled(s, 4.0, line);
-        if let Some(n) = p.normal {
+        if let Some(n) = p.normal.filter(|_| p.rings.is_empty()) {
             // The normal as an arrow, its length on screen kept between the pixel limits.
             if let Some(tip) = to_screen(pt + n.normalize_or(Vec3::Z)) {
                 let d = tip - s;
