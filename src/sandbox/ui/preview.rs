@@ -285,10 +285,14 @@ impl SandboxUi {
         }
         let new_tick = st.trails_of != Some(now);
         st.trails_of = Some(now);
-        st.trails.retain(|k, _| seen.iter().any(|s| (s.0, s.1) == *k));
+        // Only the bodies still in flight keep a trail.
+        let mut old = std::mem::take(&mut st.trails);
         st.flights.clear();
         for (body, id, position_m, velocity_mps, radius_m) in seen {
-            let trail = st.trails.entry((body, id)).or_default();
+            let trail = st
+                .trails
+                .entry((body, id))
+                .or_insert_with(|| old.remove(&(body, id)).unwrap_or_default());
             if new_tick || trail.is_empty() {
                 trail.push_back(position_m);
                 while trail.len() > TRAIL_TICKS {
