@@ -676,10 +676,17 @@ fn draw_box(
     Some(centre)
 }
 
+/// Text on a dark box at `at`, wrapped to the viewport's width and moved inside it.
 fn label(painter: &egui::Painter, at: Pos2, text: &str, colour: Color32) {
+    let clip = painter.clip_rect().shrink(4.0);
     let font = egui::FontId::proportional(LABEL_PX);
-    let galley = painter.layout_no_wrap(text.to_owned(), font, colour);
-    let rect = egui::Rect::from_min_size(at, galley.size()).expand(3.0);
+    let wrap = (clip.width() - 6.0).clamp(40.0, 420.0);
+    let galley = painter.layout(text.to_owned(), font, colour, wrap);
+    let size = galley.size();
+    let x = at.x.min(clip.right() - size.x - 3.0).max(clip.left() + 3.0);
+    let y = at.y.min(clip.bottom() - size.y - 3.0).max(clip.top() + 3.0);
+    let at = Pos2::new(x, y);
+    let rect = egui::Rect::from_min_size(at, size).expand(3.0);
     painter.rect_filled(rect, 3.0, Color32::from_black_alpha(170));
     painter.galley(at, galley, colour);
 }
