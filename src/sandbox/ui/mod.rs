@@ -14,6 +14,7 @@
 //! - `compare`: A/B compare, its tab, and the settings that differ.
 //! - `help`: the Help tab.
 //! - `viewport`: the viewport and its overlays.
+//! - `preview`: what the tool under the cursor will touch, and the bodies in flight.
 
 mod calibration;
 mod commands;
@@ -22,6 +23,7 @@ mod controls;
 mod help;
 mod inspect;
 mod open;
+mod preview;
 mod tools;
 mod tuning;
 mod viewport;
@@ -29,6 +31,10 @@ mod viewport;
 pub use compare::{Compare, SettingDiff, compare_summary, config_diff, deltas};
 pub use help::{HELP, help_ui};
 pub use open::{Opening, file_label};
+pub use preview::{
+    Body, Flight, ImpactBand, MAX_DRAWN_FLIGHTS, MAX_OUTLINES, Mark, Outline, Preview, TRAIL_TICKS,
+    preview_of,
+};
 pub use tuning::drag_curve_point;
 pub use viewport::iso_rings;
 
@@ -240,6 +246,8 @@ pub struct SandboxUi {
     /// Whether a pointer button was held or a field had the keyboard at the end of the last
     /// frame: tuning changes made meanwhile are one action to undo.
     gesture: bool,
+    /// The preview under the cursor and the trails of bodies in flight.
+    previews: preview::PreviewState,
 }
 
 impl SandboxUi {
@@ -291,6 +299,7 @@ impl SandboxUi {
             heat_typed_m: 0.25,
             opening,
             gesture: false,
+            previews: preview::PreviewState::default(),
         }
     }
 
