@@ -10,6 +10,24 @@ pub struct Gpu {
     pub info: wgpu::AdapterInfo,
 }
 
+/// What the renderer asks of an adapter's device: no features; the default limits, but as
+/// large textures and buffers as the adapter allows (a scattered million-block grid needs a
+/// bone buffer over the default 128 MiB binding). The sandbox window asks eframe for the same
+/// device, so that the viewport can be drawn on it.
+pub fn device_descriptor(adapter: &wgpu::Adapter) -> wgpu::DeviceDescriptor<'static> {
+    let limits = adapter.limits();
+    wgpu::DeviceDescriptor {
+        label: Some("dentlab"),
+        required_features: wgpu::Features::empty(),
+        required_limits: wgpu::Limits {
+            max_storage_buffer_binding_size: limits.max_storage_buffer_binding_size,
+            max_buffer_size: limits.max_buffer_size,
+            ..wgpu::Limits::default().using_resolution(limits)
+        },
+        ..Default::default()
+    }
+}
+
 /// Why no device could be made.
 #[derive(Debug, thiserror::Error)]
 pub enum GpuError {
@@ -35,20 +53,35 @@ impl Gpu {
         }))
         .map_err(|e| GpuError::NoAdapter(e.to_string()))?;
         let info = adapter.get_info();
-        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
-            label: Some("dentlab"),
-            required_features: wgpu::Features::empty(),
-            // Defaults, but as large textures and buffers as the adapter allows (a scattered
-            // million-block grid needs a bone buffer over the default 128 MiB binding).
-            required_limits: wgpu::Limits {
-                max_storage_buffer_binding_size: adapter.limits().max_storage_buffer_binding_size,
-                max_buffer_size: adapter.limits().max_buffer_size,
-                ..wgpu::Limits::default().using_resolution(adapter.limits())
-            },
-            ..Default::default()
-        }))
-        .map_err(|e| GpuError::Device(e.to_string()))?;
+        let (device, queue) =
+            pollster::block_on(adapter.request_device(&device_descriptor(&adapter)))
+                .map_err(|e| GpuError::Device(e.to_string()))?;
         Ok(Self { device, queue, info })
+    }
+
+    /// A `Gpu` over a device someone else made (the sandbox window's, shared with egui):
+    /// the same device and queue, not a copy. Fails where the device lacks what the renderer
+    /// needs ([`Self::suits`]).
+    pub fn shared(
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        info: wgpu::AdapterInfo,
+    ) -> Result<Self, GpuError> {
+        Self::suits(device)?;
+        Ok(Self { device: device.clone(), queue: queue.clone(), info })
+    }
+
+    /// Whether `device` can run the renderer: bones are read from two storage buffers in the
+    /// vertex stage, which WebGL2-level devices (a GL adapter's usual limits) cannot do.
+    pub fn suits(device: &wgpu::Device) -> Result<(), GpuError> {
+        let l = device.limits();
+        if l.max_storage_buffers_per_shader_stage < 2 || l.max_storage_buffer_binding_size == 0 {
+            return Err(GpuError::Device(format!(
+                "the device allows {} storage buffers a shader stage; the renderer needs 2",
+                l.max_storage_buffers_per_shader_stage
+            )));
+        }
+        Ok(())
     }
 
     /// Blocks until the queue has done its work.

@@ -18,6 +18,10 @@ use std::collections::BTreeSet;
 
 /// Colour format of the picture (sRGB-encoded bytes, as PNG stores them).
 pub const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
+/// The format of [`Renderer::picture_view`]: the picture's sRGB-encoded bytes read as they
+/// are, as egui reads its own textures (egui blends in gamma space and takes
+/// `Rgba8Unorm` textures only): shown this way, the picture's pixels are its PNG's bytes.
+pub const PICTURE_VIEW_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
 const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 /// Background (linear RGB).
 pub const BACKGROUND: wgpu::Color = wgpu::Color { r: 0.02, g: 0.025, b: 0.035, a: 1.0 };
@@ -119,6 +123,10 @@ pub struct Renderer {
     /// The heatmap's fixed full scale, metres ([`Self::set_heat_scale`]); `None`: the largest
     /// offset.
     heat_fixed_m: Option<f32>,
+    /// Offscreen targets made so far ([`Self::targets_made`]).
+    targets_made: u64,
+    /// Pictures drawn so far ([`Self::draws`]).
+    draws: u64,
 }
 
 /// The distinct type names of a configuration's block definitions, in first-seen order, and
@@ -339,6 +347,8 @@ impl Renderer {
             heat_fixed_m: None,
             synced_tick: None,
             content_version: 0,
+            targets_made: 0,
+            draws: 0,
         }
     }
 
@@ -553,8 +563,12 @@ impl Renderer {
                 sample_count: 1,
                 dimension: wgpu::TextureDimension::D2,
                 format: COLOR_FORMAT,
-                usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
-                view_formats: &[],
+                // Also sampled: the sandbox window draws it as an egui texture, through a
+                // view of the same bytes without the sRGB decode ([`Self::picture_view`]).
+                usage: wgpu::TextureUsages::RENDER_ATTACHMENT
+                    | wgpu::TextureUsages::COPY_SRC
+                    | wgpu::TextureUsages::TEXTURE_BINDING,
+                view_formats: &[PICTURE_VIEW_FORMAT],
             });
             let depth = device.create_texture(&wgpu::TextureDescriptor {
                 label: Some("depth"),
@@ -574,6 +588,7 @@ impl Renderer {
                 mapped_at_creation: false,
             });
             self.targets = Some(Targets { size, color, depth, readback, padded_row });
+            self.targets_made += 1;
         }
         self.targets.as_ref().expect("made above")
     }
@@ -604,6 +619,23 @@ impl Renderer {
         lines: &[LineVertex],
         alpha: f32,
     ) {
+        self.submit_between(camera, view, size, heat_full_scale_m, lines, alpha);
+        self.gpu.wait();
+    }
+
+    /// [`Self::draw_between`] without waiting for the GPU: the picture is submitted to the
+    /// queue, and whatever is submitted after it on the same queue (egui's frame, a
+    /// read-back) sees it drawn.
+    pub fn submit_between(
+        &mut self,
+        camera: &Camera,
+        view: View,
+        size: (u32, u32),
+        heat_full_scale_m: f32,
+        lines: &[LineVertex],
+        alpha: f32,
+    ) {
+        self.draws += 1;
         // The shader reads how far back to go: 0 is the last tick, as the uniform always was.
         let back = if alpha.is_nan() { 0.0 } else { 1.0 - alpha.clamp(0.0, 1.0) };
         let aspect = size.0 as f32 / size.1.max(1) as f32;
@@ -682,7 +714,31 @@ impl Renderer {
             }
         }
         self.gpu.queue.submit([enc.finish()]);
-        self.gpu.wait();
+    }
+
+    /// The last drawn picture as a texture view in [`PICTURE_VIEW_FORMAT`] (its sRGB bytes
+    /// undecoded), for a caller on the same device to sample (the sandbox shows it as an
+    /// egui texture); `None` before the first draw. The texture is made again when the size
+    /// changes ([`Self::targets_made`]): a view of an older one shows an older picture.
+    pub fn picture_view(&self) -> Option<wgpu::TextureView> {
+        self.targets.as_ref().map(|t| {
+            t.color.create_view(&wgpu::TextureViewDescriptor {
+                label: Some("picture (undecoded)"),
+                format: Some(PICTURE_VIEW_FORMAT),
+                ..Default::default()
+            })
+        })
+    }
+
+    /// How many offscreen targets were made so far: a new number means a new texture behind
+    /// [`Self::picture_view`].
+    pub fn targets_made(&self) -> u64 {
+        self.targets_made
+    }
+
+    /// Pictures drawn so far (every [`Self::draw`], [`Self::submit_between`], frame).
+    pub fn draws(&self) -> u64 {
+        self.draws
     }
 
     /// Reads the last drawn picture back.
@@ -757,18 +813,34 @@ impl Renderer {
         size: (u32, u32),
         alpha: f32,
     ) -> image::RgbaImage {
+        let scale = self.submit_frame_between(world, camera, view, size, alpha);
+        let mut img = self.read_back();
+        if view == View::Heatmap && self.legend {
+            super::legend::draw_heat_legend(&mut img, scale);
+        }
+        img
+    }
+
+    /// [`Self::frame_between`] left on the GPU: synced, drawn and submitted, neither waited
+    /// for nor read back (so no legend: that is drawn on a read-back image). The picture is
+    /// then [`Self::picture_view`]'s, and [`Self::read_back`] reads it when a copy is wanted.
+    /// Returns the heatmap's full scale, metres.
+    pub fn submit_frame_between(
+        &mut self,
+        world: &mut World,
+        camera: &Camera,
+        view: View,
+        size: (u32, u32),
+        alpha: f32,
+    ) -> f32 {
         self.sync(world);
         let scale = match self.heat_fixed_m {
             Some(m) => m,
             None => heat_scale(if view == View::Heatmap { largest_offset(world) } else { 0.0 }),
         };
         let lines = if view == View::Gizmos { gizmo_lines(world) } else { Vec::new() };
-        self.draw_between(camera, view, size, scale, &lines, alpha);
-        let mut img = self.read_back();
-        if view == View::Heatmap && self.legend {
-            super::legend::draw_heat_legend(&mut img, scale);
-        }
-        img
+        self.submit_between(camera, view, size, scale, &lines, alpha);
+        scale
     }
 }
 

@@ -12,12 +12,15 @@
 //!   per panel over the shared `SandboxUi` state: `commands` (keys, buttons, files), `controls`
 //!   (the top bar), `tools` (the tool panel, legends), `tuning`, `calibration`, `inspect`,
 //!   `compare`, `help` (the tabs), `viewport` (the picture and its overlays).
-//! - [`app`]: the eframe window; the viewport is the offscreen renderer's picture.
+//! - [`app`]: the eframe window; the viewport is the renderer's picture, drawn on the
+//!   window's own device into a texture egui samples.
+//! - [`frame`]: the window's frame without a window (benchmarks, tests).
 
 pub mod app;
 pub mod calibration;
 pub mod effect;
 pub mod files;
+pub mod frame;
 pub mod journal;
 pub mod open;
 pub mod session;
@@ -187,6 +190,7 @@ pub fn run(opts: &SandboxOptions) -> std::process::ExitCode {
         viewport: egui::ViewportBuilder::default()
             .with_inner_size([1280.0, 720.0])
             .with_title("dentlab sandbox"),
+        wgpu_options: wgpu_options(),
         ..Default::default()
     };
     match eframe::run_native("dentlab sandbox", native, Box::new(move |_cc| Ok(Box::new(app)))) {
@@ -196,6 +200,25 @@ pub fn run(opts: &SandboxOptions) -> std::process::ExitCode {
             headless_fallback(opts)
         }
     }
+}
+
+/// eframe's wgpu setup with the renderer's device (its limits,
+/// [`crate::render::gpu::device_descriptor`]) on every adapter but GL, whose devices the
+/// renderer cannot use anyway: the viewport is drawn on the window's device.
+pub fn wgpu_options() -> eframe::egui_wgpu::WgpuConfiguration {
+    use eframe::egui_wgpu::WgpuSetup;
+    let mut options = eframe::egui_wgpu::WgpuConfiguration::default();
+    if let WgpuSetup::CreateNew(setup) = &mut options.wgpu_setup {
+        let egui_default = setup.device_descriptor.clone();
+        setup.device_descriptor = std::sync::Arc::new(move |adapter: &wgpu::Adapter| {
+            if adapter.get_info().backend == wgpu::Backend::Gl {
+                egui_default(adapter)
+            } else {
+                crate::render::gpu::device_descriptor(adapter)
+            }
+        });
+    }
+    options
 }
 
 /// Runs the scenario headless, prints its summary, writes a PNG and says how to open the
