@@ -8,10 +8,12 @@
 //!
 //! What is timed, per frame: from the input handed to egui to the frame submitted to the
 //! queue (`app`: `run_ui` over the app's frame — ticks, panels, the viewport's picture;
-//! `paint`: tessellation, egui's texture and buffer uploads, its render pass, the submit).
-//! After each timed frame the bench waits for the GPU (untimed), so no frame pays for the one
-//! before; the read-back path's own wait for its picture is inside its `app` time (that path
-//! cannot show a picture without it). `to GPU done` adds that final wait.
+//! `+ paint`: tessellation, egui's texture and buffer uploads, its render pass, the submit),
+//! as this thread's CPU time (`CPU`: the app's own work, not the driver's threads — on
+//! lavapipe the "GPU" is threads of this process competing for the same cores — nor time
+//! blocked waiting for the GPU) and as elapsed time (`wall`). After each frame the bench
+//! waits for the GPU, untimed except in `to GPU done`, so no frame pays for the one before.
+//! The targets are on the CPU time.
 //!
 //! Three kinds of frame: idle (nothing changes: the viewport draws nothing), orbit (an arrow
 //! key turns the camera: the picture is drawn again every frame) and a Destroy click on the
@@ -26,7 +28,7 @@
 
 use dentlab::sandbox::app::{SandboxApp, ViewportPath};
 use dentlab::sandbox::default_scenario;
-use dentlab::sandbox::frame::{FrameTime, HeadlessWindow};
+use dentlab::sandbox::frame::HeadlessWindow;
 use dentlab::sandbox::session::Session;
 use dentlab::sandbox::tools::Tool;
 use dentlab::sandbox::ui::SandboxUi;
@@ -43,14 +45,27 @@ fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
+/// The CPU time of the calling thread so far (not of the driver's threads: on lavapipe the
+/// "GPU" is other threads of this process).
+fn thread_cpu() -> Duration {
+    let t = rustix::time::clock_gettime(rustix::time::ClockId::ThreadCPUTime);
+    Duration::new(t.tv_sec as u64, t.tv_nsec as u32)
+}
+
+/// Medians of one kind of frame, ms.
+struct Medians {
+    app_cpu: f64,
+    total_cpu: f64,
+    total_wall: f64,
+    done_wall: f64,
+}
+
 /// One path: its window and app.
 struct Side {
     win: HeadlessWindow,
     app: SandboxApp,
     direct: bool,
-    app_ms: Vec<f64>,
-    total_ms: Vec<f64>,
-    done_ms: Vec<f64>,
+    samples: Vec<[f64; 4]>,
 }
 
 impl Side {
@@ -61,29 +76,27 @@ impl Side {
         ui.tool = Tool::Destroy;
         let mut app = SandboxApp::new(ui);
         app.path = if direct { ViewportPath::Direct } else { ViewportPath::ReadBack };
-        Self { win, app, direct, app_ms: Vec::new(), total_ms: Vec::new(), done_ms: Vec::new() }
+        Self { win, app, direct, samples: Vec::new() }
     }
 
-    /// One frame, waited for afterwards; the times recorded when `keep`.
-    fn frame(&mut self, events: Vec<egui::Event>, keep: bool) -> FrameTime {
-        let start = Instant::now();
-        let t = self.win.frame(&mut self.app, events, self.direct);
+    /// One frame, waited for afterwards; its times recorded when `keep`.
+    fn frame(&mut self, events: Vec<egui::Event>, keep: bool) {
+        let (w0, c0) = (Instant::now(), thread_cpu());
+        let out = self.win.run(&mut self.app, events, self.direct);
+        let c1 = thread_cpu();
+        self.win.paint(out);
+        let (w2, c2) = (Instant::now(), thread_cpu());
         self.win.wait();
-        let done = start.elapsed();
+        let w3 = Instant::now();
         if keep {
-            self.app_ms.push(ms(t.app));
-            self.total_ms.push(ms(t.total()));
-            self.done_ms.push(ms(done));
+            self.samples.push([ms(c1 - c0), ms(c2 - c0), ms(w2 - w0), ms(w3 - w0)]);
         }
-        t
     }
 
-    fn take(&mut self) -> (f64, f64, f64) {
-        (
-            median(std::mem::take(&mut self.app_ms)),
-            median(std::mem::take(&mut self.total_ms)),
-            median(std::mem::take(&mut self.done_ms)),
-        )
+    fn take(&mut self) -> Medians {
+        let s = std::mem::take(&mut self.samples);
+        let m = |i: usize| median(s.iter().map(|v| v[i]).collect());
+        Medians { app_cpu: m(0), total_cpu: m(1), total_wall: m(2), done_wall: m(3) }
     }
 }
 
@@ -185,8 +198,9 @@ fn main() {
     let mut direct = Side::new(true);
     println!(
         "timed: input to submitted frame (app = SandboxApp::frame in run_ui; + paint = \
-         tessellation, egui-wgpu uploads, pass, submit); the GPU waited for after each frame, \
-         untimed, but for the read-back path's own wait for its picture\n"
+         tessellation, egui-wgpu uploads, pass, submit); CPU = this thread's CPU time (not the \
+         driver's threads, not time blocked waiting), wall = elapsed; the GPU is waited for \
+         after each frame, untimed but in 'to GPU done'\n"
     );
     // Warm-up: the first frames make the renderers and compile every pipeline.
     for _ in 0..4 {
@@ -196,8 +210,11 @@ fn main() {
     assert!(!read.app.viewport_is_direct(), "the read-back side reads back");
     assert!(direct.app.viewport_is_direct(), "the direct side draws on the window's device");
     let mut rows: Vec<(String, f64, f64, Option<f64>)> = Vec::new();
-    let mut row = |name: &str, r: f64, d: f64, target: Option<f64>| {
-        rows.push((name.to_string(), r, d, target));
+    let mut rows_of = |kind: &str, r: Medians, d: Medians, target: Option<f64>| {
+        rows.push((format!("{kind}: app, CPU"), r.app_cpu, d.app_cpu, None));
+        rows.push((format!("{kind}: + paint, CPU"), r.total_cpu, d.total_cpu, target));
+        rows.push((format!("{kind}: + paint, wall"), r.total_wall, d.total_wall, None));
+        rows.push((format!("{kind}: to GPU done, wall"), r.done_wall, d.done_wall, None));
     };
     // Idle: nothing changes.
     let renders = (read.app.stats.renders, direct.app.stats.renders);
@@ -205,23 +222,16 @@ fn main() {
         read.frame(Vec::new(), true);
         direct.frame(Vec::new(), true);
     }
-    let idle_pictures = (read.app.stats.renders - renders.0, direct.app.stats.renders - renders.1);
-    let (ra, rt, rd) = read.take();
-    let (da, dt, dd) = direct.take();
-    row("idle frame: app", ra, da, None);
-    row("idle frame: app + paint", rt, dt, None);
-    row("idle frame: to GPU done", rd, dd, None);
+    let idle_pictures =
+        (read.app.stats.renders - renders.0, direct.app.stats.renders - renders.1);
+    rows_of("idle", read.take(), direct.take(), None);
     // Orbit: the camera turns every frame.
     for i in 0..orbit_n {
         let k = if i % 2 == 0 { egui::Key::ArrowRight } else { egui::Key::ArrowLeft };
         read.frame(vec![key(k, true), key(k, false)], true);
         direct.frame(vec![key(k, true), key(k, false)], true);
     }
-    let (ra, rt, rd) = read.take();
-    let (da, dt, dd) = direct.take();
-    row("orbit frame: app", ra, da, None);
-    row("orbit frame: app + paint", rt, dt, Some(0.5));
-    row("orbit frame: to GPU done", rd, dd, None);
+    rows_of("orbit", read.take(), direct.take(), Some(0.5));
     // Clicks: Destroy on the hull around the viewport's middle, paused.
     let centre = direct.app.ui.layout.viewport.center();
     let mut latency: (Vec<u32>, Vec<u32>) = (Vec::new(), Vec::new());
@@ -230,12 +240,8 @@ fn main() {
         latency.0.extend(click(&mut read, p));
         latency.1.extend(click(&mut direct, p));
     }
-    let (ra, rt, rd) = read.take();
-    let (da, dt, dd) = direct.take();
-    row("click: app", ra, da, None);
-    row("click: app + paint", rt, dt, Some(0.5));
-    row("click: to GPU done", rd, dd, None);
-    println!("{:<28} {:>12} {:>12} {:>8}  target", "per frame, ms", "read-back", "direct", "ratio");
+    rows_of("click", read.take(), direct.take(), Some(0.5));
+    println!("{:<28} {:>12} {:>12} {:>8}  target", "median, ms", "read-back", "direct", "ratio");
     for (name, r, d, target) in rows {
         let t = match target {
             Some(t) if d <= r * t => format!("direct <= {t} x read-back: met"),

@@ -1,11 +1,13 @@
 //! The wgpu renderer: block grids skinned by their bone lattice in the vertex shader, drawn
-//! offscreen (PNG pictures, tests, benchmarks).
+//! offscreen (PNG pictures, tests, benchmarks; in the sandbox window on eframe's own device,
+//! into a texture egui samples).
 //!
 //! - [`mesh`]: visible block faces cut at the lattice lines, built on the CPU when blocks
 //!   change.
 //! - [`bones`]: the lattice on the GPU, uploaded by dirty chunks.
 //! - [`assets`]: the armour mesh (OBJ) and textures (PNG).
 //! - [`renderer`]: pipelines, drawing, read-back; [`camera`], [`legend`].
+//! - [`gpu`]: the device (its own, or one shared with the window).
 //! - [`headless`]: `dentlab run SCENARIO --png FILE`.
 //!
 //! The renderer reads the simulation and never writes it.

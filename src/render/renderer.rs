@@ -1,5 +1,7 @@
 //! The renderer: follows a simulation world (blocks → face lists when they change, bones →
-//! dirty chunks every frame) and draws it offscreen, read back as an RGBA image.
+//! dirty chunks every frame) and draws it offscreen, read back as an RGBA image
+//! ([`Renderer::frame`]) or left on the GPU for a caller on the same device to sample
+//! ([`Renderer::submit_frame_between`], [`Renderer::picture_view`]).
 //!
 //! It only reads the world (and drains its own [`RenderDirty`] log): nothing drawn can change
 //! what is simulated.

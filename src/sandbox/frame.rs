@@ -112,7 +112,7 @@ impl HeadlessWindow {
 
     /// One frame of `app` with `events` as its input: `direct` hands the app the render state
     /// (the direct viewport path), else none (read-back). Returns when the frame is
-    /// submitted, not drawn.
+    /// submitted, not drawn. [`Self::run`] then [`Self::paint`], timed.
     pub fn frame(
         &mut self,
         app: &mut SandboxApp,
@@ -120,6 +120,20 @@ impl HeadlessWindow {
         direct: bool,
     ) -> FrameTime {
         let start = Instant::now();
+        let out = self.run(app, events, direct);
+        let app_done = Instant::now();
+        let textures_uploaded = self.paint(out);
+        let done = Instant::now();
+        FrameTime { app: app_done - start, paint: done - app_done, textures_uploaded }
+    }
+
+    /// The app's part of a frame: egui's `run_ui` over [`SandboxApp::frame`] with `events`.
+    pub fn run(
+        &mut self,
+        app: &mut SandboxApp,
+        events: Vec<egui::Event>,
+        direct: bool,
+    ) -> egui::FullOutput {
         let (w, h) = self.size;
         let raw = egui::RawInput {
             screen_rect: Some(egui::Rect::from_min_size(
@@ -134,14 +148,19 @@ impl HeadlessWindow {
         };
         self.time += self.frame_dt;
         let rs = direct.then_some(&self.state);
-        let mut out = self.ctx.run_ui(raw, |ui| app.frame(ui, rs));
-        let app_done = Instant::now();
-        let prims = self.ctx.tessellate(out.shapes, out.pixels_per_point);
+        self.ctx.run_ui(raw, |ui| app.frame(ui, rs))
+    }
+
+    /// eframe's part of a frame: `out` tessellated, egui's textures and buffers uploaded,
+    /// its render pass encoded and submitted. Returns the textures uploaded.
+    pub fn paint(&mut self, mut out: egui::FullOutput) -> Vec<egui::TextureId> {
+        let (w, h) = self.size;
+        let prims = self.ctx.tessellate(std::mem::take(&mut out.shapes), out.pixels_per_point);
         let screen = egui_wgpu::ScreenDescriptor {
             size_in_pixels: [w, h],
             pixels_per_point: out.pixels_per_point,
         };
-        let textures_uploaded = out.textures_delta.set.iter().map(|(id, _)| *id).collect();
+        let textures_uploaded = out.textures_delta.set.keys().copied().collect();
         let (device, queue) = (&self.state.device, &self.state.queue);
         let mut enc = device.create_command_encoder(&Default::default());
         let user = {
@@ -175,14 +194,11 @@ impl HeadlessWindow {
             self.state.renderer.read().render(&mut pass.forget_lifetime(), &prims, &screen);
         }
         queue.submit(user.into_iter().chain([enc.finish()]));
-        {
-            let mut r = self.state.renderer.write();
-            for id in out.textures_delta.free.drain() {
-                r.free_texture(&id);
-            }
+        let mut r = self.state.renderer.write();
+        for id in out.textures_delta.free.drain() {
+            r.free_texture(&id);
         }
-        let done = Instant::now();
-        FrameTime { app: app_done - start, paint: done - app_done, textures_uploaded }
+        textures_uploaded
     }
 
     /// Waits until the device has done everything submitted (the window's frames and the
