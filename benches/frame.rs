@@ -222,8 +222,7 @@ fn main() {
         read.frame(Vec::new(), true);
         direct.frame(Vec::new(), true);
     }
-    let idle_pictures =
-        (read.app.stats.renders - renders.0, direct.app.stats.renders - renders.1);
+    let idle_pictures = (read.app.stats.renders - renders.0, direct.app.stats.renders - renders.1);
     rows_of("idle", read.take(), direct.take(), None);
     // Orbit: the camera turns every frame.
     for i in 0..orbit_n {
