@@ -2,7 +2,8 @@
 //! drawn on a device of its own, read back and uploaded as an egui texture (184 ms a frame,
 //! 0.4–1.1 s from a click to its effect). Now it is drawn into a texture egui samples. These
 //! check that the window shows the same pixels both ways, that an unchanged frame draws and
-//! uploads nothing, and that a click shows in the frame that got it.
+//! uploads nothing, that a click shows in the frame that got it, and that the A/B
+//! side-by-side picture is drawn the same way.
 //!
 //! Render tests: they skip loudly without a wgpu adapter (`DENTLAB_REQUIRE_ADAPTER=1` makes
 //! that a failure).
@@ -159,4 +160,32 @@ fn a_click_shows_in_the_frame_that_got_it() {
         .filter(|&(x, y)| before.get_pixel(x, y) != after.get_pixel(x, y))
         .count();
     assert!(changed > 0, "the frame that got the click shows the destroyed block");
+}
+
+#[test]
+fn side_by_side_b_is_drawn_on_the_window_device_too() {
+    let Some(mut win) = window("side_by_side_b_is_drawn_on_the_window_device_too") else {
+        return;
+    };
+    let mut a = app(ViewportPath::Direct);
+    a.ui.start_compare();
+    a.ui.compare.as_mut().expect("started").side_by_side = true;
+    a.ui.rerun_compare();
+    for _ in 0..4 {
+        win.frame(&mut a, Vec::new(), true);
+    }
+    let draws = a.viewport_draws();
+    assert!(draws >= 2, "A and B are drawn ({draws} pictures)");
+    // Neither picture went through an egui upload: still frames upload nothing at all.
+    let t = win.frame(&mut a, Vec::new(), true);
+    assert!(t.textures_uploaded.is_empty(), "side by side, a still frame uploads nothing");
+    assert_eq!(a.viewport_draws(), draws, "and draws nothing");
+    win.wait();
+    // Both halves of the viewport show a picture, not the "no GPU picture" grey.
+    let img = win.read_back();
+    let v = a.ui.layout.viewport;
+    for x in [v.min.x + v.width() * 0.25, v.min.x + v.width() * 0.75] {
+        let c = img.get_pixel(x as u32, v.center().y as u32);
+        assert_ne!(c.0, [30, 30, 30, 255], "a picture at x = {x}");
+    }
 }
