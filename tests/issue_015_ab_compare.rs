@@ -141,7 +141,7 @@ fn settings_are_compared_by_field_path_so_a_grown_list_shifts_nothing() {
     );
     assert_eq!(
         got[1].to_string(),
-        "explosion.types[grenade].radius_m: A 3 · B 4",
+        "explosion.types[grenade].radius_m: A 3 m, B 4 m",
         "A's value first, then B's"
     );
     // Block types are named by name and size.

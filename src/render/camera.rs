@@ -55,6 +55,48 @@ impl Camera {
         );
         proj * view
     }
+
+    /// How many pixels one metre spans at `p` (across the line of sight, at `p`'s depth) in
+    /// a picture `height_px` tall: what a gizmo sized in metres measures on screen there.
+    pub fn pixels_per_metre(&self, p: Vec3, height_px: f32) -> f32 {
+        let forward = (self.target - self.eye).normalize_or(Vec3::X);
+        let depth = (p - self.eye).dot(forward).max(1e-3);
+        #[allow(clippy::disallowed_methods)] // rendering only
+        let half = (self.fov_deg.to_radians() * 0.5).tan().max(1e-4);
+        height_px.max(1.0) / (2.0 * depth * half)
+    }
+}
+
+/// How big a gizmo is drawn: a length in metres (a cell, a bone's spacing) as it projects,
+/// kept between a smallest and a largest size in pixels, so markers grow and shrink with the
+/// zoom and stay readable at either end.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GizmoSize {
+    /// The length in grid metres.
+    pub world_m: f32,
+    /// The smallest it is drawn, pixels.
+    pub min_px: f32,
+    /// The largest it is drawn, pixels.
+    pub max_px: f32,
+}
+
+impl GizmoSize {
+    /// The size in pixels at `px_per_m` pixels a metre: `world_m` projected, clamped.
+    pub fn pixels(self, px_per_m: f32) -> f32 {
+        (self.world_m * px_per_m).clamp(self.min_px, self.max_px)
+    }
+
+    /// The size in pixels at `p` seen by `camera` in a picture `height_px` tall.
+    pub fn pixels_at(self, camera: &Camera, p: Vec3, height_px: f32) -> f32 {
+        self.pixels(camera.pixels_per_metre(p, height_px))
+    }
+
+    /// The length in metres at `p` that draws [`Self::pixels_at`] (for gizmos built in
+    /// world space, such as the renderer's line crosses).
+    pub fn metres_at(self, camera: &Camera, p: Vec3, height_px: f32) -> f32 {
+        let ppm = camera.pixels_per_metre(p, height_px);
+        self.pixels(ppm) / ppm
+    }
 }
 
 #[cfg(test)]
@@ -71,5 +113,28 @@ mod tests {
         // Up is up: a point above the target projects higher.
         let q = c.view_proj(1.0) * (c.target + Vec3::Z).extend(1.0);
         assert!(q.y / q.w > 0.0);
+    }
+
+    #[test]
+    fn a_gizmo_follows_the_distance_within_its_clamp() {
+        // 45° vertical field of view, 720 px tall: at depth d a metre spans
+        // 720 / (2 d tan 22.5°) = 869.1 / d pixels.
+        let at =
+            |d: f32| Camera { eye: Vec3::new(0.0, -d, 0.0), target: Vec3::ZERO, fov_deg: 45.0 };
+        let ppm = |d: f32| at(d).pixels_per_metre(Vec3::ZERO, 720.0);
+        assert!((ppm(10.0) - 86.91).abs() < 0.05, "{}", ppm(10.0));
+        assert!((ppm(20.0) - 43.46).abs() < 0.05, "{}", ppm(20.0));
+        // A quarter-metre cell's half (0.125 m), drawn between 4 and 24 px.
+        let g = GizmoSize { world_m: 0.125, min_px: 4.0, max_px: 24.0 };
+        let p = |d: f32| g.pixels_at(&at(d), Vec3::ZERO, 720.0);
+        // Inside the clamp it follows 1 / distance: 10.86 px at 10 m, half that at 20 m.
+        assert!((p(10.0) - 10.86).abs() < 0.01, "{}", p(10.0));
+        assert!((p(20.0) - 5.43).abs() < 0.01, "{}", p(20.0));
+        // Zoomed far in or out it stops at the clamp: 24 px at 1 m, 4 px at 100 m.
+        assert_eq!(p(1.0), 24.0);
+        assert_eq!(p(100.0), 4.0);
+        // In metres it is what draws those pixels.
+        let m = g.metres_at(&at(100.0), Vec3::ZERO, 720.0);
+        assert!((m * ppm(100.0) - 4.0).abs() < 1e-3, "{m}");
     }
 }

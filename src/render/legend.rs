@@ -62,9 +62,45 @@ fn glyph(c: char) -> Option<(i64, [u8; 5])> {
         '9' => [7, 5, 7, 1, 7],
         '.' => [0, 0, 0, 0, 2],
         ' ' => [0, 0, 0, 0, 0],
+        // The few letters and signs the calibration sheet's labels use (`ou 1 ov 2`, `key
+        // (1, 2)`, `mm`).
+        'o' => [0, 0, 7, 5, 7],
+        'u' => [0, 0, 5, 5, 7],
+        'v' => [0, 0, 5, 5, 2],
+        'k' => [4, 5, 6, 5, 5],
+        'e' => [7, 5, 7, 4, 7],
+        'y' => [5, 5, 7, 1, 7],
+        '(' => [1, 2, 2, 2, 1],
+        ')' => [4, 2, 2, 2, 4],
+        ',' => [0, 0, 0, 2, 6],
+        '/' => [1, 1, 2, 4, 4],
+        '-' => [0, 0, 7, 0, 0],
         _ => return None,
     };
     Some((3, rows))
+}
+
+/// How wide `text` draws, in pixels, with glyph pixels `scale` wide (characters the font
+/// lacks are left out).
+pub fn text_width(text: &str, scale: i64) -> i64 {
+    let w: i64 = text.chars().filter_map(glyph).map(|(gw, _)| (gw + 1) * scale).sum();
+    (w - scale).max(0)
+}
+
+/// Whether the font draws every character of `text`.
+pub fn can_draw(text: &str) -> bool {
+    text.chars().all(|c| glyph(c).is_some())
+}
+
+/// Draws `text` centred on `centre` horizontally and `mid` vertically (see [`draw_text`]).
+pub fn draw_text_centred(
+    img: &mut image::RgbaImage,
+    text: &str,
+    centre: i64,
+    mid: i64,
+    scale: i64,
+) {
+    draw_text(img, text, centre + text_width(text, scale) / 2, mid, scale);
 }
 
 /// Draws `text` with its right edge at `right` and its vertical centre at `mid`, glyph pixels
@@ -72,7 +108,7 @@ fn glyph(c: char) -> Option<(i64, [u8; 5])> {
 pub fn draw_text(img: &mut image::RgbaImage, text: &str, right: i64, mid: i64, scale: i64) {
     let (w, h) = (img.width() as i64, img.height() as i64);
     let glyphs: Vec<(i64, [u8; 5])> = text.chars().filter_map(glyph).collect();
-    let width: i64 = glyphs.iter().map(|(gw, _)| (gw + 1) * scale).sum::<i64>() - scale;
+    let width = text_width(text, scale);
     let mut pen = right - width;
     let y0 = mid - 5 * scale / 2;
     let ink = image::Rgba([235, 235, 235, 255]);
@@ -157,5 +193,21 @@ mod tests {
         assert_eq!(format_metres(1.0), "1.00 m");
         assert_eq!(format_metres(12.3), "12 m");
         assert!(format_metres(0.4682).chars().all(|c| glyph(c).is_some()));
+    }
+
+    #[test]
+    fn the_sheet_labels_draw_whole_and_centred() {
+        assert!(can_draw("ou 1 ov 2"));
+        assert!(can_draw("key (1, 2)"));
+        assert!(can_draw("470 mm"));
+        // 3 glyphs 3 wide and 2 spaces of 1 between them, at scale 2: (3 · 3 + 2) · 2.
+        assert_eq!(text_width("ou1", 2), 22);
+        let mut img = image::RgbaImage::new(40, 12);
+        draw_text_centred(&mut img, "ou1", 20, 6, 2);
+        let ink: Vec<u32> =
+            img.enumerate_pixels().filter(|(_, _, p)| p.0[3] == 255).map(|(x, _, _)| x).collect();
+        // Inked from x = 9 (20 − 11) to x = 30 at most.
+        assert_eq!(ink.iter().min(), Some(&9));
+        assert!(ink.iter().max().is_some_and(|m| *m <= 30));
     }
 }

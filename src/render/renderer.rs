@@ -6,7 +6,7 @@
 
 use super::assets::{RenderAssets, TEXTURE_EDGE};
 use super::bones::{ChunkBox, GpuBones, RenderDirty, chunk_key};
-use super::camera::Camera;
+use super::camera::{Camera, GizmoSize};
 use super::mesh::{FaceCache, FaceQuad, MAX_LAYER};
 use super::{Gpu, View};
 use bevy_ecs::prelude::*;
@@ -762,7 +762,11 @@ impl Renderer {
             Some(m) => m,
             None => heat_scale(if view == View::Heatmap { largest_offset(world) } else { 0.0 }),
         };
-        let lines = if view == View::Gizmos { gizmo_lines(world) } else { Vec::new() };
+        let lines = if view == View::Gizmos {
+            gizmo_lines(world, camera, size.1 as f32)
+        } else {
+            Vec::new()
+        };
         self.draw_between(camera, view, size, scale, &lines, alpha);
         let mut img = self.read_back();
         if view == View::Heatmap && self.legend {
@@ -800,9 +804,20 @@ pub fn largest_offset(world: &mut World) -> f32 {
     q.iter(world).flat_map(|b| b.iter_nonzero().map(|(_, v)| v.length())).fold(0.0, f32::max)
 }
 
-/// Gizmo lines: a small cross at every bone that belongs to a block, and an arrow from rest to
-/// the offset position of every bone off rest.
-pub fn gizmo_lines(world: &mut World) -> Vec<LineVertex> {
+/// The half-length of a bone's cross in the gizmos view: 6 cm (a bone spacing is 1 m) as it
+/// projects, kept between 3 and 10 px so the crosses read zoomed out and do not crowd zoomed
+/// in.
+pub const GIZMO_CROSS: GizmoSize = GizmoSize { world_m: 0.06, min_px: 3.0, max_px: 10.0 };
+
+/// The length of an offset arrow's head: 8 cm as it projects, between 4 and 12 px (and never
+/// more than 30 % of the arrow).
+pub const GIZMO_HEAD: GizmoSize = GizmoSize { world_m: 0.08, min_px: 4.0, max_px: 12.0 };
+
+/// Gizmo lines as `camera` sees them in a picture `height_px` tall: a cross at every bone that
+/// belongs to a block, and an arrow from rest to the offset position of every bone off rest.
+/// Crosses and heads are sized by [`GIZMO_CROSS`] and [`GIZMO_HEAD`] at each bone's depth, so
+/// they keep a readable size on screen whatever the zoom.
+pub fn gizmo_lines(world: &mut World, camera: &Camera, height_px: f32) -> Vec<LineVertex> {
     let mut out = Vec::new();
     let mut q = world.query::<(&GridId, &BlockGrid, &BoneStorage)>();
     let mut grids: Vec<_> = q.iter(world).collect();
@@ -814,7 +829,7 @@ pub fn gizmo_lines(world: &mut World) -> Vec<LineVertex> {
                 continue;
             }
             let p = dentlab_components::bones::bone_rest_position_m(b);
-            let r = 0.06;
+            let r = GIZMO_CROSS.metres_at(camera, p, height_px);
             for axis in [Vec3::X, Vec3::Y, Vec3::Z] {
                 out.push(LineVertex { position: (p - axis * r).to_array(), colour: point });
                 out.push(LineVertex { position: (p + axis * r).to_array(), colour: point });
@@ -830,14 +845,15 @@ pub fn gizmo_lines(world: &mut World) -> Vec<LineVertex> {
                 } else {
                     Vec3::X
                 };
-                let back = tip - d * (v.length() * 0.3).min(0.08);
+                let head = GIZMO_HEAD.metres_at(camera, tip, height_px);
+                let back = tip - d * (v.length() * 0.3).min(head);
                 for s in [side, -side] {
                     out.push(LineVertex {
                         position: tip.to_array(),
                         colour: [1.0, 0.15, 0.05, 1.0],
                     });
                     out.push(LineVertex {
-                        position: (back + s * 0.04).to_array(),
+                        position: (back + s * head * 0.5).to_array(),
                         colour: [1.0, 0.15, 0.05, 1.0],
                     });
                 }

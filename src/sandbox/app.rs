@@ -270,7 +270,7 @@ impl SandboxApp {
         }
         if req.calibration_sheet {
             match Gpu::new().map_err(|e| e.to_string()).and_then(|g| {
-                super::calibration::render_sheet(g, &self.ui.draft, (960, 720))
+                super::calibration::render_sheet(g, &self.ui.draft, super::calibration::SHEET_SIZE)
                     .map_err(|e| e.to_string())
             }) {
                 Ok(img) => {

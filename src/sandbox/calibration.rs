@@ -92,8 +92,22 @@ pub fn sheet_camera() -> Camera {
     Camera { eye: Vec3::new(32.0, -14.0, 62.0), target: Vec3::new(32.0, 31.0, 0.0), fov_deg: 45.0 }
 }
 
+/// The size the sandbox renders the sheet at, pixels (its Open large window's full size).
+pub const SHEET_SIZE: (u32, u32) = (960, 720);
+
+/// A position's labels on the sheet, top to bottom: its corner position, its table key, its
+/// measured corner displacement (`ou 1 ov 2`, `key (1, 2)`, `470 mm`).
+pub fn sheet_labels(e: &SheetEntry) -> [String; 3] {
+    [
+        format!("ou {} ov {}", e.position.0, e.position.1),
+        format!("key ({}, {})", e.key.0, e.key.1),
+        format!("{:.0} mm", e.measured_m * 1000.0),
+    ]
+}
+
 /// Renders the sheet under `config` (heatmap, each position labelled with its measured corner
-/// displacement in millimetres).
+/// displacement in millimetres on the block, and below the block its corner position and the
+/// table key it uses: [`sheet_labels`]).
 pub fn render_sheet(
     gpu: Gpu,
     config: &SimulationConfiguration,
@@ -109,11 +123,21 @@ pub fn render_sheet(
     let cam = sheet_camera();
     let mut img = renderer.frame(&mut built.sim.world, &cam, View::Heatmap, size);
     let px = glam::Vec2::new(size.0 as f32, size.1 as f32);
+    // Glyph pixels: 3 at 960 px tall, 2 at 720.
+    let scale = (i64::from(size.1) / 320).max(1);
     for e in &entries {
+        let [position, key, mm] = sheet_labels(e);
         let p = Vec3::new(e.corner_m.0, e.corner_m.1, 2.5);
         if let Some(at) = super::view::project(&cam, p, px) {
-            let mm = format!("{:.0}", e.measured_m * 1000.0);
-            crate::render::legend::draw_text(&mut img, &mm, at.x as i64 + 40, at.y as i64 + 34, 3);
+            let (x, y) = (at.x as i64, at.y as i64);
+            crate::render::legend::draw_text(&mut img, &mm, x + 14 * scale, y + 11 * scale, scale);
+        }
+        // Under the group of blocks: its nearest bottom edge (2.5 m south of the corner).
+        let below = Vec3::new(e.corner_m.0, e.corner_m.1 - 2.5, 0.0);
+        if let Some(at) = super::view::project(&cam, below, px) {
+            let (x, y) = (at.x as i64, at.y as i64);
+            crate::render::legend::draw_text_centred(&mut img, &position, x, y + 6 * scale, scale);
+            crate::render::legend::draw_text_centred(&mut img, &key, x, y + 13 * scale, scale);
         }
     }
     Ok(img)

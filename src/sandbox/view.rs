@@ -6,6 +6,7 @@
 
 use crate::render::Camera;
 use crate::render::camera::DEFAULT_FOV_DEG;
+use crate::render::camera::GizmoSize;
 use bevy_ecs::prelude::*;
 use dentlab_components::grid::{BlockGrid, GridId};
 use dentlab_systems::traverse::for_each_cell;
@@ -52,6 +53,23 @@ impl OrbitCamera {
         self.distance = framed.distance;
     }
 
+    /// Frames the box `lo..hi` from the current direction in a picture of aspect `aspect`
+    /// (width / height): its bounding sphere fits the narrower of the two fields of view, so
+    /// a tall or narrow picture (one half of side-by-side compare) shows the whole box too.
+    pub fn frame_in(&mut self, lo: Vec3, hi: Vec3, aspect: f32) {
+        let radius = ((hi - lo).length() * 0.5).max(0.5);
+        let aspect = if aspect.is_finite() && aspect > 0.0 { aspect } else { 1.0 };
+        #[allow(clippy::disallowed_methods)] // camera only
+        let half = {
+            let v = (self.fov_deg.to_radians() * 0.5).clamp(0.01, 1.5);
+            v.min((v.tan() * aspect).atan())
+        };
+        self.target = (lo + hi) * 0.5;
+        #[allow(clippy::disallowed_methods)] // camera only
+        let distance = radius / half.sin() * 1.02;
+        self.distance = distance;
+    }
+
     /// Unit vector from the target to the eye.
     pub fn back(&self) -> Vec3 {
         #[allow(clippy::disallowed_methods)] // camera only
@@ -96,6 +114,25 @@ impl OrbitCamera {
         self.distance = (self.distance * factor).clamp(0.5, 5000.0);
     }
 }
+
+/// The hovered cell's marker: a circle half a cell (0.125 m) across its radius, as it
+/// projects, between 4 and 24 px.
+pub const HOVER_MARKER: GizmoSize = GizmoSize { world_m: 0.125, min_px: 4.0, max_px: 24.0 };
+
+/// The ring round the bone the Inspect tool would pick: 0.15 of a bone spacing (1 m), between
+/// 5 and 22 px.
+pub const BONE_RING: GizmoSize = GizmoSize { world_m: 0.15, min_px: 5.0, max_px: 22.0 };
+
+/// The dot on the bone inspected: 0.1 m, between 3 and 14 px.
+pub const BONE_DOT: GizmoSize = GizmoSize { world_m: 0.1, min_px: 3.0, max_px: 14.0 };
+
+/// A/B's per-bone dots: 0.2 of a bone spacing, so neighbours 1 m apart never overlap while
+/// they are drawn to scale; between 1.5 and 10 px.
+pub const DELTA_DOT: GizmoSize = GizmoSize { world_m: 0.2, min_px: 1.5, max_px: 10.0 };
+
+/// Strokes of the overlays (the explosion's rings, the markers' outlines): 3 cm, between 1
+/// and 3 px.
+pub const STROKE: GizmoSize = GizmoSize { world_m: 0.03, min_px: 1.0, max_px: 3.0 };
 
 /// A ray in grid metres.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -205,6 +242,53 @@ mod tests {
         assert!(r.dir.dot(to_target) > 0.9999);
         let px = project(&cam, cam.target, size).unwrap();
         assert!((px - size * 0.5).length() < 0.5);
+    }
+
+    #[test]
+    fn the_hover_marker_follows_the_zoom_within_its_clamp() {
+        // Looking along +y at a cell 0.25 m across, 720 px tall, 45°: a metre spans
+        // 869.1 / d px at depth d, so half a cell (the marker's radius) is 108.6 / d px.
+        let mut o = OrbitCamera {
+            target: Vec3::ZERO,
+            yaw: -1.5708,
+            pitch: 0.0,
+            distance: 10.0,
+            fov_deg: 45.0,
+        };
+        let px = |o: &OrbitCamera| HOVER_MARKER.pixels_at(&o.camera(), Vec3::ZERO, 720.0);
+        assert!((px(&o) - 10.86).abs() < 0.02, "{}", px(&o));
+        o.distance = 20.0;
+        assert!((px(&o) - 5.43).abs() < 0.02, "{}", px(&o));
+        // Zoomed all the way in (0.5 m) or far out (400 m): the clamp, 24 px and 4 px.
+        o.distance = 0.5;
+        assert_eq!(px(&o), 24.0);
+        o.distance = 400.0;
+        assert_eq!(px(&o), 4.0);
+        // Strokes stay between 1 and 3 px.
+        o.distance = 0.5;
+        assert_eq!(STROKE.pixels_at(&o.camera(), Vec3::ZERO, 720.0), 3.0);
+        o.distance = 400.0;
+        assert_eq!(STROKE.pixels_at(&o.camera(), Vec3::ZERO, 720.0), 1.0);
+    }
+
+    #[test]
+    fn framing_a_narrow_picture_keeps_the_whole_box_inside_it() {
+        let (lo, hi) = (Vec3::ZERO, Vec3::new(30.0, 10.0, 8.0));
+        let mut o =
+            OrbitCamera { target: Vec3::ZERO, yaw: -2.2, pitch: 0.5, distance: 5.0, fov_deg: 45.0 };
+        // One half of a 770 × 850 viewport.
+        let size = Vec2::new(385.0, 850.0);
+        o.frame_in(lo, hi, size.x / size.y);
+        let cam = o.camera();
+        for i in 0..8 {
+            let c = Vec3::new(
+                if i & 1 == 0 { lo.x } else { hi.x },
+                if i & 2 == 0 { lo.y } else { hi.y },
+                if i & 4 == 0 { lo.z } else { hi.z },
+            );
+            let p = project(&cam, c, size).expect("in front");
+            assert!(p.x >= 0.0 && p.x <= size.x && p.y >= 0.0 && p.y <= size.y, "{c} at {p}");
+        }
     }
 
     #[test]

@@ -5,7 +5,6 @@
 use super::tuning::issues_text;
 use super::viewport::{egui_to_glam, next_view};
 use super::{Confirm, SandboxUi, Tab};
-use crate::render::renderer::world_bounds_m;
 use crate::sandbox::tools::Tool;
 use egui::Vec2;
 use std::path::PathBuf;
@@ -346,11 +345,9 @@ impl SandboxUi {
         }
     }
 
-    /// Frames every grid.
+    /// Frames every grid (each half of side-by-side compare: see [`Self::frame_pictures`]).
     pub fn frame_grid(&mut self) {
-        if let Some((lo, hi)) = world_bounds_m(&mut self.session.built.sim.world) {
-            self.orbit.frame(lo, hi);
-        }
+        self.frame_pictures();
     }
 
     /// What the status line says about the journal when it is not being written (it could not

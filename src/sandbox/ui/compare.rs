@@ -22,6 +22,9 @@ pub struct Compare {
     /// A's [`SandboxUi::generation`] B was last re-run for: A's world rebuilt since (a reset,
     /// a jump, a placed block, a reload) re-runs B.
     pub of_generation: u64,
+    /// Where configuration B came from, as the panel names B: `snapshot of A at tick T` or
+    /// the file it was loaded from.
+    pub b_name: String,
 }
 
 impl Session {
@@ -37,15 +40,46 @@ impl Session {
 impl SandboxUi {
     /// Starts A/B compare with B = the configuration now, then lets the designer change A.
     pub fn start_compare(&mut self) {
+        let name = format!("snapshot of A at tick {}", self.session.tick());
+        self.start_compare_with(self.session.config().clone(), name);
+    }
+
+    /// Starts A/B compare with B = `config`, named `b_name` in the panel (keeps side by side
+    /// if comparing already).
+    pub fn start_compare_with(&mut self, config: SimulationConfiguration, b_name: String) {
+        let side_by_side = self.compare.as_ref().is_some_and(|c| c.side_by_side);
         self.compare = Some(Compare {
-            config: self.session.config().clone(),
+            config,
             session: None,
             deltas: Vec::new(),
-            side_by_side: false,
+            side_by_side,
             generation: 0,
             of_generation: self.generation,
+            b_name,
         });
         self.rerun_compare();
+    }
+
+    /// Starts A/B compare with B = the configuration file [`SandboxUi::config_path`] (the
+    /// Tuning tab's file), named by its path.
+    pub fn compare_with_file(&mut self) {
+        let p = std::path::PathBuf::from(&self.config_path);
+        match crate::scenario::load_config(&p) {
+            Ok(c) => {
+                self.start_compare_with(c, p.display().to_string());
+                self.status = format!("B: configuration {}", p.display());
+            }
+            Err(e) => self.status = format!("B not loaded: {e}"),
+        }
+    }
+
+    /// A as the panel names it: `this session (scenario NAME, tick T)`.
+    pub fn a_name(&self) -> String {
+        format!(
+            "this session (scenario {}, tick {})",
+            self.session.loaded.scenario.name,
+            self.session.tick()
+        )
     }
 
     /// Re-runs B from the start to A's tick with A's inputs.
@@ -79,8 +113,22 @@ impl SandboxUi {
     pub(super) fn compare_ui(&mut self, ui: &mut egui::Ui) {
         ui.label("A/B: the session (A) beside the same inputs under configuration B. Snapshot B, then change A in Tuning.");
         ui.horizontal(|ui| {
-            if ui.button("Snapshot B = now").clicked() {
+            if ui
+                .button("Snapshot B = now")
+                .on_hover_text("B: A's configuration now, re-run from tick 0 on A's inputs")
+                .clicked()
+            {
                 self.start_compare();
+            }
+            if ui
+                .button("B = file")
+                .on_hover_text(format!(
+                    "B: the configuration file {} (the Tuning tab's file)",
+                    self.config_path
+                ))
+                .clicked()
+            {
+                self.compare_with_file();
             }
             if self.compare.is_some() {
                 if ui.button("Re-run B").clicked() {
@@ -93,9 +141,21 @@ impl SandboxUi {
         });
         let changed_at: Vec<u64> =
             self.session.recorded.iter().filter(|t| t.config.is_some()).map(|t| t.tick).collect();
+        let a_name = self.a_name();
         if let Some(c) = &mut self.compare {
             ui.checkbox(&mut c.side_by_side, "side by side (else a per-bone delta heatmap over A)");
-            ui.monospace(compare_summary(c, self.session.hash, self.session.tick()));
+            ui.add(
+                egui::Label::new(
+                    egui::RichText::new(compare_summary(
+                        c,
+                        &a_name,
+                        self.session.hash,
+                        self.session.tick(),
+                    ))
+                    .monospace(),
+                )
+                .wrap(),
+            );
             let a = self.session.config();
             let diff = config_diff(a, &c.config);
             if !changed_at.is_empty() {
@@ -111,21 +171,28 @@ impl SandboxUi {
                     ),
                 );
             }
-            ui.collapsing(format!("{} setting(s) differ (A · B)", diff.len()), |ui| {
+            // One id whatever the count, so the list stays open as settings change.
+            let title = format!("{} setting(s) differ (A · B)", diff.len());
+            egui::CollapsingHeader::new(title).id_salt("settings_differ").show(ui, |ui| {
                 for d in diff {
-                    ui.add(egui::Label::new(egui::RichText::new(d.to_string()).monospace()).wrap());
+                    ui.add(egui::Label::new(egui::RichText::new(d.to_string()).monospace()).wrap())
+                        .on_hover_text(format!("{}\nA: {a_name}\nB: {}", d.path, c.b_name));
                 }
             });
         }
     }
 }
 
-/// The A/B numbers as the panel shows them: bones that differ, the largest difference, and
-/// both sides' tick and hash.
-pub fn compare_summary(c: &Compare, a_hash: u64, a_tick: u64) -> String {
+/// The A/B numbers as the panel shows them: what A (`a_name`) and B are, bones that differ,
+/// the largest difference, and both sides' tick and hash.
+pub fn compare_summary(c: &Compare, a_name: &str, a_hash: u64, a_tick: u64) -> String {
     let n = c.deltas.iter().filter(|d| d.1 > 1e-6).count();
     let max = c.deltas.first().map_or(0.0, |d| d.1);
-    let mut text = format!("{n} bones differ; largest |A − B| {max:.4} m");
+    let mut text = format!(
+        "A: {a_name}\nB: {} (configuration B from tick 0 on A's inputs)\n{n} bones differ; \
+         largest |A − B| {max:.4} m",
+        c.b_name
+    );
     match &c.session {
         Some(b) => text.push_str(&format!(
             "\nA hash {a_hash:#018x} (tick {a_tick})\nB hash {:#018x} (tick {})",
@@ -174,9 +241,42 @@ pub struct SettingDiff {
 }
 
 impl std::fmt::Display for SettingDiff {
+    /// `path: A value unit, B value unit` (`bone_deformation.max_bone_offset_m: A 0.5 m, B
+    /// 1 m`); a side without the item says `(none)`.
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let side = |v: &Option<String>| v.clone().unwrap_or_else(|| "(none)".into());
-        write!(f, "{}: A {} · B {}", self.path, side(&self.a), side(&self.b))
+        let unit = unit_of(&self.path);
+        let side = |v: &Option<String>| match v {
+            None => "(none)".to_string(),
+            Some(x) if !unit.is_empty() && x.parse::<f64>().is_ok() => format!("{x}{unit}"),
+            Some(x) => x.clone(),
+        };
+        write!(f, "{}: A {}, B {}", self.path, side(&self.a), side(&self.b))
+    }
+}
+
+/// The unit of a setting by its field path (see docs/configuration.md), with its leading
+/// space: `" m"`, `" m/s"`, `" N·s"`, `" HP"` (hit points), `" HP per N·s"`, `" ×
+/// MaxBoneOffset"` for the fractions of it, `""` for plain ratios and items.
+pub fn unit_of(path: &str) -> &'static str {
+    let field = path.rsplit('.').next().unwrap_or(path);
+    if field.ends_with(']') {
+        return "";
+    }
+    match field {
+        "damage_per_impulse" => " HP per N·s",
+        "damage" | "integrity" => " HP",
+        "min_intensity"
+        | "max_intensity"
+        | "deformation_intensity"
+        | "cosmetic_max"
+        | "deformation_coefficient"
+        | "corner_bone_intensity"
+        | "closer_bone_intensity"
+        | "further_bone_intensity" => " × MaxBoneOffset",
+        f if f.ends_with("_impulse") || f == "damage_impulse_threshold" => " N·s",
+        f if f.ends_with("_mps") => " m/s",
+        f if f.ends_with("_m") => " m",
+        _ => "",
     }
 }
 

@@ -26,7 +26,10 @@ impl SandboxUi {
                     egui::Grid::new("cause").show(ui, |ui| {
                         for (t, m) in Trigger::ALL.iter().zip(cause.moved_m) {
                             ui.label(t.label());
-                            ui.monospace(format!("{m:.4} m"));
+                            ui.monospace(format!("{m:.4} m")).on_hover_text(format!(
+                                "the pushes {} asked of this bone, summed, metres",
+                                t.label()
+                            ));
                             ui.end_row();
                         }
                     });
@@ -54,11 +57,11 @@ impl SandboxUi {
         let recent: Vec<_> = self.session.costs.iter().rev().take(60).collect();
         ui.label(format!("the last {} ticks", recent.len()));
         egui::Grid::new("costs").striped(true).show(ui, |ui| {
-            ui.strong("phase");
-            ui.strong("events");
-            ui.strong("bones");
-            ui.strong("µs");
-            ui.strong("last tick µs");
+            ui.strong("phase").on_hover_text("the tick's phases, in the order they run");
+            ui.strong("events").on_hover_text("events the phase handled, summed over the ticks");
+            ui.strong("bones").on_hover_text("bone writes by the phase, summed over the ticks");
+            ui.strong("µs").on_hover_text("the phase's wall time, microseconds, summed");
+            ui.strong("last tick µs").on_hover_text("the phase's wall time in the last tick, µs");
             ui.end_row();
             for (p, name) in crate::runner::PHASES.iter().enumerate() {
                 ui.label(*name);
@@ -92,11 +95,11 @@ impl SandboxUi {
             s.events, s.changed_bones
         ));
         egui::Grid::new("wire_costs").striped(true).show(ui, |ui| {
-            ui.strong("encoding");
-            ui.strong("bytes");
-            ui.strong("B/tick");
-            ui.strong("B/event");
-            ui.strong("B/changed bone");
+            ui.strong("encoding").on_hover_text("the wire encodings of docs/wire.md");
+            ui.strong("bytes").on_hover_text("bytes for the ticks above, summed");
+            ui.strong("B/tick").on_hover_text("bytes per tick");
+            ui.strong("B/event").on_hover_text("bytes per event");
+            ui.strong("B/changed bone").on_hover_text("bytes per bone whose sent value changed");
             ui.end_row();
             for (name, bytes) in [
                 ("events only", s.event_bytes),

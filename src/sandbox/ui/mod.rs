@@ -25,7 +25,8 @@ mod tools;
 mod tuning;
 mod viewport;
 
-pub use compare::{Compare, SettingDiff, compare_summary, config_diff, deltas};
+pub use calibration::{SHEET_WINDOW, cell_tip, cell_value};
+pub use compare::{Compare, SettingDiff, compare_summary, config_diff, deltas, unit_of};
 pub use help::{HELP, help_ui};
 pub use tuning::drag_curve_point;
 pub use viewport::iso_rings;
@@ -86,6 +87,8 @@ pub struct PanelRects {
     pub legend: Option<Rect>,
     /// Every plot drawn, by its id.
     pub plots: Vec<(String, Rect)>,
+    /// The viewport's pictures: A's, then B's beside it in side-by-side compare.
+    pub pictures: Vec<Rect>,
 }
 
 impl Default for PanelRects {
@@ -96,6 +99,7 @@ impl Default for PanelRects {
             viewport: Rect::NOTHING,
             legend: None,
             plots: Vec::new(),
+            pictures: Vec::new(),
         }
     }
 }
@@ -231,6 +235,8 @@ pub struct SandboxUi {
     pub heat_typed: String,
     /// The last typed full scale that was a length above 0, metres.
     pub heat_typed_m: f32,
+    /// Whether the calibration sheet's own window is open (Open large).
+    pub sheet_large: bool,
 }
 
 impl SandboxUi {
@@ -279,6 +285,7 @@ impl SandboxUi {
             heat_scale_choice: HeatScale::Auto,
             heat_typed: "0.25".into(),
             heat_typed_m: 0.25,
+            sheet_large: false,
         }
     }
 
@@ -399,6 +406,7 @@ impl SandboxUi {
         let ctx = ui.ctx().clone();
         self.keys(&ctx);
         self.confirm_ui(&ctx);
+        self.sheet_window_ui(&ctx, sheet_texture);
         egui::Panel::top("controls").show(ui, |ui| self.controls_ui(ui));
         egui::Panel::bottom("status").show(ui, |ui| {
             ui.horizontal(|ui| {

@@ -1,6 +1,6 @@
 //! The tool panel and the legends under it (heatmap scale, causes).
 
-use super::tuning::{falloff_combo, falloff_plot};
+use super::tuning::{HP, OF_MAX, falloff_combo, falloff_plot, percent};
 use super::viewport::heat;
 use super::{HeatScale, SandboxUi};
 use crate::sandbox::tools::Tool;
@@ -24,17 +24,27 @@ impl SandboxUi {
                 ui.add(
                     egui::Slider::new(&mut p.grind, 1.0..=5000.0)
                         .logarithmic(true)
-                        .text("integrity"),
-                );
+                        .text("integrity")
+                        .suffix(HP),
+                )
+                .on_hover_text("the hit points ground off the block, without a dent");
             }
             Tool::Damage => {
                 ui.add(
-                    egui::Slider::new(&mut p.damage, 1.0..=5000.0).logarithmic(true).text("damage"),
-                );
+                    egui::Slider::new(&mut p.damage, 1.0..=5000.0)
+                        .logarithmic(true)
+                        .text("damage")
+                        .suffix(HP),
+                )
+                .on_hover_text("the hit points of damage dealt to the block");
             }
             Tool::Repair => {
-                ui.add(egui::Slider::new(&mut p.repair, 0.0..=1.0).text("to rest"))
-                    .on_hover_text("the fraction of the way back to rest its bones move");
+                ui.add(
+                    percent(egui::Slider::new(&mut p.repair, 0.0..=1.0))
+                        .text("to rest")
+                        .suffix(" %"),
+                )
+                .on_hover_text("how much of the way back to rest its bones move, percent");
             }
             Tool::Shoot => {
                 egui::ComboBox::from_label("projectile")
@@ -60,7 +70,10 @@ impl SandboxUi {
                 if own {
                     let mut v = p.projectile_speed.unwrap_or(500.0);
                     ui.add(
-                        egui::Slider::new(&mut v, 10.0..=3000.0).logarithmic(true).suffix(" m/s"),
+                        egui::Slider::new(&mut v, 10.0..=3000.0)
+                            .logarithmic(true)
+                            .text("speed")
+                            .suffix(" m/s"),
                     );
                     p.projectile_speed = Some(v);
                 } else {
@@ -73,9 +86,18 @@ impl SandboxUi {
                         .text("radius")
                         .suffix(" m"),
                 );
-                ui.add(egui::Slider::new(&mut p.explosion_damage, 0.0..=5000.0).text("damage"));
-                ui.add(egui::Slider::new(&mut p.explosion_intensity, 0.0..=1.0).text("intensity"))
-                    .on_hover_text("deformation at the centre, as a fraction of MaxBoneOffset");
+                ui.add(
+                    egui::Slider::new(&mut p.explosion_damage, 0.0..=5000.0)
+                        .text("damage")
+                        .suffix(HP),
+                )
+                .on_hover_text("damage at the centre, hit points");
+                ui.add(
+                    percent(egui::Slider::new(&mut p.explosion_intensity, 0.0..=1.0))
+                        .text("intensity")
+                        .suffix(OF_MAX),
+                )
+                .on_hover_text("a bone's push at the centre, percent of MaxBoneOffset");
                 falloff_combo(ui, "explosion falloff", &mut p.explosion_falloff);
                 let r =
                     falloff_plot(ui, "tool_falloff", &mut p.explosion_falloff, p.explosion_radius);
@@ -94,7 +116,7 @@ impl SandboxUi {
                     ImpactResponse::Cosmetic(t) => {
                         format!("cosmetic dent at {:.0} % strength", t * 100.0)
                     }
-                    ImpactResponse::Damage(d) => format!("damaging: {d:.0} damage"),
+                    ImpactResponse::Damage(d) => format!("damaging: {d:.0} HP of damage"),
                 });
             }
             Tool::Throw => {
@@ -110,7 +132,12 @@ impl SandboxUi {
                 ui.add(
                     egui::Slider::new(&mut p.throw_speed, 1.0..=200.0).text("speed").suffix(" m/s"),
                 );
-                ui.add(egui::Slider::new(&mut p.throw_restitution, 0.0..=1.0).text("restitution"));
+                ui.add(
+                    percent(egui::Slider::new(&mut p.throw_restitution, 0.0..=1.0))
+                        .text("restitution")
+                        .suffix(" %"),
+                )
+                .on_hover_text("the share of its speed into the hull it bounces back with");
             }
             Tool::Place => {
                 egui::ComboBox::from_label("type").selected_text(p.place_kind.clone()).show_ui(

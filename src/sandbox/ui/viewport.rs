@@ -2,8 +2,11 @@
 
 use super::SandboxUi;
 use crate::render::View;
+use crate::render::renderer::world_bounds_m;
 use crate::sandbox::tools::Tool;
-use crate::sandbox::view::{nearest_bone, pick, project, ray_through};
+use crate::sandbox::view::{
+    BONE_DOT, BONE_RING, DELTA_DOT, HOVER_MARKER, STROKE, nearest_bone, pick, project, ray_through,
+};
 use dentlab_systems::prelude::*;
 use egui::{Color32, Pos2, Rect, Sense, Stroke, Vec2};
 use glam::Vec3;
@@ -41,8 +44,10 @@ impl SandboxUi {
                 );
             }
         }
+        self.layout.pictures = vec![view_rect];
         if side && let Some(t) = compare_texture {
             let r = Rect::from_min_size(Pos2::new(rect.center().x, rect.min.y), view_rect.size());
+            self.layout.pictures.push(r);
             painter.image(t, r, uv, Color32::WHITE);
             painter.text(
                 view_rect.left_top() + Vec2::splat(8.0),
@@ -95,30 +100,37 @@ impl SandboxUi {
         let to_screen = |p: Vec3| {
             project(&cam, p, size).map(|q| Pos2::new(q.x + view_rect.min.x, q.y + view_rect.min.y))
         };
+        // Markers and strokes sized in metres as they project, clamped to a readable range
+        // of pixels (see `sandbox::view`): they follow the zoom.
+        let px = |g: crate::render::camera::GizmoSize, p: Vec3| g.pixels_at(&cam, p, size.y);
         if let Some(h) = self.hover {
             let c = (h.cell.as_vec3() + Vec3::splat(0.5)) * 0.25;
             if let Some(s) = to_screen(c) {
-                painter.circle_stroke(s, 4.0, Stroke::new(1.5, Color32::YELLOW));
+                let stroke = Stroke::new(px(STROKE, c) + 0.5, Color32::YELLOW);
+                painter.circle_stroke(s, px(HOVER_MARKER, c), stroke);
             }
             if self.tool == Tool::Explosion {
                 let f = &self.params.explosion_falloff;
                 let r = self.params.explosion_radius;
+                let width = px(STROKE, h.point);
                 for (frac, level) in iso_rings(f, r) {
-                    let stroke = Stroke::new(if level == 0.0 { 2.0 } else { 1.5 }, heat(level));
+                    let w = if level == 0.0 { width + 0.5 } else { width };
+                    let stroke = Stroke::new(w, heat(level));
                     ring(&painter, &to_screen, h.point, h.normal, r * frac, stroke);
                 }
             }
             if self.tool == Tool::Inspect {
-                let b = nearest_bone(h.point);
-                if let Some(s) = to_screen(b.as_vec3()) {
-                    painter.circle_stroke(s, 6.0, Stroke::new(2.0, Color32::LIGHT_BLUE));
+                let b = nearest_bone(h.point).as_vec3();
+                if let Some(s) = to_screen(b) {
+                    let stroke = Stroke::new(px(STROKE, b) + 1.0, Color32::LIGHT_BLUE);
+                    painter.circle_stroke(s, px(BONE_RING, b), stroke);
                 }
             }
         }
         if let Some((_, b)) = self.inspected
             && let Some(s) = to_screen(b.as_vec3())
         {
-            painter.circle_filled(s, 4.0, Color32::LIGHT_BLUE);
+            painter.circle_filled(s, px(BONE_DOT, b.as_vec3()), Color32::LIGHT_BLUE);
         }
         if let Some(c) = &self.compare
             && !c.side_by_side
@@ -136,7 +148,7 @@ impl SandboxUi {
                     break;
                 }
                 if let Some(s) = to_screen(*p) {
-                    painter.circle_filled(s, 3.0, heat(d / max));
+                    painter.circle_filled(s, px(DELTA_DOT, *p), heat(d / max));
                 }
             }
         }
@@ -146,6 +158,30 @@ impl SandboxUi {
             250
         }));
         egui::Vec2::new(size.x, size.y)
+    }
+}
+
+impl SandboxUi {
+    /// Frames the grids for the pictures the viewport shows (F): in side-by-side compare each
+    /// half, at its own aspect (half the width), shows the whole of A's and B's grids; else
+    /// the one picture shows A's. The aspect is the last frame's picture's.
+    pub fn frame_pictures(&mut self) {
+        let mut bounds = world_bounds_m(&mut self.session.built.sim.world);
+        if let Some(c) = &mut self.compare
+            && c.side_by_side
+            && let Some(b) = &mut c.session
+            && let Some((lo, hi)) = world_bounds_m(&mut b.built.sim.world)
+        {
+            bounds = Some(bounds.map_or((lo, hi), |(a, z)| (a.min(lo), z.max(hi))));
+        }
+        let Some((lo, hi)) = bounds else { return };
+        let aspect = self
+            .layout
+            .pictures
+            .first()
+            .filter(|r| r.width() > 1.0 && r.height() > 1.0)
+            .map_or(16.0 / 9.0, |r| r.width() / r.height());
+        self.orbit.frame_in(lo, hi, aspect);
     }
 }
 
