@@ -250,7 +250,7 @@ mod tests {
         // 869.1 / d px at depth d, so half a cell (the marker's radius) is 108.6 / d px.
         let mut o = OrbitCamera {
             target: Vec3::ZERO,
-            yaw: -1.5708,
+            yaw: -std::f32::consts::FRAC_PI_2,
             pitch: 0.0,
             distance: 10.0,
             fov_deg: 45.0,
