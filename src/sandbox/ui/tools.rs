@@ -1,6 +1,6 @@
 //! The tool panel and the legends under it (heatmap scale, causes).
 
-use super::tuning::{HP, OF_MAX, falloff_combo, falloff_plot, percent};
+use super::tuning::{HP, falloff_combo, falloff_plot, percent};
 use super::viewport::heat;
 use super::{HeatScale, SandboxUi};
 use crate::sandbox::tools::Tool;
@@ -92,12 +92,14 @@ impl SandboxUi {
                         .suffix(HP),
                 )
                 .on_hover_text("damage at the centre, hit points");
+                // The narrow panel: the unit's full name on a line of its own.
                 ui.add(
                     percent(egui::Slider::new(&mut p.explosion_intensity, 0.0..=1.0))
                         .text("intensity")
-                        .suffix(OF_MAX),
+                        .suffix(" %"),
                 )
                 .on_hover_text("a bone's push at the centre, percent of MaxBoneOffset");
+                ui.weak("intensity: % of MaxBoneOffset at the centre");
                 falloff_combo(ui, "explosion falloff", &mut p.explosion_falloff);
                 let r =
                     falloff_plot(ui, "tool_falloff", &mut p.explosion_falloff, p.explosion_radius);
