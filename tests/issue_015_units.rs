@@ -83,7 +83,7 @@ fn every_tuning_slider_listed_shows_its_unit() {
     let max = slider_values(&h, "MaxBoneOffset");
     assert!(max[0].starts_with('1') && max[0].ends_with(" m"), "{max:?}");
     let min = slider_values(&h, "random min");
-    assert!(min[0].starts_with("2.0") || min[0].starts_with('2'), "{min:?}");
+    assert_eq!(min[0], "2 % of MaxBoneOffset");
     // Three explosion types, each radius in metres.
     assert_eq!(slider_values(&h, "radius").len(), 3);
 }
@@ -114,7 +114,10 @@ fn every_number_field_listed_shows_its_unit() {
     }
     // The warhead explosion type: 5000 HP at the centre, intensity 0.5 shown as 50 %.
     assert!(values.iter().any(|v| v == "5000 HP"), "{values:?}");
-    assert!(values.iter().any(|v| v == "50.0 % of MaxBoneOffset"), "{values:?}");
+    assert!(values.iter().any(|v| v == "50 % of MaxBoneOffset"), "{values:?}");
+    // The block table: light armour 2.5 m has 1000 HP and resistance 20 % (0.2).
+    assert!(values.iter().any(|v| v == "1000 HP"), "{values:?}");
+    assert!(values.iter().any(|v| v == "20 %"), "{values:?}");
 }
 
 #[test]

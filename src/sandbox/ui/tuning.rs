@@ -77,7 +77,8 @@ impl SandboxUi {
                 of_max(r.max_intensity),
             ));
         });
-        egui::CollapsingHeader::new("Deformation table (10 entries)").default_open(true).show(
+        // The unit in the title: the cells are × MaxBoneOffset (for a 2.5 m block).
+        egui::CollapsingHeader::new("Deformation table (10 entries, × MaxBoneOffset)").default_open(true).show(
             ui,
             |ui| {
                 corner_diagram(ui);
@@ -148,7 +149,6 @@ impl SandboxUi {
                         ui.end_row();
                     }
                 });
-                ui.weak("intensities × MaxBoneOffset, for a 2.5 m block");
             },
         );
         egui::CollapsingHeader::new("Explosions").show(ui, |ui| {
@@ -304,13 +304,12 @@ impl SandboxUi {
         });
         egui::CollapsingHeader::new("Blocks").show(ui, |ui| {
             egui::Grid::new("blocks").striped(true).show(ui, |ui| {
-                ui.label("type");
-                ui.label("size").on_hover_text("the block's edge, metres");
-                ui.label("integrity (HP)").on_hover_text("hit points of a new block");
-                ui.label("ratio (×)").on_hover_text("deformation ratio: how far its bones move");
-                ui.label("resistance (%)")
+                ui.label("type, size").on_hover_text("the block type and its edge, metres");
+                ui.label("integrity").on_hover_text("hit points of a new block");
+                ui.label("ratio").on_hover_text("deformation ratio: how far its bones move");
+                ui.label("resistance")
                     .on_hover_text("deformation resistance: the share of a projectile's dent resisted");
-                ui.label("multiplier (×)").on_hover_text(
+                ui.label("multiplier").on_hover_text(
                     "deformation multiplier μ (0..1): every push a bone gets is scaled by the \
                      smallest μ of the blocks it belongs to; 0 keeps the block and the faces \
                      it shares rigid",
@@ -322,16 +321,15 @@ impl SandboxUi {
                     let was = shipped.blocks.iter().find(|x| x.name == b.name && x.size == b.size);
                     let size = f32::from(b.size);
                     let who = format!("{} {size} m", b.name);
-                    ui.label(&b.name).on_hover_text(format!("block type {}", b.name));
-                    ui.label(format!("{size} m")).on_hover_text(format!("{who}: its edge, metres"));
+                    ui.label(&who).on_hover_text(format!("block type {}, {size} m on an edge", b.name));
                     ui.add(egui::DragValue::new(&mut b.integrity).suffix(HP)).on_hover_text(tip_or(
                         &format!("{who}: integrity, the hit points of a new block"),
                         was.map(|w| hp(w.integrity)),
                     ));
-                    ui.add(egui::DragValue::new(&mut b.deformation_ratio).speed(0.01).suffix(" ×"))
+                    ui.add(egui::DragValue::new(&mut b.deformation_ratio).speed(0.01).suffix("×"))
                         .on_hover_text(tip_or(
                             &format!("{who}: deformation ratio, the cosmetic dent's scale"),
-                            was.map(|w| format!("{} ×", w.deformation_ratio)),
+                            was.map(|w| format!("{}×", w.deformation_ratio)),
                         ));
                     ui.add(
                         percent_drag(egui::DragValue::new(&mut b.deformation_resistance).speed(0.01))
@@ -345,11 +343,11 @@ impl SandboxUi {
                         egui::DragValue::new(&mut b.deformation_multiplier)
                             .speed(0.01)
                             .range(0.0..=1.0)
-                            .suffix(" ×"),
+                            .suffix("×"),
                     )
                     .on_hover_text(tip_or(
                         &format!("{who}: deformation multiplier μ, every push on its bones scaled by it"),
-                        was.map(|w| format!("{} ×", w.deformation_multiplier)),
+                        was.map(|w| format!("{}×", w.deformation_multiplier)),
                     ));
                     ui.checkbox(&mut b.uses_deformation, "").on_hover_text(tip_or(
                         &format!("{who}: uses deformation (off: rigid)"),
@@ -371,12 +369,12 @@ pub(super) const HP: &str = " HP";
 /// A slider over a fraction (0..1) that shows and takes percent; the value kept is the
 /// fraction, as the configuration stores it.
 pub(super) fn percent(s: egui::Slider<'_>) -> egui::Slider<'_> {
-    s.custom_formatter(|v, _| format!("{:.1}", v * 100.0)).custom_parser(parse_percent)
+    s.custom_formatter(|v, _| trimmed((v * 100.0) as f32)).custom_parser(parse_percent)
 }
 
 /// [`percent`] for a drag value.
 pub(super) fn percent_drag(d: egui::DragValue<'_>) -> egui::DragValue<'_> {
-    d.custom_formatter(|v, _| format!("{:.2}", v * 100.0)).custom_parser(parse_percent)
+    d.custom_formatter(|v, _| trimmed((v * 100.0) as f32)).custom_parser(parse_percent)
 }
 
 /// Percent as typed (`12.5`, `12.5 %`) to the fraction.
