@@ -438,7 +438,7 @@ impl SandboxApp {
         if req.calibration_sheet {
             // On the window's device too, where there is one (read back: a picture drawn once).
             match viewport_gpu(rs).and_then(|(g, _)| {
-                super::calibration::render_sheet(g, &self.ui.draft, (960, 720))
+                super::calibration::render_sheet(g, &self.ui.draft, super::calibration::SHEET_SIZE)
                     .map_err(|e| e.to_string())
             }) {
                 Ok(img) => {

@@ -28,7 +28,8 @@ mod tools;
 mod tuning;
 mod viewport;
 
-pub use compare::{Compare, SettingDiff, compare_summary, config_diff, deltas};
+pub use calibration::{SHEET_WINDOW, cell_tip, cell_value};
+pub use compare::{Compare, SettingDiff, compare_summary, config_diff, deltas, unit_of};
 pub use help::{HELP, help_ui};
 pub use open::{Opening, file_label};
 pub use preview::{
@@ -94,6 +95,8 @@ pub struct PanelRects {
     pub legend: Option<Rect>,
     /// Every plot drawn, by its id.
     pub plots: Vec<(String, Rect)>,
+    /// The viewport's pictures: A's, then B's beside it in side-by-side compare.
+    pub pictures: Vec<Rect>,
 }
 
 impl Default for PanelRects {
@@ -104,6 +107,7 @@ impl Default for PanelRects {
             viewport: Rect::NOTHING,
             legend: None,
             plots: Vec::new(),
+            pictures: Vec::new(),
         }
     }
 }
@@ -248,6 +252,8 @@ pub struct SandboxUi {
     gesture: bool,
     /// The preview under the cursor and the trails of bodies in flight.
     previews: preview::PreviewState,
+    /// Whether the calibration sheet's own window is open (Open large).
+    pub sheet_large: bool,
 }
 
 impl SandboxUi {
@@ -300,6 +306,7 @@ impl SandboxUi {
             opening,
             gesture: false,
             previews: preview::PreviewState::default(),
+            sheet_large: false,
         }
     }
 
@@ -422,6 +429,7 @@ impl SandboxUi {
         self.dropped_files_ui(&ctx);
         self.confirm_ui(&ctx);
         self.open_window_ui(&ctx);
+        self.sheet_window_ui(&ctx, sheet_texture);
         egui::Panel::top("controls").show(ui, |ui| self.controls_ui(ui));
         egui::Panel::bottom("status").show(ui, |ui| {
             ui.horizontal(|ui| {
