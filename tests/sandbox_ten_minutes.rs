@@ -100,7 +100,10 @@ fn ten_minutes_of_tools_tuning_and_views_replay_bit_for_bit() {
     let mut session = Session::new(default_scenario(), None, Some(journal)).unwrap();
     // The harness's clock, not the wall's, decides how many ticks a frame runs.
     session.frame_budget = false;
-    let ui = SandboxUi::new(session, None);
+    let mut ui = SandboxUi::new(session, None);
+    // No configuration file to follow: a file of that name in the working folder, edited by
+    // anyone meanwhile, would be the designer's edit.
+    ui.config_path.clear();
     let mut h = Harness::builder()
         .with_accessibility_check(false)
         .with_size([1400.0, 900.0])
@@ -139,10 +142,12 @@ fn ten_minutes_of_tools_tuning_and_views_replay_bit_for_bit() {
     assert!(stops >= 239, "{stops} actions");
     let hash = ui.session.hash;
     let path = ui.session.current_journal().expect("a journal");
+    assert_eq!(ui.session.journal_error(), None);
+    let status = ui.status.clone();
     // Finishing the session finishes its journal.
     drop(std::mem::replace(&mut ui.session, Session::new(default_scenario(), None, None).unwrap()));
     let replay = load_replay(&path).unwrap();
-    assert_eq!(replay.ticks.len() as u64, ticks);
+    assert_eq!(replay.ticks.len() as u64, ticks, "{} (status: {status})", path.display());
     let check = check_replay(&replay).unwrap();
     assert_eq!(check.first_divergence, None, "the journal replays every tick's hash");
     assert_eq!(check.ticks, ticks);
