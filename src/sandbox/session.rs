@@ -353,6 +353,13 @@ impl Session {
         self.effect.take()
     }
 
+    /// The designer's configuration changes of this run ([`Self::set_config`] after tick 0),
+    /// by the tick whose start they apply at (0-based, as a scenario's `Configure` events
+    /// are numbered) and the sections changed.
+    pub fn tuned(&self) -> &[(u64, ConfigSections)] {
+        &self.tuned
+    }
+
     /// Inputs waiting for the next tick.
     pub fn queued(&self) -> &[SimEvent] {
         &self.queued

@@ -23,8 +23,13 @@ impl SandboxUi {
             self.session.toggle_play();
         }
         if pressed(Key::Period) || pressed(Key::N) {
-            self.session.playing = false;
-            self.session.step();
+            self.step_forward();
+        }
+        if pressed(Key::Comma) {
+            self.step_back();
+        }
+        if pressed(Key::Escape) {
+            self.stop_running_to();
         }
         if pressed(Key::R) {
             self.ask_reset();

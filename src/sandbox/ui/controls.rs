@@ -1,4 +1,5 @@
-//! The top bar: play, step, reset, speed, the timeline, seed and the files.
+//! The top bar: play, step, reset, speed, the tick and hash, seed and the files (the tick
+//! field and Jump are on the timeline bar).
 
 use super::SandboxUi;
 use crate::render::View;
@@ -55,17 +56,6 @@ impl SandboxUi {
                 self.requests.rebuild = true;
             }
             ui.separator();
-            let now = self.session.tick();
-            self.jump_field = self.jump_field.min(now);
-            ui.add(egui::DragValue::new(&mut self.jump_field).range(0..=now))
-                .on_hover_text("a tick of this run to go back to");
-            if ui
-                .button("Jump")
-                .on_hover_text("go back to that tick (from the nearest keyframe); later ticks go")
-                .clicked()
-            {
-                self.jump();
-            }
             ui.monospace(format!("tick {:>6}", self.session.tick()));
             if !self.session.play_on {
                 ui.monospace(format!("/ {}", self.session.end_tick())).on_hover_text(

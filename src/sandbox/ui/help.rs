@@ -17,6 +17,9 @@ pub fn help_ui(ui: &mut egui::Ui) {
 pub const HELP: &[(&str, &str)] = &[
     ("Space", "play / pause"),
     (". or N", "one tick"),
+    (",", "one tick back (the timeline's ‹ step)"),
+    ("click / drag on the timeline", "go to that tick: back from a keyframe, forward by running"),
+    ("Esc", "stop running to a tick"),
     ("[ ]", "half / double speed"),
     ("R", "reset to the scenario's start (new journal; asks first when work is not exported)"),
     ("F", "frame the grid"),

@@ -14,6 +14,7 @@
 //! - `compare`: A/B compare, its tab, and the settings that differ.
 //! - `help`: the Help tab.
 //! - `viewport`: the viewport and its overlays.
+//! - `timeline`: the bar under the viewport (events, the current tick, going to a tick).
 
 mod calibration;
 mod commands;
@@ -21,12 +22,17 @@ mod compare;
 mod controls;
 mod help;
 mod inspect;
+mod timeline;
 mod tools;
 mod tuning;
 mod viewport;
 
 pub use compare::{Compare, SettingDiff, compare_summary, config_diff, deltas};
 pub use help::{HELP, help_ui};
+pub use timeline::{
+    BAR_INSET, DRAG_JUMP_EVERY_S, LEGEND, Mark, RUN_TO_TICKS_PER_FRAME, Timeline, event_words,
+    seconds_text, tick_events_text, tick_x, x_tick,
+};
 pub use tuning::drag_curve_point;
 pub use viewport::iso_rings;
 
@@ -231,6 +237,8 @@ pub struct SandboxUi {
     pub heat_typed: String,
     /// The last typed full scale that was a length above 0, metres.
     pub heat_typed_m: f32,
+    /// The timeline bar under the viewport.
+    pub timeline: Timeline,
 }
 
 impl SandboxUi {
@@ -279,6 +287,7 @@ impl SandboxUi {
             heat_scale_choice: HeatScale::Auto,
             heat_typed: "0.25".into(),
             heat_typed_m: 0.25,
+            timeline: Timeline::default(),
         }
     }
 
@@ -353,6 +362,7 @@ impl SandboxUi {
         let (_, alpha) = self.session.advance_with(dt, |s| after_tick(&mut s.built.sim.world));
         self.tick_fraction = alpha;
         self.show_effect();
+        self.run_to_frame(&mut after_tick);
         if self.session.take_stopped() {
             let end = self.session.end_tick();
             self.status = format!(
@@ -479,6 +489,13 @@ impl SandboxUi {
         self.layout.tabs = tabs.response.rect;
         let mut size = Vec2::new(640.0, 360.0);
         let central = egui::CentralPanel::default().show(ui, |ui| {
+            // The timeline: as wide as the picture above it (no side margins of its own).
+            egui::Panel::bottom("timeline")
+                .resizable(false)
+                .frame(
+                    egui::Frame::new().inner_margin(egui::Margin { top: 4, ..Default::default() }),
+                )
+                .show(ui, |ui| self.timeline_ui(ui));
             size = self.viewport_ui(ui, texture, compare_texture);
         });
         self.layout.viewport = central.response.rect;
