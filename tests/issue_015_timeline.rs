@@ -341,3 +341,108 @@ fn the_bar_goes_past_the_end_when_play_plays_on() {
     let bar = h.state().timeline.bar;
     assert!((x_end - (bar.left() + 6.0 + (bar.width() - 12.0) * 0.75)).abs() < 0.01);
 }
+
+#[test]
+fn dragging_back_jumps_at_most_every_quarter_second_then_where_it_stops() {
+    let mut s = scenario(BLAST_AT_15_AND_45, 60);
+    for _ in 0..40 {
+        s.step();
+    }
+    let hash10 = s.recorded[9].hash;
+    let mut h = harness(SandboxUi::new(s, None));
+    h.run_steps(2);
+    assert_eq!(dentlab::sandbox::ui::DRAG_JUMP_EVERY_S, 0.25);
+    let generation = h.state().generation;
+    let from = bar_point(&h, 60, 40);
+    h.hover_at(from);
+    h.drag_at(from);
+    h.run_steps(1);
+    // Six moves, a frame each 1/60 s apart (the harness's frames are 0.25 s apart unless
+    // told): 0.1 s of drag, so one jump (at the first move).
+    let t0 = 100.0;
+    for (k, t) in [35, 30, 25, 20, 15, 10].into_iter().enumerate() {
+        h.hover_at(bar_point(&h, 60, t));
+        h.input_mut().time = Some(t0 + k as f64 / 60.0);
+        h.step();
+    }
+    assert_eq!(h.state().timeline.target, Some(10));
+    assert_eq!(h.state().generation, generation + 1, "one jump while dragging");
+    assert_eq!(h.state().session.tick(), 35);
+    // Dropped: the last one.
+    h.drop_at(bar_point(&h, 60, 10));
+    h.run_steps(1);
+    assert_eq!(h.state().generation, generation + 2);
+    assert_eq!((h.state().session.tick(), h.state().session.hash), (10, hash10));
+}
+
+#[test]
+fn every_kind_of_event_reads_in_words_with_its_units() {
+    use dentlab::sandbox::ui::event_words;
+    use dentlab_components::events::{Explosion, FireProjectile, Impact, ThrowImpactor};
+    use dentlab_components::falloff::Falloff;
+    use glam::Vec3;
+    let block =
+        |action| SimEvent::Block(BlockEvent { grid: GridId(0), cell: IVec3::new(1, 2, 3), action });
+    assert_eq!(
+        event_words(&block(BlockAction::DestroyByDamage)),
+        "destroy the block at cell (1, 2, 3)"
+    );
+    assert_eq!(
+        event_words(&block(BlockAction::Damage(80.0))),
+        "damage 80 to the block at cell (1, 2, 3)"
+    );
+    assert_eq!(event_words(&block(BlockAction::Remove)), "remove the block at cell (1, 2, 3)");
+    assert_eq!(
+        event_words(&block(BlockAction::Grind(200.0))),
+        "grind 200 integrity off the block at cell (1, 2, 3)"
+    );
+    assert_eq!(
+        event_words(&block(BlockAction::Repair(0.5))),
+        "repair the block at cell (1, 2, 3), 50 % of the way back to rest"
+    );
+    let blast = Explosion {
+        grid: GridId(2),
+        centre_m: Vec3::new(1.0, 2.0, 0.5),
+        radius_m: 2.5,
+        damage: 600.0,
+        deformation_intensity: 0.5,
+        falloff: Falloff::default(),
+    };
+    assert_eq!(
+        event_words(&SimEvent::Explosion(blast)),
+        "explosion at (1.0, 2.0, 0.5) m, radius 2.5 m, damage 600 on grid 2"
+    );
+    let hit = Impact {
+        grid: GridId(0),
+        point_m: Vec3::new(1.0, 1.0, 1.25),
+        normal: Vec3::Z,
+        impulse: 3000.0,
+    };
+    assert_eq!(
+        event_words(&SimEvent::Impact(hit)),
+        "impact at (1.0, 1.0, 1.25) m, normal (0.0, 0.0, 1.0), impulse 3000 N·s"
+    );
+    let shot = FireProjectile {
+        grid: GridId(0),
+        origin_m: Vec3::new(-10.0, 1.1, 1.1),
+        direction: Vec3::X,
+        kind: "large_caliber".into(),
+        speed_mps: Some(900.0),
+    };
+    assert_eq!(
+        event_words(&SimEvent::FireProjectile(shot)),
+        "large_caliber round fired from (-10.0, 1.1, 1.1) m towards (1.0, 0.0, 0.0) at 900 m/s"
+    );
+    let body = ThrowImpactor {
+        grid: GridId(0),
+        origin_m: Vec3::new(1.5, 1.5, 4.0),
+        velocity_mps: Vec3::new(0.0, 0.0, -12.0),
+        mass_kg: 250.0,
+        radius_m: 0.4,
+        restitution: 0.0,
+    };
+    assert_eq!(
+        event_words(&SimEvent::ThrowImpactor(body)),
+        "250 kg body (radius 0.4 m) thrown from (1.5, 1.5, 4.0) m at (0.0, 0.0, -12.0) m/s"
+    );
+}

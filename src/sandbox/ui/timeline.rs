@@ -135,9 +135,20 @@ pub fn seconds_text(tick: u64, rate: u32) -> String {
     }
 }
 
+/// A coordinate to the centimetre, with one decimal at least: `1.0`, `1.25`, `-0.5` (no
+/// `-0.0`).
+fn coordinate(v: f32) -> String {
+    let v = if v.abs() < 0.005 { 0.0 } else { v };
+    let s = format!("{v:.2}");
+    match s.strip_suffix('0') {
+        Some(t) => t.to_string(),
+        None => s,
+    }
+}
+
 /// A point in metres, as the hover text writes it: `(1.0, 2.0, 0.5)`.
 fn metres(v: glam::Vec3) -> String {
-    format!("({:.1}, {:.1}, {:.1})", v.x, v.y, v.z)
+    format!("({}, {}, {})", coordinate(v.x), coordinate(v.y), coordinate(v.z))
 }
 
 /// An event in words: `explosion at (1.0, 2.0, 0.5) m, radius 2.5 m, damage 600`.
