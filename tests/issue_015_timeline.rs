@@ -446,3 +446,20 @@ fn every_kind_of_event_reads_in_words_with_its_units() {
         "250 kg body (radius 0.4 m) thrown from (1.5, 1.5, 4.0) m at (0.0, 0.0, -12.0) m/s"
     );
 }
+
+#[test]
+fn marks_closer_than_a_pixel_share_one_mark_per_column() {
+    // An event on each of 2,000 ticks, on a bar about 700 points wide.
+    let events: String =
+        (0..2000).map(|t| format!("(tick: {t}, event: Remove(cell: (0, 0, 10))),")).collect();
+    let mut h = harness(SandboxUi::new(scenario(&events, 2000), None));
+    h.run_steps(2);
+    let bar = h.state().timeline.bar;
+    let marks = h.state().timeline.marks.clone();
+    assert!(marks.len() as f32 <= bar.width() + 1.0, "{} marks on {bar:?}", marks.len());
+    assert!(marks.len() > 600, "{}", marks.len());
+    assert_eq!(marks.iter().map(|m| m.events).sum::<u64>(), 2000);
+    assert!(marks.iter().all(|m| !m.user));
+    // Each mark's column holds no other: one mark per pixel at most.
+    assert!(marks.windows(2).all(|w| w[1].x.round() > w[0].x.round()));
+}

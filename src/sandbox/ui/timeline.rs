@@ -81,6 +81,9 @@ pub struct Timeline {
     /// The marks as counted, by (tick, designer's), and what they were counted from.
     counted: BTreeMap<(u64, bool), u64>,
     counted_of: Option<(u64, u64, u64, usize, usize)>,
+    /// The bar ([`Self::bar`]'s left and width, [`Self::span`]) the marks were placed on: they
+    /// are placed again only when it or the counts change.
+    marks_of: Option<(f32, f32, u64)>,
 }
 
 impl Default for Timeline {
@@ -96,6 +99,7 @@ impl Default for Timeline {
             drag_jumped_at: f64::NEG_INFINITY,
             counted: BTreeMap::new(),
             counted_of: None,
+            marks_of: None,
         }
     }
 }
@@ -460,6 +464,7 @@ impl SandboxUi {
         if self.timeline.counted_of != Some(key) {
             self.timeline.counted = count_marks(s);
             self.timeline.counted_of = Some(key);
+            self.timeline.marks_of = None;
         }
 
         // Input: a press elsewhere stops a run to a tick; on the bar it picks a new one.
@@ -506,25 +511,12 @@ impl SandboxUi {
         let reached =
             Rect::from_min_max(Pos2::new(x(0), bar.top()), Pos2::new(x(now), bar.bottom()));
         painter.rect_filled(reached, 0.0, Color32::from_rgb(50, 70, 95));
-        // One mark per column of pixels and kind: drawing stays bounded by the bar's width.
-        self.timeline.marks.clear();
-        for user in [false, true] {
-            let mut last_col: Option<i64> = None;
-            for (&(t, u), &n) in &self.timeline.counted {
-                if u != user {
-                    continue;
-                }
-                let mx = x(t);
-                let col = mx.round() as i64;
-                if last_col == Some(col)
-                    && let Some(m) = self.timeline.marks.last_mut()
-                {
-                    m.events += n;
-                    continue;
-                }
-                last_col = Some(col);
-                self.timeline.marks.push(Mark { tick: t, x: mx, user, events: n });
-            }
+        // One mark per column of pixels and kind: drawing stays bounded by the bar's width
+        // (and the marks are placed again only when the counts or the bar change).
+        let placed_on = Some((bar.left(), bar.width(), span));
+        if self.timeline.marks_of != placed_on {
+            self.timeline.marks_of = placed_on;
+            self.timeline.marks = place_marks(&self.timeline.counted, bar, span);
         }
         let mid = bar.center().y;
         for m in &self.timeline.marks {
@@ -639,6 +631,29 @@ impl SandboxUi {
             });
         }
     }
+}
+
+/// The marks of `counted` on a track `bar` showing ticks 0 ..= `span`: the scenario's, then
+/// the designer's, one per column of pixels (the first tick of the column, with the events of
+/// all its ticks).
+fn place_marks(counted: &BTreeMap<(u64, bool), u64>, bar: Rect, span: u64) -> Vec<Mark> {
+    let mut marks: Vec<Mark> = Vec::new();
+    for user in [false, true] {
+        let mut last_col: Option<i64> = None;
+        for (&(t, _), &n) in counted.iter().filter(|((_, u), _)| *u == user) {
+            let x = tick_x(bar, span, t);
+            let col = x.round() as i64;
+            if last_col == Some(col)
+                && let Some(m) = marks.last_mut()
+            {
+                m.events += n;
+                continue;
+            }
+            last_col = Some(col);
+            marks.push(Mark { tick: t, x, user, events: n });
+        }
+    }
+    marks
 }
 
 /// The step between tick labels: the first of 1, 2, 5, 10, 20, 50, … ticks that puts labels
