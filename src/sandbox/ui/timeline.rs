@@ -250,7 +250,9 @@ fn user_events(s: &Session, t: u64) -> Vec<SimEvent> {
     if t == s.tick() {
         return s.queued().to_vec();
     }
-    let Some(rec) = usize::try_from(t).ok().and_then(|i| s.recorded.get(i)) else {
+    // The recorded tick that ran tick `t`'s inputs is numbered `t + 1` (the run's ticks are
+    // in order, from the tick it started at).
+    let Some(rec) = recorded_at(s, t) else {
         return Vec::new();
     };
     let mut own: Vec<&SimEvent> = scenario_events(s, t).iter().map(|(_, e)| e).collect();
@@ -265,6 +267,13 @@ fn user_events(s: &Session, t: u64) -> Vec<SimEvent> {
     mine
 }
 
+/// The recorded tick given tick `t`'s inputs (numbered `t + 1`), if this run has it.
+fn recorded_at(s: &Session, t: u64) -> Option<&crate::replay::RecordedTick> {
+    let r = &s.recorded;
+    let i = r.partition_point(|rec| rec.tick <= t);
+    r.get(i).filter(|rec| rec.tick == t + 1)
+}
+
 /// Every tick with events, by (tick, designer's): how many.
 fn count_marks(s: &Session) -> BTreeMap<(u64, bool), u64> {
     let mut m = BTreeMap::new();
@@ -274,8 +283,8 @@ fn count_marks(s: &Session) -> BTreeMap<(u64, bool), u64> {
     for (t, _) in &s.built.configs {
         *m.entry((*t, false)).or_insert(0) += 1;
     }
-    for (i, rec) in s.recorded.iter().enumerate() {
-        let t = i as u64;
+    for rec in &s.recorded {
+        let t = rec.tick.saturating_sub(1);
         if rec.events.is_empty() {
             continue;
         }
