@@ -6,7 +6,7 @@
 //! the bar's rect and span, and check the hashes a jump reaches against the ones recorded.
 
 use dentlab::sandbox::session::Session;
-use dentlab::sandbox::ui::{BAR_INSET, LEGEND, Mark, RUN_TO_TICKS_PER_FRAME, SandboxUi};
+use dentlab::sandbox::ui::{BAR_INSET, LEGEND, RUN_TO_TICKS_PER_FRAME, SandboxUi, TimelineMark};
 use dentlab::scenario::parse_scenario;
 use dentlab_components::bones::BoneStorage;
 use dentlab_components::events::{BlockAction, BlockEvent, SimEvent};
@@ -135,7 +135,7 @@ fn marks_stand_at_the_ticks_of_the_scenarios_events_and_the_designers() {
     let bar = h.state().timeline.bar;
     let quarter = bar.left() + 6.0 + (bar.width() - 12.0) / 4.0;
     assert!((marks[0].x - quarter).abs() < 0.01);
-    let _: &Mark = &marks[0];
+    let _: &TimelineMark = &marks[0];
 }
 
 #[test]

@@ -30,8 +30,8 @@ mod viewport;
 pub use compare::{Compare, SettingDiff, compare_summary, config_diff, deltas};
 pub use help::{HELP, help_ui};
 pub use timeline::{
-    BAR_INSET, DRAG_JUMP_EVERY_S, LEGEND, Mark, RUN_TO_TICKS_PER_FRAME, Timeline, event_words,
-    seconds_text, tick_events_text, tick_x, x_tick,
+    BAR_INSET, DRAG_JUMP_EVERY_S, LEGEND, RUN_TO_TICKS_PER_FRAME, Timeline, TimelineMark,
+    event_words, seconds_text, tick_events_text, tick_x, x_tick,
 };
 pub use tuning::drag_curve_point;
 pub use viewport::iso_rings;

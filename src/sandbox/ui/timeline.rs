@@ -48,7 +48,7 @@ pub const LEGEND: &str =
 
 /// One mark drawn on the bar: the events of the ticks that fall in one column of pixels.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Mark {
+pub struct TimelineMark {
     /// The first tick in the column with events of this kind.
     pub tick: u64,
     /// Where it is drawn, in points.
@@ -67,7 +67,7 @@ pub struct Timeline {
     /// The bar's last tick: max(the scenario's end, the tick reached), at least 1.
     pub span: u64,
     /// The marks the last frame drew, scenario's first, each in tick order.
-    pub marks: Vec<Mark>,
+    pub marks: Vec<TimelineMark>,
     /// The tick under the cursor while dragging on the bar (where the drag goes when it stops).
     pub target: Option<u64>,
     /// The tick being run to, a frame's worth of ticks at a time.
@@ -645,8 +645,8 @@ impl SandboxUi {
 /// The marks of `counted` on a track `bar` showing ticks 0 ..= `span`: the scenario's, then
 /// the designer's, one per column of pixels (the first tick of the column, with the events of
 /// all its ticks).
-fn place_marks(counted: &BTreeMap<(u64, bool), u64>, bar: Rect, span: u64) -> Vec<Mark> {
-    let mut marks: Vec<Mark> = Vec::new();
+fn place_marks(counted: &BTreeMap<(u64, bool), u64>, bar: Rect, span: u64) -> Vec<TimelineMark> {
+    let mut marks: Vec<TimelineMark> = Vec::new();
     for user in [false, true] {
         let mut last_col: Option<i64> = None;
         for (&(t, _), &n) in counted.iter().filter(|((_, u), _)| *u == user) {
@@ -659,7 +659,7 @@ fn place_marks(counted: &BTreeMap<(u64, bool), u64>, bar: Rect, span: u64) -> Ve
                 continue;
             }
             last_col = Some(col);
-            marks.push(Mark { tick: t, x, user, events: n });
+            marks.push(TimelineMark { tick: t, x, user, events: n });
         }
     }
     marks
