@@ -14,6 +14,7 @@
 //! - `compare`: A/B compare, its tab, and the settings that differ.
 //! - `help`: the Help tab.
 //! - `viewport`: the viewport and its overlays.
+//! - `preview`: what the tool under the cursor will touch, and the bodies in flight.
 //! - `timeline`: the bar under the viewport (events, the current tick, going to a tick).
 
 mod calibration;
@@ -23,6 +24,7 @@ mod controls;
 mod help;
 mod inspect;
 mod open;
+mod preview;
 mod timeline;
 mod tools;
 mod tuning;
@@ -31,6 +33,10 @@ mod viewport;
 pub use compare::{Compare, SettingDiff, compare_summary, config_diff, deltas};
 pub use help::{HELP, help_ui};
 pub use open::{Opening, file_label};
+pub use preview::{
+    Body, Flight, ImpactBand, MAX_DRAWN_FLIGHTS, MAX_OUTLINES, Mark, Outline, Preview, TRAIL_TICKS,
+    preview_of,
+};
 pub use timeline::{
     BAR_INSET, DRAG_JUMP_EVERY_S, LEGEND, RUN_TO_TICKS_PER_FRAME, Timeline, TimelineMark,
     event_words, seconds_text, tick_events_text, tick_x, x_tick,
@@ -248,6 +254,8 @@ pub struct SandboxUi {
     /// Whether a pointer button was held or a field had the keyboard at the end of the last
     /// frame: tuning changes made meanwhile are one action to undo.
     gesture: bool,
+    /// The preview under the cursor and the trails of bodies in flight.
+    previews: preview::PreviewState,
 }
 
 impl SandboxUi {
@@ -300,6 +308,7 @@ impl SandboxUi {
             timeline: Timeline::default(),
             opening,
             gesture: false,
+            previews: preview::PreviewState::default(),
         }
     }
 
