@@ -15,6 +15,7 @@
 //! - `help`: the Help tab.
 //! - `viewport`: the viewport and its overlays.
 //! - `preview`: what the tool under the cursor will touch, and the bodies in flight.
+//! - `timeline`: the bar under the viewport (events, the current tick, going to a tick).
 
 mod calibration;
 mod commands;
@@ -24,6 +25,7 @@ mod help;
 mod inspect;
 mod open;
 mod preview;
+mod timeline;
 mod tools;
 mod tuning;
 mod viewport;
@@ -35,6 +37,10 @@ pub use open::{Opening, file_label};
 pub use preview::{
     Body, Flight, ImpactBand, MAX_DRAWN_FLIGHTS, MAX_OUTLINES, Mark, Outline, Preview, TRAIL_TICKS,
     preview_of,
+};
+pub use timeline::{
+    BAR_INSET, DRAG_JUMP_EVERY_S, LEGEND, RUN_TO_TICKS_PER_FRAME, Timeline, TimelineMark,
+    event_words, seconds_text, tick_events_text, tick_x, x_tick,
 };
 pub use tuning::drag_curve_point;
 pub use viewport::iso_rings;
@@ -245,6 +251,8 @@ pub struct SandboxUi {
     pub heat_typed: String,
     /// The last typed full scale that was a length above 0, metres.
     pub heat_typed_m: f32,
+    /// The timeline bar under the viewport.
+    pub timeline: Timeline,
     /// The Open window and the File menu's recent files.
     pub opening: Opening,
     /// Whether a pointer button was held or a field had the keyboard at the end of the last
@@ -303,6 +311,7 @@ impl SandboxUi {
             heat_scale_choice: HeatScale::Auto,
             heat_typed: "0.25".into(),
             heat_typed_m: 0.25,
+            timeline: Timeline::default(),
             opening,
             gesture: false,
             previews: preview::PreviewState::default(),
@@ -381,6 +390,7 @@ impl SandboxUi {
         let (_, alpha) = self.session.advance_with(dt, |s| after_tick(&mut s.built.sim.world));
         self.tick_fraction = alpha;
         self.show_effect();
+        self.run_to_frame(&mut after_tick);
         if self.session.take_stopped() {
             let end = self.session.end_tick();
             self.status = format!(
@@ -510,6 +520,13 @@ impl SandboxUi {
         self.layout.tabs = tabs.response.rect;
         let mut size = Vec2::new(640.0, 360.0);
         let central = egui::CentralPanel::default().show(ui, |ui| {
+            // The timeline: as wide as the picture above it (no side margins of its own).
+            egui::Panel::bottom("timeline")
+                .resizable(false)
+                .frame(
+                    egui::Frame::new().inner_margin(egui::Margin { top: 4, ..Default::default() }),
+                )
+                .show(ui, |ui| self.timeline_ui(ui));
             size = self.viewport_ui(ui, texture, compare_texture);
         });
         self.layout.viewport = central.response.rect;
