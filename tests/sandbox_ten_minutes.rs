@@ -91,7 +91,8 @@ fn act(ui: &mut SandboxUi, n: u32) {
 
 #[test]
 fn ten_minutes_of_tools_tuning_and_views_replay_bit_for_bit() {
-    let dir = std::env::temp_dir().join("dentlab-test-ten-minutes");
+    // A folder of this process's own: two runs of this test at once must not share a journal.
+    let dir = std::env::temp_dir().join(format!("dentlab-test-ten-minutes-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let journal = dir.join("day.replay");
     for f in std::fs::read_dir(&dir).unwrap().flatten() {
@@ -153,4 +154,5 @@ fn ten_minutes_of_tools_tuning_and_views_replay_bit_for_bit() {
     assert_eq!(check.ticks, ticks);
     // The last tick's hash, replayed, is the state on screen at the end.
     assert_eq!(replay.ticks.last().map(|t| t.hash), Some(hash));
+    let _ = std::fs::remove_dir_all(&dir);
 }
