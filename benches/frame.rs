@@ -141,6 +141,9 @@ fn differs(
 /// visible effect in the viewport (the pointer leaves after the click frame, so the hover
 /// mark, the same before and in the click frame, is gone from the settled frames).
 fn click(side: &mut Side, p: egui::Pos2) -> Option<u32> {
+    // The tool's preview under the cursor is redrawn for the block behind once the one under
+    // it goes, then goes when the pointer leaves: the effect looked for is the hull's.
+    side.app.ui.show_previews = false;
     side.frame(vec![egui::Event::PointerMoved(p)], false);
     side.frame(Vec::new(), false);
     let before = side.win.read_back();
@@ -150,7 +153,10 @@ fn click(side: &mut Side, p: egui::Pos2) -> Option<u32> {
         eprintln!("the click at {p:?} did not act: {}", side.app.ui.status);
         return None;
     }
-    let view = side.app.ui.layout.viewport;
+    // The picture itself: the timeline bar under it, drawn before the viewport takes the
+    // click, marks the click a frame later.
+    let layout = &side.app.ui.layout;
+    let view = layout.pictures.first().copied().unwrap_or(layout.viewport);
     let mut shots = vec![side.win.read_back()];
     side.frame(vec![egui::Event::PointerGone], false);
     shots.push(side.win.read_back());

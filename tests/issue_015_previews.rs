@@ -14,6 +14,7 @@ use dentlab::sandbox::tools::Tool;
 use dentlab::sandbox::ui::{Body, ImpactBand, Mark, Preview, SandboxUi, preview_of};
 use dentlab::sandbox::view::Hit;
 use dentlab_components::grid::GridId;
+use egui_kittest::kittest::Queryable;
 use glam::{IVec3, Vec3};
 
 mod sandbox_support;
@@ -283,4 +284,29 @@ fn a_shot_round_is_drawn_in_flight_with_its_trail_then_gone_once_it_stops() {
     }
     assert!(seen >= 3, "in flight for {seen} frame(s)");
     assert!(h.state().in_flight().is_empty(), "gone once it has stopped");
+}
+
+#[test]
+fn the_preview_checkbox_turns_the_preview_off_and_on() {
+    let mut h = harness(new_ui());
+    h.state_mut().tool = Tool::Destroy;
+    h.run_steps(2);
+    let centre = h.state().layout.viewport.center();
+    h.hover_at(centre);
+    h.run_steps(2);
+    assert!(h.state().preview().is_some());
+    h.get_by_label("preview under the cursor").click();
+    h.run_steps(2);
+    assert!(!h.state().show_previews);
+    // Back on the hull, the cursor finds it (the status line's cursor), and nothing is
+    // previewed.
+    h.hover_at(centre);
+    h.run_steps(2);
+    assert!(h.state().hover.is_some());
+    assert!(h.state().preview().is_none(), "off: nothing previewed under the cursor");
+    h.get_by_label("preview under the cursor").click();
+    h.hover_at(centre);
+    h.run_steps(2);
+    assert!(h.state().show_previews);
+    assert!(h.state().preview().is_some());
 }

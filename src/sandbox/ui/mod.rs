@@ -260,6 +260,9 @@ pub struct SandboxUi {
     gesture: bool,
     /// The preview under the cursor and the trails of bodies in flight.
     previews: preview::PreviewState,
+    /// Whether the tool previews what it will touch under the cursor (the tool panel's
+    /// checkbox; off, the picture under the cursor is the hull alone).
+    pub show_previews: bool,
     /// Whether the calibration sheet's own window is open (Open large).
     pub sheet_large: bool,
 }
@@ -315,6 +318,7 @@ impl SandboxUi {
             opening,
             gesture: false,
             previews: preview::PreviewState::default(),
+            show_previews: true,
             sheet_large: false,
         }
     }

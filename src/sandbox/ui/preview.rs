@@ -228,7 +228,7 @@ impl SandboxUi {
     }
 
     fn update_preview(&mut self) {
-        let Some(hit) = self.hover else {
+        let Some(hit) = self.hover.filter(|_| self.show_previews) else {
             self.previews.key = None;
             self.previews.preview = None;
             return;

@@ -15,6 +15,10 @@ impl SandboxUi {
             ui.selectable_value(&mut self.tool, t, format!("{}  {}", t.key(), t.label()))
                 .on_hover_text(t.help());
         }
+        ui.checkbox(&mut self.show_previews, "preview under the cursor").on_hover_text(
+            "before a click, show what the tool will touch: the block, the round's path, the \
+             throw's path, the explosion's rings and the blocks it would destroy",
+        );
         ui.separator();
         ui.label(self.tool.help());
         let p = &mut self.params;
