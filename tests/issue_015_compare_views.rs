@@ -6,7 +6,7 @@
 //!   setting's row gave bare numbers (`max_bone_offset_m: A 0.5 · B 1`).
 //!
 //! Now Frame fits the sphere round A's and B's grids into the narrower field of view of one
-//! half; the panel names A ("this session (scenario NAME, tick T)") and B ("snapshot of A at
+//! half; the panel names A ("the live run (scenario NAME, tick T)") and B ("snapshot of A at
 //! tick T" or its file), and each row gives both values with their unit.
 
 use dentlab::render::renderer::world_bounds_m;
@@ -15,6 +15,8 @@ use dentlab::sandbox::session::Session;
 use dentlab::sandbox::ui::{SandboxUi, Tab};
 use dentlab::sandbox::view::{OrbitCamera, project};
 use egui_kittest::Harness;
+
+mod sandbox_support;
 use egui_kittest::kittest::Queryable;
 use glam::Vec3;
 
@@ -93,22 +95,13 @@ fn the_compare_panel_names_a_and_b_and_each_row_gives_both_values_with_units() {
     for _ in 0..2 {
         ui.session.step();
     }
-    let mut h = egui_kittest::Harness::builder()
-        .with_accessibility_check(false)
-        .with_size([1400.0, 900.0])
-        .build_ui_state(
-            |ui, state: &mut SandboxUi| {
-                state.logic(0.0, 0.0);
-                state.show(ui, None, None, None);
-            },
-            ui,
-        );
+    let mut h = sandbox_support::harness(ui);
     h.run_steps(2);
     h.get_by_label("Snapshot B = now").click();
     h.run_steps(2);
     assert_eq!(h.state().compare.as_ref().unwrap().b_name, "snapshot of A at tick 2");
     assert!(
-        h.query_by_label_contains(&format!("A: this session (scenario {name}, tick 2)")).is_some(),
+        h.query_by_label_contains(&format!("A: the live run (scenario {name}, tick 2)")).is_some(),
         "A named"
     );
     assert!(h.query_by_label_contains("B: snapshot of A at tick 2").is_some(), "B named");

@@ -15,22 +15,15 @@ use dentlab::sandbox::session::Session;
 use dentlab::sandbox::ui::{SHEET_WINDOW, SandboxUi, Tab, cell_value};
 use egui::accesskit::Role;
 use egui_kittest::Harness;
+
+mod sandbox_support;
 use egui_kittest::kittest::{NodeT, Queryable, by};
 
 fn tuning() -> Harness<'static, SandboxUi> {
     let mut ui = SandboxUi::new(Session::new(default_scenario(), None, None).unwrap(), None);
     ui.tab = Tab::Tuning;
     // Tall enough that every section opened below is on screen.
-    let mut h = Harness::builder()
-        .with_accessibility_check(false)
-        .with_size([1400.0, 6000.0])
-        .build_ui_state(
-            |ui, state: &mut SandboxUi| {
-                state.logic(0.0, 0.0);
-                state.show(ui, None, None, None);
-            },
-            ui,
-        );
+    let mut h = sandbox_support::harness_sized(ui, 1400.0, 6000.0);
     h.run_steps(2);
     for section in ["Explosions", "Light impacts", "Projectiles", "Blocks"] {
         h.get_by_label(section).click();

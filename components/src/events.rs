@@ -336,6 +336,23 @@ pub struct Impactor {
     pub age_ticks: u32,
 }
 
+impl Impactor {
+    /// The body `throw` launches, spawn number `id`, at its origin (restitution clamped to
+    /// 0..=1).
+    pub fn thrown(throw: &ThrowImpactor, id: u64) -> Self {
+        Self {
+            id,
+            grid: throw.grid,
+            position_m: throw.origin_m,
+            velocity_mps: throw.velocity_mps,
+            mass_kg: throw.mass_kg,
+            radius_m: throw.radius_m,
+            restitution: throw.restitution.clamp(0.0, 1.0),
+            age_ticks: 0,
+        }
+    }
+}
+
 /// Number of ticks simulated so far.
 #[derive(Resource, Default, Clone, Copy, Debug, PartialEq, Eq)]
 pub struct SimulationTick(pub u64);

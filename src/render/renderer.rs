@@ -746,32 +746,7 @@ impl Renderer {
     /// Reads the last drawn picture back.
     pub fn read_back(&mut self) -> image::RgbaImage {
         let t = self.targets.as_ref().expect("draw before read_back");
-        let (w, h) = t.size;
-        let mut enc = self.gpu.device.create_command_encoder(&Default::default());
-        enc.copy_texture_to_buffer(
-            wgpu::TexelCopyTextureInfo {
-                texture: &t.color,
-                mip_level: 0,
-                origin: wgpu::Origin3d::ZERO,
-                aspect: wgpu::TextureAspect::All,
-            },
-            wgpu::TexelCopyBufferInfo {
-                buffer: &t.readback,
-                layout: wgpu::TexelCopyBufferLayout {
-                    offset: 0,
-                    bytes_per_row: Some(t.padded_row),
-                    rows_per_image: Some(h),
-                },
-            },
-            wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
-        );
-        self.gpu.queue.submit([enc.finish()]);
-        let data = map_read(&self.gpu, &t.readback);
-        let mut pixels = Vec::with_capacity((w * h * 4) as usize);
-        for row in data.chunks_exact(t.padded_row as usize) {
-            pixels.extend_from_slice(&row[..(w * 4) as usize]);
-        }
-        image::RgbaImage::from_raw(w, h, pixels).expect("size matches")
+        read_texture(&self.gpu, &t.color, &t.readback, t.padded_row, t.size)
     }
 
     /// A number that changes whenever a [`Self::sync`] changes what is drawn (bones, previous
@@ -948,6 +923,42 @@ pub fn world_bounds_m(world: &mut World) -> Option<(Vec3, Vec3)> {
     }
     let cell = dentlab_components::CELL_SIZE_M;
     acc.map(|(lo, hi)| (lo.as_vec3() * cell, hi.as_vec3() * cell))
+}
+
+/// Copies `texture` (RGBA8, `size` pixels) into `readback` (rows `padded_row` bytes apart, as
+/// wgpu's copy alignment asks) and reads it back as an image.
+pub fn read_texture(
+    gpu: &Gpu,
+    texture: &wgpu::Texture,
+    readback: &wgpu::Buffer,
+    padded_row: u32,
+    (w, h): (u32, u32),
+) -> image::RgbaImage {
+    let mut enc = gpu.device.create_command_encoder(&Default::default());
+    enc.copy_texture_to_buffer(
+        wgpu::TexelCopyTextureInfo {
+            texture,
+            mip_level: 0,
+            origin: wgpu::Origin3d::ZERO,
+            aspect: wgpu::TextureAspect::All,
+        },
+        wgpu::TexelCopyBufferInfo {
+            buffer: readback,
+            layout: wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(padded_row),
+                rows_per_image: Some(h),
+            },
+        },
+        wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
+    );
+    gpu.queue.submit([enc.finish()]);
+    let data = map_read(gpu, readback);
+    let mut pixels = Vec::with_capacity((w * h * 4) as usize);
+    for row in data.chunks_exact(padded_row as usize) {
+        pixels.extend_from_slice(&row[..(w * 4) as usize]);
+    }
+    image::RgbaImage::from_raw(w, h, pixels).expect("size matches")
 }
 
 /// Maps `buffer` for reading, waits, copies it out and unmaps it.

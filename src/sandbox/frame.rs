@@ -210,31 +210,12 @@ impl HeadlessWindow {
 
     /// The last frame painted, as the window would show it.
     pub fn read_back(&self) -> image::RgbaImage {
-        let (w, h) = self.size;
-        let mut enc = self.state.device.create_command_encoder(&Default::default());
-        enc.copy_texture_to_buffer(
-            wgpu::TexelCopyTextureInfo {
-                texture: &self.target,
-                mip_level: 0,
-                origin: wgpu::Origin3d::ZERO,
-                aspect: wgpu::TextureAspect::All,
-            },
-            wgpu::TexelCopyBufferInfo {
-                buffer: &self.readback,
-                layout: wgpu::TexelCopyBufferLayout {
-                    offset: 0,
-                    bytes_per_row: Some(self.padded_row),
-                    rows_per_image: Some(h),
-                },
-            },
-            wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
-        );
-        self.state.queue.submit([enc.finish()]);
-        let data = crate::render::renderer::map_read(&self.gpu(), &self.readback);
-        let mut pixels = Vec::with_capacity((w * h * 4) as usize);
-        for row in data.chunks_exact(self.padded_row as usize) {
-            pixels.extend_from_slice(&row[..(w * 4) as usize]);
-        }
-        image::RgbaImage::from_raw(w, h, pixels).expect("size matches")
+        crate::render::renderer::read_texture(
+            &self.gpu(),
+            &self.target,
+            &self.readback,
+            self.padded_row,
+            self.size,
+        )
     }
 }

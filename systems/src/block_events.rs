@@ -148,16 +148,7 @@ pub fn block_event_system(
                 impactors += 1;
                 stats.applied += 1;
                 spawns.0 += 1;
-                commands.spawn(Impactor {
-                    id: spawns.0,
-                    grid: t.grid,
-                    position_m: t.origin_m,
-                    velocity_mps: t.velocity_mps,
-                    mass_kg: t.mass_kg,
-                    radius_m: t.radius_m,
-                    restitution: t.restitution.clamp(0.0, 1.0),
-                    age_ticks: 0,
-                });
+                commands.spawn(Impactor::thrown(&t, spawns.0));
             }
         }
     }

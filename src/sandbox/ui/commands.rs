@@ -227,9 +227,7 @@ impl SandboxUi {
                 self.generation += 1;
                 self.requests.rebuild = true;
                 self.compare = None;
-                self.draft = self.session.config().clone();
-                self.draft_of = self.draft.clone();
-                self.draft_error = None;
+                self.draft_follows_live();
                 self.status = format!(
                     "state at tick {} loaded from {} (not journalled)",
                     self.session.tick(),
@@ -325,6 +323,14 @@ impl SandboxUi {
         self.after_undo(r);
     }
 
+    /// The panels' draft becomes the live configuration (the session's changed under them: a
+    /// file opened, a state loaded, an undo), with nothing pending.
+    pub(super) fn draft_follows_live(&mut self) {
+        self.draft = self.session.config().clone();
+        self.draft_of = self.draft.clone();
+        self.draft_error = None;
+    }
+
     fn after_undo(&mut self, r: Result<crate::sandbox::undo::UndoReport, String>) {
         match r {
             Ok(r) => {
@@ -332,9 +338,7 @@ impl SandboxUi {
                 self.requests.rebuild = true;
                 self.unexported = true;
                 // The configuration may have changed back: the panels show the live one.
-                self.draft = self.session.config().clone();
-                self.draft_of = self.draft.clone();
-                self.draft_error = None;
+                self.draft_follows_live();
                 self.status = r.text();
             }
             Err(e) if e.starts_with("nothing to") => self.status = e,

@@ -73,10 +73,10 @@ impl SandboxUi {
         }
     }
 
-    /// A as the panel names it: `this session (scenario NAME, tick T)`.
+    /// A as the panel names it: `the live run (scenario NAME, tick T)`.
     pub fn a_name(&self) -> String {
         format!(
-            "this session (scenario {}, tick {})",
+            "the live run (scenario {}, tick {})",
             self.session.loaded.scenario.name,
             self.session.tick()
         )

@@ -83,9 +83,7 @@ impl SandboxUi {
         self.generation += 1;
         self.requests.rebuild = true;
         self.compare = None;
-        self.draft = self.session.config().clone();
-        self.draft_of = self.draft.clone();
-        self.draft_error = None;
+        self.draft_follows_live();
         self.params = ToolParams::from_config(&self.draft);
         self.inspected = None;
         self.unexported = false;

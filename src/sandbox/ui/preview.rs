@@ -412,16 +412,7 @@ pub fn preview_of(
                         p.band = Some(band);
                     }
                     SimEvent::ThrowImpactor(t) => {
-                        let body = Impactor {
-                            id: 0,
-                            grid: t.grid,
-                            position_m: t.origin_m,
-                            velocity_mps: t.velocity_mps,
-                            mass_kg: t.mass_kg,
-                            radius_m: t.radius_m,
-                            restitution: t.restitution.clamp(0.0, 1.0),
-                            age_ticks: 0,
-                        };
+                        let body = Impactor::thrown(&t, 0);
                         let ticks = (IMPACTOR_MAX_AGE_S / dt).ceil() as u32 + 1;
                         let f = impactor_flight(grid, &body, dt, ticks);
                         let flown = f.positions_m.len().saturating_sub(1);
