@@ -1,6 +1,7 @@
 //! The block grid: which block occupies each 0.25 m cell, in O(1).
 
 use crate::block::{Block, BlockSize};
+use crate::changes::{BlockChange, BlockChanges, MAX_BLOCK_CHANGES};
 use crate::chunked::{ChunkedVolume, VolumeTooLarge};
 use bevy_ecs::prelude::*;
 use glam::IVec3;
@@ -74,6 +75,9 @@ pub struct BlockGrid {
     generation: u64,
     /// The inclusive box of every cell a block has covered since the grid was made.
     bounds: Option<(IVec3, IVec3)>,
+    /// The blocks that came and went, for readers that rebuild only what changed (not state:
+    /// see [`crate::changes`]).
+    changes: BlockChanges,
 }
 
 impl BlockGrid {
@@ -147,6 +151,11 @@ impl BlockGrid {
     /// placement in the same tick).
     pub fn generation(&self) -> u64 {
         self.generation
+    }
+
+    /// The blocks that came and went, newest last (see [`crate::changes`]).
+    pub fn changes(&self) -> &BlockChanges {
+        &self.changes
     }
 
     /// The inclusive box of cells that holds every block (every cell a block has covered since
@@ -234,6 +243,7 @@ impl BlockGrid {
         }
         self.count += 1;
         self.generation += 1;
+        self.changes.push(BlockChange { generation: self.generation, block, inserted: true });
         Ok(())
     }
 
@@ -406,7 +416,17 @@ impl BlockGrid {
         }
         self.soft_blocks += mus.iter().filter(|&&mu| mu < 1.0).count();
         self.count += blocks.len();
+        let first = self.generation;
         self.generation += blocks.len() as u64;
+        if blocks.len() > MAX_BLOCK_CHANGES / 2 {
+            // A reader behind this many blocks is better off starting over.
+            self.changes.restart(self.generation);
+        } else {
+            for (i, &(_, block)) in blocks.iter().enumerate() {
+                let generation = first + i as u64 + 1;
+                self.changes.push(BlockChange { generation, block, inserted: true });
+            }
+        }
     }
 
     /// Removes the block whose minimum cell is `min`; returns its entity and data.
@@ -427,6 +447,7 @@ impl BlockGrid {
         }
         self.count -= 1;
         self.generation += 1;
+        self.changes.push(BlockChange { generation: self.generation, block, inserted: false });
         Some((entity, block))
     }
 

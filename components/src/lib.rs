@@ -3,6 +3,7 @@
 pub mod block;
 pub mod bones;
 pub mod canonical;
+pub mod changes;
 pub mod chunked;
 pub mod config;
 pub mod delta;

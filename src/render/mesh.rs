@@ -220,38 +220,159 @@ fn region_key(min: IVec3) -> [i32; 3] {
 /// The face list of one region: the quads of the blocks whose minimum cell lies in it.
 #[derive(Clone, Debug, Default)]
 struct Region {
-    /// A digest of its blocks (position, size, type), to see which regions changed.
-    digest: u64,
-    quads: Vec<FaceQuad>,
+    /// Its blocks, in (z, y, x) order of their minimum cells.
+    blocks: Vec<Block>,
+    /// Each block's quads, beside it.
+    quads: Vec<Vec<FaceQuad>>,
 }
 
-/// A grid's face list, kept per 16³-cell region so that a change of blocks rebuilds only the
-/// regions around it: a block's faces, culling and T-junction marks depend only on blocks
-/// within one cell of it, and no block reaches further than 10 cells past its region, so the
-/// changed regions and their 26 neighbours are enough.
+impl Region {
+    /// The block `b`'s place in the list, or where it would go.
+    fn find(&self, b: &Block) -> Result<usize, usize> {
+        self.blocks.binary_search_by_key(&block_order(b), block_order)
+    }
+}
+
+/// Where a block sorts within its region: (z, y, x) of its minimum cell.
+fn block_order(b: &Block) -> [i32; 3] {
+    [b.min.z, b.min.y, b.min.x]
+}
+
+/// A grid's face list, kept per block and region (16³ cells) so that a change of blocks
+/// rebuilds only the blocks around it: a block's faces, culling and T-junction marks depend
+/// only on blocks within one cell of it.
+///
+/// Brought up to date from the grid's change log ([`BlockGrid::changes`]) where it holds
+/// every change since the last update: the blocks that came and went are put into or taken
+/// out of their regions' lists, and only the blocks that now cover a cell within one cell of
+/// them are rebuilt — work bounded by the blocks that changed, not by the grid. Otherwise
+/// (the first update, a log that has moved on, another grid) every block is sorted into its
+/// region, and the regions whose blocks differ, and their 26 neighbours (no block reaches
+/// further than 10 cells past its region), are rebuilt.
 #[derive(Clone, Debug, Default)]
 pub struct FaceCache {
     regions: BTreeMap<[i32; 3], Region>,
-}
-
-/// A digest of a run of blocks (rendering only: a plain multiply-xor mix).
-fn digest(blocks: &[Block]) -> u64 {
-    let mut h = 0x9e37_79b9_7f4a_7c15u64;
-    for b in blocks {
-        for v in [b.min.x, b.min.y, b.min.z, b.size.cells(), b.kind.0 as i32] {
-            h = (h ^ v as u32 as u64).wrapping_mul(0x0100_0000_01b3).rotate_left(23);
-        }
-    }
-    h
+    /// The change log and generation the lists were last brought up to.
+    seen: Option<(u64, u64)>,
 }
 
 impl FaceCache {
-    /// Brings the lists up to date with `grid`; returns how many regions were rebuilt.
+    /// Brings the lists up to date with `grid`; returns how many blocks' quads were rebuilt.
     /// `layer_of` gives a block's texture layer.
     pub fn update(&mut self, grid: &BlockGrid, layer_of: impl Fn(&Block) -> u32) -> usize {
+        let log = grid.changes();
+        let now = Some((log.id(), grid.generation()));
+        if self.seen == now {
+            return 0;
+        }
+        let from_log = self
+            .seen
+            .and_then(|(id, seen)| log.since(id, seen))
+            .and_then(|changes| self.apply(grid, changes, &layer_of));
+        let rebuilt = match from_log {
+            Some(n) => n,
+            None => self.update_from_blocks(grid, &layer_of),
+        };
+        self.seen = now;
+        rebuilt
+    }
+
+    /// Puts the blocks that came into their regions' lists, takes out those that went, and
+    /// rebuilds the blocks now covering a cell within one cell of either. Returns the blocks
+    /// rebuilt, or `None` (the lists left for the caller to start over from) where a change
+    /// does not fit what is kept.
+    fn apply<'a>(
+        &mut self,
+        grid: &BlockGrid,
+        changes: impl Iterator<Item = &'a dentlab_components::changes::BlockChange>,
+        layer_of: &impl Fn(&Block) -> u32,
+    ) -> Option<usize> {
+        let mut near: Vec<(IVec3, IVec3)> = Vec::new();
+        let mut emptied = BTreeSet::new();
+        for c in changes {
+            let b = c.block;
+            let k = region_key(b.min);
+            let r = self.regions.entry(k).or_default();
+            match (r.find(&b), c.inserted) {
+                (Err(i), true) => {
+                    r.blocks.insert(i, b);
+                    r.quads.insert(i, Vec::new());
+                }
+                (Ok(i), false) if r.blocks[i] == b => {
+                    r.blocks.remove(i);
+                    r.quads.remove(i);
+                }
+                _ => return None,
+            }
+            if r.blocks.is_empty() {
+                emptied.insert(k);
+            }
+            near.push((b.min - IVec3::ONE, b.max_exclusive() + IVec3::ONE));
+        }
+        for k in emptied {
+            if self.regions.get(&k).is_some_and(|r| r.blocks.is_empty()) {
+                self.regions.remove(&k);
+            }
+        }
+        // The blocks there now, each once, in canonical order.
+        let mut todo: BTreeSet<([i32; 3], [i32; 3])> = BTreeSet::new();
+        for (lo, hi) in near {
+            for z in lo.z..hi.z {
+                for y in lo.y..hi.y {
+                    let mut x = lo.x;
+                    while x < hi.x {
+                        match grid.block_at(IVec3::new(x, y, z)) {
+                            Some((_, b)) => {
+                                todo.insert((region_key(b.min), block_order(&b)));
+                                x = b.max_exclusive().x;
+                            }
+                            None => x += 1,
+                        }
+                    }
+                }
+            }
+        }
+        let rebuilt = todo.len();
+        for (k, order) in todo {
+            let r = self.regions.get_mut(&k)?;
+            let i = r.blocks.binary_search_by_key(&order, block_order).ok()?;
+            let b = r.blocks[i];
+            r.quads[i].clear();
+            block_quads(grid, &b, layer_of(&b), &mut r.quads[i]);
+        }
+        Some(rebuilt)
+    }
+
+    /// Rebuilds every block of the regions `keys` (and drops the regions left empty);
+    /// returns the blocks rebuilt.
+    fn rebuild(
+        &mut self,
+        grid: &BlockGrid,
+        keys: &BTreeSet<[i32; 3]>,
+        layer_of: &impl Fn(&Block) -> u32,
+    ) -> usize {
+        let mut rebuilt = 0;
+        for k in keys {
+            let Some(r) = self.regions.get_mut(k) else { continue };
+            if r.blocks.is_empty() {
+                self.regions.remove(k);
+                continue;
+            }
+            r.quads.resize(r.blocks.len(), Vec::new());
+            for (b, q) in r.blocks.iter().zip(&mut r.quads) {
+                q.clear();
+                block_quads(grid, b, layer_of(b), q);
+            }
+            rebuilt += r.blocks.len();
+        }
+        rebuilt
+    }
+
+    /// [`Self::update`] from every block of the grid.
+    fn update_from_blocks(&mut self, grid: &BlockGrid, layer_of: &impl Fn(&Block) -> u32) -> usize {
         let mut blocks: Vec<([i32; 3], Block)> =
             grid.blocks().map(|(_, b)| (region_key(b.min), b)).collect();
-        blocks.sort_by_key(|(k, b)| (*k, [b.min.z, b.min.y, b.min.x]));
+        blocks.sort_by_key(|(k, b)| (*k, block_order(b)));
         // Runs of blocks per region, and which regions differ from what is kept.
         let mut runs: BTreeMap<[i32; 3], (usize, usize)> = BTreeMap::new();
         let mut i = 0;
@@ -264,7 +385,7 @@ impl FaceCache {
         let only: Vec<Block> = blocks.iter().map(|(_, b)| *b).collect();
         let mut changed: BTreeSet<[i32; 3]> = BTreeSet::new();
         for (k, &(i, j)) in &runs {
-            if self.regions.get(k).is_none_or(|r| r.digest != digest(&only[i..j])) {
+            if self.regions.get(k).is_none_or(|r| r.blocks != only[i..j]) {
                 changed.insert(*k);
             }
         }
@@ -281,23 +402,20 @@ impl FaceCache {
         self.regions.retain(|k, _| runs.contains_key(k));
         for k in &rebuild {
             let (i, j) = runs[k];
-            let mut quads = Vec::new();
-            for b in &only[i..j] {
-                block_quads(grid, b, layer_of(b), &mut quads);
-            }
-            self.regions.insert(*k, Region { digest: digest(&only[i..j]), quads });
+            let r = self.regions.entry(*k).or_default();
+            r.blocks = only[i..j].to_vec();
         }
-        rebuild.len()
+        self.rebuild(grid, &rebuild, layer_of)
     }
 
     /// The whole list: plain quads of every region in canonical order, then split ones (the
     /// renderer draws each kind with one instanced call).
     pub fn quads(&self) -> Vec<FaceQuad> {
-        let n = self.regions.values().map(|r| r.quads.len()).sum();
+        let n = self.regions.values().flat_map(|r| &r.quads).map(Vec::len).sum();
         let mut out = Vec::with_capacity(n);
         for split in [false, true] {
             for r in self.regions.values() {
-                out.extend(r.quads.iter().filter(|q| q.is_split() == split));
+                out.extend(r.quads.iter().flatten().filter(|q| q.is_split() == split));
             }
         }
         out
@@ -428,7 +546,7 @@ mod tests {
     }
 
     #[test]
-    fn an_updated_cache_equals_a_fresh_build_and_rebuilds_only_nearby_regions() {
+    fn an_updated_cache_equals_a_fresh_build_and_rebuilds_only_nearby_blocks() {
         let mut blocks = Vec::new();
         for z in 0..3 {
             for y in 0..24 {
@@ -442,16 +560,80 @@ mod tests {
         blocks.push((IVec3::new(22, 0, 12), BlockSize::Half));
         let mut g = grid_of(&blocks);
         let mut cache = FaceCache::default();
-        let regions = cache.update(&g, |_| 0);
-        assert_eq!(regions, 6 * 6, "one layer of regions");
+        // 3 · 24 · 24 one-metre blocks and the two others.
+        assert_eq!(cache.update(&g, |_| 0), 1730, "the first update builds every block");
         assert_eq!(cache.update(&g, |_| 0), 0, "nothing changed");
         // Remove blocks in two places, as destructions do.
         for min in [IVec3::new(40, 40, 4), IVec3::new(12, 0, 12), IVec3::new(8, 4, 8)] {
             g.remove(min).unwrap();
         }
         let rebuilt = cache.update(&g, |_| 0);
-        assert!(rebuilt > 0 && rebuilt < regions, "{rebuilt} of {regions} regions rebuilt");
+        // Within one cell of a removed one-metre block: at most its 26 neighbours; of the
+        // 2.5 m block (12³ cells): at most 4 × 4 one-metre blocks under it and the 0.5 m one.
+        assert!(rebuilt > 0 && rebuilt <= 26 + 26 + 17, "{rebuilt} blocks rebuilt");
         assert_eq!(cache.quads(), grid_quads(&g, |_| 0));
+    }
+
+    #[test]
+    fn a_cache_behind_the_change_log_or_on_another_grid_starts_over() {
+        let blocks: Vec<(IVec3, BlockSize)> =
+            (0..8).map(|x| (IVec3::new(x * 4, 0, 0), BlockSize::One)).collect();
+        let mut g = grid_of(&blocks);
+        let mut cache = FaceCache::default();
+        assert_eq!(cache.update(&g, |_| 0), 8);
+        // More changes than the log keeps (the last, a block gone): the cache cannot follow
+        // it and rebuilds from the blocks (the regions whose blocks differ and their
+        // neighbours: the 7 blocks left, in two regions).
+        let e = bevy_ecs::world::World::new().spawn_empty().id();
+        let b = Block { min: IVec3::new(0, 8, 0), size: BlockSize::Quarter, kind: BlockKindId(0) };
+        for _ in 0..=dentlab_components::changes::MAX_BLOCK_CHANGES / 2 {
+            g.insert(e, b).unwrap();
+            g.remove(b.min).unwrap();
+        }
+        g.remove(IVec3::ZERO).unwrap();
+        assert_eq!(cache.update(&g, |_| 0), 7);
+        assert_eq!(cache.quads(), grid_quads(&g, |_| 0));
+        // A copy is another grid (its own log): its blocks are read again.
+        let mut copy = g.clone();
+        copy.remove(IVec3::new(4, 0, 0)).unwrap();
+        assert_eq!(cache.update(&copy, |_| 0), 6, "from the copy's blocks");
+        assert_eq!(cache.quads(), grid_quads(&copy, |_| 0));
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::test_runner::Config::with_cases(48))]
+        /// Whatever blocks come and go, a cache kept up to date from the change log draws the
+        /// same quads, in the same order, as one built from the blocks alone.
+        #[test]
+        fn a_cache_following_the_change_log_equals_a_fresh_build(
+            ops in proptest::collection::vec((0u8..4, 0i32..14, 0i32..14, 0i32..6, 0u8..4), 1..60),
+            batch in 1usize..6,
+        ) {
+            let sizes = [BlockSize::Quarter, BlockSize::Half, BlockSize::One, BlockSize::TwoAndHalf];
+            let mut world = bevy_ecs::world::World::new();
+            let mut g = BlockGrid::new();
+            let mut cache = FaceCache::default();
+            for (n, (size, x, y, z, kind)) in ops.into_iter().enumerate() {
+                // Coordinates on a 2-cell step, across region edges (16 cells).
+                let min = IVec3::new(x * 2 + 4, y * 2 - 6, z * 3);
+                match g.block_at(min) {
+                    Some((_, b)) => {
+                        g.remove(b.min);
+                    }
+                    None => {
+                        let b = Block { min, size: sizes[size as usize], kind: BlockKindId(kind as u16) };
+                        let e = world.spawn_empty().id();
+                        let _ = g.insert(e, b);
+                    }
+                }
+                if n % batch == 0 {
+                    cache.update(&g, |b| b.kind.0 as u32);
+                    proptest::prop_assert_eq!(cache.quads(), grid_quads(&g, |b| b.kind.0 as u32));
+                }
+            }
+            cache.update(&g, |b| b.kind.0 as u32);
+            proptest::prop_assert_eq!(cache.quads(), grid_quads(&g, |b| b.kind.0 as u32));
+        }
     }
 
     #[test]

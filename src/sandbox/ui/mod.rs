@@ -61,6 +61,28 @@ use glam::IVec3;
 use std::path::PathBuf;
 use std::time::SystemTime;
 
+/// The shipped configuration, made once: the panels show its values as defaults every frame.
+fn standard_configuration() -> &'static SimulationConfiguration {
+    static STANDARD: std::sync::LazyLock<SimulationConfiguration> =
+        std::sync::LazyLock::new(SimulationConfiguration::standard);
+    &STANDARD
+}
+
+/// A tooltip whose text is made only while it shows: the panels are laid out every frame and
+/// most of their tips (a default, a unit, a key's corner positions) take formatting.
+trait HoverTextWith {
+    /// [`egui::Response::on_hover_text`] with the text from `text`, called only on hover.
+    fn on_hover_text_with(self, text: impl FnOnce() -> String) -> Self;
+}
+
+impl HoverTextWith for egui::Response {
+    fn on_hover_text_with(self, text: impl FnOnce() -> String) -> Self {
+        self.on_hover_ui(|ui| {
+            ui.label(text());
+        })
+    }
+}
+
 /// The right panel's tabs.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Tab {

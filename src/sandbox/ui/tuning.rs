@@ -1,7 +1,7 @@
 //! The Tuning tab and its widgets: falloff menus and plots, the impact curve, the corner
 //! diagram.
 
-use super::SandboxUi;
+use super::{HoverTextWith, SandboxUi};
 use dentlab_components::config::{
     CORNER_TABLE_KEYS, CubeGridDeformationConfiguration, SimulationConfiguration,
 };
@@ -38,7 +38,7 @@ impl SandboxUi {
         } else {
             ui.weak("changes apply from the next tick");
         }
-        let shipped = SimulationConfiguration::standard();
+        let shipped = super::standard_configuration();
         let d = &mut self.draft;
         egui::CollapsingHeader::new("Bones").default_open(true).show(ui, |ui| {
             let b = &shipped.bone_deformation;
@@ -47,35 +47,38 @@ impl SandboxUi {
                     .text("MaxBoneOffset")
                     .suffix(" m"),
             )
-            .on_hover_text(tip(
-                "the largest offset a bone may take from rest, and the metres of intensity 1",
-                metres(b.max_bone_offset_m),
-            ));
+            .on_hover_text_with(|| {
+                tip(
+                    "the largest offset a bone may take from rest, and the metres of intensity 1",
+                    metres(b.max_bone_offset_m),
+                )
+            });
             ui.add(
                 egui::Slider::new(&mut d.bone_deformation.min_bone_gap_m, 0.0..=1.0)
                     .text("min bone gap")
                     .suffix(" m"),
             )
-            .on_hover_text(tip(
-                "neighbouring bones never come closer than this (no-inversion guard)",
-                metres(b.min_bone_gap_m),
-            ));
+            .on_hover_text_with(|| {
+                tip(
+                    "neighbouring bones never come closer than this (no-inversion guard)",
+                    metres(b.min_bone_gap_m),
+                )
+            });
             let r = &shipped.random_deformation;
             ui.add(
                 percent(egui::Slider::new(&mut d.random_deformation.min_intensity, 0.0..=1.0))
                     .text("random min")
                     .suffix(OF_MAX),
             )
-            .on_hover_text(tip("random pass: least push", of_max(r.min_intensity)));
+            .on_hover_text_with(|| tip("random pass: least push", of_max(r.min_intensity)));
             ui.add(
                 percent(egui::Slider::new(&mut d.random_deformation.max_intensity, 0.0..=1.0))
                     .text("random max")
                     .suffix(OF_MAX),
             )
-            .on_hover_text(tip(
-                "random pass: largest push (0 turns it off)",
-                of_max(r.max_intensity),
-            ));
+            .on_hover_text_with(|| {
+                tip("random pass: largest push (0 turns it off)", of_max(r.max_intensity))
+            });
         });
         // The unit in the title: the cells are × MaxBoneOffset (for a 2.5 m block).
         egui::CollapsingHeader::new("Deformation table (10 entries, × MaxBoneOffset)").default_open(true).show(
@@ -99,15 +102,15 @@ impl SandboxUi {
                     ui.end_row();
                     let standard = CubeGridDeformationConfiguration::default();
                     for e in &mut d.cube_grid_deformation.corner_deformation_intensities {
-                        ui.monospace(format!("({}, {})", e.offset.0, e.offset.1)).on_hover_text(
+                        ui.monospace(format!("({}, {})", e.offset.0, e.offset.1)).on_hover_text_with(|| {
                             format!(
                                 "table key ({}, {}): used by the corner positions (ou, ov) = \
                                  {} (quarter cells from a bone)",
                                 e.offset.0,
                                 e.offset.1,
                                 positions_of(e.offset)
-                            ),
-                        );
+                            )
+                        });
                         let was = standard.entry(e.offset);
                         let cells = [
                             (
@@ -128,14 +131,17 @@ impl SandboxUi {
                         ];
                         for (name, v, default) in cells {
                             let changed = default.is_some_and(|w| w.to_bits() != v.to_bits());
-                            let tip = format!(
-                                "key ({}, {}): {name} bone intensity, × MaxBoneOffset (a fraction \
-                                 of it) for a 2.5 m block; default {}{}",
-                                e.offset.0,
-                                e.offset.1,
-                                default.map_or("none".into(), |w| format!("{w}")),
-                                if changed { " (changed)" } else { "" }
-                            );
+                            let key = e.offset;
+                            let tip = move || {
+                                format!(
+                                    "key ({}, {}): {name} bone intensity, × MaxBoneOffset (a \
+                                     fraction of it) for a 2.5 m block; default {}{}",
+                                    key.0,
+                                    key.1,
+                                    default.map_or("none".into(), |w| format!("{w}")),
+                                    if changed { " (changed)" } else { "" }
+                                )
+                            };
                             let mut value = egui::DragValue::new(v)
                                 .speed(0.005)
                                 .range(0.0..=2.0)
@@ -144,7 +150,7 @@ impl SandboxUi {
                                 // Values changed from the defaults are marked with a dot.
                                 value = value.prefix("• ");
                             }
-                            ui.add(value).on_hover_text(tip);
+                            ui.add(value).on_hover_text_with(tip);
                         }
                         ui.end_row();
                     }
@@ -156,24 +162,30 @@ impl SandboxUi {
                 let was = shipped.explosion.types.iter().find(|x| x.name == t.name);
                 ui.strong(&t.name);
                 ui.add(egui::Slider::new(&mut t.radius_m, 0.1..=50.0).text("radius").suffix(" m"))
-                    .on_hover_text(tip_or(
-                        "R: blocks and bones within it are reached",
-                        was.map(|w| metres(w.radius_m)),
-                    ));
+                    .on_hover_text_with(|| {
+                        tip_or(
+                            "R: blocks and bones within it are reached",
+                            was.map(|w| metres(w.radius_m)),
+                        )
+                    });
                 ui.add(egui::Slider::new(&mut t.damage, 0.0..=5000.0).text("damage").suffix(HP))
-                    .on_hover_text(tip_or(
-                        "damage at the centre, hit points (falls off with the falloff)",
-                        was.map(|w| hp(w.damage)),
-                    ));
+                    .on_hover_text_with(|| {
+                        tip_or(
+                            "damage at the centre, hit points (falls off with the falloff)",
+                            was.map(|w| hp(w.damage)),
+                        )
+                    });
                 ui.add(
                     percent(egui::Slider::new(&mut t.deformation_intensity, 0.0..=1.0))
                         .text("intensity")
                         .suffix(OF_MAX),
                 )
-                .on_hover_text(tip_or(
-                    "S: a bone's push at the centre",
-                    was.map(|w| of_max(w.deformation_intensity)),
-                ));
+                .on_hover_text_with(|| {
+                    tip_or(
+                        "S: a bone's push at the centre",
+                        was.map(|w| of_max(w.deformation_intensity)),
+                    )
+                });
                 falloff_combo(ui, &format!("falloff##{i}"), &mut t.falloff);
                 let id = format!("xfall{i}");
                 let r = falloff_plot(ui, &id, &mut t.falloff, t.radius_m);
@@ -188,50 +200,60 @@ impl SandboxUi {
                     .prefix("cosmetic from ")
                     .suffix(" N·s"),
             )
-            .on_hover_text(tip(
-                "MinCosmeticDeformationImpulse: below it, an impact does nothing",
-                impulse(w.min_cosmetic_deformation_impulse),
-            ));
+            .on_hover_text_with(|| {
+                tip(
+                    "MinCosmeticDeformationImpulse: below it, an impact does nothing",
+                    impulse(w.min_cosmetic_deformation_impulse),
+                )
+            });
             ui.add(
                 egui::DragValue::new(&mut s.max_cosmetic_deformation_impulse)
                     .prefix("full dent at ")
                     .suffix(" N·s"),
             )
-            .on_hover_text(tip(
-                "MaxCosmeticDeformationImpulse: the full cosmetic dent from here",
-                impulse(w.max_cosmetic_deformation_impulse),
-            ));
+            .on_hover_text_with(|| {
+                tip(
+                    "MaxCosmeticDeformationImpulse: the full cosmetic dent from here",
+                    impulse(w.max_cosmetic_deformation_impulse),
+                )
+            });
             ui.add(
                 egui::DragValue::new(&mut s.damage_impulse_threshold)
                     .prefix("damage from ")
                     .suffix(" N·s"),
             )
-            .on_hover_text(tip(
-                "at or above it an impact deals damage and makes no cosmetic dent",
-                impulse(w.damage_impulse_threshold),
-            ));
+            .on_hover_text_with(|| {
+                tip(
+                    "at or above it an impact deals damage and makes no cosmetic dent",
+                    impulse(w.damage_impulse_threshold),
+                )
+            });
             ui.add(
                 egui::DragValue::new(&mut s.damage_per_impulse)
                     .speed(0.001)
                     .prefix("damage ")
                     .suffix(" HP per N·s"),
             )
-            .on_hover_text(tip(
-                "a damaging impact deals J × this, hit points",
-                format!("{} HP per N·s", w.damage_per_impulse),
-            ));
+            .on_hover_text_with(|| {
+                tip(
+                    "a damaging impact deals J × this, hit points",
+                    format!("{} HP per N·s", w.damage_per_impulse),
+                )
+            });
             ui.add(
                 egui::Slider::new(&mut s.cosmetic_radius_m, 0.05..=5.0)
                     .text("dent radius")
                     .suffix(" m"),
             )
-            .on_hover_text(tip("bones this near the point move", metres(w.cosmetic_radius_m)));
+            .on_hover_text_with(|| {
+                tip("bones this near the point move", metres(w.cosmetic_radius_m))
+            });
             ui.add(
                 percent(egui::Slider::new(&mut s.cosmetic_max, 0.0..=1.0))
                     .text("dent max")
                     .suffix(OF_MAX),
             )
-            .on_hover_text(tip("the full cosmetic dent's depth", of_max(w.cosmetic_max)));
+            .on_hover_text_with(|| tip("the full cosmetic dent's depth", of_max(w.cosmetic_max)));
             let r = impact_plot(ui, s, d.bone_deformation.max_bone_offset_m);
             self.layout.plots.push(("impact".into(), r));
         });
@@ -241,15 +263,16 @@ impl SandboxUi {
                 let was = shipped.projectiles.definitions.iter().find(|x| x.name == p.name);
                 ui.strong(&p.name);
                 ui.add(egui::DragValue::new(&mut p.damage).prefix("damage ").suffix(HP))
-                    .on_hover_text(tip_or(
-                        "damage into the first block hit, hit points",
-                        was.map(|w| hp(w.damage)),
-                    ));
+                    .on_hover_text_with(|| {
+                        tip_or(
+                            "damage into the first block hit, hit points",
+                            was.map(|w| hp(w.damage)),
+                        )
+                    });
                 ui.add(egui::DragValue::new(&mut p.speed_mps).prefix("speed ").suffix(" m/s"))
-                    .on_hover_text(tip_or(
-                        "muzzle speed",
-                        was.map(|w| format!("{} m/s", w.speed_mps)),
-                    ));
+                    .on_hover_text_with(|| {
+                        tip_or("muzzle speed", was.map(|w| format!("{} m/s", w.speed_mps)))
+                    });
                 ui.add(
                     percent_drag(
                         egui::DragValue::new(&mut p.deformation_coefficient).speed(0.0001),
@@ -257,22 +280,26 @@ impl SandboxUi {
                     .prefix("k ")
                     .suffix(OF_MAX),
                 )
-                .on_hover_text(tip_or(
-                    "k: the dent at the hit point, less the armour's resistance",
-                    was.map(|w| of_max(w.deformation_coefficient)),
-                ));
+                .on_hover_text_with(|| {
+                    tip_or(
+                        "k: the dent at the hit point, less the armour's resistance",
+                        was.map(|w| of_max(w.deformation_coefficient)),
+                    )
+                });
                 ui.add(
                     egui::DragValue::new(&mut p.soft_radius_m)
                         .speed(0.01)
                         .prefix("dent radius ")
                         .suffix(" m"),
                 )
-                .on_hover_text(tip_or(
-                    "bones of the hit block this near the hit point move",
-                    was.map(|w| metres(w.soft_radius_m)),
-                ));
+                .on_hover_text_with(|| {
+                    tip_or(
+                        "bones of the hit block this near the hit point move",
+                        was.map(|w| metres(w.soft_radius_m)),
+                    )
+                });
                 ui.add(egui::DragValue::new(&mut p.max_range_m).prefix("range ").suffix(" m"))
-                    .on_hover_text(tip_or(
+                    .on_hover_text_with(|| tip_or(
                         "it vanishes (or a warhead's end-of-range fuse fires) after this flight",
                         was.map(|w| metres(w.max_range_m)),
                     ));
@@ -321,13 +348,13 @@ impl SandboxUi {
                     let was = shipped.blocks.iter().find(|x| x.name == b.name && x.size == b.size);
                     let size = f32::from(b.size);
                     let who = format!("{} {size} m", b.name);
-                    ui.label(&who).on_hover_text(format!("block type {}, {size} m on an edge", b.name));
-                    ui.add(egui::DragValue::new(&mut b.integrity).suffix(HP)).on_hover_text(tip_or(
+                    ui.label(&who).on_hover_text_with(|| format!("block type {}, {size} m on an edge", b.name));
+                    ui.add(egui::DragValue::new(&mut b.integrity).suffix(HP)).on_hover_text_with(|| tip_or(
                         &format!("{who}: integrity, the hit points of a new block"),
                         was.map(|w| hp(w.integrity)),
                     ));
                     ui.add(egui::DragValue::new(&mut b.deformation_ratio).speed(0.01).suffix("×"))
-                        .on_hover_text(tip_or(
+                        .on_hover_text_with(|| tip_or(
                             &format!("{who}: deformation ratio, the cosmetic dent's scale"),
                             was.map(|w| format!("{}×", w.deformation_ratio)),
                         ));
@@ -335,7 +362,7 @@ impl SandboxUi {
                         percent_drag(egui::DragValue::new(&mut b.deformation_resistance).speed(0.01))
                             .suffix(" %"),
                     )
-                    .on_hover_text(tip_or(
+                    .on_hover_text_with(|| tip_or(
                         &format!("{who}: deformation resistance, the share of a projectile's dent resisted"),
                         was.map(|w| percent_text(w.deformation_resistance)),
                     ));
@@ -345,11 +372,11 @@ impl SandboxUi {
                             .range(0.0..=1.0)
                             .suffix("×"),
                     )
-                    .on_hover_text(tip_or(
+                    .on_hover_text_with(|| tip_or(
                         &format!("{who}: deformation multiplier μ, every push on its bones scaled by it"),
                         was.map(|w| format!("{}×", w.deformation_multiplier)),
                     ));
-                    ui.checkbox(&mut b.uses_deformation, "").on_hover_text(tip_or(
+                    ui.checkbox(&mut b.uses_deformation, "").on_hover_text_with(|| tip_or(
                         &format!("{who}: uses deformation (off: rigid)"),
                         was.map(|w| if w.uses_deformation { "on".into() } else { "off".into() }),
                     ));
@@ -633,7 +660,7 @@ fn corner_diagram(ui: &mut egui::Ui) {
                 Color32::WHITE,
             );
             ui.interact(r, ui.make_persistent_id(("corner", ou, ov)), Sense::hover())
-                .on_hover_text(format!(
+                .on_hover_text_with(|| format!(
                     "ou {ou} / ov {ov}: a corner {ou} quarter cell(s) across and {ov} up from a \
                      bone uses table key ({}, {})",
                     key.0, key.1

@@ -86,14 +86,20 @@ impl SandboxUi {
             }
         }
         let to_local = |p: Pos2| glam::Vec2::new(p.x - view_rect.min.x, p.y - view_rect.min.y);
-        self.hover = response.hover_pos().filter(|p| view_rect.contains(*p)).and_then(|p| {
+        let hover_pos = response.hover_pos().filter(|p| view_rect.contains(*p));
+        self.hover = hover_pos.and_then(|p| {
             pick(&mut self.session.built.sim.world, ray_through(&cam, to_local(p), size))
         });
         if response.clicked()
             && let Some(p) = response.interact_pointer_pos()
             && view_rect.contains(p)
-            && let Some(hit) =
+            // Where the pointer is hovering, the hover's hit is the click's (the same ray into
+            // the same world).
+            && let Some(hit) = if hover_pos == Some(p) {
+                self.hover
+            } else {
                 pick(&mut self.session.built.sim.world, ray_through(&cam, to_local(p), size))
+            }
         {
             self.click(&hit);
         }
