@@ -12,6 +12,7 @@ pub mod falloff;
 pub mod grid;
 pub mod hash;
 pub mod limits;
+pub mod placement;
 pub mod world;
 
 pub use block::*;
@@ -24,6 +25,7 @@ pub use grid::*;
 pub use hash::{
     StateHashVersion, StateHasher, state_digest, state_digest_v, state_hash, state_hash_v,
 };
+pub use placement::{AxisRotation, Direction, GridPlacement};
 pub use world::*;
 
 /// Everything a system or app usually needs.

@@ -202,6 +202,9 @@ pub fn build_simulation(
     let mut issues = Vec::new();
     for (gi, g) in s.grids.iter().enumerate() {
         let grid = sim.spawn_grid(GridId(g.id));
+        if let Some(p) = g.placement.as_ref().and_then(|p| p.placement()) {
+            sim.world.entity_mut(grid).insert(p);
+        }
         // Every block of the grid at once when all its kinds are known and it all fits (the
         // same world as placing them one by one); otherwise one by one, for every error.
         let config = sim.world.resource::<SimulationConfiguration>();

@@ -308,8 +308,11 @@ fn parse_started_from_snapshot(
     scenario.seed = snapshot.seed;
     // Events name the snapshot's grids: checked as if the scenario had them (empty).
     let mut as_checked = scenario.clone();
-    as_checked.grids =
-        snapshot.grids.iter().map(|g| GridSpec { id: g.id.0, blocks: Vec::new() }).collect();
+    as_checked.grids = snapshot
+        .grids
+        .iter()
+        .map(|g| GridSpec { id: g.id.0, placement: None, blocks: Vec::new() })
+        .collect();
     as_checked.check(&config, &mut issues);
     if issues.is_empty() {
         Ok(LoadedScenario { path: path.to_path_buf(), scenario, config })

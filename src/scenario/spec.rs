@@ -6,8 +6,11 @@ use super::{
 };
 use dentlab_components::config::*;
 use dentlab_components::limits;
-use dentlab_components::{BlockDefinition, BlockSize, Falloff};
-use glam::IVec3;
+use dentlab_components::limits::MAX_COORD;
+use dentlab_components::{
+    AxisRotation, BlockDefinition, BlockSize, Direction, Falloff, GridPlacement,
+};
+use glam::{IVec3, Vec3};
 use serde::{Deserialize, Serialize};
 
 /// Integer cell coordinates `(x, y, z)`.
@@ -165,8 +168,47 @@ pub struct GridSpec {
     /// Its id (events name it). Default 0.
     #[serde(default)]
     pub id: u32,
+    /// Where it sits in the world; absent, at the origin unrotated (its metres are the
+    /// world's).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub placement: Option<PlacementSpec>,
     /// What to place, in order.
     pub blocks: Vec<BlockSpec>,
+}
+
+/// Where a grid sits in the world: `placement: (at: (10.0, 0.0, 0.0), x: PlusY, y: MinusX)`
+/// turns it so that its x axis points along the world's +y and its y axis along −x (its z
+/// axis along x × y: never a mirror), then moves its origin to `at`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlacementSpec {
+    /// Where the grid's origin is, world metres (default the origin).
+    #[serde(default)]
+    pub at: (f32, f32, f32),
+    /// The world direction of the grid's x axis (default `PlusX`).
+    #[serde(default = "plus_x")]
+    pub x: Direction,
+    /// The world direction of the grid's y axis (default `PlusY`); perpendicular to `x`.
+    #[serde(default = "plus_y")]
+    pub y: Direction,
+}
+
+fn plus_x() -> Direction {
+    Direction::PlusX
+}
+
+fn plus_y() -> Direction {
+    Direction::PlusY
+}
+
+impl PlacementSpec {
+    /// The placement it gives; `None` when `x` and `y` are not perpendicular.
+    pub fn placement(&self) -> Option<GridPlacement> {
+        Some(GridPlacement {
+            translation_m: Vec3::new(self.at.0, self.at.1, self.at.2),
+            rotation: AxisRotation::from_axes(self.x, self.y)?,
+        })
+    }
 }
 
 /// Axis names for builders.
@@ -532,6 +574,26 @@ impl Scenario {
         let mut cells: u64 = 0;
         // Index slots of every grid's cell chunks (over the box of its blocks) so far.
         let mut index_slots: u64 = 0;
+        for (gi, g) in self.grids.iter().enumerate() {
+            if let Some(pl) = &g.placement {
+                let at = [pl.at.0, pl.at.1, pl.at.2];
+                // A grid placed as far out as its cells may reach (0.25 m a cell).
+                let far = MAX_COORD as f32 * 0.25;
+                for (i, v) in at.iter().enumerate() {
+                    limits::in_range(c, &format!("grids[{gi}].placement.at.{i}"), *v, -far, far);
+                }
+                if pl.placement().is_none() {
+                    err(
+                        c,
+                        format!("grids[{gi}].placement.y"),
+                        format!(
+                            "the grid's y axis ({:?}) must be perpendicular to its x axis ({:?})",
+                            pl.y, pl.x
+                        ),
+                    );
+                }
+            }
+        }
         'grids: for (gi, g) in self.grids.iter().enumerate() {
             // The box of this grid's cells, in 16-cell chunks.
             let mut chunks: Option<(IVec3, IVec3)> = None;
