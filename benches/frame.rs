@@ -23,7 +23,8 @@
 //! frame and per click; the effect in the next frame.
 //!
 //! Run with `cargo bench --bench frame` (`-- --quick`, or `DENTLAB_BENCH_QUICK=1`, for a
-//! short run).
+//! short run; `-- --scenario FILE` measures that scenario's grids after the built-in hull's,
+//! e.g. an imported ship).
 #![allow(missing_docs)]
 
 use dentlab::sandbox::app::{SandboxApp, ViewportPath};
@@ -32,6 +33,7 @@ use dentlab::sandbox::frame::HeadlessWindow;
 use dentlab::sandbox::session::Session;
 use dentlab::sandbox::tools::Tool;
 use dentlab::sandbox::ui::SandboxUi;
+use dentlab::scenario::{LoadedScenario, load_scenario};
 use std::time::{Duration, Instant};
 
 const SIZE: (u32, u32) = (1280, 720);
@@ -69,9 +71,9 @@ struct Side {
 }
 
 impl Side {
-    fn new(direct: bool) -> Self {
+    fn new(direct: bool, scenario: &LoadedScenario) -> Self {
         let win = HeadlessWindow::new(SIZE).expect("a wgpu adapter");
-        let session = Session::new(default_scenario(), None, None).expect("the built-in scenario");
+        let session = Session::new(scenario.clone(), None, None).expect("the scenario builds");
         let mut ui = SandboxUi::new(session, None);
         ui.tool = Tool::Destroy;
         let mut app = SandboxApp::new(ui);
@@ -180,19 +182,9 @@ fn main() {
     let args: Vec<String> = std::env::args().collect();
     let quick = args.iter().any(|a| a == "--quick")
         || std::env::var("DENTLAB_BENCH_QUICK").is_ok_and(|v| v == "1");
-    let (idle_n, orbit_n, click_n) = if quick { (9, 5, 3) } else { (61, 31, 11) };
-    let mut read = match HeadlessWindow::new(SIZE) {
-        Ok(w) => {
-            let i = w.state.adapter.get_info();
-            println!(
-                "dentlab frame benchmark: the sandbox window headless on {} ({:?}, {:?}), {}x{}, \
-                 the built-in hull; medians of {idle_n} idle frames, {orbit_n} orbit frames, \
-                 {click_n} clicks",
-                i.name, i.backend, i.device_type, SIZE.0, SIZE.1
-            );
-            drop(w);
-            Side::new(false)
-        }
+    let counts = if quick { (9, 5, 3) } else { (61, 31, 11) };
+    let info = match HeadlessWindow::new(SIZE) {
+        Ok(w) => w.state.adapter.get_info(),
         Err(e) => {
             eprintln!("SKIPPED: no wgpu adapter ({e})");
             if std::env::var_os("DENTLAB_REQUIRE_ADAPTER").is_some_and(|v| v == "1") {
@@ -201,13 +193,45 @@ fn main() {
             return;
         }
     };
-    let mut direct = Side::new(true);
+    let (idle_n, orbit_n, click_n) = counts;
+    println!(
+        "dentlab frame benchmark: the sandbox window headless on {} ({:?}, {:?}), {}x{}; \
+         medians of {idle_n} idle frames, {orbit_n} orbit frames, {click_n} clicks",
+        info.name, info.backend, info.device_type, SIZE.0, SIZE.1
+    );
     println!(
         "timed: input to submitted frame (app = SandboxApp::frame in run_ui; + paint = \
          tessellation, egui-wgpu uploads, pass, submit); CPU = this thread's CPU time (not the \
          driver's threads, not time blocked waiting), wall = elapsed; the GPU is waited for \
-         after each frame, untimed but in 'to GPU done'\n"
+         after each frame, untimed but in 'to GPU done'"
     );
+    measure("the built-in hull", &default_scenario(), counts);
+    if let Some(path) = args.iter().position(|a| a == "--scenario").and_then(|i| args.get(i + 1)) {
+        match load_scenario(std::path::Path::new(path)) {
+            Ok(s) => measure(path, &s, counts),
+            Err(e) => {
+                eprintln!("{e}");
+                std::process::exit(2);
+            }
+        }
+    }
+}
+
+/// Both paths on `scenario`'s grids: the rows and the targets, printed.
+fn measure(
+    label: &str,
+    scenario: &LoadedScenario,
+    (idle_n, orbit_n, click_n): (usize, usize, usize),
+) {
+    let blocks: usize = {
+        let s = Session::new(scenario.clone(), None, None).expect("the scenario builds");
+        let mut w = s.built.sim.world;
+        let mut q = w.query::<&dentlab_components::BlockGrid>();
+        q.iter(&w).map(|g| g.len()).sum()
+    };
+    println!("\n{label}: {blocks} blocks");
+    let mut read = Side::new(false, scenario);
+    let mut direct = Side::new(true, scenario);
     // Warm-up: the first frames make the renderers and compile every pipeline.
     for _ in 0..4 {
         read.frame(Vec::new(), false);
