@@ -71,9 +71,9 @@ fn a_flipped_byte_fails_the_checksum() {
 fn a_newer_or_unknown_version_says_which_versions_are_read() {
     let bytes = encode(&dented());
     let body = &bytes["dentlab-snapshot 1\n".len()..];
-    let newer = [b"dentlab-snapshot 2\n".as_slice(), body].concat();
+    let newer = [b"dentlab-snapshot 3\n".as_slice(), body].concat();
     let e = refused("newer.snap", &newer);
-    assert!(e.message.contains("newer dentlab") && e.message.contains("version 1"), "{e}");
+    assert!(e.message.contains("newer dentlab") && e.message.contains("versions 1 and 2"), "{e}");
     let zero = [b"dentlab-snapshot 0\n".as_slice(), body].concat();
     let e = refused("zero.snap", &zero);
     assert!(e.message.contains("version 0"), "{e}");

@@ -10,6 +10,7 @@ use crate::bones::BoneStorage;
 use crate::config::SimulationConfiguration;
 use crate::events::{FixedStep, Impactor, Projectile, SpawnCounter};
 use crate::grid::GridId;
+use crate::placement::{Direction, GridPlacement};
 use bevy_ecs::prelude::*;
 use glam::{IVec3, Vec3};
 use xxhash_rust::xxh3::Xxh3;
@@ -246,7 +247,9 @@ pub enum StateHashVersion {
     /// every field of each projectile (its dent's `k`, soft radius and falloff, its range and
     /// its warhead included), every field of each thrown body (mass, radius and restitution
     /// included), the spawn counter, the fixed step, and the configuration in force
-    /// (encoded canonically: [`crate::canonical`]).
+    /// (encoded canonically: [`crate::canonical`]); then, for each grid placed off the
+    /// identity ([`GridPlacement`]) in [`GridId`] order, its id, translation and rotation
+    /// (nothing for a grid without one, so an unplaced world hashes as it always did).
     V2 = 2,
 }
 
@@ -418,6 +421,20 @@ pub fn state_digest_v(world: &mut World, version: StateHashVersion) -> (u64, u64
                 h.u32(1);
                 canonical(&mut h, c);
             }
+        }
+        // Where the grids sit, only for those placed off the identity (so a world without
+        // placements hashes as before): grid id, translation, the world directions of the
+        // grid's x and y axes (their places in `Direction::ALL`).
+        for (id, grid) in &grids {
+            let Some(p) = world.get::<GridPlacement>(*grid).filter(|p| !p.is_identity()) else {
+                continue;
+            };
+            let byte = |d: Direction| Direction::ALL.iter().position(|x| *x == d).unwrap_or(0);
+            h.u32(0x504C_4143); // "PLAC"
+            h.u32(id.0);
+            h.vec3(p.translation_m);
+            h.u32(byte(p.rotation.x()) as u32);
+            h.u32(byte(p.rotation.y()) as u32);
         }
     }
     (h.len(), h.finish())

@@ -14,12 +14,21 @@ use super::{BlockState, ChunkState, GridState, Snapshot, SnapshotError};
 use crate::formats::{FileKind, STATE_HASH_VERSION};
 use crate::scenario::ConfigSections;
 use dentlab_components::limits;
+use dentlab_components::placement::{AxisRotation, Direction, GridPlacement};
 use dentlab_systems::prelude::*;
 use glam::{IVec3, Vec3};
 use xxhash_rust::xxh3::Xxh3;
 
-/// Snapshot files: one version so far.
-pub const SNAPSHOT: FileKind = FileKind { name: "snapshot", reads: &[1], writes: 1 };
+/// Snapshot files. Version 2 is version 1 with a placement section after the bodies in
+/// flight (where every grid placed off the identity sits in the world); a snapshot whose grids
+/// all sit at the origin unrotated is written as version 1, byte for byte as before, so older
+/// builds read it.
+pub const SNAPSHOT: FileKind = FileKind { name: "snapshot", reads: &[1, 2], writes: 2 };
+
+/// The format version `s` is written in: 2 when a grid is placed, 1 otherwise.
+pub fn version_for(s: &Snapshot) -> u32 {
+    if s.grids.iter().any(|g| !g.placement.is_identity()) { 2 } else { 1 }
+}
 
 /// How the payload is stored.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -103,8 +112,7 @@ pub fn encode_with(s: &Snapshot, compression: Compression) -> Vec<u8> {
     let raw = encode_payload(s);
     let stored = compression.compress(&raw);
     let mut out = Vec::with_capacity(stored.len() + 64);
-    out.extend_from_slice(SNAPSHOT.magic().as_bytes());
-    out.push(b'\n');
+    out.extend_from_slice(format!("dentlab-{} {}\n", SNAPSHOT.name, version_for(s)).as_bytes());
     let h0 = out.len();
     out.extend_from_slice(&STATE_HASH_VERSION.to_le_bytes());
     out.push(compression.byte());
@@ -179,6 +187,18 @@ pub fn encode_payload(s: &Snapshot) -> Vec<u8> {
         w.f32(i.radius_m);
         w.f32(i.restitution);
         w.u32(i.age_ticks);
+    }
+    // Version 2's placement section: only when a grid is placed (version 1 ends here).
+    let placed: Vec<(usize, &GridState)> =
+        s.grids.iter().enumerate().filter(|(_, g)| !g.placement.is_identity()).collect();
+    if !placed.is_empty() {
+        w.var(placed.len() as u64);
+        for (gi, g) in placed {
+            w.var(gi as u64);
+            w.vec3(g.placement.translation_m);
+            w.u8(direction_byte(g.placement.rotation.x()));
+            w.u8(direction_byte(g.placement.rotation.y()));
+        }
     }
     w.0
 }
@@ -315,7 +335,7 @@ pub fn decode(bytes: &[u8]) -> Result<Snapshot, SnapshotError> {
     };
     let line = std::str::from_utf8(&bytes[..nl])
         .map_err(|_| err("line 1", "not a snapshot: expected `dentlab-snapshot VERSION`".into()))?;
-    SNAPSHOT.version_of(line).map_err(|(col, m)| err(&format!("line 1:{col}"), m))?;
+    let version = SNAPSHOT.version_of(line).map_err(|(col, m)| err(&format!("line 1:{col}"), m))?;
     let rest = &bytes[nl + 1..];
     if rest.len() < HEADER_BYTES {
         return Err(err(
@@ -371,7 +391,14 @@ pub fn decode(bytes: &[u8]) -> Result<Snapshot, SnapshotError> {
             format!("{} bytes once decompressed, not {raw_len}", raw.len()),
         ));
     }
-    decode_payload(&raw)
+    let s = decode_payload(&raw)?;
+    if version_for(&s) > version {
+        return Err(err(
+            "placements",
+            format!("a version {version} snapshot has no placement section (version 2 has)"),
+        ));
+    }
+    Ok(s)
 }
 
 /// The snapshot in a payload (decompressed).
@@ -454,6 +481,9 @@ pub fn decode_payload(raw: &[u8]) -> Result<Snapshot, SnapshotError> {
         });
     }
     if r.at != raw.len() {
+        decode_placements(&mut r, &mut grids)?;
+    }
+    if r.at != raw.len() {
         return Err(r.bad("payload", format!("{} bytes after the last field", raw.len() - r.at)));
     }
     Ok(Snapshot {
@@ -468,6 +498,53 @@ pub fn decode_payload(raw: &[u8]) -> Result<Snapshot, SnapshotError> {
         impactors,
         pending,
     })
+}
+
+/// A direction's byte in the placement section: its place in [`Direction::ALL`].
+fn direction_byte(d: Direction) -> u8 {
+    Direction::ALL.iter().position(|x| *x == d).unwrap_or(0) as u8
+}
+
+/// The placement section (format version 2): each placed grid's index, translation and the
+/// world directions of its x and y axes.
+fn decode_placements(r: &mut Reader<'_>, grids: &mut [GridState]) -> Result<(), SnapshotError> {
+    let n = r.count("placements", grids.len() as u64, 15)?;
+    if n == 0 {
+        return Err(r.bad("placements", "an empty placement section: expected none".into()));
+    }
+    let mut last: Option<u64> = None;
+    for i in 0..n {
+        let f = |x: &str| format!("placements[{i}].{x}");
+        let gi = r.var(&f("grid"))?;
+        if last.is_some_and(|l| l >= gi) || gi >= grids.len() as u64 {
+            return Err(r.bad(
+                &f("grid"),
+                format!(
+                    "grid index {gi}: expected one of the {} grids, in increasing order",
+                    grids.len()
+                ),
+            ));
+        }
+        last = Some(gi);
+        let translation_m = r.vec3(&f("translation_m"))?;
+        let mut dir = |at: &str| -> Result<Direction, SnapshotError> {
+            let b = r.u8(at)?;
+            Direction::ALL
+                .get(b as usize)
+                .copied()
+                .ok_or_else(|| r.bad(at, format!("direction {b}: expected 0..=5")))
+        };
+        let (x, y) = (dir(&f("x"))?, dir(&f("y"))?);
+        let Some(rotation) = AxisRotation::from_axes(x, y) else {
+            return Err(r.bad(&f("y"), format!("{y:?} is not perpendicular to x ({x:?})")));
+        };
+        let placement = GridPlacement { translation_m, rotation };
+        if placement.is_identity() {
+            return Err(r.bad(&f("grid"), "the identity placement is never written".into()));
+        }
+        grids[gi as usize].placement = placement;
+    }
+    Ok(())
 }
 
 fn decode_grid(
@@ -560,6 +637,7 @@ fn decode_grid(
         chunks,
         touched,
         settled,
+        placement: GridPlacement::default(),
     })
 }
 

@@ -310,5 +310,6 @@ fn grid_fields(g: &GridState) -> GridState {
         chunks: Vec::new(),
         touched: g.touched.clone(),
         settled: g.settled.clone(),
+        placement: g.placement,
     }
 }

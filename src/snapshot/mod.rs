@@ -33,6 +33,7 @@ use crate::scenario::{MAX_REPLAY_BYTES, ScenarioError, read_file_bytes};
 use bevy_ecs::prelude::*;
 use dentlab_components::config::FieldIssue;
 use dentlab_components::limits;
+use dentlab_components::placement::GridPlacement;
 use dentlab_systems::constraints::AppliedBoneLimits;
 use dentlab_systems::prelude::*;
 use glam::IVec3;
@@ -101,6 +102,9 @@ pub struct GridState {
     pub touched: Vec<(IVec3, IVec3)>,
     /// The boxes the last no-inversion pass wrote (views follow them).
     pub settled: Vec<(IVec3, IVec3)>,
+    /// Where the grid sits in the world ([`GridPlacement`]; the identity for a grid without
+    /// one, and then not written: such a snapshot's bytes are those of format version 1).
+    pub placement: GridPlacement,
 }
 
 /// One block.
@@ -198,6 +202,7 @@ impl Snapshot {
             let hi = blocks.partition_point(|(g, _)| *g <= e);
             let mine: Vec<BlockState> = blocks[lo..hi].iter().map(|(_, b)| *b).collect();
             let grid = world.get::<BlockGrid>(e).expect("a grid has its occupancy");
+            let placement = world.get::<GridPlacement>(e).copied().unwrap_or_default();
             let bones = world.get::<BoneStorage>(e).expect("a grid has its bones");
             let mut stored: Vec<IVec3> = bones.chunk_coords().to_vec();
             stored.sort_by_key(|c| (c.z, c.y, c.x));
@@ -219,6 +224,7 @@ impl Snapshot {
                 chunks,
                 touched: bones.touched().to_vec(),
                 settled: bones.settled().to_vec(),
+                placement,
             });
         }
         let mut projectiles: Vec<Projectile> =
@@ -366,6 +372,17 @@ impl Snapshot {
             if let Some(i) = issues.first() {
                 return bad(i.path.clone(), i.message.clone());
             }
+        }
+        // A grid placed as far out as its cells may reach (0.25 m a cell), as a scenario's.
+        let far = limits::MAX_COORD as f32 * 0.25;
+        for (i, v) in g.placement.translation_m.to_array().into_iter().enumerate() {
+            limits::in_range(
+                &mut issues,
+                &at(&format!("placement.translation_m.{i}")),
+                v,
+                -far,
+                far,
+            );
         }
         if let Some((lo, hi)) = g.cell_bounds {
             limits::cell(&mut issues, &at("cell_bounds"), lo.to_array());
@@ -541,6 +558,9 @@ impl Snapshot {
             let mut grid = ent.get_mut::<BlockGrid>().expect("grid");
             grid.set_cell_bounds(g.cell_bounds);
             grid.set_kind_multipliers(&g.kind_multipliers);
+            if !g.placement.is_identity() {
+                ent.insert(g.placement);
+            }
         }
         for p in &self.projectiles {
             sim.world.spawn(p.clone());
