@@ -14,3 +14,4 @@ pub mod scenario;
 pub mod seek;
 pub mod snapshot;
 pub mod wire;
+pub mod world;

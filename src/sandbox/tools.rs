@@ -220,6 +220,34 @@ pub fn act(
     }
 }
 
+/// What `tool` does on `hit` in `world`, seen from `eye_world` (world metres): [`act`] with
+/// the eye in the hit grid's metres (its placement), so Shoot and Throw come from the camera
+/// whatever the grid's place; an explosion reaches every grid whose placed box is within its
+/// radius ([`crate::world::world_explosion`]), each grid's event in its own metres.
+pub fn act_in(
+    tool: Tool,
+    p: &ToolParams,
+    hit: &Hit,
+    eye_world: Vec3,
+    config: &SimulationConfiguration,
+    world: &mut bevy_ecs::world::World,
+) -> ToolAction {
+    let placement = crate::world::placement_of(world, hit.grid);
+    let action = act(tool, p, hit, placement.to_grid(eye_world), config);
+    match action {
+        ToolAction::Events(events) if tool == Tool::Explosion => {
+            let Some(SimEvent::Explosion(x)) = events.first() else {
+                return ToolAction::Events(events);
+            };
+            let all = crate::world::world_explosion(world, placement.to_world(x.centre_m), x);
+            // The hit grid is always within reach (the centre is on its face); the others'
+            // events pass the same checks.
+            if all.is_empty() { ToolAction::Events(events) } else { ToolAction::Events(all) }
+        }
+        other => other,
+    }
+}
+
 fn make(tool: Tool, p: &ToolParams, hit: &Hit, eye: Vec3) -> ToolAction {
     let block = |action| {
         ToolAction::Events(vec![SimEvent::Block(BlockEvent {
@@ -332,12 +360,14 @@ pub fn to_scenario_event(e: &SimEvent, config: &SimulationConfiguration) -> Scen
             damage: Some(x.damage),
             deformation_intensity: Some(x.deformation_intensity),
             falloff: Some(x.falloff),
+            world: false,
         },
         SimEvent::Impact(i) => ScenarioEvent::Impact {
             grid: i.grid.0,
             at: m(i.point_m),
             normal: m(i.normal),
             impulse: i.impulse,
+            world: false,
         },
         SimEvent::FireProjectile(f) => ScenarioEvent::Fire {
             grid: f.grid.0,
@@ -345,6 +375,7 @@ pub fn to_scenario_event(e: &SimEvent, config: &SimulationConfiguration) -> Scen
             direction: m(f.direction),
             kind: f.kind,
             speed_mps: f.speed_mps,
+            world: false,
         },
         SimEvent::ThrowImpactor(t) => ScenarioEvent::Throw {
             grid: t.grid.0,
@@ -353,6 +384,7 @@ pub fn to_scenario_event(e: &SimEvent, config: &SimulationConfiguration) -> Scen
             mass_kg: t.mass_kg,
             radius_m: t.radius_m,
             restitution: t.restitution,
+            world: false,
         },
     }
 }

@@ -2,6 +2,7 @@
 
 use super::spec::*;
 use super::{LoadedScenario, ScenarioError};
+use bevy_ecs::prelude::World;
 use dentlab_components::config::FieldIssue;
 use dentlab_systems::prelude::*;
 use glam::{IVec3, Vec3};
@@ -100,8 +101,61 @@ fn expand(spec: &BlockSpec) -> (String, BlockSize, Vec<IVec3>) {
     }
 }
 
+/// Whether an event's points are in world metres (`world: true`).
+fn in_world(e: &ScenarioEvent) -> bool {
+    matches!(
+        e,
+        ScenarioEvent::Explosion { world: true, .. }
+            | ScenarioEvent::Fire { world: true, .. }
+            | ScenarioEvent::Impact { world: true, .. }
+            | ScenarioEvent::Throw { world: true, .. }
+    )
+}
+
+/// The events a timeline entry makes in `world` (its grids built): [`to_sim_event`]'s for an
+/// event in grid metres; for one in world metres (`world: true`), its points turned into the
+/// named grid's metres by the grid's placement (directions, normals and velocities turned
+/// only), and an explosion one per grid within its radius
+/// ([`crate::world::world_explosion`], in [`GridId`] order; none when it reaches no grid).
+pub fn to_sim_events(
+    e: &ScenarioEvent,
+    config: &SimulationConfiguration,
+    world: &mut World,
+) -> Vec<SimEvent> {
+    let Some(event) = to_sim_event(e, config) else {
+        return Vec::new();
+    };
+    if !in_world(e) {
+        return vec![event];
+    }
+    let p = |world: &mut World, grid: GridId| crate::world::placement_of(world, grid);
+    match event {
+        SimEvent::Explosion(x) => crate::world::world_explosion(world, x.centre_m, &x),
+        SimEvent::FireProjectile(mut f) => {
+            let p = p(world, f.grid);
+            f.origin_m = p.to_grid(f.origin_m);
+            f.direction = p.direction_to_grid(f.direction);
+            vec![SimEvent::FireProjectile(f)]
+        }
+        SimEvent::Impact(mut i) => {
+            let p = p(world, i.grid);
+            i.point_m = p.to_grid(i.point_m);
+            i.normal = p.direction_to_grid(i.normal);
+            vec![SimEvent::Impact(i)]
+        }
+        SimEvent::ThrowImpactor(mut t) => {
+            let p = p(world, t.grid);
+            t.origin_m = p.to_grid(t.origin_m);
+            t.velocity_mps = p.direction_to_grid(t.velocity_mps);
+            vec![SimEvent::ThrowImpactor(t)]
+        }
+        other => vec![other],
+    }
+}
+
 /// The event a timeline entry makes (`None` for `Configure`, which changes the configuration
-/// rather than making an event; see [`BuiltScenario::configs`]).
+/// rather than making an event; see [`BuiltScenario::configs`]), its points as given (for an
+/// event in world metres, [`to_sim_events`] turns them into the grids').
 pub fn to_sim_event(e: &ScenarioEvent, config: &SimulationConfiguration) -> Option<SimEvent> {
     let block = |grid: u32, cell: Cell, action| {
         SimEvent::Block(BlockEvent { grid: GridId(grid), cell: c3(cell), action })
@@ -129,6 +183,7 @@ pub fn to_sim_event(e: &ScenarioEvent, config: &SimulationConfiguration) -> Opti
             damage,
             deformation_intensity,
             falloff,
+            ..
         } => {
             let t = config.explosion.types.iter().find(|t| t.name == kind).cloned().unwrap_or(
                 ExplosionType {
@@ -148,7 +203,7 @@ pub fn to_sim_event(e: &ScenarioEvent, config: &SimulationConfiguration) -> Opti
                 falloff: falloff.unwrap_or(t.falloff),
             })
         }
-        ScenarioEvent::Fire { grid, from, direction, kind, speed_mps } => {
+        ScenarioEvent::Fire { grid, from, direction, kind, speed_mps, .. } => {
             SimEvent::FireProjectile(FireProjectile {
                 grid: GridId(grid),
                 origin_m: v3(from),
@@ -157,13 +212,13 @@ pub fn to_sim_event(e: &ScenarioEvent, config: &SimulationConfiguration) -> Opti
                 speed_mps,
             })
         }
-        ScenarioEvent::Impact { grid, at, normal, impulse } => SimEvent::Impact(Impact {
+        ScenarioEvent::Impact { grid, at, normal, impulse, .. } => SimEvent::Impact(Impact {
             grid: GridId(grid),
             point_m: v3(at),
             normal: v3(normal).normalize_or_zero(),
             impulse,
         }),
-        ScenarioEvent::Throw { grid, from, velocity, mass_kg, radius_m, restitution } => {
+        ScenarioEvent::Throw { grid, from, velocity, mass_kg, radius_m, restitution, .. } => {
             SimEvent::ThrowImpactor(ThrowImpactor {
                 grid: GridId(grid),
                 origin_m: v3(from),
@@ -246,11 +301,13 @@ pub fn build_simulation(
     // Each event is resolved (types to their values) under the configuration in force at its
     // tick.
     let mut in_force = ConfigCursor::new(s, &loaded.config);
-    let timeline = s
-        .events
-        .iter()
-        .filter_map(|e| to_sim_event(&e.event, in_force.at(e.tick)).map(|x| (e.tick, x)))
-        .collect();
+    let mut timeline = Vec::new();
+    for e in &s.events {
+        let config = in_force.at(e.tick);
+        timeline.extend(
+            to_sim_events(&e.event, config, &mut sim.world).into_iter().map(|x| (e.tick, x)),
+        );
+    }
     let configs = s
         .events
         .iter()

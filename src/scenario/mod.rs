@@ -7,7 +7,7 @@
 mod build;
 mod spec;
 
-pub use build::{BuiltScenario, build_simulation};
+pub use build::{BuiltScenario, build_simulation, to_sim_events};
 pub use spec::*;
 
 use dentlab_components::config::{FieldIssue, SimulationConfiguration};

@@ -193,6 +193,10 @@ pub struct PlacementSpec {
     pub y: Direction,
 }
 
+fn is_false(b: &bool) -> bool {
+    !*b
+}
+
 fn plus_x() -> Direction {
     Direction::PlusX
 }
@@ -367,6 +371,9 @@ pub enum ScenarioEvent {
         /// Grid id.
         #[serde(default)]
         grid: u32,
+        /// `true`: the points and directions are in world metres, not the grid's (docs/scenarios.md: the explosion then reaches every grid within its radius, and `grid` is not used).
+        #[serde(default, skip_serializing_if = "is_false")]
+        world: bool,
         /// Centre in metres.
         at: Metres,
         /// Type name (`explosion.types`).
@@ -389,6 +396,9 @@ pub enum ScenarioEvent {
         /// Grid id.
         #[serde(default)]
         grid: u32,
+        /// `true`: the points and directions are in world metres, not the grid's (turned into grid `grid`'s by its placement).
+        #[serde(default, skip_serializing_if = "is_false")]
+        world: bool,
         /// Muzzle in metres.
         from: Metres,
         /// Direction.
@@ -404,6 +414,9 @@ pub enum ScenarioEvent {
         /// Grid id.
         #[serde(default)]
         grid: u32,
+        /// `true`: the points and directions are in world metres, not the grid's (turned into grid `grid`'s by its placement).
+        #[serde(default, skip_serializing_if = "is_false")]
+        world: bool,
         /// Point on the surface, metres.
         at: Metres,
         /// Outward normal.
@@ -423,6 +436,9 @@ pub enum ScenarioEvent {
         /// Grid id.
         #[serde(default)]
         grid: u32,
+        /// `true`: the points and directions are in world metres, not the grid's (turned into grid `grid`'s by its placement).
+        #[serde(default, skip_serializing_if = "is_false")]
+        world: bool,
         /// Start of its centre, metres.
         from: Metres,
         /// Velocity, m/s.
@@ -773,6 +789,7 @@ impl Scenario {
                     damage,
                     deformation_intensity,
                     falloff,
+                    world,
                 } => {
                     limits::metres(c, &f("at"), m3(*at));
                     if !config.explosion.types.iter().any(|t| &t.name == kind) {
@@ -790,9 +807,13 @@ impl Scenario {
                     if let Some(fo) = falloff {
                         limits::falloff(c, &f("falloff"), fo);
                     }
+                    // A world explosion names no grid: it reaches every grid in its radius.
+                    if *world {
+                        continue;
+                    }
                     *grid
                 }
-                ScenarioEvent::Fire { grid, from, direction, kind, speed_mps } => {
+                ScenarioEvent::Fire { grid, from, direction, kind, speed_mps, .. } => {
                     limits::metres(c, &f("from"), m3(*from));
                     limits::direction(c, &f("direction"), m3(*direction));
                     if !config.projectiles.definitions.iter().any(|d| &d.name == kind) {
@@ -803,13 +824,21 @@ impl Scenario {
                     }
                     *grid
                 }
-                ScenarioEvent::Impact { grid, at, normal, impulse } => {
+                ScenarioEvent::Impact { grid, at, normal, impulse, .. } => {
                     limits::metres(c, &f("at"), m3(*at));
                     limits::direction(c, &f("normal"), m3(*normal));
                     limits::impulse(c, &f("impulse"), *impulse);
                     *grid
                 }
-                ScenarioEvent::Throw { grid, from, velocity, mass_kg, radius_m, restitution } => {
+                ScenarioEvent::Throw {
+                    grid,
+                    from,
+                    velocity,
+                    mass_kg,
+                    radius_m,
+                    restitution,
+                    ..
+                } => {
                     limits::metres(c, &f("from"), m3(*from));
                     limits::throw_velocity(c, &f("velocity"), m3(*velocity));
                     limits::mass(c, &f("mass_kg"), *mass_kg);
