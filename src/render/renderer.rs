@@ -14,8 +14,8 @@ use super::{Gpu, View};
 use bevy_ecs::prelude::*;
 use dentlab_components::bones::BoneStorage;
 use dentlab_components::config::SimulationConfiguration;
-use dentlab_components::{BlockGrid, GridId};
-use glam::{IVec3, Vec3};
+use dentlab_components::{BlockGrid, GridId, GridPlacement};
+use glam::Vec3;
 use std::collections::BTreeSet;
 
 /// Colour format of the picture (sRGB-encoded bytes, as PNG stores them).
@@ -58,6 +58,10 @@ struct GridGpu {
     /// Quads drawn as 4-vertex strips; the rest (`plain_count..quad_count`) are split (fans).
     plain_count: u32,
     bones: GpuBones,
+    /// The grid's placement as the shader's `Placement` (written when it changes).
+    placement: wgpu::Buffer,
+    /// The placement last written.
+    placed: GridPlacement,
     bind_group: wgpu::BindGroup,
     /// Chunks uploaded at the last tick synced: the previous bones must catch up there at the
     /// next tick (they are the current ones everywhere else).
@@ -81,6 +85,25 @@ struct Globals {
     light_dir: [f32; 4],
     params: [f32; 4],
     face_uv: [[f32; 4]; 12],
+}
+
+/// A grid's placement, as the shader's `Placement`: the world directions of the grid's x, y
+/// and z axes (the columns of its rotation, entries ±1 or 0) and its translation.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+struct PlacementUniform {
+    axes: [[f32; 4]; 3],
+    translation: [f32; 4],
+}
+
+impl PlacementUniform {
+    fn of(p: &GridPlacement) -> Self {
+        let m = p.rotation.matrix();
+        Self {
+            axes: m.map(|c| [c[0], c[1], c[2], 0.0]),
+            translation: p.translation_m.extend(0.0).to_array(),
+        }
+    }
 }
 
 /// A gizmo line vertex.
@@ -204,6 +227,17 @@ impl Renderer {
                 bones_entry(1),
                 // The previous tick's bones (the current ones when not kept).
                 bones_entry(2),
+                // Where the grid sits in the world.
+                wgpu::BindGroupLayoutEntry {
+                    binding: 3,
+                    visibility: wgpu::ShaderStages::VERTEX,
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Uniform,
+                        has_dynamic_offset: false,
+                        min_binding_size: None,
+                    },
+                    count: None,
+                },
             ],
         });
         let face_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -456,6 +490,18 @@ impl Renderer {
                     }
                     let gb =
                         GpuBones::with_previous(&self.gpu.device, chunk_box, self.keep_previous);
+                    let placement = self.gpu.device.create_buffer(&wgpu::BufferDescriptor {
+                        label: Some("grid placement"),
+                        size: std::mem::size_of::<PlacementUniform>() as u64,
+                        usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                        mapped_at_creation: false,
+                    });
+                    let placed = placed_at(world, entity);
+                    self.gpu.queue.write_buffer(
+                        &placement,
+                        0,
+                        bytemuck::bytes_of(&PlacementUniform::of(&placed)),
+                    );
                     let bind_group =
                         self.gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
                             label: Some("grid"),
@@ -473,6 +519,10 @@ impl Renderer {
                                     binding: 2,
                                     resource: gb.previous_or_current().as_entire_binding(),
                                 },
+                                wgpu::BindGroupEntry {
+                                    binding: 3,
+                                    resource: placement.as_entire_binding(),
+                                },
                             ],
                         });
                     let all = gb.all_chunks();
@@ -489,6 +539,8 @@ impl Renderer {
                         quad_count: 0,
                         plain_count: 0,
                         bones: gb,
+                        placement,
+                        placed,
                         bind_group,
                         last_dirty: BTreeSet::new(),
                     });
@@ -496,7 +548,14 @@ impl Renderer {
                     self.grids.iter().position(|g| g.entity == entity).expect("just added")
                 }
             };
+            let placed = placed_at(world, entity);
             let g = &mut self.grids[i];
+            if g.placed != placed {
+                g.placed = placed;
+                let u = PlacementUniform::of(&placed);
+                self.gpu.queue.write_buffer(&g.placement, 0, bytemuck::bytes_of(&u));
+                changed = true;
+            }
             if g.blocks_seen != grid.generation() {
                 let layers = &self.layer_of_kind;
                 g.faces.update(grid, |b| layers.get(b.kind.0 as usize).copied().unwrap_or(0));
@@ -868,16 +927,19 @@ pub const GIZMO_HEAD: GizmoSize = GizmoSize { world_m: 0.08, min_px: 4.0, max_px
 /// they keep a readable size on screen whatever the zoom.
 pub fn gizmo_lines(world: &mut World, camera: &Camera, height_px: f32) -> Vec<LineVertex> {
     let mut out = Vec::new();
-    let mut q = world.query::<(&GridId, &BlockGrid, &BoneStorage)>();
+    let mut q = world.query::<(&GridId, &BlockGrid, &BoneStorage, Option<&GridPlacement>)>();
     let mut grids: Vec<_> = q.iter(world).collect();
-    grids.sort_by_key(|(id, _, _)| **id);
+    grids.sort_by_key(|(id, _, _, _)| **id);
     let point = [0.02, 0.12, 0.45, 1.0];
-    for (_, grid, bones) in grids {
+    for (_, grid, bones, placed) in grids {
+        // Drawn where the grid sits: rest positions and offsets turned into world metres.
+        let placed = placed.copied().unwrap_or_default();
         for (b, v) in bones.iter_stored() {
             if grid.bone_owners(b) == 0 {
                 continue;
             }
-            let p = dentlab_components::bones::bone_rest_position_m(b);
+            let p = placed.to_world(dentlab_components::bones::bone_rest_position_m(b));
+            let v = placed.direction_to_world(v);
             let r = GIZMO_CROSS.metres_at(camera, p, height_px);
             for axis in [Vec3::X, Vec3::Y, Vec3::Z] {
                 out.push(LineVertex { position: (p - axis * r).to_array(), colour: point });
@@ -912,17 +974,28 @@ pub fn gizmo_lines(world: &mut World, camera: &Camera, height_px: f32) -> Vec<Li
     out
 }
 
-/// The bounding box of every grid's blocks, in metres (`None` when there are none).
+/// The bounding box of every grid's blocks, in world metres (each grid's box turned and moved
+/// by its placement; `None` when there are none).
 pub fn world_bounds_m(world: &mut World) -> Option<(Vec3, Vec3)> {
-    let mut q = world.query::<&BlockGrid>();
-    let mut acc: Option<(IVec3, IVec3)> = None;
-    for g in q.iter(world) {
+    let mut q = world.query::<(&BlockGrid, Option<&GridPlacement>)>();
+    let mut acc: Option<(Vec3, Vec3)> = None;
+    let cell = dentlab_components::CELL_SIZE_M;
+    for (g, p) in q.iter(world) {
         if let Some((lo, hi)) = super::mesh::grid_cell_bounds(g) {
+            let (lo, hi) = (lo.as_vec3() * cell, hi.as_vec3() * cell);
+            let (lo, hi) = match p {
+                Some(p) => crate::world::placed_box(p, lo, hi),
+                None => (lo, hi),
+            };
             acc = Some(acc.map_or((lo, hi), |(a, b)| (a.min(lo), b.max(hi))));
         }
     }
-    let cell = dentlab_components::CELL_SIZE_M;
-    acc.map(|(lo, hi)| (lo.as_vec3() * cell, hi.as_vec3() * cell))
+    acc
+}
+
+/// The placement of grid entity `e` (the identity without one).
+fn placed_at(world: &World, e: Entity) -> GridPlacement {
+    world.get::<GridPlacement>(e).copied().unwrap_or_default()
 }
 
 /// Copies `texture` (RGBA8, `size` pixels) into `readback` (rows `padded_row` bytes apart, as

@@ -28,6 +28,27 @@ struct Globals {
 // `sample_previous_offset`, generated from `sample_offset` (renderer.rs, draw_shader_source).
 @group(1) @binding(2) var<storage, read> previous: array<vec4<f32>>;
 
+// Where the grid sits in the world: the world directions of its x, y and z axes (entries ±1
+// or 0) and the world position of its origin. Applied after the bone deformation.
+struct Placement {
+    x: vec4<f32>,
+    y: vec4<f32>,
+    z: vec4<f32>,
+    translation: vec4<f32>,
+};
+@group(1) @binding(3) var<uniform> placement: Placement;
+
+// A point in the grid's metres, in world metres.
+fn to_world(p: vec3<f32>) -> vec3<f32> {
+    return placement.x.xyz * p.x + placement.y.xyz * p.y + placement.z.xyz * p.z
+        + placement.translation.xyz;
+}
+
+// A direction in the grid's axes, in world axes.
+fn direction_to_world(d: vec3<f32>) -> vec3<f32> {
+    return placement.x.xyz * d.x + placement.y.xyz * d.y + placement.z.xyz * d.z;
+}
+
 struct QuadIn {
     @location(0) origin: vec3<i32>,
     @location(1) packed: u32,
@@ -144,7 +165,7 @@ fn vs_face(@builtin(vertex_index) vi: u32, q: QuadIn) -> FaceOut {
         let before = sample_previous_offset(rest);
         offset = select(mix(offset, before, back), before, back >= 1.0);
     }
-    let world = rest + offset;
+    let world = to_world(rest + offset);
 
     // Texture coordinates: where the vertex sits on the block face, mapped through the
     // armour mesh's UVs of that face.
@@ -167,7 +188,7 @@ fn vs_face(@builtin(vertex_index) vi: u32, q: QuadIn) -> FaceOut {
         out.cause = sample_cause_colour(rest);
     }
     out.st = st;
-    out.nominal = nominal;
+    out.nominal = direction_to_world(nominal);
     return out;
 }
 
