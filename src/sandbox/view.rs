@@ -9,6 +9,7 @@ use crate::render::camera::DEFAULT_FOV_DEG;
 use crate::render::camera::GizmoSize;
 use bevy_ecs::prelude::*;
 use dentlab_components::grid::{BlockGrid, GridId};
+use dentlab_components::placement::GridPlacement;
 use dentlab_systems::traverse::for_each_cell;
 use glam::{IVec3, Vec2, Vec3};
 
@@ -134,7 +135,7 @@ pub const DELTA_DOT: GizmoSize = GizmoSize { world_m: 0.2, min_px: 1.5, max_px: 
 /// and 3 px.
 pub const STROKE: GizmoSize = GizmoSize { world_m: 0.03, min_px: 1.0, max_px: 3.0 };
 
-/// A ray in grid metres.
+/// A ray in world metres (or, turned by a grid's placement, in that grid's).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Ray {
     /// Start (on the near plane).
@@ -143,7 +144,15 @@ pub struct Ray {
     pub dir: Vec3,
 }
 
-/// The ray through pixel `px` of a `size` picture seen by `cam`.
+impl Ray {
+    /// The same ray in the metres of a grid placed at `p` (a placement keeps lengths, so
+    /// distances along it are the world ray's).
+    pub fn to_grid(&self, p: &GridPlacement) -> Ray {
+        Ray { origin: p.to_grid(self.origin), dir: p.direction_to_grid(self.dir) }
+    }
+}
+
+/// The ray through pixel `px` of a `size` picture seen by `cam` (world metres).
 pub fn ray_through(cam: &Camera, px: Vec2, size: Vec2) -> Ray {
     let aspect = size.x / size.y.max(1.0);
     let inv = cam.view_proj(aspect).inverse();
@@ -153,7 +162,8 @@ pub fn ray_through(cam: &Camera, px: Vec2, size: Vec2) -> Ray {
     Ray { origin: near, dir: (far - near).normalize_or(Vec3::X) }
 }
 
-/// Where a ray meets a grid.
+/// Where a ray meets a grid: the grid and, in its own metres, the cell, point and normal (so
+/// every tool's events are the grid's own).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Hit {
     /// The grid.
@@ -162,7 +172,7 @@ pub struct Hit {
     pub cell: IVec3,
     /// The point on its face, grid metres.
     pub point: Vec3,
-    /// Outward normal of that face (towards the camera).
+    /// Outward normal of that face (towards the camera), grid axes.
     pub normal: Vec3,
     /// Distance along the ray, metres.
     pub distance: f32,
@@ -171,14 +181,16 @@ pub struct Hit {
 /// How far a pick looks.
 pub const PICK_RANGE_M: f32 = 2000.0;
 
-/// The first occupied cell along `ray` in any grid of `world` (the core's exact DDA).
+/// The first occupied cell along `ray` (world metres) in any grid of `world`: the ray turned
+/// into each grid's own metres by its placement, the core's exact DDA there, the nearest hit.
 pub fn pick(world: &mut World, ray: Ray) -> Option<Hit> {
     let mut best: Option<Hit> = None;
-    let mut q = world.query::<(&GridId, &BlockGrid)>();
-    for (id, grid) in q.iter(world) {
+    let mut q = world.query::<(&GridId, &BlockGrid, Option<&GridPlacement>)>();
+    for (id, grid, placement) in q.iter(world) {
         if grid.is_empty() {
             continue;
         }
+        let ray = placement.map_or(ray, |p| ray.to_grid(p));
         let to = ray.origin + ray.dir * PICK_RANGE_M;
         let mut found = None;
         let mut steps = 0u32;
@@ -192,7 +204,8 @@ pub fn pick(world: &mut World, ray: Ray) -> Option<Hit> {
         });
         if let Some(c) = found {
             let distance = c.t * PICK_RANGE_M;
-            if best.is_none_or(|b| distance < b.distance) {
+            // The nearest; at the same distance the lower grid id, whatever the query's order.
+            if best.is_none_or(|b| (distance, id.0) < (b.distance, b.grid.0)) {
                 let normal = if c.normal == Vec3::ZERO { -ray.dir } else { c.normal };
                 best = Some(Hit {
                     grid: *id,

@@ -50,7 +50,7 @@ use self::inspect::{bone_text, cell_text, shown};
 use self::tools::cause_legend_ui;
 use super::calibration::SheetEntry;
 use super::session::Session;
-use super::tools::{Tool, ToolAction, ToolParams, act};
+use super::tools::{Tool, ToolAction, ToolParams, act_in};
 use super::view::{Hit, OrbitCamera};
 use crate::render::View;
 use crate::render::renderer::world_bounds_m;
@@ -351,7 +351,9 @@ impl SandboxUi {
             self.unexported = true;
         }
         let eye = self.orbit.camera().eye;
-        match act(self.tool, &self.params, hit, eye, self.session.config()) {
+        let config = self.session.config().clone();
+        let world = &mut self.session.built.sim.world;
+        match act_in(self.tool, &self.params, hit, eye, &config, world) {
             ToolAction::Events(events) => {
                 let n = events.len();
                 self.session.measure_next(self.tool, hit.grid, hit.cell);

@@ -212,15 +212,18 @@ impl SandboxUi {
 
     /// Brings the preview and the flights up to date and draws them (the viewport calls it
     /// once a frame, after the hover is known).
+    /// `to_screen` projects world metres; `hover_to_screen` the hovered grid's metres (the
+    /// preview's).
     pub(super) fn preview_ui(
         &mut self,
         painter: &egui::Painter,
         to_screen: &dyn Fn(Vec3) -> Option<Pos2>,
+        hover_to_screen: &dyn Fn(Vec3) -> Option<Pos2>,
     ) {
         self.update_preview();
         self.update_flights();
         if let Some(p) = &self.previews.preview {
-            draw_preview(painter, to_screen, p);
+            draw_preview(painter, hover_to_screen, p);
         }
         for f in &self.previews.flights {
             draw_flight(painter, to_screen, f);
@@ -269,13 +272,22 @@ impl SandboxUi {
     fn update_flights(&mut self) {
         let now = (self.generation, self.session.tick());
         let w = &mut self.session.built.sim.world;
+        // Bodies fly in their grid's metres; they are drawn in the world's.
+        let placed = crate::world::placed_grids(w);
+        let at = |g: GridId| placed.iter().find(|p| p.0 == g).map(|p| p.2).unwrap_or_default();
         let mut seen: Vec<(Body, u64, Vec3, Vec3, f32)> = Vec::new();
         let mut q = w.query::<&Projectile>();
-        seen.extend(q.iter(w).map(|p| (Body::Round, p.id, p.position_m, p.velocity_mps, 0.0)));
+        seen.extend(q.iter(w).map(|p| {
+            let pl = at(p.grid);
+            let (x, v) = (pl.to_world(p.position_m), pl.direction_to_world(p.velocity_mps));
+            (Body::Round, p.id, x, v, 0.0)
+        }));
         let mut q = w.query::<&Impactor>();
-        seen.extend(
-            q.iter(w).map(|b| (Body::Thrown, b.id, b.position_m, b.velocity_mps, b.radius_m)),
-        );
+        seen.extend(q.iter(w).map(|b| {
+            let pl = at(b.grid);
+            let (x, v) = (pl.to_world(b.position_m), pl.direction_to_world(b.velocity_mps));
+            (Body::Thrown, b.id, x, v, b.radius_m)
+        }));
         seen.sort_by_key(|s| (s.1, s.0));
         seen.truncate(MAX_DRAWN_FLIGHTS);
         let st = &mut self.previews;
@@ -342,6 +354,8 @@ pub fn preview_of(
         return None;
     }
     let dt = world.get_resource::<FixedStep>().map_or(1.0 / 60.0, |s| s.0);
+    // The eye in the hit grid's metres, as everything the preview shows.
+    let eye = crate::world::placement_of(world, hit.grid).to_grid(eye);
     let mut q = world.query::<(&GridId, &BlockGrid)>();
     let w: &World = world;
     let (_, grid) = q.iter(w).find(|(id, _)| **id == hit.grid)?;

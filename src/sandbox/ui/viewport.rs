@@ -110,35 +110,46 @@ impl SandboxUi {
         // Markers and strokes sized in metres as they project, clamped to a readable range
         // of pixels (see `sandbox::view`): they follow the zoom.
         let px = |g: crate::render::camera::GizmoSize, p: Vec3| g.pixels_at(&cam, p, size.y);
+        // The hovered grid's metres (the hit's, the preview's) and the inspected grid's, drawn
+        // where the grid sits.
+        let world = &mut self.session.built.sim.world;
+        let hp = self.hover.map(|h| crate::world::placement_of(world, h.grid)).unwrap_or_default();
+        let ip =
+            self.inspected.map(|(g, _)| crate::world::placement_of(world, g)).unwrap_or_default();
+        let hover_to_screen = |p: Vec3| to_screen(hp.to_world(p));
+        let px_h = |g: crate::render::camera::GizmoSize, p: Vec3| px(g, hp.to_world(p));
         if let Some(h) = self.hover {
             let c = (h.cell.as_vec3() + Vec3::splat(0.5)) * 0.25;
-            if let Some(s) = to_screen(c) {
-                let stroke = Stroke::new(px(STROKE, c) + 0.5, Color32::YELLOW);
-                painter.circle_stroke(s, px(HOVER_MARKER, c), stroke);
+            if let Some(s) = hover_to_screen(c) {
+                let stroke = Stroke::new(px_h(STROKE, c) + 0.5, Color32::YELLOW);
+                painter.circle_stroke(s, px_h(HOVER_MARKER, c), stroke);
             }
             if self.tool == Tool::Explosion {
+                // The rings round the centre in world metres (a sphere is a sphere in any
+                // grid's metres).
                 let f = &self.params.explosion_falloff;
                 let r = self.params.explosion_radius;
-                let width = px(STROKE, h.point);
+                let width = px_h(STROKE, h.point);
+                let (centre, normal) = (hp.to_world(h.point), hp.direction_to_world(h.normal));
                 for (frac, level) in iso_rings(f, r) {
                     let w = if level == 0.0 { width + 0.5 } else { width };
                     let stroke = Stroke::new(w, heat(level));
-                    ring(&painter, &to_screen, h.point, h.normal, r * frac, stroke);
+                    ring(&painter, &to_screen, centre, normal, r * frac, stroke);
                 }
             }
             if self.tool == Tool::Inspect {
                 let b = nearest_bone(h.point).as_vec3();
-                if let Some(s) = to_screen(b) {
-                    let stroke = Stroke::new(px(STROKE, b) + 1.0, Color32::LIGHT_BLUE);
-                    painter.circle_stroke(s, px(BONE_RING, b), stroke);
+                if let Some(s) = hover_to_screen(b) {
+                    let stroke = Stroke::new(px_h(STROKE, b) + 1.0, Color32::LIGHT_BLUE);
+                    painter.circle_stroke(s, px_h(BONE_RING, b), stroke);
                 }
             }
         }
-        self.preview_ui(&painter, &to_screen);
+        self.preview_ui(&painter, &to_screen, &hover_to_screen);
         if let Some((_, b)) = self.inspected
-            && let Some(s) = to_screen(b.as_vec3())
+            && let Some(s) = to_screen(ip.to_world(b.as_vec3()))
         {
-            painter.circle_filled(s, px(BONE_DOT, b.as_vec3()), Color32::LIGHT_BLUE);
+            painter.circle_filled(s, px(BONE_DOT, ip.to_world(b.as_vec3())), Color32::LIGHT_BLUE);
         }
         if let Some(c) = &self.compare
             && !c.side_by_side
