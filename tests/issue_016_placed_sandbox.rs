@@ -1,7 +1,8 @@
 //! The sandbox on placed grids: a pick casts the world ray into each grid's own metres and keeps
 //! the grid's id and its own cell, point and normal; a click on a rotated, translated grid
 //! destroys the block under the cursor; the Explosion tool near two grids dents both (one event
-//! per grid, each in its own metres).
+//! per grid, each in its own metres); a journal of a placed session keeps the placement and
+//! replays to its hashes.
 
 use dentlab::render::Camera;
 use dentlab::sandbox::session::Session;
@@ -147,4 +148,58 @@ fn the_explosion_tool_between_two_grids_makes_one_explosion_in_each() {
         let bones = s.built.sim.world.get::<BoneStorage>(e).unwrap();
         assert!(bones.iter_nonzero().count() > 0, "grid {g} dented");
     }
+}
+
+#[test]
+fn a_journal_of_a_placed_session_keeps_the_placement_and_replays_to_its_hashes() {
+    use dentlab::replay::{Ending, Replay, check_replay, replay_scenario_text};
+    let mut s = session();
+    let config = s.config().clone();
+    let mut p = ToolParams::from_config(&config);
+    p.explosion_radius = 20.0;
+    let hit = dentlab::sandbox::view::Hit {
+        grid: GridId(0),
+        cell: IVec3::new(2, 2, 3),
+        point: Vec3::new(0.5, 0.5, 1.0),
+        normal: Vec3::Z,
+        distance: 10.0,
+    };
+    let ToolAction::Events(events) = act_in(
+        Tool::Explosion,
+        &p,
+        &hit,
+        Vec3::new(0.5, 0.5, 11.0),
+        &config,
+        &mut s.built.sim.world,
+    ) else {
+        panic!("an explosion");
+    };
+    s.queue_action(events);
+    s.step();
+    s.step();
+    // What the journal starts with: the scenario, its grid 1 placement written out.
+    let text = replay_scenario_text(&s.loaded);
+    assert!(text.contains("placement"), "{text}");
+    let scenario = parse_scenario(Path::new("journal.ron"), &text).unwrap();
+    let g1 = scenario.scenario.grids.iter().find(|g| g.id == 1).unwrap();
+    assert_eq!(g1.placement.and_then(|p| p.placement()), {
+        let w = &mut s.built.sim.world;
+        let e = w
+            .query::<(bevy_ecs::entity::Entity, &GridId)>()
+            .iter(w)
+            .find(|(_, g)| g.0 == 1)
+            .unwrap()
+            .0;
+        w.get::<dentlab_components::GridPlacement>(e).copied()
+    });
+    // Its ticks (two grid explosions at tick 1) replay to the session's hashes.
+    let replay = Replay {
+        scenario,
+        ticks: s.recorded.clone(),
+        version: 2,
+        hash_version: dentlab::formats::STATE_HASH_VERSION,
+        ending: Ending::Whole,
+    };
+    assert_eq!(replay.ticks[0].events.len(), 2);
+    check_replay(&replay).expect("the journal replays to its hashes");
 }

@@ -1,7 +1,9 @@
 //! Snapshots and the state hash carry each grid's placement: a world with a placed grid is
 //! written as `dentlab-snapshot 2` and restored with its grids where they were (a scenario
 //! `start_from` it too); a world with none is written as version 1, byte for byte as before;
-//! the state hash counts a placement only when it is not the identity.
+//! the state hash counts a placement only when it is not the identity; keyframe deltas keep
+//! it; a world event whose point lies beyond the limits in its grid's metres is refused with
+//! its field path.
 
 use dentlab::scenario::{build_simulation, parse_scenario};
 use dentlab::snapshot::{Snapshot, decode, encode, save_state};
@@ -106,4 +108,44 @@ fn a_scenario_started_from_a_snapshot_keeps_the_grids_where_they_were() {
     let mut b = build_simulation(&loaded, None).unwrap();
     assert_eq!(placements(&mut b.sim), vec![(0, None), (1, Some(turned()))]);
     std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn a_keyframe_delta_between_placed_snapshots_keeps_the_placement() {
+    use dentlab::snapshot::{apply_delta, encode_delta};
+    let loaded = parse_scenario(Path::new("placed.ron"), &scenario(TURNED)).unwrap();
+    let mut b = build_simulation(&loaded, None).unwrap();
+    let mut base = Snapshot::capture(&mut b.sim);
+    b.run(1, |_, _| {});
+    let later = Snapshot::capture(&mut b.sim);
+    assert_ne!(base, later, "the grenade moved bones");
+    let delta = encode_delta(&base, &later);
+    apply_delta(&mut base, &delta).unwrap();
+    assert_eq!(base, later);
+    assert_eq!(base.grids[1].placement, turned());
+}
+
+#[test]
+fn a_world_event_beyond_the_limits_in_its_grids_metres_is_refused() {
+    // Grid 1 placed 250 km out: a world point 900 km the other way is within the world's
+    // ±1000 km but 1150 km from grid 1's origin.
+    let text = r#"(
+    name: "far",
+    grids: [
+        (id: 0, blocks: [Block(kind: "light_armor", size: 1.0, at: (0, 0, 0))]),
+        (id: 1, placement: (at: (250000.0, 0.0, 0.0)),
+            blocks: [Block(kind: "light_armor", size: 1.0, at: (0, 0, 0))]),
+    ],
+    ticks: 1,
+    events: [(tick: 0, event: Impact(world: true, grid: 1, at: (-900000.0, 0.0, 0.0),
+        normal: (0.0, 0.0, 1.0), impulse: 500.0))],
+)"#;
+    let loaded = parse_scenario(Path::new("far.ron"), text).unwrap();
+    match build_simulation(&loaded, None) {
+        Err(dentlab::scenario::ScenarioError::Invalid { issues, .. }) => {
+            assert!(issues.iter().any(|i| i.path.starts_with("events[0].event")), "{issues:?}")
+        }
+        Err(e) => panic!("{e}"),
+        Ok(_) => panic!("built"),
+    }
 }

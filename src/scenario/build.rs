@@ -302,11 +302,20 @@ pub fn build_simulation(
     // tick.
     let mut in_force = ConfigCursor::new(s, &loaded.config);
     let mut timeline = Vec::new();
-    for e in &s.events {
+    for (i, e) in s.events.iter().enumerate() {
         let config = in_force.at(e.tick);
-        timeline.extend(
-            to_sim_events(&e.event, config, &mut sim.world).into_iter().map(|x| (e.tick, x)),
-        );
+        let made = to_sim_events(&e.event, config, &mut sim.world);
+        // An event in world metres is checked again in its grid's metres (a point within the
+        // world's limits may lie beyond them from a grid placed far out).
+        if in_world(&e.event) {
+            for x in &made {
+                x.check(config, &format!("events[{i}].event"), &mut issues);
+            }
+        }
+        timeline.extend(made.into_iter().map(|x| (e.tick, x)));
+    }
+    if !issues.is_empty() {
+        return Err(ScenarioError::Invalid { path: loaded.path.clone(), issues });
     }
     let configs = s
         .events

@@ -204,13 +204,17 @@ pub fn compare_summary(c: &Compare, a_name: &str, a_hash: u64, a_tick: u64) -> S
     text
 }
 
-/// Per bone still used by a block of A: (its position in A, |A − B| in metres), largest first.
+/// Per bone still used by a block of A: (its position in A, world metres, |A − B| in metres),
+/// largest first.
 pub fn deltas(a: &mut Session, b: &mut Session) -> Vec<(Vec3, f32)> {
     let mut out = Vec::new();
     let ga = a.grids();
     let gb = b.grids();
     for ((ida, ea), (_, eb)) in ga.iter().zip(&gb) {
         let _ = ida;
+        // Drawn where A's grid sits in the world.
+        let placed = a.built.sim.world.get::<dentlab_components::GridPlacement>(*ea);
+        let placed = placed.copied().unwrap_or_default();
         let ba = a.built.sim.bones(*ea);
         let bb = b.built.sim.bones(*eb);
         let grid = a.built.sim.grid(*ea);
@@ -219,7 +223,7 @@ pub fn deltas(a: &mut Session, b: &mut Session) -> Vec<(Vec3, f32)> {
             // Only bones a block of A still uses; each drawn where A's mesh has it.
             if grid.bone_owners(bone) > 0 && seen.insert(bone.to_array()) {
                 let d = (ba.get(bone) - bb.get(bone)).length();
-                out.push((bone.as_vec3() + ba.get(bone), d));
+                out.push((placed.to_world(bone.as_vec3() + ba.get(bone)), d));
             }
         }
     }
