@@ -203,3 +203,48 @@ fn a_journal_of_a_placed_session_keeps_the_placement_and_replays_to_its_hashes()
     assert_eq!(replay.ticks[0].events.len(), 2);
     check_replay(&replay).expect("the journal replays to its hashes");
 }
+
+#[test]
+fn the_explosion_tools_event_on_the_clicked_placed_grid_is_the_click_point_exactly() {
+    let mut s = session();
+    let config = s.config().clone();
+    let mut p = ToolParams::from_config(&config);
+    // Grid 1's point (0.1, 0.3, 1) is world (20 − 0.3, 5 + 0.1, 1) = (19.7, 5.1, 1): grid 0's
+    // box (0..1 m) is √(18.7² + 4.1²) = 19.14 m away, within 25 m.
+    p.explosion_radius = 25.0;
+    // 0.1 m is no binary fraction: through world metres (20 + …) and back it would round.
+    let hit = dentlab::sandbox::view::Hit {
+        grid: GridId(1),
+        cell: IVec3::new(0, 1, 3),
+        point: Vec3::new(0.1, 0.3, 1.0),
+        normal: Vec3::Z,
+        distance: 10.0,
+    };
+    let ToolAction::Events(events) = act_in(
+        Tool::Explosion,
+        &p,
+        &hit,
+        Vec3::new(19.7, 5.1, 11.0),
+        &config,
+        &mut s.built.sim.world,
+    ) else {
+        panic!("an explosion");
+    };
+    let mine: Vec<Vec3> = events
+        .iter()
+        .filter_map(|e| match e {
+            SimEvent::Explosion(x) if x.grid == GridId(1) => Some(x.centre_m),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(mine, vec![Vec3::new(0.1, 0.3, 1.0)]);
+    // Both grids, in grid-id order.
+    let ids: Vec<u32> = events
+        .iter()
+        .map(|e| match e {
+            SimEvent::Explosion(x) => x.grid.0,
+            other => panic!("{other:?}"),
+        })
+        .collect();
+    assert_eq!(ids, vec![0, 1]);
+}

@@ -239,10 +239,22 @@ pub fn act_in(
             let Some(SimEvent::Explosion(x)) = events.first() else {
                 return ToolAction::Events(events);
             };
-            let all = crate::world::world_explosion(world, placement.to_world(x.centre_m), x);
-            // The hit grid is always within reach (the centre is on its face); the others'
-            // events pass the same checks.
-            if all.is_empty() { ToolAction::Events(events) } else { ToolAction::Events(all) }
+            let mut all = crate::world::world_explosion(world, placement.to_world(x.centre_m), x);
+            // The hit grid's own event as the click made it (not through world metres and
+            // back, which may round); it is always within reach (the centre is on its face).
+            all.retain(|e| !matches!(e, SimEvent::Explosion(o) if o.grid == hit.grid));
+            let at =
+                all.partition_point(|e| matches!(e, SimEvent::Explosion(o) if o.grid < hit.grid));
+            all.insert(at, events[0].clone());
+            // The other grids' events pass the same checks as the hit grid's.
+            let mut issues = Vec::new();
+            for e in &all {
+                e.check(config, tool.label(), &mut issues);
+            }
+            match issues.first() {
+                None => ToolAction::Events(all),
+                Some(i) => ToolAction::Refused(format!("not done: {i}")),
+            }
         }
         other => other,
     }
