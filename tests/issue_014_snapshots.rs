@@ -143,6 +143,7 @@ mod every_shipped_scenario_continues_from_its_snapshots {
         projectile_burst,
         repair,
         sandbox,
+        two_placed_grids,
     );
 }
 
