@@ -3,6 +3,7 @@
 use crate::block::{Block, BlockSize};
 use crate::changes::{BlockChange, BlockChanges, MAX_BLOCK_CHANGES};
 use crate::chunked::{ChunkedVolume, VolumeTooLarge};
+use crate::limits::MAX_OCCUPANCY_BYTES;
 use bevy_ecs::prelude::*;
 use glam::IVec3;
 
@@ -40,21 +41,43 @@ pub enum PlaceError {
     /// The grid cannot grow that far.
     #[error(transparent)]
     TooLarge(#[from] VolumeTooLarge),
+    /// The grid's cell occupancy would grow past [`MAX_OCCUPANCY_BYTES`].
+    #[error(
+        "block of {size} at {min} would take the grid's cell occupancy past {MAX_OCCUPANCY_BYTES} bytes (512 MiB)"
+    )]
+    OccupancyFull {
+        /// Where the new block would sit.
+        min: IVec3,
+        /// Its size.
+        size: BlockSize,
+    },
 }
 
-/// Occupancy of one grid: cell → block entity, O(1) through dense chunks of 16³ cells.
+/// Occupancy of one grid: cell → block entity, O(1) through chunks of 16³ cells.
 ///
-/// Each cell stores a 4-byte slot number (0 = empty); slots name block entities. Beside each
-/// chunk of cells, its occupancy as bit rows along each axis (1.5 KB a chunk) answers "is
-/// this run of cells occupied" — the corner test — in one word per chunk, from memory a tenth
-/// the size of the slots. The occupancy is filled by [`crate::spawn_block`] (or, many blocks
-/// at once, [`crate::spawn_blocks`]); the systems that destroy, remove or grind a block take
-/// it out here as they despawn its entity.
+/// Slots name block entities (slot number 0 = empty). A chunk met by at most 255 blocks
+/// stores one byte a cell, an index into the chunk's list of the slots of those blocks (4
+/// KiB a chunk and 4 bytes a block: a chunk meets at most 27 blocks of 2.5 m or 125 of 1 m);
+/// a chunk met by more (0.25 m and 0.5 m blocks) stores the 4-byte slot of each cell (16
+/// KiB). Beside each chunk of cells, its occupancy as bit rows along each axis (1.5 KiB a
+/// chunk) answers "is this run of cells occupied" — the corner test — in one word per chunk.
+/// The chunks' bytes are counted as they are allocated and are at most
+/// [`MAX_OCCUPANCY_BYTES`]: a block that would take them further is refused
+/// ([`PlaceError::OccupancyFull`]). The occupancy is filled by [`crate::spawn_block`] (or,
+/// many blocks at once, [`crate::spawn_blocks`]); the systems that destroy, remove or grind a
+/// block take it out here as they despawn its entity.
 #[derive(Component, Clone, Debug, Default)]
 pub struct BlockGrid {
-    cells: ChunkedVolume<u32, 4>,
+    /// The chunk index of the cells alone (no data: a chunk's number finds its entries in
+    /// `chunks` and `bits`).
+    cells: Cells,
+    /// The cells of each chunk of `cells`, by the chunk's number there.
+    chunks: Vec<ChunkCells>,
     /// Occupancy bit rows of each chunk of `cells`, by the chunk's number there.
     bits: Vec<RowBits>,
+    /// The bytes `chunks` and `bits` may hold (see [`Self::occupancy_bytes`]): at most
+    /// [`MAX_OCCUPANCY_BYTES`].
+    occupancy_bytes: u64,
     /// How many blocks each bone belongs to (spec §1's widened box), so "bones of surviving
     /// blocks" is one lookup.
     owners: ChunkedVolume<u16, 3>,
@@ -89,7 +112,16 @@ impl BlockGrid {
     /// Whether any block covers cell `c`.
     #[inline]
     pub fn is_occupied(&self, c: IVec3) -> bool {
-        self.cells.get(c) != 0
+        self.slot_at(c) != 0
+    }
+
+    /// The slot number of the block covering `c` (0 for none).
+    #[inline(always)]
+    fn slot_at(&self, c: IVec3) -> u32 {
+        match self.cells.chunk_number(Cells::chunk_of(c)) {
+            Some(n) => self.chunks[n].slot(Cells::local(c)),
+            None => 0,
+        }
     }
 
     /// Whether every cell of the run of `len` cells from `start` up along `axis` is occupied:
@@ -135,7 +167,7 @@ impl BlockGrid {
     /// The block covering cell `c`: its entity and data.
     #[inline]
     pub fn block_at(&self, c: IVec3) -> Option<(Entity, Block)> {
-        match self.cells.get(c) {
+        match self.slot_at(c) {
             0 => None,
             s => self.slots[(s - 1) as usize],
         }
@@ -214,9 +246,24 @@ impl BlockGrid {
         self.check_free(&block)?;
         let n = block.size.cells();
         let hi = block.min + IVec3::splat(n - 1);
+        // The bytes the new block's chunks take: each new chunk, each list it fills.
+        let mut grows = 0u64;
+        for z in (block.min.z >> 4)..=(hi.z >> 4) {
+            for y in (block.min.y >> 4)..=(hi.y >> 4) {
+                for x in (block.min.x >> 4)..=(hi.x >> 4) {
+                    grows += match self.cells.chunk_number(IVec3::new(x, y, z)) {
+                        Some(k) => self.chunks[k].growth_bytes(1),
+                        None => ChunkCells::new_bytes(1),
+                    };
+                }
+            }
+        }
+        if self.occupancy_bytes.saturating_add(grows) > MAX_OCCUPANCY_BYTES {
+            return Err(PlaceError::OccupancyFull { min: block.min, size: block.size });
+        }
         self.cells.ensure_box(block.min, hi)?;
-        // Chunks are numbered in allocation order: their bit rows follow them.
-        self.bits.resize(self.cells.chunk_count(), NO_BITS);
+        self.allocated_chunks();
+        self.occupancy_bytes += grows;
         let slot = match self.free.pop() {
             Some(s) => {
                 self.slots[s as usize] = Some((entity, block));
@@ -227,7 +274,7 @@ impl BlockGrid {
                 (self.slots.len() - 1) as u32
             }
         };
-        self.fill(block, slot + 1);
+        self.write_block(block, slot + 1);
         self.bounds = Some(match self.bounds {
             None => (block.min, hi),
             Some((lo, top)) => (lo.min(block.min), top.max(hi)),
@@ -300,11 +347,18 @@ impl BlockGrid {
         }
         let cells = chunk_groups::<4>(&boxes, self.cells.index_box())?;
         // Overlap: each chunk's occupied rows (along x) from the grid, then each block's rows
-        // in turn; a row bit already set is an overlap.
+        // in turn; a row bit already set is an overlap. And the bytes the chunks grow by.
+        let mut grows = 0u64;
         for group in cells.groups() {
             let mut rows = match self.cells.chunk_number(group.chunk) {
-                Some(n) => self.bits[n].0[0],
-                None => [0u16; 256],
+                Some(n) => {
+                    grows += self.chunks[n].growth_bytes(group.members.len());
+                    self.bits[n].0[0]
+                }
+                None => {
+                    grows += ChunkCells::new_bytes(group.members.len());
+                    [0u16; 256]
+                }
             };
             let base = group.chunk << 4i32;
             for &i in group.members {
@@ -321,6 +375,9 @@ impl BlockGrid {
                 }
             }
         }
+        if self.occupancy_bytes.saturating_add(grows) > MAX_OCCUPANCY_BYTES {
+            return None;
+        }
         let bone_boxes: Vec<(IVec3, IVec3)> =
             blocks.iter().map(|(_, b)| crate::bones::bone_range_of_block(b)).collect();
         let bones = chunk_groups::<3>(&bone_boxes, self.owners.index_box())?;
@@ -328,7 +385,7 @@ impl BlockGrid {
         for &(l, h) in &boxes {
             (lo, hi) = (lo.min(l), hi.max(h));
         }
-        Some(ManyPlan { boxes, bone_boxes, cells, bones, bounds: (lo, hi) })
+        Some(ManyPlan { boxes, bone_boxes, cells, bones, bounds: (lo, hi), grows })
     }
 
     /// Writes the blocks `plan_many` accepted, chunk by chunk.
@@ -353,31 +410,17 @@ impl BlockGrid {
         self.cells.reserve_index_box(clo, chi).expect("planned within the index limit");
         for group in plan.cells.groups() {
             let n = self.cells.ensure_chunk(group.chunk).expect("index holds the chunk");
-            self.bits.resize(self.cells.chunk_count(), NO_BITS);
+            self.allocated_chunks();
             let base = group.chunk << 4i32;
-            let (data, bits) = (self.cells.chunk_by_number_mut(n), &mut self.bits[n].0);
+            let (cells, bits) = (&mut self.chunks[n], &mut self.bits[n]);
+            cells.reserve(group.members.len());
             for &i in group.members {
                 let (l0, l1) = local_box::<4>(plan.boxes[i as usize], base);
-                let slot = slot_of[i as usize];
-                let (mx, my, mz) =
-                    (row_mask(l0.x, l1.x), row_mask(l0.y, l1.y), row_mask(l0.z, l1.z));
-                for z in l0.z..=l1.z {
-                    for y in l0.y..=l1.y {
-                        let row = ((z * 16 + y) * 16) as usize;
-                        data[row + l0.x as usize..=row + l1.x as usize].fill(slot);
-                        bits[0][(z * 16 + y) as usize] |= mx;
-                    }
-                    for x in l0.x..=l1.x {
-                        bits[1][(z * 16 + x) as usize] |= my;
-                    }
-                }
-                for y in l0.y..=l1.y {
-                    for x in l0.x..=l1.x {
-                        bits[2][(y * 16 + x) as usize] |= mz;
-                    }
-                }
+                cells.fill_box(l0, l1, slot_of[i as usize]);
+                bits.fill_box(l0, l1, true);
             }
         }
+        self.occupancy_bytes += plan.grows;
         let (lo, hi) = plan.bounds;
         self.bounds = Some(match self.bounds {
             None => (lo, hi),
@@ -431,12 +474,12 @@ impl BlockGrid {
 
     /// Removes the block whose minimum cell is `min`; returns its entity and data.
     pub fn remove(&mut self, min: IVec3) -> Option<(Entity, Block)> {
-        let s = self.cells.get(min);
+        let s = self.slot_at(min);
         let (entity, block) = self.slots.get(s.checked_sub(1)? as usize).copied().flatten()?;
         if block.min != min {
             return None;
         }
-        self.fill(block, 0);
+        self.write_block(block, 0);
         self.count_owners(&block, -1);
         self.slots[(s - 1) as usize] = None;
         self.free.push(s - 1);
@@ -561,7 +604,7 @@ impl BlockGrid {
         for z in clo.z..=chi.z {
             for y in clo.y..=chi.y {
                 for x in clo.x..=chi.x {
-                    let s = self.cells.get(IVec3::new(x, y, z));
+                    let s = self.slot_at(IVec3::new(x, y, z));
                     if s != 0 && near.last() != Some(&s) {
                         near.push(s);
                     }
@@ -600,18 +643,29 @@ impl BlockGrid {
         });
     }
 
-    fn fill(&mut self, block: Block, value: u32) {
-        let n = block.size.cells();
-        for z in 0..n {
-            for y in 0..n {
-                for x in 0..n {
-                    let c = block.min + IVec3::new(x, y, z);
-                    *self.cells.get_existing_mut(c).expect("chunks allocated on insert") = value;
-                    let n = self.cells.chunk_number(Cells::chunk_of(c)).expect("allocated");
-                    self.bits[n].set(Cells::local_coords(c), value != 0);
+    /// Sets the cells of `block` (their chunks allocated) to slot number `slot`, or clears
+    /// them (`slot` 0), with their occupancy bits.
+    fn write_block(&mut self, block: Block, slot: u32) {
+        let (lo, hi) = (block.min, block.min + IVec3::splat(block.size.cells() - 1));
+        for z in (lo.z >> 4)..=(hi.z >> 4) {
+            for y in (lo.y >> 4)..=(hi.y >> 4) {
+                for x in (lo.x >> 4)..=(hi.x >> 4) {
+                    let chunk = IVec3::new(x, y, z);
+                    let n = self.cells.chunk_number(chunk).expect("chunks allocated on insert");
+                    let (l0, l1) = local_box::<4>((lo, hi), chunk << 4i32);
+                    self.chunks[n].fill_box(l0, l1, slot);
+                    self.bits[n].fill_box(l0, l1, slot != 0);
                 }
             }
         }
+    }
+
+    /// Cell lists and bit rows for the chunks `cells` allocated since the last call (chunks
+    /// are numbered in allocation order: their entries follow them).
+    fn allocated_chunks(&mut self) {
+        let n = self.cells.chunk_count();
+        self.chunks.resize_with(n, ChunkCells::new);
+        self.bits.resize(n, NO_BITS);
     }
 
     /// All blocks, in slot order (not canonical: sort before anything order-sensitive).
@@ -619,17 +673,196 @@ impl BlockGrid {
         self.slots.iter().flatten().copied()
     }
 
-    /// Bytes held by the occupancy.
+    /// Bytes held by the occupancy: the cells, their bit rows and chunk index
+    /// ([`Self::cell_memory_bytes`]), the bones' owner counts and multipliers, the slots.
     pub fn memory_bytes(&self) -> usize {
-        self.cells.memory_bytes()
-            + self.bits.capacity() * size_of::<RowBits>()
+        self.cell_memory_bytes()
             + self.owners.memory_bytes()
             + self.multipliers.memory_bytes()
+            + self.kind_multipliers.capacity() * size_of::<f32>()
             + self.slots.capacity() * size_of::<Option<(Entity, Block)>>()
+            + self.free.capacity() * size_of::<u32>()
+    }
+
+    /// Bytes held by the cells alone: each chunk's cells (and list of blocks), its bit rows,
+    /// the chunk index.
+    pub fn cell_memory_bytes(&self) -> usize {
+        self.cells.memory_bytes()
+            + self.chunks.capacity() * size_of::<ChunkCells>()
+            + self.chunks.iter().map(ChunkCells::heap_bytes).sum::<usize>()
+            + self.bits.capacity() * size_of::<RowBits>()
+    }
+
+    /// The bytes of cell occupancy counted against [`MAX_OCCUPANCY_BYTES`]: each chunk the
+    /// most it may hold, with its bit rows (6,656 bytes while it lists its blocks: a 4 KiB
+    /// index, a full list of 256 entries and 1.5 KiB of rows; 17,920 once it stores a slot a
+    /// cell).
+    pub fn occupancy_bytes(&self) -> u64 {
+        self.occupancy_bytes
     }
 }
 
-type Cells = ChunkedVolume<u32, 4>;
+/// The chunk index of the cells: no entries of its own (`()` takes no memory), only the
+/// numbering of the chunks.
+type Cells = ChunkedVolume<(), 4>;
+
+/// Cells in a chunk.
+const CHUNK_CELLS: usize = 4096;
+
+/// The most blocks a chunk lists before it stores a slot a cell (a byte indexes the list,
+/// whose entry 0 is "no block").
+const MAX_LISTED: usize = 255;
+
+/// The cells of one 16³ chunk: which slot covers each.
+#[derive(Clone, Debug)]
+enum ChunkCells {
+    /// At most [`MAX_LISTED`] blocks meet the chunk: each cell's byte indexes `slots`, whose
+    /// entry 0 is 0 (empty) and whose other entries are slot numbers (0: a free entry).
+    Listed {
+        /// The index into `slots` of each cell, local (z, y, x) order.
+        index: Box<[u8; CHUNK_CELLS]>,
+        /// Slot numbers; entry 0 is always 0.
+        slots: Vec<u32>,
+        /// How many entries of `slots` past the first are in use.
+        used: u16,
+    },
+    /// The slot number of each cell, local (z, y, x) order.
+    Slots(Box<[u32; CHUNK_CELLS]>),
+}
+
+impl ChunkCells {
+    /// The most bytes a listing chunk holds, with its bit rows: its index, a full list, its
+    /// rows.
+    const BOUND_BYTES: u64 = (CHUNK_CELLS + (MAX_LISTED + 1) * 4 + size_of::<RowBits>()) as u64;
+    /// The bytes of a chunk that stores a slot a cell, with its bit rows.
+    const SLOTS_BYTES: u64 = (CHUNK_CELLS * 4 + size_of::<RowBits>()) as u64;
+
+    /// An empty chunk.
+    fn new() -> Self {
+        let index = vec![0u8; CHUNK_CELLS].into_boxed_slice().try_into().expect("4096 cells");
+        Self::Listed { index, slots: vec![0], used: 0 }
+    }
+
+    /// The slot number of local cell `i` (0: empty).
+    #[inline(always)]
+    fn slot(&self, i: usize) -> u32 {
+        match self {
+            Self::Listed { index, slots, .. } => slots[usize::from(index[i & (CHUNK_CELLS - 1)])],
+            Self::Slots(s) => s[i & (CHUNK_CELLS - 1)],
+        }
+    }
+
+    /// How many bytes more than now the chunk may hold (as [`Self::BOUND_BYTES`] and
+    /// [`Self::SLOTS_BYTES`] count them) once `blocks` more blocks meet it.
+    fn growth_bytes(&self, blocks: usize) -> u64 {
+        match self {
+            Self::Listed { used, .. } if usize::from(*used) + blocks > MAX_LISTED => {
+                Self::SLOTS_BYTES - Self::BOUND_BYTES
+            }
+            _ => 0,
+        }
+    }
+
+    /// The bytes a new chunk that `blocks` blocks meet may hold (as [`Self::growth_bytes`]).
+    fn new_bytes(blocks: usize) -> u64 {
+        if blocks > MAX_LISTED { Self::SLOTS_BYTES } else { Self::BOUND_BYTES }
+    }
+
+    /// Makes room for `blocks` more blocks (a batch's blocks of the chunk): room for them
+    /// exactly in the list, or, where the list would overflow, a slot a cell from now on.
+    fn reserve(&mut self, blocks: usize) {
+        let Self::Listed { slots, used, .. } = self else {
+            return;
+        };
+        if usize::from(*used) + blocks <= MAX_LISTED {
+            let free = slots.len() - 1 - usize::from(*used);
+            slots.reserve_exact(blocks.saturating_sub(free));
+        } else {
+            self.store_slots();
+        }
+    }
+
+    /// From now on, a slot a cell.
+    #[cold]
+    fn store_slots(&mut self) {
+        let Self::Listed { index, slots, .. } = self else {
+            return;
+        };
+        let mut all: Box<[u32; CHUNK_CELLS]> =
+            vec![0u32; CHUNK_CELLS].into_boxed_slice().try_into().expect("4096 cells");
+        for (s, &k) in all.iter_mut().zip(index.iter()) {
+            *s = slots[usize::from(k)];
+        }
+        *self = Self::Slots(all);
+    }
+
+    /// Sets the cells of the local box `l0..=l1` to slot number `slot` (which covers no other
+    /// cell of the chunk), or clears them (`slot` 0: all of them one block's, the only cells
+    /// of it in the chunk).
+    fn fill_box(&mut self, l0: IVec3, l1: IVec3, slot: u32) {
+        if slot != 0
+            && matches!(self, Self::Listed { used, .. } if usize::from(*used) == MAX_LISTED)
+        {
+            self.store_slots();
+        }
+        let k = match self {
+            Self::Slots(all) => {
+                fill_rows(&mut all[..], l0, l1, slot);
+                return;
+            }
+            Self::Listed { index, slots, used } => {
+                if slot == 0 {
+                    let k = usize::from(index[local_of(l0)]);
+                    if k != 0 {
+                        slots[k] = 0;
+                        *used -= 1;
+                        while slots.len() > 1 && slots.last() == Some(&0) {
+                            slots.pop();
+                        }
+                    }
+                    0
+                } else if usize::from(*used) + 1 == slots.len() {
+                    // No free entry: a new one.
+                    slots.push(slot);
+                    *used += 1;
+                    (slots.len() - 1) as u8
+                } else {
+                    let k = 1 + slots[1..].iter().position(|&s| s == 0).expect("a free entry");
+                    slots[k] = slot;
+                    *used += 1;
+                    k as u8
+                }
+            }
+        };
+        if let Self::Listed { index, .. } = self {
+            fill_rows(&mut index[..], l0, l1, k);
+        }
+    }
+
+    /// Bytes held on the heap.
+    fn heap_bytes(&self) -> usize {
+        match self {
+            Self::Listed { slots, .. } => CHUNK_CELLS + slots.capacity() * size_of::<u32>(),
+            Self::Slots(_) => CHUNK_CELLS * size_of::<u32>(),
+        }
+    }
+}
+
+/// The local index of chunk-local cell `l` (local (z, y, x) order).
+#[inline(always)]
+fn local_of(l: IVec3) -> usize {
+    ((l.z * 16 + l.y) * 16 + l.x) as usize
+}
+
+/// Sets the entries of the local box `l0..=l1` of a chunk's cells to `v`, a row at a time.
+fn fill_rows<T: Copy>(cells: &mut [T], l0: IVec3, l1: IVec3, v: T) {
+    for z in l0.z..=l1.z {
+        for y in l0.y..=l1.y {
+            let row = ((z * 16 + y) * 16) as usize;
+            cells[row + l0.x as usize..=row + l1.x as usize].fill(v);
+        }
+    }
+}
 
 /// What [`BlockGrid::insert_many`] checked and will write: each block's cell and bone boxes,
 /// grouped by chunk.
@@ -640,6 +873,8 @@ struct ManyPlan {
     bones: ChunkGroups,
     /// The box of every new block's cells.
     bounds: (IVec3, IVec3),
+    /// The bytes the cell chunks grow by (see [`BlockGrid::occupancy_bytes`]).
+    grows: u64,
 }
 
 /// Boxes grouped by the chunks (of `2^LOG2` a side) they meet, chunks in (z, y, x) order and
@@ -758,11 +993,23 @@ impl RowBits {
         }
     }
 
-    fn set(&mut self, l: IVec3, on: bool) {
-        let rows = [Self::row::<0>(l), Self::row::<1>(l), Self::row::<2>(l)];
-        for (a, (r, bit)) in rows.into_iter().enumerate() {
-            let word = &mut self.0[a][r];
-            *word = if on { *word | 1 << bit } else { *word & !(1 << bit) };
+    /// Sets (`on`) or clears the bits of the local box `l0..=l1` along every axis.
+    fn fill_box(&mut self, l0: IVec3, l1: IVec3, on: bool) {
+        let (mx, my, mz) = (row_mask(l0.x, l1.x), row_mask(l0.y, l1.y), row_mask(l0.z, l1.z));
+        let put = |w: &mut u16, m: u16| *w = if on { *w | m } else { *w & !m };
+        let bits = &mut self.0;
+        for z in l0.z..=l1.z {
+            for y in l0.y..=l1.y {
+                put(&mut bits[0][(z * 16 + y) as usize], mx);
+            }
+            for x in l0.x..=l1.x {
+                put(&mut bits[1][(z * 16 + x) as usize], my);
+            }
+        }
+        for y in l0.y..=l1.y {
+            for x in l0.x..=l1.x {
+                put(&mut bits[2][(y * 16 + x) as usize], mz);
+            }
         }
     }
 }
@@ -1129,6 +1376,261 @@ mod tests {
         // An empty batch is no change at all.
         g.insert_many(&[]).unwrap();
         assert_eq!(g.generation(), 1);
+    }
+
+    /// A dense model of the occupancy over the cells `MODEL_LO..MODEL_LO + MODEL_DIM` on each
+    /// axis: the block index of each cell, as the grid once stored a slot a cell.
+    struct Model {
+        cells: Vec<Option<usize>>,
+        blocks: Vec<Option<(Entity, Block)>>,
+    }
+
+    const MODEL_LO: i32 = -12;
+    const MODEL_DIM: i32 = 40;
+
+    impl Model {
+        fn at(c: IVec3) -> usize {
+            let r = c - IVec3::splat(MODEL_LO);
+            ((r.z * MODEL_DIM + r.y) * MODEL_DIM + r.x) as usize
+        }
+        fn cells_of(b: &Block) -> impl Iterator<Item = IVec3> + '_ {
+            let n = b.size.cells();
+            (0..n * n * n).map(move |i| b.min + IVec3::new(i % n, (i / n) % n, i / (n * n)))
+        }
+        fn block_at(&self, c: IVec3) -> Option<(Entity, Block)> {
+            self.cells[Self::at(c)].and_then(|k| self.blocks[k])
+        }
+        /// One by one, as [`BlockGrid::insert`]: the first block in the way, or the cells set.
+        fn insert(&mut self, e: Entity, b: Block) -> Result<(), IVec3> {
+            if let Some(other) = Self::cells_of(&b).find_map(|c| self.block_at(c)) {
+                return Err(other.1.min);
+            }
+            let k = self.blocks.len();
+            self.blocks.push(Some((e, b)));
+            for c in Self::cells_of(&b) {
+                self.cells[Self::at(c)] = Some(k);
+            }
+            Ok(())
+        }
+        fn remove(&mut self, min: IVec3) -> Option<(Entity, Block)> {
+            let k = self.cells[Self::at(min)]?;
+            let (e, b) = self.blocks[k].filter(|(_, b)| b.min == min)?;
+            for c in Self::cells_of(&b) {
+                self.cells[Self::at(c)] = None;
+            }
+            self.blocks[k] = None;
+            Some((e, b))
+        }
+    }
+
+    #[derive(Clone, Debug)]
+    enum Op {
+        Insert(IVec3, BlockSize),
+        InsertMany(Vec<(IVec3, BlockSize)>),
+        /// Removes the block covering the cell, from its minimum cell.
+        Remove(IVec3),
+        /// Tries to remove at a cell (which may not be a block's minimum).
+        RemoveAt(IVec3),
+        /// Quarter blocks at these cells of chunk (0, 0, 0), one batch, less those cells
+        /// already occupied: more than 255 make the chunk store a slot a cell.
+        Pack(Vec<IVec3>),
+    }
+
+    fn arb_block() -> impl proptest::strategy::Strategy<Value = (IVec3, BlockSize)> {
+        use proptest::prelude::*;
+        (0usize..4, 0..MODEL_DIM, 0..MODEL_DIM, 0..MODEL_DIM).prop_map(|(s, x, y, z)| {
+            let size = BlockSize::ALL[s];
+            let top = MODEL_DIM - size.cells();
+            (IVec3::new(x.min(top), y.min(top), z.min(top)) + IVec3::splat(MODEL_LO), size)
+        })
+    }
+
+    fn arb_op() -> impl proptest::strategy::Strategy<Value = Op> {
+        use proptest::prelude::*;
+        let cell = (0..MODEL_DIM, 0..MODEL_DIM, 0..MODEL_DIM)
+            .prop_map(|(x, y, z)| IVec3::new(x, y, z) + IVec3::splat(MODEL_LO));
+        // Many quarter blocks in one 16³ chunk (cells 0..16), each cell once.
+        let packed = proptest::sample::subsequence((0..4096).collect::<Vec<i32>>(), 150..400)
+            .prop_map(|v| {
+                v.into_iter().map(|i| IVec3::new(i % 16, (i / 16) % 16, i / 256)).collect()
+            });
+        prop_oneof![
+            4 => arb_block().prop_map(|(m, s)| Op::Insert(m, s)),
+            2 => proptest::collection::vec(arb_block(), 1..40).prop_map(Op::InsertMany),
+            1 => packed.prop_map(Op::Pack),
+            3 => cell.clone().prop_map(Op::Remove),
+            1 => cell.prop_map(Op::RemoveAt),
+        ]
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(48))]
+
+        /// Whatever the blocks and however they came and went, every cell reads as a slot a
+        /// cell reads: `block_at`, `is_occupied`, the bit rows (runs of one cell), `len`.
+        #[test]
+        fn cells_read_as_a_dense_model_of_them_does(ops in proptest::collection::vec(arb_op(), 1..24)) {
+            let mut g = BlockGrid::new();
+            let mut m = Model {
+                cells: vec![None; (MODEL_DIM * MODEL_DIM * MODEL_DIM) as usize],
+                blocks: Vec::new(),
+            };
+            let mut next = 1u32;
+            let mut fresh = || { next += 1; ent(next) };
+            for op in ops {
+                match op {
+                    Op::Insert(min, size) => {
+                        let (e, b) = (fresh(), block(min, size));
+                        let got = g.insert(e, b).map_err(|err| match err {
+                            PlaceError::Overlap { other_min, .. } => other_min,
+                            other => panic!("{other}"),
+                        });
+                        proptest::prop_assert_eq!(got, m.insert(e, b));
+                    }
+                    Op::InsertMany(list) => {
+                        let batch: Vec<(Entity, Block)> =
+                            list.into_iter().map(|(min, size)| (fresh(), block(min, size))).collect();
+                        // The model one by one, undone unless all went in.
+                        let saved = (m.cells.clone(), m.blocks.clone());
+                        let want = batch.iter().enumerate().find_map(|(i, &(e, b))| {
+                            m.insert(e, b).err().map(|other| (i, other))
+                        });
+                        if want.is_some() {
+                            (m.cells, m.blocks) = saved;
+                        }
+                        let got = g.insert_many(&batch).err().map(|(i, err)| match err {
+                            PlaceError::Overlap { other_min, .. } => (i, other_min),
+                            other => panic!("{other}"),
+                        });
+                        proptest::prop_assert_eq!(got, want);
+                    }
+                    Op::Remove(c) => {
+                        if let Some((_, b)) = m.block_at(c) {
+                            proptest::prop_assert_eq!(g.remove(b.min), m.remove(b.min));
+                        }
+                    }
+                    Op::RemoveAt(c) => {
+                        proptest::prop_assert_eq!(g.remove(c), m.remove(c));
+                    }
+                    Op::Pack(cells) => {
+                        let batch: Vec<(Entity, Block)> = cells
+                            .into_iter()
+                            .filter(|&c| m.block_at(c).is_none())
+                            .map(|c| (fresh(), block(c, BlockSize::Quarter)))
+                            .collect();
+                        for &(e, b) in &batch {
+                            m.insert(e, b).unwrap();
+                        }
+                        proptest::prop_assert_eq!(g.insert_many(&batch), Ok(()));
+                    }
+                }
+                let live = m.blocks.iter().flatten().count();
+                proptest::prop_assert_eq!(g.len(), live);
+                for z in 0..MODEL_DIM {
+                    for y in 0..MODEL_DIM {
+                        for x in 0..MODEL_DIM {
+                            let c = IVec3::new(x, y, z) + IVec3::splat(MODEL_LO);
+                            let want = m.block_at(c);
+                            proptest::prop_assert_eq!(g.block_at(c), want, "cell {}", c);
+                            proptest::prop_assert_eq!(g.is_occupied(c), want.is_some());
+                            for a in 0..3 {
+                                proptest::prop_assert_eq!(g.run_occupied(c, a, 1), want.is_some());
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_chunk_lists_its_blocks_until_more_than_255_meet_it_then_stores_a_slot_a_cell() {
+        // 255 quarter blocks along the first rows of chunk (0, 0, 0) (x = i % 16, y = i / 16):
+        // it lists them; the 256th makes it store a slot a cell, every answer the same.
+        let mut g = BlockGrid::new();
+        let at = |i: i32| IVec3::new(i % 16, i / 16, 0);
+        for i in 0..255 {
+            g.insert(ent(i as u32 + 1), block(at(i), BlockSize::Quarter)).unwrap();
+        }
+        assert!(matches!(g.chunks[0], ChunkCells::Listed { used: 255, .. }));
+        // 6,656 bytes counted: 4,096 + 256 · 4 + 1,536.
+        assert_eq!(g.occupancy_bytes(), 6_656);
+        g.insert(ent(256), block(at(255), BlockSize::Quarter)).unwrap();
+        assert!(matches!(g.chunks[0], ChunkCells::Slots(_)));
+        // 17,920 bytes: 4,096 · 4 + 1,536.
+        assert_eq!(g.occupancy_bytes(), 17_920);
+        for i in 0..256 {
+            assert_eq!(
+                g.block_at(at(i)),
+                Some((ent(i as u32 + 1), block(at(i), BlockSize::Quarter)))
+            );
+        }
+        assert_eq!(g.block_at(IVec3::new(0, 0, 1)), None);
+        // Removing and placing again reuses what the chunk holds.
+        assert!(g.remove(at(7)).is_some());
+        assert_eq!(g.block_at(at(7)), None);
+        assert!(!g.run_occupied(at(7), 0, 1));
+        g.insert(ent(999), block(at(7), BlockSize::Quarter)).unwrap();
+        assert_eq!(g.block_at(at(7)).map(|(e, _)| e), Some(ent(999)));
+        assert_eq!(g.occupancy_bytes(), 17_920);
+    }
+
+    #[test]
+    fn a_listing_chunk_frees_the_entries_of_blocks_that_leave() {
+        // 300 times: place a 1 m block at the chunk's corner and remove it; the list never
+        // holds more than one entry, so the chunk keeps listing.
+        let mut g = BlockGrid::new();
+        g.insert(ent(1), block(IVec3::new(8, 8, 8), BlockSize::TwoAndHalf)).unwrap();
+        for i in 0..300 {
+            g.insert(ent(i + 2), block(IVec3::ZERO, BlockSize::One)).unwrap();
+            assert!(g.remove(IVec3::ZERO).is_some());
+        }
+        assert!(
+            matches!(&g.chunks[0], ChunkCells::Listed { used: 1, slots, .. } if slots.len() == 2)
+        );
+        assert_eq!(g.block_at(IVec3::splat(8)).map(|(e, _)| e), Some(ent(1)));
+        assert_eq!(g.block_at(IVec3::ZERO), None);
+    }
+
+    #[test]
+    fn the_grid_refuses_a_block_past_its_occupancy_bytes_and_changes_nothing() {
+        // A grid counted as one chunk short of the limit (as 80,658 chunks would be: the
+        // count is what is checked, so no test needs 512 MiB): one new chunk fits, the next
+        // is refused, one by one and in a batch; blocks in chunks it has still go in.
+        let mut g = BlockGrid::new();
+        g.occupancy_bytes = MAX_OCCUPANCY_BYTES - 2 * 6_656;
+        g.insert(ent(1), block(IVec3::ZERO, BlockSize::Quarter)).unwrap();
+        assert_eq!(g.occupancy_bytes(), MAX_OCCUPANCY_BYTES - 6_656);
+        g.insert(ent(2), block(IVec3::new(16, 0, 0), BlockSize::Quarter)).unwrap();
+        assert_eq!(g.occupancy_bytes(), MAX_OCCUPANCY_BYTES);
+        let (generation, far) = (g.generation(), IVec3::new(32, 0, 0));
+        let err = g.insert(ent(3), block(far, BlockSize::Quarter)).unwrap_err();
+        assert!(matches!(err, PlaceError::OccupancyFull { min, .. } if min == far), "{err}");
+        assert_eq!(
+            err.to_string(),
+            "block of 0.25 m at [32, 0, 0] would take the grid's cell occupancy past 536870912 \
+             bytes (512 MiB)"
+        );
+        assert_eq!(g.generation(), generation);
+        assert!(!g.has_cell_chunk(IVec3::new(2, 0, 0)), "no chunk allocated for the refused block");
+        let batch = [
+            (ent(4), block(IVec3::ONE, BlockSize::Quarter)),
+            (ent(5), block(far, BlockSize::Quarter)),
+        ];
+        let (i, err) = g.insert_many(&batch).unwrap_err();
+        assert!(i == 1 && matches!(err, PlaceError::OccupancyFull { .. }), "{err}");
+        assert_eq!(g.block_at(IVec3::ONE), None, "all or nothing");
+        g.insert_many(&batch[..1]).unwrap();
+        // A 256th block in a listing chunk would make it store a slot a cell: refused too.
+        g.occupancy_bytes = MAX_OCCUPANCY_BYTES - 100;
+        let mut n = 10;
+        for i in 2..255 {
+            n += 1;
+            g.insert(ent(n), block(IVec3::new(i % 16, i / 16, 3), BlockSize::Quarter)).unwrap();
+        }
+        assert!(matches!(g.chunks[0], ChunkCells::Listed { used: 255, .. }));
+        let err = g.insert(ent(999), block(IVec3::new(0, 0, 2), BlockSize::Quarter)).unwrap_err();
+        assert!(matches!(err, PlaceError::OccupancyFull { .. }), "{err}");
     }
 
     #[test]

@@ -6,6 +6,7 @@
 //! path it is given, and what was expected) to a list and returns whether the value passed;
 //! `docs/limits.md` lists every limit in one table.
 
+use crate::block::BlockSize;
 use crate::config::FieldIssue;
 use crate::falloff::Falloff;
 
@@ -49,8 +50,12 @@ pub const MAX_CURVE_POINTS: usize = 256;
 pub const MAX_TYPES: usize = 256;
 /// The most blocks a scenario may place.
 pub const MAX_BLOCKS: u64 = 2_000_000;
-/// The most 0.25 m cells a scenario's blocks may cover (4 bytes of occupancy each: 256 MiB).
-pub const MAX_CELLS: u64 = 1 << 26;
+/// The most bytes of cell occupancy a scenario's blocks may need, over all its grids, as
+/// [`block_occupancy_bytes`] sizes them (scenario validation), and the most a grid's
+/// occupancy may hold, as [`crate::grid::BlockGrid`] counts its chunks (the grid refuses a
+/// block that would take it further): 512 MiB, about 381,000 blocks of 2.5 m (smaller blocks
+/// meet [`MAX_BLOCKS`] first: 2 M blocks of 1 m need 240 MB).
+pub const MAX_OCCUPANCY_BYTES: u64 = 1 << 29;
 /// The most grids a scenario may have.
 pub const MAX_GRIDS: usize = 1024;
 /// The most chunk-index slots all grids' cell occupancy may span together (16³ cells a
@@ -73,6 +78,24 @@ pub const MAX_SWEEP_SEEDS: u64 = 1_000_000;
 pub const MAX_SNAPSHOT_BONE_CHUNKS: u64 = 1 << 16;
 /// The most bytes a snapshot's payload may hold once decompressed (1 GiB).
 pub const MAX_SNAPSHOT_PAYLOAD_BYTES: u64 = 1 << 30;
+
+/// Bytes of cell occupancy one block of `size` needs, packed among others: its cells at one
+/// byte each for 1 m and 2.5 m blocks (a 16³ chunk meets at most 125 of them, so its cells
+/// index a short list of blocks) and four bytes each for 0.25 m and 0.5 m blocks (a chunk of
+/// them may hold more than 255 blocks, and then stores a 4-byte slot a cell); three bits a
+/// cell of occupancy rows; four bytes for its entry in each of the (up to 8) chunks' lists.
+///
+/// 2.5 m: 1000 · 1 + 1000 · 3 / 8 + 8 · 4 = 1407 bytes; 0.25 m: 4 + 1 (3 bits, rounded up)
+/// + 32 = 37 bytes.
+pub const fn block_occupancy_bytes(size: BlockSize) -> u64 {
+    let n = size.cells() as u64;
+    let cells = n * n * n;
+    let per_cell = match size {
+        BlockSize::Quarter | BlockSize::Half => 4,
+        BlockSize::One | BlockSize::TwoAndHalf => 1,
+    };
+    cells * per_cell + (cells * 3).div_ceil(8) + 8 * 4
+}
 
 fn push(issues: &mut Vec<FieldIssue>, path: &str, message: String) -> bool {
     issues.push(FieldIssue { path: path.to_string(), message });

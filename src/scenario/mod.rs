@@ -15,8 +15,8 @@ use dentlab_components::events::SimEvent;
 use std::path::{Path, PathBuf};
 
 pub use dentlab_components::limits::{
-    MAX_BLOCKS, MAX_CELLS, MAX_CONFIGURE_EVENTS, MAX_COORD, MAX_EVENTS, MAX_EXPECTATIONS,
-    MAX_GRIDS, MAX_INDEX_SLOTS, MAX_TICKS,
+    MAX_BLOCKS, MAX_CONFIGURE_EVENTS, MAX_COORD, MAX_EVENTS, MAX_EXPECTATIONS, MAX_GRIDS,
+    MAX_INDEX_SLOTS, MAX_OCCUPANCY_BYTES, MAX_TICKS,
 };
 /// The largest scenario or configuration file read.
 pub const MAX_FILE_BYTES: u64 = 64 << 20;

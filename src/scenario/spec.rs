@@ -1,8 +1,8 @@
 //! The scenario schema (see `docs/scenarios.md`).
 
 use super::{
-    MAX_BLOCKS, MAX_CELLS, MAX_CONFIGURE_EVENTS, MAX_EVENTS, MAX_EXPECTATIONS, MAX_GRIDS,
-    MAX_INDEX_SLOTS,
+    MAX_BLOCKS, MAX_CONFIGURE_EVENTS, MAX_EVENTS, MAX_EXPECTATIONS, MAX_GRIDS, MAX_INDEX_SLOTS,
+    MAX_OCCUPANCY_BYTES,
 };
 use dentlab_components::config::*;
 use dentlab_components::limits;
@@ -571,7 +571,8 @@ impl Scenario {
             }
         }
         let mut total: u64 = 0;
-        let mut cells: u64 = 0;
+        // Bytes of cell occupancy the blocks need (`limits::block_occupancy_bytes`).
+        let mut occupancy: u64 = 0;
         // Index slots of every grid's cell chunks (over the box of its blocks) so far.
         let mut index_slots: u64 = 0;
         for (gi, g) in self.grids.iter().enumerate() {
@@ -656,20 +657,33 @@ impl Scenario {
                     let (lo, hi) = (first.div_euclid(chunk), last.div_euclid(chunk));
                     chunks = Some(chunks.map_or((lo, hi), |(a, b)| (a.min(lo), b.max(hi))));
                 }
-                let n = size.cells() as u64;
                 total = total.saturating_add(count);
-                cells = cells.saturating_add(count.saturating_mul(n * n * n));
+                // The blocks placed: a hull's are its box less the inside (at most the box).
+                let placed = match b {
+                    BlockSpec::Hull { count: n, thickness, .. } if count > 0 => {
+                        // Each side's inside at most the side (a thickness below 1 is
+                        // refused above): the product at most `count`.
+                        let inside = |k: i32| {
+                            (i64::from(k) - 2 * i64::from(*thickness)).clamp(0, i64::from(k))
+                        };
+                        count - (inside(n.0) * inside(n.1) * inside(n.2)) as u64
+                    }
+                    _ => count,
+                };
+                let bytes = placed.saturating_mul(limits::block_occupancy_bytes(*size));
+                occupancy = occupancy.saturating_add(bytes);
                 if total > MAX_BLOCKS {
                     err(c, p, format!("more than {MAX_BLOCKS} blocks in the scenario"));
                     break 'grids;
                 }
-                if cells > MAX_CELLS {
+                if occupancy > MAX_OCCUPANCY_BYTES {
                     err(
                         c,
                         p,
                         format!(
-                            "the blocks cover more than {MAX_CELLS} cells of 0.25 m (256 MiB of \
-                             occupancy)"
+                            "the blocks need more than {MAX_OCCUPANCY_BYTES} bytes (512 MiB) of \
+                             cell occupancy ({} bytes a block of {size})",
+                            limits::block_occupancy_bytes(*size)
                         ),
                     );
                     break 'grids;
