@@ -80,7 +80,8 @@ fn semantic_errors_are_all_listed_with_their_paths() {
 
 #[test]
 fn sizes_beyond_the_limits_are_refused_before_anything_is_allocated() {
-    // A million 2.5 m blocks is within the block limit but would need 4 GB of occupancy.
+    // A million 2.5 m blocks is within the block limit but would need 1.4 GB of cell
+    // occupancy (1,407 bytes a block), over 512 MiB.
     let big = GOOD.replace(
         "Fill(kind: \"light_armor\", size: 1.0, from: (0, 0, 0), count: (3, 3, 3))",
         "Fill(kind: \"light_armor\", size: 2.5, from: (0, 0, 0), count: (100, 100, 100))",
@@ -88,7 +89,9 @@ fn sizes_beyond_the_limits_are_refused_before_anything_is_allocated() {
     assert_ne!(big, GOOD);
     let Err(ScenarioError::Invalid { issues, .. }) = parse(&big) else { panic!("accepted") };
     assert!(
-        issues.iter().any(|i| i.path == "grids[0].blocks[0]" && i.message.contains("cells")),
+        issues
+            .iter()
+            .any(|i| i.path == "grids[0].blocks[0]" && i.message.contains("of cell occupancy")),
         "{issues:?}"
     );
 }
