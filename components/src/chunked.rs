@@ -1,7 +1,9 @@
 //! A dense, chunked 3D array over integer coordinates, allocated on demand.
 //!
-//! Both the block occupancy (one `u32` per 0.25 m cell) and the bone storage (one `Vec3` per
-//! 1 m lattice point) are instances of [`ChunkedVolume`]. Chunks are cubes of `2^LOG2` cells a
+//! The bone storage (one `Vec3` per 1 m lattice point) and the bones' owner counts are
+//! instances of [`ChunkedVolume`]; the block occupancy uses one without entries
+//! (`ChunkedVolume<(), 4>`) for its chunk index alone and keeps each 16³ chunk's cells itself
+//! (see [`crate::grid::BlockGrid`]). Chunks are cubes of `2^LOG2` cells a
 //! side, stored back to back in one `Vec`; a dense index over the bounding box of all chunks
 //! finds a chunk in O(1) without hashing. Iteration goes by chunk coordinate (z, then y, then x)
 //! and never by allocation order, so it is canonical: two volumes with equal contents iterate
