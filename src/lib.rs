@@ -5,6 +5,7 @@
 pub mod calibrate;
 pub mod demo;
 pub mod formats;
+pub mod import;
 pub mod output;
 pub mod render;
 pub mod replay;

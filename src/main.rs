@@ -145,6 +145,18 @@ enum Command {
         #[arg(long, default_value_t = 15)]
         top: usize,
     },
+    /// Import a Space Engineers ship blueprint (bp.sbc): print what was read and write it as
+    /// a scenario (docs/import.md).
+    Import {
+        /// The blueprint file (XML).
+        blueprint: PathBuf,
+        /// The scenario to write (default: the blueprint's path with the extension .ron).
+        #[arg(short, long, value_name = "SCENARIO")]
+        output: Option<PathBuf>,
+        /// A mapping file (RON) instead of the built-in assets/blueprint_map.ron.
+        #[arg(long, value_name = "MAP")]
+        map: Option<PathBuf>,
+    },
     /// Print the deformation table beside its fit, and how all 16 corner positions look.
     Calibrate {
         /// A configuration file (RON) whose table to report; the defaults if omitted.
@@ -181,6 +193,32 @@ fn parse_vec3(s: &str) -> Result<glam::Vec3, String> {
 fn input_error(e: ScenarioError) -> ExitCode {
     eprintln!("error: {e}");
     ExitCode::from(2)
+}
+
+/// `dentlab import FILE.sbc [-o SCENARIO] [--map MAP]`: the report on standard output, the
+/// scenario written whole (or not at all) once it loads as a scenario.
+fn import_blueprint(blueprint: &std::path::Path, output: Option<PathBuf>, map: Option<PathBuf>) -> ExitCode {
+    let out = output.unwrap_or_else(|| blueprint.with_extension("ron"));
+    if let Err(e) = dentlab::output::check_writable(&out) {
+        eprintln!("error: {e}");
+        return ExitCode::from(2);
+    }
+    let standard = SimulationConfiguration::standard();
+    let ship = match dentlab::import::import_file(blueprint, map.as_deref(), &standard, 0) {
+        Ok(s) => s,
+        Err(e) => return input_error(e),
+    };
+    print!("{}", ship.report);
+    let text = dentlab::import::scenario_text(&ship);
+    if let Err(e) = dentlab::scenario::parse_scenario(&out, &text) {
+        return input_error(e);
+    }
+    if let Err(e) = dentlab::output::write_atomic(&out, text.as_bytes()) {
+        eprintln!("error: {e}");
+        return ExitCode::from(2);
+    }
+    println!("scenario written to {}", out.display());
+    ExitCode::SUCCESS
 }
 
 fn run_replay(path: &std::path::Path) -> ExitCode {
@@ -703,6 +741,7 @@ fn main() -> ExitCode {
             }
             ExitCode::SUCCESS
         }
+        Command::Import { blueprint, output, map } => import_blueprint(&blueprint, output, map),
         Command::Calibrate { config, png } => {
             let cfg = match config {
                 Some(path) => match load_config(&path) {

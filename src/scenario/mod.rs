@@ -243,6 +243,8 @@ pub fn parse_scenario(path: &Path, text: &str) -> Result<LoadedScenario, Scenari
     if let Some(over) = &scenario.config {
         over.apply(&mut config);
     }
+    let mut scenario = scenario;
+    expand_blueprints(path, &mut scenario, &mut config)?;
     if let Err(errs) = config.validate() {
         // A value of a section the scenario gives inline is the scenario's; any other came
         // from the configuration file, which is named with the value's own path.
@@ -264,6 +266,46 @@ pub fn parse_scenario(path: &Path, text: &str) -> Result<LoadedScenario, Scenari
     } else {
         Err(ScenarioError::Invalid { path: path.to_path_buf(), issues })
     }
+}
+
+/// Replaces each `Blueprint(...)` entry of `grids` by the blueprint's grids (files relative
+/// to the scenario file), adding the map's block kinds the configuration lacks. A blueprint's
+/// error names its own file (`ship.sbc:line:column`), or the map's, and says which entry.
+fn expand_blueprints(
+    path: &Path,
+    scenario: &mut Scenario,
+    config: &mut SimulationConfiguration,
+) -> Result<(), ScenarioError> {
+    if scenario.grids.iter().all(|g| g.blueprint.is_none()) {
+        return Ok(());
+    }
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let mut grids = Vec::with_capacity(scenario.grids.len());
+    for (i, g) in std::mem::take(&mut scenario.grids).into_iter().enumerate() {
+        let Some(src) = &g.blueprint else {
+            grids.push(g);
+            continue;
+        };
+        let whose = format!("the Blueprint of grids[{i}] in {}", path.display());
+        let map = src.map.as_ref().map(|m| dir.join(m));
+        let ship = crate::import::import_file(&dir.join(&src.file), map.as_deref(), config, src.first_id)
+            .map_err(|e| match e {
+                ScenarioError::Io { path, message } => {
+                    ScenarioError::Io { path, message: format!("{message} ({whose})") }
+                }
+                ScenarioError::Syntax { path, line, column, message } => ScenarioError::Syntax {
+                    path,
+                    line,
+                    column,
+                    message: format!("{message} ({whose})"),
+                },
+                other => other,
+            })?;
+        *config = ship.config;
+        grids.extend(ship.grids);
+    }
+    scenario.grids = grids;
+    Ok(())
 }
 
 /// The snapshot file a scenario's `start_from` names, relative to the scenario file.
@@ -311,7 +353,7 @@ fn parse_started_from_snapshot(
     as_checked.grids = snapshot
         .grids
         .iter()
-        .map(|g| GridSpec { id: g.id.0, placement: None, blocks: Vec::new() })
+        .map(|g| GridSpec { id: g.id.0, placement: None, blocks: Vec::new(), blueprint: None })
         .collect();
     as_checked.check(&config, &mut issues);
     if issues.is_empty() {

@@ -161,19 +161,120 @@ impl ConfigSections {
     }
 }
 
-/// One grid.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+/// One grid. In a file, an entry of `grids` is either a grid, `(id: 0, blocks: [...])`, or a
+/// blueprint, `Blueprint(file: "ship.sbc", map: "map.ron", first_id: 0)`, which loading
+/// replaces by the blueprint's grids (see [`BlueprintSource`]).
+#[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct GridSpec {
     /// Its id (events name it). Default 0.
-    #[serde(default)]
     pub id: u32,
     /// Where it sits in the world; absent, at the origin unrotated (its metres are the
     /// world's).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub placement: Option<PlacementSpec>,
     /// What to place, in order.
     pub blocks: Vec<BlockSpec>,
+    /// Set on an entry written `Blueprint(...)` until loading expands it into grids (its
+    /// `id` and `blocks` are then unused); `None` on every grid of a loaded scenario.
+    #[serde(skip)]
+    pub blueprint: Option<BlueprintSource>,
+}
+
+/// A `grids` entry naming a Space Engineers blueprint (docs/import.md): each of its grids
+/// becomes a grid, ids `first_id`, `first_id + 1`, ... in file order, placed where the
+/// blueprint puts it (relative to its first grid).
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct BlueprintSource {
+    /// The `.sbc` file, relative to the scenario file.
+    pub file: String,
+    /// A mapping file (RON), relative to the scenario file; the built-in default if absent.
+    pub map: Option<String>,
+    /// The id of its first grid (default 0).
+    pub first_id: u32,
+}
+
+impl<'de> Deserialize<'de> for GridSpec {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        use serde::de::{Error, MapAccess, Visitor};
+        const FIELDS: &[&str] = &["id", "placement", "blocks", "file", "map", "first_id"];
+        #[derive(Deserialize)]
+        #[serde(field_identifier, rename_all = "snake_case")]
+        enum Field {
+            Id,
+            Placement,
+            Blocks,
+            File,
+            Map,
+            FirstId,
+        }
+        struct Entry;
+        impl<'de> Visitor<'de> for Entry {
+            type Value = GridSpec;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str(
+                    "a grid `(id: 0, blocks: [...])` or a blueprint `Blueprint(file: \"ship.sbc\")`",
+                )
+            }
+            fn visit_map<A: MapAccess<'de>>(self, mut m: A) -> Result<GridSpec, A::Error> {
+                let (mut id, mut placement, mut blocks) = (None, None, None);
+                let (mut file, mut map, mut first_id) = (None, None, None);
+                // Which form the first field named: a grid's or a blueprint's.
+                let mut blueprint_form: Option<bool> = None;
+                fn once<T, E: Error>(slot: &mut Option<T>, v: T, name: &'static str) -> Result<(), E> {
+                    if slot.is_some() {
+                        return Err(E::duplicate_field(name));
+                    }
+                    *slot = Some(v);
+                    Ok(())
+                }
+                while let Some(k) = m.next_key::<Field>()? {
+                    let (is_bp, name) = match k {
+                        Field::Id => (false, "id"),
+                        Field::Placement => (false, "placement"),
+                        Field::Blocks => (false, "blocks"),
+                        Field::File => (true, "file"),
+                        Field::Map => (true, "map"),
+                        Field::FirstId => (true, "first_id"),
+                    };
+                    match blueprint_form {
+                        Some(f) if f != is_bp => {
+                            // A grid's fields and a blueprint's do not mix.
+                            let allowed = if f { &FIELDS[3..] } else { &FIELDS[..3] };
+                            return Err(A::Error::unknown_field(name, allowed));
+                        }
+                        _ => blueprint_form = Some(is_bp),
+                    }
+                    match k {
+                        Field::Id => once(&mut id, m.next_value()?, name)?,
+                        Field::Placement => {
+                            once(&mut placement, m.next_value::<Option<PlacementSpec>>()?, name)?
+                        }
+                        Field::Blocks => once(&mut blocks, m.next_value()?, name)?,
+                        Field::File => once(&mut file, m.next_value()?, name)?,
+                        Field::Map => once(&mut map, m.next_value::<Option<String>>()?, name)?,
+                        Field::FirstId => once(&mut first_id, m.next_value()?, name)?,
+                    }
+                }
+                if blueprint_form == Some(true) {
+                    let file = file.ok_or_else(|| A::Error::missing_field("file"))?;
+                    let first_id = first_id.unwrap_or(0);
+                    return Ok(GridSpec {
+                        id: first_id,
+                        placement: None,
+                        blocks: Vec::new(),
+                        blueprint: Some(BlueprintSource { file, map: map.flatten(), first_id }),
+                    });
+                }
+                Ok(GridSpec {
+                    id: id.unwrap_or(0),
+                    placement: placement.flatten(),
+                    blocks: blocks.ok_or_else(|| A::Error::missing_field("blocks"))?,
+                    blueprint: None,
+                })
+            }
+        }
+        d.deserialize_any(Entry)
+    }
 }
 
 /// Where a grid sits in the world: `placement: (at: (10.0, 0.0, 0.0), x: PlusY, y: MinusX)`
