@@ -394,7 +394,7 @@ pub fn convert(
                         format!(
                             "the ship is beyond the scenario limits: with this block its grids \
                              hold {cubes_all} dentlab blocks covering {cells_all} cells of 0.25 \
-                             m, over the limit of {MAX_BLOCKS} blocks and {MAX_CELLS} cells (a \
+                             m, past the scenario limits of {MAX_BLOCKS} blocks or {MAX_CELLS} cells (a \
                              {} block covers {cells_per} cells: at most {per} of them)",
                             block_size
                         ),
