@@ -69,8 +69,16 @@ fn import(text: &str, what: &str) -> ImportedShip {
     let bp = sbc::parse_blueprint(path, text).expect("the bench blueprint parses");
     let parse = ms(t);
     let t = Instant::now();
-    let ship = convert(path, text, &bp, &map, Path::new("default map"), &SimulationConfiguration::standard(), 0)
-        .expect("the bench blueprint maps");
+    let ship = convert(
+        path,
+        text,
+        &bp,
+        &map,
+        Path::new("default map"),
+        &SimulationConfiguration::standard(),
+        0,
+    )
+    .expect("the bench blueprint maps");
     let mapping = ms(t);
     let t = Instant::now();
     let report = ship.report.to_string();
@@ -120,7 +128,8 @@ fn main() {
         Ok(ship) => build(ship, "large grid"),
         Err(e) => println!("large grid: refused by today's scenario limits: {e}"),
     }
-    let small = large.replace("<GridSizeEnum>Large</GridSizeEnum>", "<GridSizeEnum>Small</GridSizeEnum>");
+    let small =
+        large.replace("<GridSizeEnum>Large</GridSizeEnum>", "<GridSizeEnum>Small</GridSizeEnum>");
     let ship = import(&small, "small grid");
     match ship.check_limits() {
         Ok(ship) => build(ship, "small grid"),

@@ -197,7 +197,11 @@ fn input_error(e: ScenarioError) -> ExitCode {
 
 /// `dentlab import FILE.sbc [-o SCENARIO] [--map MAP]`: the report on standard output, the
 /// scenario written whole (or not at all) once it loads as a scenario.
-fn import_blueprint(blueprint: &std::path::Path, output: Option<PathBuf>, map: Option<PathBuf>) -> ExitCode {
+fn import_blueprint(
+    blueprint: &std::path::Path,
+    output: Option<PathBuf>,
+    map: Option<PathBuf>,
+) -> ExitCode {
     let out = output.unwrap_or_else(|| blueprint.with_extension("ron"));
     if let Err(e) = dentlab::output::check_writable(&out) {
         eprintln!("error: {e}");

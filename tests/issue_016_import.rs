@@ -147,7 +147,10 @@ fn a_multi_cube_block_becomes_its_cubes_turned_by_its_orientation() {
     let r = &ship.report;
     assert_eq!((r.blocks_read, r.blocks_imported, r.cubes), (3, 3, 6));
     assert_eq!(r.split.len(), 1);
-    assert_eq!((r.split[0].subtype.as_str(), r.split[0].blocks, r.split[0].cubes_each), ("LargeBlockSmallThrust", 3, 2));
+    assert_eq!(
+        (r.split[0].subtype.as_str(), r.split[0].blocks, r.split[0].cubes_each),
+        ("LargeBlockSmallThrust", 3, 2)
+    );
     // The rigid kind came from the map, at 2.5 m only (no small block used it).
     assert_eq!(r.kinds_added, vec!["rigid (2.5 m)".to_string()]);
     let rigid = ship.config.block_kind("rigid", dentlab_components::BlockSize::TwoAndHalf).unwrap();
@@ -207,8 +210,9 @@ fn absent_min_orientation_subtype_and_grid_size_take_the_games_defaults() {
 
 #[test]
 fn first_id_numbers_the_grids_from_it() {
-    let ship = import_file(&fixture("two_grids.sbc"), None, &SimulationConfiguration::standard(), 7)
-        .unwrap();
+    let ship =
+        import_file(&fixture("two_grids.sbc"), None, &SimulationConfiguration::standard(), 7)
+            .unwrap();
     assert_eq!(ship.grids.iter().map(|g| g.id).collect::<Vec<_>>(), vec![7, 8]);
 }
 

@@ -149,7 +149,9 @@ fn a_map_naming_an_unknown_kind_names_the_rule() {
     {
         Err(ScenarioError::Invalid { path, issues }) => {
             assert_eq!(path, map);
-            assert!(issues.iter().any(|i| i.path == "rules[1].kind" && i.message.contains("titanium")));
+            assert!(
+                issues.iter().any(|i| i.path == "rules[1].kind" && i.message.contains("titanium"))
+            );
         }
         other => panic!("{other:?}"),
     }

@@ -55,7 +55,10 @@ fn a_blueprint_entry_takes_a_map_relative_to_the_scenario_and_adds_its_kinds() {
     assert_eq!(loaded.scenario.grids[0].blocks.len(), 6);
     // The default map's rigid kind joined the configuration, after the standard blocks.
     let rigid = loaded.config.block_kind("rigid", dentlab_components::BlockSize::TwoAndHalf);
-    assert_eq!(rigid.map(|k| k.0 as usize), Some(dentlab_components::default_block_definitions().len()));
+    assert_eq!(
+        rigid.map(|k| k.0 as usize),
+        Some(dentlab_components::default_block_definitions().len())
+    );
 }
 
 #[test]
@@ -112,9 +115,14 @@ fn grids_written_the_old_way_parse_as_before_and_their_errors_keep_line_and_colu
         other => panic!("{other:?}"),
     }
     // A grid without blocks.
-    assert!(matches!(parse("(name: \"x\", ticks: 1, grids: [(id: 0)])"), Err(ScenarioError::Syntax { .. })));
+    assert!(matches!(
+        parse("(name: \"x\", ticks: 1, grids: [(id: 0)])"),
+        Err(ScenarioError::Syntax { .. })
+    ));
     // A wrong value inside a block keeps its position (line 3).
-    match parse("(name: \"x\", ticks: 1, grids: [(id: 0, blocks: [\n\n  Block(kind: \"light_armor\", size: 0.3, at: (0, 0, 0))])])") {
+    match parse(
+        "(name: \"x\", ticks: 1, grids: [(id: 0, blocks: [\n\n  Block(kind: \"light_armor\", size: 0.3, at: (0, 0, 0))])])",
+    ) {
         Err(ScenarioError::Syntax { line, .. }) => assert_eq!(line, 3),
         other => panic!("{other:?}"),
     }

@@ -107,7 +107,14 @@ fn total(v: &[SubtypeCount]) -> u64 {
 impl fmt::Display for ImportReport {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let name = if self.display_name.is_empty() { &self.blueprint } else { &self.display_name };
-        writeln!(f, "{}: blueprint {:?} ({:?}), map {}", self.source.display(), name, self.blueprint, self.map)?;
+        writeln!(
+            f,
+            "{}: blueprint {:?} ({:?}), map {}",
+            self.source.display(),
+            name,
+            self.blueprint,
+            self.map
+        )?;
         writeln!(
             f,
             "  blocks: {} read, {} imported as {} dentlab blocks",
@@ -123,7 +130,11 @@ impl fmt::Display for ImportReport {
             }
             Ok(())
         };
-        list(f, "approximated (a shape other than a cube, imported as a full cube)", &self.approximated)?;
+        list(
+            f,
+            "approximated (a shape other than a cube, imported as a full cube)",
+            &self.approximated,
+        )?;
         list(f, "unknown subtypes (one rigid cube of the fallback kind each)", &self.unknown)?;
         if self.split.is_empty() {
             writeln!(f, "  multi-cube blocks: none")?;
@@ -138,7 +149,11 @@ impl fmt::Display for ImportReport {
                 writeln!(f, "    {} × {} ({} cubes each)", s.blocks, s.subtype, s.cubes_each)?;
             }
         }
-        list(f, "overlaps resolved (the first block in the file kept, a later one overlapping it dropped)", &self.overlaps)?;
+        list(
+            f,
+            "overlaps resolved (the first block in the file kept, a later one overlapping it dropped)",
+            &self.overlaps,
+        )?;
         writeln!(f, "  grids: {}", self.grids.len())?;
         for g in &self.grids {
             let size = match g.size {
@@ -168,15 +183,26 @@ impl fmt::Display for ImportReport {
             Some((lo, hi)) => writeln!(
                 f,
                 "  bounding box: ({:.2}, {:.2}, {:.2}) to ({:.2}, {:.2}, {:.2}) m, {:.2} × {:.2} × {:.2} m",
-                lo[0], lo[1], lo[2], hi[0], hi[1], hi[2],
-                hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]
+                lo[0],
+                lo[1],
+                lo[2],
+                hi[0],
+                hi[1],
+                hi[2],
+                hi[0] - lo[0],
+                hi[1] - lo[1],
+                hi[2] - lo[2]
             )?,
         }
         if !self.kinds_added.is_empty() {
             writeln!(f, "  block kinds added from the map: {}", self.kinds_added.join(", "))?;
         }
         if self.more_blueprints > 0 {
-            writeln!(f, "  {} further ShipBlueprint(s) in the file not imported", self.more_blueprints)?;
+            writeln!(
+                f,
+                "  {} further ShipBlueprint(s) in the file not imported",
+                self.more_blueprints
+            )?;
         }
         Ok(())
     }
@@ -310,7 +336,8 @@ pub fn convert(
     let mut split: BTreeMap<String, (u64, u64)> = BTreeMap::new();
     let mut overlaps: BTreeMap<String, u64> = BTreeMap::new();
     let label = |s: &str| if s.is_empty() { "(none)".to_string() } else { s.to_string() };
-    let (mut blocks_read, mut blocks_imported, mut cubes_all, mut cells_all) = (0u64, 0u64, 0u64, 0u64);
+    let (mut blocks_read, mut blocks_imported, mut cubes_all, mut cells_all) =
+        (0u64, 0u64, 0u64, 0u64);
     let mut over_limit = None;
     // The kinds the blocks use (name and size): the map's kinds among them are added.
     let mut used: BTreeSet<(&str, BlockSize)> = BTreeSet::new();
@@ -426,8 +453,8 @@ pub fn convert(
             let half = edge * 0.5;
             let o = f32v([half, -half, half]);
             let t = game_to_dentlab(rel(sub(g.position, first.position)));
-            let t = f32v([t[0] + origin0[0], t[1] + origin0[1], t[2] + origin0[2]])
-                - rotation.apply(o);
+            let t =
+                f32v([t[0] + origin0[0], t[1] + origin0[1], t[2] + origin0[2]]) - rotation.apply(o);
             let p = GridPlacement { translation_m: t, rotation };
             let spec = (!p.is_identity()).then(|| PlacementSpec {
                 at: (t.x, t.y, t.z),
@@ -463,7 +490,10 @@ pub fn convert(
     }
     let mut config_out = config.clone();
     config_out.blocks.extend(
-        extended.blocks[config.blocks.len()..].iter().filter(|k| used.contains(&(k.name.as_str(), k.size))).cloned(),
+        extended.blocks[config.blocks.len()..]
+            .iter()
+            .filter(|k| used.contains(&(k.name.as_str(), k.size)))
+            .cloned(),
     );
     let kinds_added = config_out.blocks[config.blocks.len()..]
         .iter()
@@ -500,7 +530,9 @@ pub fn convert(
 pub fn load_map(path: Option<&Path>) -> Result<(BlueprintMap, PathBuf), ScenarioError> {
     match path {
         Some(p) => Ok((BlueprintMap::load(p)?, p.to_path_buf())),
-        None => Ok((BlueprintMap::default_map(), PathBuf::from("(built-in assets/blueprint_map.ron)"))),
+        None => {
+            Ok((BlueprintMap::default_map(), PathBuf::from("(built-in assets/blueprint_map.ron)")))
+        }
     }
 }
 
@@ -530,7 +562,9 @@ pub fn scenario_text(ship: &ImportedShip) -> String {
     s.name = name;
     s.description = format!(
         "Imported from {} by dentlab import: {} blocks as {} dentlab blocks in {} grid(s).",
-        r.source.file_name().map_or_else(|| r.source.display().to_string(), |f| f.to_string_lossy().into_owned()),
+        r.source
+            .file_name()
+            .map_or_else(|| r.source.display().to_string(), |f| f.to_string_lossy().into_owned()),
         r.blocks_imported,
         r.cubes,
         r.grids.len()

@@ -235,9 +235,7 @@ pub fn parse_blueprint(path: &Path, text: &str) -> Result<Blueprint, ScenarioErr
                         }
                         Ctx::Other
                     }
-                    (Some(Ctx::ShipBlueprint), b"DisplayName") => {
-                        Ctx::Text(TextField::DisplayName)
-                    }
+                    (Some(Ctx::ShipBlueprint), b"DisplayName") => Ctx::Text(TextField::DisplayName),
                     (Some(Ctx::ShipBlueprint), b"CubeGrids") => Ctx::CubeGrids,
                     (Some(Ctx::CubeGrids), b"CubeGrid") => {
                         grid = Some(BlueprintGrid {
@@ -252,7 +250,10 @@ pub fn parse_blueprint(path: &Path, text: &str) -> Result<Blueprint, ScenarioErr
                     }
                     (Some(Ctx::CubeGrid), b"GridSizeEnum") => Ctx::Text(TextField::GridSize),
                     (Some(Ctx::CubeGrid), b"PositionAndOrientation") => Ctx::PositionAndOrientation,
-                    (Some(Ctx::PositionAndOrientation), which @ (b"Position" | b"Forward" | b"Up")) => {
+                    (
+                        Some(Ctx::PositionAndOrientation),
+                        which @ (b"Position" | b"Forward" | b"Up"),
+                    ) => {
                         let what = String::from_utf8_lossy(which).into_owned();
                         let v = vector_f64(&e, &what).map_err(|m| fail(start, m))?;
                         if let Some(g) = grid.as_mut() {
@@ -348,7 +349,9 @@ pub fn parse_blueprint(path: &Path, text: &str) -> Result<Blueprint, ScenarioErr
                                 .into(),
                         ));
                     }
-                    Some(Ctx::Text(_)) => push_text(&mut text_buf, &s).map_err(|m| fail(start, m))?,
+                    Some(Ctx::Text(_)) => {
+                        push_text(&mut text_buf, &s).map_err(|m| fail(start, m))?
+                    }
                     _ => {}
                 }
             }
@@ -384,10 +387,16 @@ pub fn parse_blueprint(path: &Path, text: &str) -> Result<Blueprint, ScenarioErr
         ));
     }
     if blueprints == 0 {
-        return Err(fail(0, "not a ship blueprint: no Definitions/ShipBlueprints/ShipBlueprint".into()));
+        return Err(fail(
+            0,
+            "not a ship blueprint: no Definitions/ShipBlueprints/ShipBlueprint".into(),
+        ));
     }
     if bp.grids.is_empty() {
-        return Err(fail(0, "not a ship blueprint: its ShipBlueprint has no CubeGrids/CubeGrid".into()));
+        return Err(fail(
+            0,
+            "not a ship blueprint: its ShipBlueprint has no CubeGrids/CubeGrid".into(),
+        ));
     }
     bp.more_blueprints = blueprints - 1;
     Ok(bp)
@@ -482,9 +491,9 @@ fn attr(e: &BytesStart<'_>, key: &[u8]) -> Result<Option<String>, String> {
     for a in e.attributes() {
         let a = a.map_err(|err| format!("a malformed attribute: {err}"))?;
         if a.key.as_ref() == key {
-            let v = a.normalized_value(quick_xml::XmlVersion::Implicit1_0).map_err(|err| {
-                format!("attribute {}: {err}", String::from_utf8_lossy(key))
-            })?;
+            let v = a
+                .normalized_value(quick_xml::XmlVersion::Implicit1_0)
+                .map_err(|err| format!("attribute {}: {err}", String::from_utf8_lossy(key)))?;
             if v.len() > MAX_NAME_BYTES {
                 return Err(format!(
                     "attribute {} is longer than {MAX_NAME_BYTES} bytes",
@@ -523,10 +532,8 @@ fn vector_f64(e: &BytesStart<'_>, what: &str) -> Result<[f64; 3], String> {
     let mut out = [0.0; 3];
     for (i, k) in ["x", "y", "z"].into_iter().enumerate() {
         if let Some(v) = attr(e, k.as_bytes())? {
-            let n: f64 = v
-                .trim()
-                .parse()
-                .map_err(|_| format!("{what} {k}={v:?} is not a number"))?;
+            let n: f64 =
+                v.trim().parse().map_err(|_| format!("{what} {k}={v:?} is not a number"))?;
             if !n.is_finite() || n.abs() > 1e9 {
                 return Err(format!("{what} {k}={v:?} is not a finite number within ±10⁹"));
             }

@@ -288,19 +288,22 @@ fn expand_blueprints(
         };
         let whose = format!("the Blueprint of grids[{i}] in {}", path.display());
         let map = src.map.as_ref().map(|m| dir.join(m));
-        let ship = crate::import::import_file(&dir.join(&src.file), map.as_deref(), config, src.first_id)
-            .map_err(|e| match e {
-                ScenarioError::Io { path, message } => {
-                    ScenarioError::Io { path, message: format!("{message} ({whose})") }
-                }
-                ScenarioError::Syntax { path, line, column, message } => ScenarioError::Syntax {
-                    path,
-                    line,
-                    column,
-                    message: format!("{message} ({whose})"),
-                },
-                other => other,
-            })?;
+        let ship =
+            crate::import::import_file(&dir.join(&src.file), map.as_deref(), config, src.first_id)
+                .map_err(|e| match e {
+                    ScenarioError::Io { path, message } => {
+                        ScenarioError::Io { path, message: format!("{message} ({whose})") }
+                    }
+                    ScenarioError::Syntax { path, line, column, message } => {
+                        ScenarioError::Syntax {
+                            path,
+                            line,
+                            column,
+                            message: format!("{message} ({whose})"),
+                        }
+                    }
+                    other => other,
+                })?;
         *config = ship.config;
         grids.extend(ship.grids);
     }

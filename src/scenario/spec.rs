@@ -220,7 +220,11 @@ impl<'de> Deserialize<'de> for GridSpec {
                 let (mut file, mut map, mut first_id) = (None, None, None);
                 // Which form the first field named: a grid's or a blueprint's.
                 let mut blueprint_form: Option<bool> = None;
-                fn once<T, E: Error>(slot: &mut Option<T>, v: T, name: &'static str) -> Result<(), E> {
+                fn once<T, E: Error>(
+                    slot: &mut Option<T>,
+                    v: T,
+                    name: &'static str,
+                ) -> Result<(), E> {
                     if slot.is_some() {
                         return Err(E::duplicate_field(name));
                     }
