@@ -197,8 +197,7 @@ impl<'de> Deserialize<'de> for GridSpec {
     fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
         use serde::de::{Error, MapAccess, Visitor};
         const FIELDS: &[&str] = &["id", "placement", "blocks", "file", "map", "first_id"];
-        #[derive(Deserialize)]
-        #[serde(field_identifier, rename_all = "snake_case")]
+        #[derive(Clone, Copy)]
         enum Field {
             Id,
             Placement,
@@ -231,7 +230,22 @@ impl<'de> Deserialize<'de> for GridSpec {
                     *slot = Some(v);
                     Ok(())
                 }
-                while let Some(k) = m.next_key::<Field>()? {
+                while let Some(key) = m.next_key::<String>()? {
+                    let k = match key.as_str() {
+                        "id" => Field::Id,
+                        "placement" => Field::Placement,
+                        "blocks" => Field::Blocks,
+                        "file" => Field::File,
+                        "map" => Field::Map,
+                        "first_id" => Field::FirstId,
+                        other => {
+                            return Err(A::Error::custom(format!(
+                                "unknown field `{other}` of a grid entry: a grid has `id`, \
+                                 `placement` and `blocks`, a `Blueprint(...)` entry `file`, `map` \
+                                 and `first_id`"
+                            )));
+                        }
+                    };
                     let (is_bp, name) = match k {
                         Field::Id => (false, "id"),
                         Field::Placement => (false, "placement"),
@@ -243,8 +257,15 @@ impl<'de> Deserialize<'de> for GridSpec {
                     match blueprint_form {
                         Some(f) if f != is_bp => {
                             // A grid's fields and a blueprint's do not mix.
-                            let allowed = if f { &FIELDS[3..] } else { &FIELDS[..3] };
-                            return Err(A::Error::unknown_field(name, allowed));
+                            let (what, allowed) = if f {
+                                ("a Blueprint(...) entry", &FIELDS[3..])
+                            } else {
+                                ("a grid", &FIELDS[..3])
+                            };
+                            return Err(A::Error::custom(format!(
+                                "field `{name}` does not belong to {what}, which has `{}`",
+                                allowed.join("`, `")
+                            )));
                         }
                         _ => blueprint_form = Some(is_bp),
                     }
@@ -260,7 +281,7 @@ impl<'de> Deserialize<'de> for GridSpec {
                     }
                 }
                 if blueprint_form == Some(true) {
-                    let file = file.ok_or_else(|| A::Error::missing_field("file"))?;
+                    let file = file.ok_or_else(|| A::Error::custom("a Blueprint(...) entry needs `file` (the .sbc file)"))?;
                     let first_id = first_id.unwrap_or(0);
                     return Ok(GridSpec {
                         id: first_id,
@@ -272,7 +293,7 @@ impl<'de> Deserialize<'de> for GridSpec {
                 Ok(GridSpec {
                     id: id.unwrap_or(0),
                     placement: placement.flatten(),
-                    blocks: blocks.ok_or_else(|| A::Error::missing_field("blocks"))?,
+                    blocks: blocks.ok_or_else(|| A::Error::custom("a grid needs `blocks` (a list, `[]` for none)"))?,
                     blueprint: None,
                 })
             }
