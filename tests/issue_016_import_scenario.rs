@@ -150,3 +150,28 @@ fn dentlab_import_writes_a_scenario_that_runs_and_says_where_it_came_from() {
     assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn a_run_of_a_blueprint_scenario_records_a_replay_that_reproduces_without_the_blueprint() {
+    let dir = std::env::temp_dir().join(format!("dentlab-i16-rec-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let replay = dir.join("corvette.replay");
+    let scenario = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/imported_corvette.ron");
+    let rec = Command::new(env!("CARGO_BIN_EXE_dentlab"))
+        .arg("run")
+        .arg(&scenario)
+        .arg("--record")
+        .arg(&replay)
+        .output()
+        .unwrap();
+    assert!(rec.status.success(), "{}", String::from_utf8_lossy(&rec.stderr));
+    // The replay carries the expanded grids and the added kinds inline: it plays from
+    // anywhere, the blueprint not beside it.
+    let text = std::fs::read_to_string(&replay).unwrap();
+    assert!(!text.contains("Blueprint("));
+    let play =
+        Command::new(env!("CARGO_BIN_EXE_dentlab")).arg("run").arg(&replay).output().unwrap();
+    let out = String::from_utf8_lossy(&play.stdout);
+    assert!(play.status.success() && out.contains("reproduces every recorded hash"), "{out}");
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -412,7 +412,20 @@ pub fn convert(
                 cubes += 1;
                 cubes_all += 1;
                 cells_all = cells_all.saturating_add(cells_per);
-                if over_limit.is_none() && (cubes_all > MAX_BLOCKS || cells_all > MAX_CELLS) {
+                if cubes_all > MAX_BLOCKS {
+                    // Past the block limit nothing more is made: the work stays bounded by
+                    // it, whatever sizes the map gives.
+                    return Err(sbc::error_at(
+                        source,
+                        text,
+                        b.offset,
+                        format!(
+                            "the ship is beyond the scenario limits: with this block its grids \
+                             hold more than {MAX_BLOCKS} dentlab blocks"
+                        ),
+                    ));
+                }
+                if over_limit.is_none() && cells_all > MAX_CELLS {
                     let per = MAX_CELLS / cells_per;
                     over_limit = Some(sbc::error_at(
                         source,

@@ -118,6 +118,8 @@ pub struct Blueprint {
     pub grids: Vec<BlueprintGrid>,
     /// `ShipBlueprint` elements after the first, which are not read.
     pub more_blueprints: usize,
+    /// Blocks read, over all its grids.
+    pub block_count: usize,
 }
 
 /// `(line, column)`, both 1-based, of byte `offset` of `text` (the column in characters);
@@ -238,6 +240,15 @@ pub fn parse_blueprint(path: &Path, text: &str) -> Result<Blueprint, ScenarioErr
                     (Some(Ctx::ShipBlueprint), b"DisplayName") => Ctx::Text(TextField::DisplayName),
                     (Some(Ctx::ShipBlueprint), b"CubeGrids") => Ctx::CubeGrids,
                     (Some(Ctx::CubeGrids), b"CubeGrid") => {
+                        if bp.grids.len() >= crate::scenario::MAX_GRIDS {
+                            return Err(fail(
+                                start,
+                                format!(
+                                    "more than {} grids (the scenario limit)",
+                                    crate::scenario::MAX_GRIDS
+                                ),
+                            ));
+                        }
                         grid = Some(BlueprintGrid {
                             size: GridSize::Large,
                             position: [0.0; 3],
@@ -432,8 +443,15 @@ fn close(
             }
         }
         Ctx::Block => {
+            if bp.block_count as u64 >= crate::scenario::MAX_BLOCKS {
+                return Err(format!(
+                    "more than {} blocks in the blueprint (the scenario limit)",
+                    crate::scenario::MAX_BLOCKS
+                ));
+            }
             if let (Some(b), Some(g)) = (block.take(), grid.as_mut()) {
                 g.blocks.push(b);
+                bp.block_count += 1;
             }
         }
         Ctx::CubeGrid => {

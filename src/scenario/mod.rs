@@ -306,6 +306,20 @@ fn expand_blueprints(
                 })?;
         *config = ship.config;
         grids.extend(ship.grids);
+        // Blueprints together within the block limit too, before the next is read (the
+        // scenario's own check counts every grid's cells afterwards).
+        let blocks: u64 = grids.iter().map(|g| g.blocks.len() as u64).sum();
+        if blocks > MAX_BLOCKS {
+            return Err(ScenarioError::Invalid {
+                path: path.to_path_buf(),
+                issues: vec![FieldIssue {
+                    path: format!("grids[{i}]"),
+                    message: format!(
+                        "with this blueprint the grids hold {blocks} blocks, more than {MAX_BLOCKS}"
+                    ),
+                }],
+            });
+        }
     }
     scenario.grids = grids;
     Ok(())

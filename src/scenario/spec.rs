@@ -281,7 +281,9 @@ impl<'de> Deserialize<'de> for GridSpec {
                     }
                 }
                 if blueprint_form == Some(true) {
-                    let file = file.ok_or_else(|| A::Error::custom("a Blueprint(...) entry needs `file` (the .sbc file)"))?;
+                    let file = file.ok_or_else(|| {
+                        A::Error::custom("a Blueprint(...) entry needs `file` (the .sbc file)")
+                    })?;
                     let first_id = first_id.unwrap_or(0);
                     return Ok(GridSpec {
                         id: first_id,
@@ -293,7 +295,9 @@ impl<'de> Deserialize<'de> for GridSpec {
                 Ok(GridSpec {
                     id: id.unwrap_or(0),
                     placement: placement.flatten(),
-                    blocks: blocks.ok_or_else(|| A::Error::custom("a grid needs `blocks` (a list, `[]` for none)"))?,
+                    blocks: blocks.ok_or_else(|| {
+                        A::Error::custom("a grid needs `blocks` (a list, `[]` for none)")
+                    })?,
                     blueprint: None,
                 })
             }
