@@ -175,3 +175,14 @@ fn a_run_of_a_blueprint_scenario_records_a_replay_that_reproduces_without_the_bl
     assert!(play.status.success() && out.contains("reproduces every recorded hash"), "{out}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn a_blueprint_loads_as_a_scenario_with_its_report_for_the_sandbox() {
+    let (loaded, report) =
+        dentlab::import::load_blueprint_scenario(&fixtures().join("two_grids.sbc"), None).unwrap();
+    assert_eq!(loaded.scenario.grids.len(), 2);
+    assert_eq!(loaded.scenario.name, "Two grids");
+    assert_eq!(report.grids.len(), 2);
+    let built = dentlab::scenario::build_simulation(&loaded, None).unwrap();
+    drop(built);
+}

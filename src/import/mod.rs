@@ -603,3 +603,16 @@ pub fn scenario_text(ship: &ImportedShip) -> String {
          sandbox`.\n{head}{body}\n"
     )
 }
+
+/// A blueprint file as a loaded scenario, with its report: what a sandbox opening an `.sbc`
+/// runs (the scenario `dentlab import` would write, named as the blueprint with the
+/// extension `.ron`, not written anywhere).
+pub fn load_blueprint_scenario(
+    path: &Path,
+    map_path: Option<&Path>,
+) -> Result<(crate::scenario::LoadedScenario, ImportReport), ScenarioError> {
+    let ship = import_file(path, map_path, &SimulationConfiguration::standard(), 0)?;
+    let text = scenario_text(&ship);
+    let loaded = crate::scenario::parse_scenario(&path.with_extension("ron"), &text)?;
+    Ok((loaded, ship.report))
+}
