@@ -134,6 +134,7 @@ mod every_shipped_scenario_continues_from_its_snapshots {
         all_16_corner_positions,
         explosion_near_hull,
         hole_in_wall,
+        imported_corvette,
         interior_block,
         large_ship,
         light_impacts,
