@@ -1,9 +1,8 @@
 //! Importing a big blueprint: generates a 100,000-block ship (in memory, as a `bp.sbc` writes
 //! it: one `MyObjectBuilder_CubeBlock` element per block with its subtype, `Min`,
 //! orientation, colour and the fields dentlab skips), then times its parse, its mapping into
-//! dentlab grids and its report separately, and prints blocks/s. A 100,000-block large-grid
-//! ship covers 10⁸ cells, past today's scenario limit (`MAX_CELLS`): the bench says so and
-//! then builds the world of the same ship in small blocks (0.5 m, 8 cells each), which fits.
+//! dentlab grids and its report separately, and prints blocks/s; then writes, loads and
+//! builds the scenario of the ship as large-grid (2.5 m) and small-grid (0.5 m) blocks.
 //!
 //! Run with `cargo bench --bench import` (`-- --quick` for 10,000 blocks).
 
@@ -126,7 +125,7 @@ fn main() {
     let ship = import(&large, "large grid");
     match ship.check_limits() {
         Ok(ship) => build(ship, "large grid"),
-        Err(e) => println!("large grid: refused by today's scenario limits: {e}"),
+        Err(e) => println!("large grid: refused by the scenario limits: {e}"),
     }
     let small =
         large.replace("<GridSizeEnum>Large</GridSizeEnum>", "<GridSizeEnum>Small</GridSizeEnum>");

@@ -48,7 +48,7 @@ fn the_kind_comes_from_the_first_line_not_the_name() {
     assert_eq!(
         kind_of(&p),
         Err(format!(
-            "{}: line 1:1: expected a scenario (.ron), a replay or a snapshot",
+            "{}: line 1:1: expected a scenario (.ron), a replay, a snapshot or a ship blueprint (.sbc)",
             p.display()
         ))
     );
@@ -57,20 +57,18 @@ fn the_kind_comes_from_the_first_line_not_the_name() {
         kind_of(&p),
         Err(format!(
             "{}: line 1:1: a dentlab-keyframes file, which the sandbox does not open: expected \
-             a scenario (.ron), a replay or a snapshot",
+             a scenario (.ron), a replay, a snapshot or a ship blueprint (.sbc)",
             p.display()
         ))
     );
     assert!(
         kind_of(&write("f.png", b"\x89PNG\r\n\x1a\n\xff\xfe"))
             .unwrap_err()
-            .ends_with("line 1:1: not text: expected a scenario (.ron), a replay or a snapshot")
+            .ends_with("line 1:1: not text: expected a scenario (.ron), a replay, a snapshot or a ship blueprint (.sbc)")
     );
-    assert!(
-        kind_of(&dir)
-            .unwrap_err()
-            .ends_with("not a file: expected a scenario (.ron), a replay or a snapshot")
-    );
+    assert!(kind_of(&dir).unwrap_err().ends_with(
+        "not a file: expected a scenario (.ron), a replay, a snapshot or a ship blueprint (.sbc)"
+    ));
 }
 
 #[test]
@@ -147,7 +145,10 @@ fn a_failed_open_changes_nothing_and_names_the_file_and_place() {
     std::fs::write(&p, "# notes\n").unwrap();
     assert_eq!(
         open(&p, &mut s, None).unwrap_err(),
-        format!("{}: line 1:1: expected a scenario (.ron), a replay or a snapshot", p.display())
+        format!(
+            "{}: line 1:1: expected a scenario (.ron), a replay, a snapshot or a ship blueprint (.sbc)",
+            p.display()
+        )
     );
     assert_eq!((s.tick(), s.hash, s.loaded.scenario.name.as_str()), (1, hash, "sandbox hull"));
 }

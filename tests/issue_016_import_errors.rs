@@ -109,11 +109,13 @@ fn an_undeclared_entity_is_refused() {
 
 #[test]
 fn a_ship_beyond_the_scenario_limits_is_refused_at_the_block_that_passes_them() {
-    // Three blocks of 32³ = 32,768 large cubes: 65,536 cubes (65,536,000 cells) fit the
-    // limit of 2²⁶ = 67,108,864 cells; the third (line 5) passes it.
+    // Twelve blocks of 32³ = 32,768 large cubes, each cube a 2.5 m block taking 1,407 bytes of
+    // occupancy (1,000 cells of a byte, 3 bits a cell of rows, 8 list entries of 4 bytes):
+    // eleven take 11 · 32,768 · 1,407 = 507,150,336 bytes, within 2²⁹ = 536,870,912; the
+    // twelfth (line 14) passes it. At most 536,870,912 / 1,407 = 381,571 such blocks.
     let (l, c, m) = syntax_error("beyond_limits.sbc", Some("beyond_limits_map.ron"));
-    assert_eq!((l, c), (5, 1));
-    assert!(m.contains("beyond the scenario limits") && m.contains("at most 67108"), "{m}");
+    assert_eq!((l, c), (14, 1));
+    assert!(m.contains("beyond the scenario limits") && m.contains("at most 381571"), "{m}");
 }
 
 #[test]

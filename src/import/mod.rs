@@ -9,7 +9,7 @@ pub mod map;
 pub mod sbc;
 
 use crate::scenario::{
-    BlockSpec, GridSpec, MAX_BLOCKS, MAX_CELLS, PlacementSpec, Scenario, ScenarioError,
+    BlockSpec, GridSpec, MAX_BLOCKS, MAX_OCCUPANCY_BYTES, PlacementSpec, Scenario, ScenarioError,
 };
 use dentlab_components::config::SimulationConfiguration;
 use dentlab_components::{AxisRotation, BlockSize, GridPlacement};
@@ -222,8 +222,8 @@ pub struct ImportedShip {
 }
 
 impl ImportedShip {
-    /// Refuses a ship beyond the scenario limits ([`MAX_BLOCKS`] blocks, [`MAX_CELLS`]
-    /// cells), naming the first block past them.
+    /// Refuses a ship beyond the scenario limits ([`MAX_BLOCKS`] blocks,
+    /// [`MAX_OCCUPANCY_BYTES`] bytes of cell occupancy), naming the first block past them.
     pub fn check_limits(self) -> Result<Self, ScenarioError> {
         match self.over_limit {
             Some(e) => Err(e),
@@ -336,7 +336,7 @@ pub fn convert(
     let mut split: BTreeMap<String, (u64, u64)> = BTreeMap::new();
     let mut overlaps: BTreeMap<String, u64> = BTreeMap::new();
     let label = |s: &str| if s.is_empty() { "(none)".to_string() } else { s.to_string() };
-    let (mut blocks_read, mut blocks_imported, mut cubes_all, mut cells_all) =
+    let (mut blocks_read, mut blocks_imported, mut cubes_all, mut occupancy_all) =
         (0u64, 0u64, 0u64, 0u64);
     let mut over_limit = None;
     // The kinds the blocks use (name and size): the map's kinds among them are added.
@@ -353,7 +353,8 @@ pub fn convert(
         let id = first_id + gi as u32;
         let (block_size, edge) = cube_of(g.size);
         let n = block_size.cells();
-        let cells_per = (n as u64).pow(3);
+        // What one block takes of the occupancy, as validation counts it.
+        let occupancy_per = dentlab_components::limits::block_occupancy_bytes(block_size);
         let mut taken: BTreeSet<(i32, i32, i32)> = BTreeSet::new();
         let mut blocks = Vec::with_capacity(g.blocks.len());
         let (mut imported, mut cubes) = (0u64, 0u64);
@@ -411,7 +412,7 @@ pub fn convert(
                 });
                 cubes += 1;
                 cubes_all += 1;
-                cells_all = cells_all.saturating_add(cells_per);
+                occupancy_all = occupancy_all.saturating_add(occupancy_per);
                 if cubes_all > MAX_BLOCKS {
                     // Past the block limit nothing more is made: the work stays bounded by
                     // it, whatever sizes the map gives.
@@ -425,17 +426,18 @@ pub fn convert(
                         ),
                     ));
                 }
-                if over_limit.is_none() && cells_all > MAX_CELLS {
-                    let per = MAX_CELLS / cells_per;
+                if over_limit.is_none() && occupancy_all > MAX_OCCUPANCY_BYTES {
+                    let per = MAX_OCCUPANCY_BYTES / occupancy_per;
                     over_limit = Some(sbc::error_at(
                         source,
                         text,
                         b.offset,
                         format!(
                             "the ship is beyond the scenario limits: with this block its grids \
-                             hold {cubes_all} dentlab blocks covering {cells_all} cells of 0.25 \
-                             m, past the scenario limits of {MAX_BLOCKS} blocks or {MAX_CELLS} cells (a \
-                             {} block covers {cells_per} cells: at most {per} of them)",
+                             hold {cubes_all} dentlab blocks taking {occupancy_all} bytes of cell \
+                             occupancy, past the scenario limits of {MAX_BLOCKS} blocks or \
+                             {MAX_OCCUPANCY_BYTES} bytes (a {} block takes {occupancy_per} bytes: at \
+                             most {per} of them)",
                             block_size
                         ),
                     ));

@@ -1,6 +1,7 @@
-//! Files the sandbox opens (File › Open, a file dropped on the window): scenarios, replays and
-//! snapshots, told apart by their first line (the replay and snapshot formats begin with
-//! their `dentlab-KIND VERSION` line, `crate::formats`), not by their name alone.
+//! Files the sandbox opens (File › Open, a file dropped on the window): scenarios, replays,
+//! snapshots and Space Engineers blueprints, told apart by their first line (the replay and
+//! snapshot formats begin with their `dentlab-KIND VERSION` line, `crate::formats`; a
+//! blueprint is XML), not by their name alone.
 
 use super::session::Session;
 use std::io::Read as _;
@@ -20,7 +21,8 @@ pub const MAX_SCANNED: usize = 4_096;
 const HEAD_BYTES: u64 = 4_096;
 
 /// What an unknown kind of file is told.
-pub const EXPECTED: &str = "expected a scenario (.ron), a replay or a snapshot";
+pub const EXPECTED: &str =
+    "expected a scenario (.ron), a replay, a snapshot or a ship blueprint (.sbc)";
 
 /// A kind of file the sandbox opens.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -31,6 +33,9 @@ pub enum OpenKind {
     Replay,
     /// A snapshot (`dentlab-snapshot N`).
     Snapshot,
+    /// A Space Engineers ship blueprint (`bp.sbc`: XML), imported with the default map
+    /// ([`crate::import`]).
+    Blueprint,
 }
 
 impl OpenKind {
@@ -40,6 +45,7 @@ impl OpenKind {
             OpenKind::Scenario => "scenario",
             OpenKind::Replay => "replay",
             OpenKind::Snapshot => "snapshot",
+            OpenKind::Blueprint => "blueprint",
         }
     }
 }
@@ -58,7 +64,6 @@ pub fn kind_of_head(name: &Path, head: &[u8]) -> Result<OpenKind, String> {
         return match word {
             "replay" => Ok(OpenKind::Replay),
             "snapshot" => Ok(OpenKind::Snapshot),
-            // Blueprints get their arm here (and a kind above) once they can be imported.
             other => Err(format!(
                 "line 1:1: a dentlab-{other} file, which the sandbox does not open: {EXPECTED}"
             )),
@@ -73,6 +78,12 @@ pub fn kind_of_head(name: &Path, head: &[u8]) -> Result<OpenKind, String> {
         Err(_) => return Err(format!("line 1:1: not text: {EXPECTED}")),
     };
     let ron_name = name.extension().is_some_and(|e| e.eq_ignore_ascii_case("ron"));
+    let sbc_name = name.extension().is_some_and(|e| e.eq_ignore_ascii_case("sbc"));
+    // XML: an optional byte order mark, then a declaration or an element.
+    let xml = text.trim_start_matches('\u{feff}').trim_start();
+    if sbc_name || xml.starts_with("<?xml") || xml.starts_with("<Definitions") {
+        return Ok(OpenKind::Blueprint);
+    }
     let rest = after_comments(text);
     let starts_ron = rest.starts_with('(') || rest.starts_with("#![");
     if ron_name || starts_ron {
@@ -119,8 +130,10 @@ pub struct Opened {
     pub kind: OpenKind,
     /// The scenario file the session now follows (reloaded when edited), for a scenario.
     pub scenario_path: Option<PathBuf>,
-    /// Something the designer should know (a replay cut off).
+    /// Something the designer should know (a replay cut off, what a blueprint became).
     pub note: Option<String>,
+    /// A blueprint's import report, to show whole.
+    pub report: Option<String>,
 }
 
 /// Opens `path` as the session: a scenario or a replay as a new session journalled to the
@@ -138,7 +151,20 @@ pub fn open(
 ) -> Result<Opened, String> {
     let kind = kind_of(path)?;
     let mut note = None;
+    let mut report = None;
     let next = match kind {
+        OpenKind::Blueprint => {
+            let (loaded, r) =
+                crate::import::load_blueprint_scenario(path, None).map_err(|e| e.to_string())?;
+            note = Some(format!(
+                "{} blocks read, {} dentlab blocks in {} grid(s)",
+                r.blocks_read,
+                r.cubes,
+                r.grids.len()
+            ));
+            report = Some(r.to_string());
+            Session::new(loaded, None, journal).map_err(|e| e.to_string())?
+        }
         OpenKind::Scenario => {
             let loaded = crate::scenario::load_scenario(path).map_err(|e| e.to_string())?;
             Session::new(loaded, None, journal).map_err(|e| e.to_string())?
@@ -152,14 +178,14 @@ pub fn open(
         }
         OpenKind::Snapshot => {
             session.load_state(path).map_err(|e| e.to_string())?;
-            return Ok(Opened { kind, scenario_path: None, note: None });
+            return Ok(Opened { kind, scenario_path: None, note: None, report: None });
         }
     };
     let speed = session.speed;
     *session = next;
     session.speed = speed;
     let scenario_path = (kind == OpenKind::Scenario).then(|| path.to_path_buf());
-    Ok(Opened { kind, scenario_path, note })
+    Ok(Opened { kind, scenario_path, note, report })
 }
 
 /// A file the sandbox can open, for the lists.

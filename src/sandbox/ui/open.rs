@@ -24,6 +24,8 @@ pub struct Opening {
     /// Where the sessions opened are journalled: the first free `STEM-N.replay` of the
     /// sandbox's journal (none when it started without one).
     pub journal: Option<PathBuf>,
+    /// The last blueprint opened and its import report, shown in a window until closed.
+    pub report: Option<(String, String)>,
 }
 
 /// How a listed file is labelled: `tiny.ron (scenario)`.
@@ -66,6 +68,7 @@ impl SandboxUi {
                         path.display(),
                         self.session.tick()
                     ),
+                    OpenKind::Blueprint => format!("opened blueprint {}", path.display()),
                 };
                 if let Some(j) = self.session.current_journal() {
                     text.push_str(&format!("; journal {}", j.display()));
@@ -74,6 +77,7 @@ impl SandboxUi {
                     text.push_str(&format!("; {n}"));
                 }
                 self.status = text;
+                self.opening.report = o.report.map(|r| (path.display().to_string(), r));
             }
             Err(e) => {
                 self.status = format!("open failed: {e}");
@@ -152,6 +156,7 @@ impl SandboxUi {
     /// The Open window: the path field (a folder lists its openable files, newest first; a
     /// file opens with Open) and the list (clicking opens).
     pub(super) fn open_window_ui(&mut self, ctx: &egui::Context) {
+        self.report_window_ui(ctx);
         if !self.opening.window {
             return;
         }
@@ -177,7 +182,7 @@ impl SandboxUi {
                     self.opening.listed = Some((self.opening.path.clone(), files));
                 }
                 let files = self.opening.listed.as_ref().map_or(&[][..], |(_, f)| &f[..]);
-                ui.weak("scenarios (.ron), replays and snapshots, newest first");
+                ui.weak("scenarios (.ron), replays, snapshots and blueprints (.sbc), newest first");
                 if files.is_empty() {
                     ui.weak("none here");
                 }
@@ -197,6 +202,25 @@ impl SandboxUi {
         if let Some(p) = chosen {
             self.opening.window = false;
             self.ask_open(p);
+        }
+    }
+
+    /// The import report of the blueprint just opened: what was read, imported, approximated
+    /// and left unknown, the grids and the ship's box (closed with its ×).
+    fn report_window_ui(&mut self, ctx: &egui::Context) {
+        let Some((file, report)) = &self.opening.report else { return };
+        let mut up = true;
+        egui::Window::new("Imported blueprint").open(&mut up).default_width(520.0).show(
+            ctx,
+            |ui| {
+                ui.label(file.as_str());
+                egui::ScrollArea::vertical().max_height(360.0).show(ui, |ui| {
+                    ui.monospace(report.as_str());
+                });
+            },
+        );
+        if !up {
+            self.opening.report = None;
         }
     }
 
