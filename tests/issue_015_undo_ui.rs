@@ -286,8 +286,8 @@ fn a_failed_open_changes_nothing_and_says_why_on_the_status_line() {
     assert_eq!(
         ui.status,
         format!(
-            "open failed: {}: line 1:1: not text: expected a scenario (.ron), a replay or a \
-             snapshot",
+            "open failed: {}: line 1:1: not text: expected a scenario (.ron), a replay, a \
+             snapshot or a ship blueprint (.sbc)",
             png.display()
         )
     );

@@ -75,3 +75,20 @@ fn opening_a_blueprint_imports_frames_and_reports_the_ship_and_a_click_dents_it(
     h.run_steps(2);
     assert_eq!(blocks(h.state_mut()), 86, "{}", h.state().status);
 }
+
+#[test]
+fn dentlab_sandbox_takes_a_blueprint_on_the_command_line() {
+    // No display: the headless fallback runs the imported ship and says how to open the window;
+    // the import report goes to standard error first.
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_dentlab"))
+        .args(["sandbox", CORVETTE, "--no-journal"])
+        .env_remove("DISPLAY")
+        .env_remove("WAYLAND_DISPLAY")
+        .env("XDG_RUNTIME_DIR", std::env::temp_dir())
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(err.contains("blocks: 85 read, 85 imported as 87 dentlab blocks"), "{err}");
+    assert!(err.contains("Running \"Corvette\" headless"), "{err}");
+}

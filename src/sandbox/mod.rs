@@ -118,8 +118,24 @@ pub fn open_session(opts: &SandboxOptions) -> Result<(Session, Option<PathBuf>),
             }
             Ok((Session::from_replay(r, journal)?, None))
         }
-        Some(p) => Ok((Session::new(load_scenario(p)?, opts.seed, journal)?, Some(p.clone()))),
+        Some(p) => {
+            let (loaded, blueprint) = load_input(p)?;
+            // A blueprint is imported once: edits to it are not followed as a scenario's are.
+            let follow = (!blueprint).then(|| p.clone());
+            Ok((Session::new(loaded, opts.seed, journal)?, follow))
+        }
     }
+}
+
+/// A scenario file, or a Space Engineers blueprint (told as File › Open tells it) imported with
+/// the default map, its report printed; the flag says which.
+fn load_input(p: &std::path::Path) -> Result<(LoadedScenario, bool), ScenarioError> {
+    if open::kind_of(p).is_ok_and(|k| k == open::OpenKind::Blueprint) {
+        let (loaded, report) = crate::import::load_blueprint_scenario(p, None)?;
+        eprint!("{report}");
+        return Ok((loaded, true));
+    }
+    Ok((load_scenario(p)?, false))
 }
 
 /// Whether a window could be opened at all.
@@ -226,8 +242,8 @@ pub fn wgpu_options() -> eframe::egui_wgpu::WgpuConfiguration {
 pub fn headless_fallback(opts: &SandboxOptions) -> std::process::ExitCode {
     use std::process::ExitCode;
     let loaded = match &opts.input {
-        Some(p) if !crate::replay::is_replay(p) => match load_scenario(p) {
-            Ok(l) => l,
+        Some(p) if !crate::replay::is_replay(p) => match load_input(p) {
+            Ok((l, _)) => l,
             Err(e) => {
                 eprintln!("error: {e}");
                 return ExitCode::from(2);

@@ -235,8 +235,10 @@ impl SandboxUi {
                 .anchor(egui::Align2::CENTER_CENTER, egui::Vec2::ZERO)
                 .show(ctx, |ui| {
                     ui.label(
-                        egui::RichText::new("drop to open: a scenario, a replay or a snapshot")
-                            .heading(),
+                        egui::RichText::new(
+                            "drop to open: a scenario, a replay, a snapshot or a ship blueprint",
+                        )
+                        .heading(),
                     );
                 });
         }
