@@ -15,7 +15,7 @@ use glam::{IVec3, Vec2, Vec3};
 use std::path::Path;
 
 mod sandbox_support;
-use sandbox_support::harness;
+use sandbox_support::{click_at, harness};
 
 /// Grid 0: a 1 m block at the origin. Grid 1: nine 1 m blocks (3 × 3 × 1, grid metres
 /// 0..3 × 0..3 × 0..1) turned a quarter about z (its x along world +y, its y along world −x)
@@ -32,6 +32,32 @@ const TWO: &str = r#"(
 
 fn session() -> Session {
     Session::new(parse_scenario(Path::new("placed.ron"), TWO).unwrap(), None, None).unwrap()
+}
+
+/// The events the Explosion tool makes with radius `radius_m` at `point` of `cell` of `grid`
+/// (its top face, the normal up), seen from `eye`.
+fn explode(
+    s: &mut Session,
+    radius_m: f32,
+    grid: u32,
+    cell: IVec3,
+    point: Vec3,
+    eye: Vec3,
+) -> Vec<SimEvent> {
+    let config = s.config().clone();
+    let mut p = ToolParams::from_config(&config);
+    p.explosion_radius = radius_m;
+    let hit = dentlab::sandbox::view::Hit {
+        grid: GridId(grid),
+        cell,
+        point,
+        normal: Vec3::Z,
+        distance: 10.0,
+    };
+    match act_in(Tool::Explosion, &p, &hit, eye, &config, &mut s.built.sim.world) {
+        ToolAction::Events(events) => events,
+        _ => panic!("an explosion"),
+    }
 }
 
 /// The world point (19.6, 5.6, 1.0) on grid 1's top: (−0.4, 0.6, 1.0) from its origin; in its
@@ -72,16 +98,7 @@ fn a_click_on_a_rotated_translated_grid_destroys_the_block_under_the_cursor() {
     h.run_steps(1);
     let hover = h.state().hover.expect("grid 1 under the cursor");
     assert_eq!((hover.grid, hover.cell), (GridId(1), IVec3::new(2, 1, 3)));
-    for pressed in [true, false] {
-        h.input_mut().events.push(egui::Event::PointerButton {
-            pos: at,
-            button: egui::PointerButton::Primary,
-            pressed,
-            modifiers: Default::default(),
-        });
-        h.run_steps(1);
-    }
-    h.run_steps(1);
+    click_at(&mut h, at);
     let s = &mut h.state_mut().session;
     assert_eq!(s.tick(), 1, "the click ran its tick");
     assert!(
@@ -103,31 +120,13 @@ fn a_click_on_a_rotated_translated_grid_destroys_the_block_under_the_cursor() {
 #[test]
 fn the_explosion_tool_between_two_grids_makes_one_explosion_in_each() {
     let mut s = session();
-    let config = s.config().clone();
-    let mut p = ToolParams::from_config(&config);
-    p.explosion_radius = 10.0;
     // A click on grid 0's top at its middle, (0.5, 0.5, 1.0) (no placement: world metres too).
-    let hit = dentlab::sandbox::view::Hit {
-        grid: GridId(0),
-        cell: IVec3::new(2, 2, 3),
-        point: Vec3::new(0.5, 0.5, 1.0),
-        normal: Vec3::Z,
-        distance: 10.0,
-    };
-    let eye = Vec3::new(0.5, 0.5, 11.0);
-    let ToolAction::Events(events) =
-        act_in(Tool::Explosion, &p, &hit, eye, &config, &mut s.built.sim.world)
-    else {
-        panic!("an explosion");
-    };
+    let (cell, point, eye) =
+        (IVec3::new(2, 2, 3), Vec3::new(0.5, 0.5, 1.0), Vec3::new(0.5, 0.5, 11.0));
+    let events = explode(&mut s, 10.0, 0, cell, point, eye);
     // Grid 1's box (world x 17..20) is 16.5 m away from (0.5, 0.5, 1): out of a 10 m reach.
     assert_eq!(events.len(), 1, "{events:?}");
-    p.explosion_radius = 20.0;
-    let ToolAction::Events(events) =
-        act_in(Tool::Explosion, &p, &hit, eye, &config, &mut s.built.sim.world)
-    else {
-        panic!("an explosion");
-    };
+    let events = explode(&mut s, 20.0, 0, cell, point, eye);
     // Within 20 m: (0.5, 0.5, 1) − (20, 5, 0) = (−19.5, −4.5, 1) from grid 1's origin; in its
     // axes (−4.5, 19.5, 1).
     let centres: Vec<(GridId, Vec3)> = events
@@ -154,26 +153,14 @@ fn the_explosion_tool_between_two_grids_makes_one_explosion_in_each() {
 fn a_journal_of_a_placed_session_keeps_the_placement_and_replays_to_its_hashes() {
     use dentlab::replay::{Ending, Replay, check_replay, replay_scenario_text};
     let mut s = session();
-    let config = s.config().clone();
-    let mut p = ToolParams::from_config(&config);
-    p.explosion_radius = 20.0;
-    let hit = dentlab::sandbox::view::Hit {
-        grid: GridId(0),
-        cell: IVec3::new(2, 2, 3),
-        point: Vec3::new(0.5, 0.5, 1.0),
-        normal: Vec3::Z,
-        distance: 10.0,
-    };
-    let ToolAction::Events(events) = act_in(
-        Tool::Explosion,
-        &p,
-        &hit,
+    let events = explode(
+        &mut s,
+        20.0,
+        0,
+        IVec3::new(2, 2, 3),
+        Vec3::new(0.5, 0.5, 1.0),
         Vec3::new(0.5, 0.5, 11.0),
-        &config,
-        &mut s.built.sim.world,
-    ) else {
-        panic!("an explosion");
-    };
+    );
     s.queue_action(events);
     s.step();
     s.step();
@@ -207,29 +194,17 @@ fn a_journal_of_a_placed_session_keeps_the_placement_and_replays_to_its_hashes()
 #[test]
 fn the_explosion_tools_event_on_the_clicked_placed_grid_is_the_click_point_exactly() {
     let mut s = session();
-    let config = s.config().clone();
-    let mut p = ToolParams::from_config(&config);
     // Grid 1's point (0.1, 0.3, 1) is world (20 − 0.3, 5 + 0.1, 1) = (19.7, 5.1, 1): grid 0's
     // box (0..1 m) is √(18.7² + 4.1²) = 19.14 m away, within 25 m.
-    p.explosion_radius = 25.0;
     // 0.1 m is no binary fraction: through world metres (20 + …) and back it would round.
-    let hit = dentlab::sandbox::view::Hit {
-        grid: GridId(1),
-        cell: IVec3::new(0, 1, 3),
-        point: Vec3::new(0.1, 0.3, 1.0),
-        normal: Vec3::Z,
-        distance: 10.0,
-    };
-    let ToolAction::Events(events) = act_in(
-        Tool::Explosion,
-        &p,
-        &hit,
+    let events = explode(
+        &mut s,
+        25.0,
+        1,
+        IVec3::new(0, 1, 3),
+        Vec3::new(0.1, 0.3, 1.0),
         Vec3::new(19.7, 5.1, 11.0),
-        &config,
-        &mut s.built.sim.world,
-    ) else {
-        panic!("an explosion");
-    };
+    );
     let mine: Vec<Vec3> = events
         .iter()
         .filter_map(|e| match e {

@@ -13,7 +13,7 @@ use glam::Vec2;
 use std::path::Path;
 
 mod sandbox_support;
-use sandbox_support::harness_sized;
+use sandbox_support::{click_at, harness_sized};
 
 const CORVETTE: &str = "scenarios/blueprints/corvette.sbc";
 
@@ -64,15 +64,7 @@ fn opening_a_blueprint_imports_frames_and_reports_the_ship_and_a_click_dents_it(
     h.input_mut().events.push(egui::Event::PointerMoved(at));
     h.run_steps(1);
     assert!(h.state().hover.is_some(), "the ship is under the cursor at its middle");
-    for pressed in [true, false] {
-        h.input_mut().events.push(egui::Event::PointerButton {
-            pos: at,
-            button: egui::PointerButton::Primary,
-            pressed,
-            modifiers: Default::default(),
-        });
-    }
-    h.run_steps(2);
+    click_at(&mut h, at);
     assert_eq!(blocks(h.state_mut()), 86, "{}", h.state().status);
 }
 

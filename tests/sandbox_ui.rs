@@ -13,7 +13,7 @@ use egui_kittest::kittest::Queryable;
 use glam::{IVec3, Vec2, Vec3};
 
 mod sandbox_support;
-use sandbox_support::{harness, hit_at};
+use sandbox_support::{click_at, harness, hit_at};
 
 fn temp(name: &str) -> std::path::PathBuf {
     let dir = std::env::temp_dir().join(format!("dentlab-sandbox-test-{}", std::process::id()));
@@ -316,16 +316,7 @@ fn a_click_in_the_viewport_picks_the_hull_and_queues_the_tools_event() {
     h.input_mut().events.push(egui::Event::PointerMoved(centre));
     h.run_steps(1);
     assert!(h.state().hover.is_some(), "nothing under the cursor");
-    for pressed in [true, false] {
-        h.input_mut().events.push(egui::Event::PointerButton {
-            pos: centre,
-            button: egui::PointerButton::Primary,
-            pressed,
-            modifiers: Default::default(),
-        });
-        h.run_steps(1);
-    }
-    h.run_steps(1);
+    click_at(&mut h, centre);
     let s = &h.state().session;
     assert_eq!(s.tick(), 1, "{}", h.state().status);
     assert!(
@@ -669,16 +660,7 @@ fn the_shoot_tool_picks_the_missile_and_its_blast_dents_the_hull() {
     h.input_mut().events.push(egui::Event::PointerMoved(centre));
     h.run_steps(1);
     assert!(h.state().hover.is_some(), "nothing under the cursor");
-    for pressed in [true, false] {
-        h.input_mut().events.push(egui::Event::PointerButton {
-            pos: centre,
-            button: egui::PointerButton::Primary,
-            pressed,
-            modifiers: Default::default(),
-        });
-        h.run_steps(1);
-    }
-    h.run_steps(1);
+    click_at(&mut h, centre);
     let s = &mut h.state_mut().session;
     assert!(
         matches!(&s.recorded[0].events[..], [SimEvent::FireProjectile(f)] if f.kind == "missile"),

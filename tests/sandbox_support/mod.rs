@@ -22,6 +22,22 @@ pub fn harness_sized(ui: SandboxUi, width: f32, height: f32) -> Harness<'static,
         )
 }
 
+/// A left click at `at` (press and release, a frame each), then one frame more for what it did
+/// to show.
+#[allow(dead_code)] // not every test file that includes this module clicks
+pub fn click_at(h: &mut Harness<'static, SandboxUi>, at: egui::Pos2) {
+    for pressed in [true, false] {
+        h.input_mut().events.push(egui::Event::PointerButton {
+            pos: at,
+            button: egui::PointerButton::Primary,
+            pressed,
+            modifiers: Default::default(),
+        });
+        h.run_steps(1);
+    }
+    h.run_steps(1);
+}
+
 /// A harness on the 1400 × 900 window most tests use.
 #[allow(dead_code)] // not every test file that includes this module uses both
 pub fn harness(ui: SandboxUi) -> Harness<'static, SandboxUi> {
