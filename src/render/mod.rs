@@ -19,6 +19,7 @@ pub mod gpu;
 pub mod headless;
 pub mod legend;
 pub mod mesh;
+pub mod model;
 pub mod renderer;
 
 pub use assets::{AssetError, RenderAssets};
