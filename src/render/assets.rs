@@ -1,6 +1,7 @@
 //! Render assets: the armour mesh (OBJ, through tobj) and one texture per block type (PNG,
 //! through image). Every failure names the file.
 
+use super::model::{ModelSet, ModelTexture};
 use std::path::{Path, PathBuf};
 
 /// Why an asset could not be used.
@@ -125,11 +126,28 @@ pub struct TextureLayers {
 
 /// Loads `dir/NAME.png` for every name, in order.
 pub fn load_textures(dir: &Path, names: &[String]) -> Result<TextureLayers, AssetError> {
-    let mut rgba = Vec::new();
+    let mut layers = TextureLayers { names: Vec::new(), rgba: Vec::new() };
     for name in names {
-        let path = dir.join(format!("{name}.png"));
-        let img = image::open(&path)
-            .map_err(|e| AssetError::Load { path: path.clone(), why: e.to_string() })?
+        layers.push_image(name, &dir.join(format!("{name}.png")))?;
+    }
+    Ok(layers)
+}
+
+/// Most texture layers: block types, one plain layer and the models' images (the array
+/// layers every wgpu device offers).
+pub const MAX_TEXTURE_LAYERS: usize = 256;
+
+impl TextureLayers {
+    /// Appends the image at `path` as a layer named `name`; returns its layer.
+    pub fn push_image(&mut self, name: &str, path: &Path) -> Result<u32, AssetError> {
+        if self.names.len() >= MAX_TEXTURE_LAYERS {
+            return Err(AssetError::Invalid {
+                path: path.to_path_buf(),
+                why: format!("more than {MAX_TEXTURE_LAYERS} textures in all"),
+            });
+        }
+        let img = image::open(path)
+            .map_err(|e| AssetError::Load { path: path.to_path_buf(), why: e.to_string() })?
             .to_rgba8();
         let img = if img.dimensions() == (TEXTURE_EDGE, TEXTURE_EDGE) {
             img
@@ -141,9 +159,18 @@ pub fn load_textures(dir: &Path, names: &[String]) -> Result<TextureLayers, Asse
                 image::imageops::FilterType::Triangle,
             )
         };
-        rgba.extend_from_slice(img.as_raw());
+        self.rgba.extend_from_slice(img.as_raw());
+        self.names.push(name.to_string());
+        Ok(self.names.len() as u32 - 1)
     }
-    Ok(TextureLayers { names: names.to_vec(), rgba })
+
+    /// Appends a white layer (textureless materials: their colour alone); returns its layer.
+    pub fn push_white(&mut self) -> u32 {
+        let edge = TEXTURE_EDGE as usize;
+        self.rgba.extend(std::iter::repeat_n(255u8, edge * edge * 4));
+        self.names.push("(plain)".into());
+        self.names.len() as u32 - 1
+    }
 }
 
 /// Where the shipped assets are: `DENTLAB_ASSETS` if set, else `assets/` of this source tree.
@@ -158,8 +185,33 @@ pub fn default_asset_dir() -> PathBuf {
 pub struct RenderAssets {
     /// The armour mesh's face UVs.
     pub mesh: ArmourMesh,
-    /// One texture per block type.
+    /// One texture per block type, then (with models) a plain layer and the models' images.
     pub textures: TextureLayers,
+    /// The block models, if a model map was given.
+    pub models: Option<Models>,
+}
+
+/// A model set with its textures placed in the texture layers.
+#[derive(Clone, Debug)]
+pub struct Models {
+    /// The models and the map.
+    pub set: ModelSet,
+    /// Per model, the layer of each of its images.
+    pub image_layers: Vec<Vec<u32>>,
+    /// The plain (white) layer.
+    pub plain_layer: u32,
+}
+
+impl Models {
+    /// The texture layer of a model's triangle texture
+    /// ([`super::model_split::BLOCK_TYPE_LAYER`] for the block type's own).
+    pub fn layer_of(&self, model: usize, t: ModelTexture) -> u32 {
+        match t {
+            ModelTexture::BlockType => super::model_split::BLOCK_TYPE_LAYER,
+            ModelTexture::Plain => self.plain_layer,
+            ModelTexture::Image(i) => self.image_layers[model][i],
+        }
+    }
 }
 
 impl RenderAssets {
@@ -167,7 +219,31 @@ impl RenderAssets {
     pub fn load(dir: &Path, type_names: &[String]) -> Result<Self, AssetError> {
         let mesh = ArmourMesh::load(&dir.join("meshes").join("armour_cube.obj"))?;
         let textures = load_textures(&dir.join("textures"), type_names)?;
-        Ok(Self { mesh, textures })
+        Ok(Self { mesh, textures, models: None })
+    }
+
+    /// The same assets drawing blocks with `set`'s models: their images become texture
+    /// layers. Fails (naming the image) where an image cannot be read.
+    pub fn with_models(mut self, set: ModelSet) -> Result<Self, AssetError> {
+        let plain_layer = self.textures.push_white();
+        let mut image_layers = Vec::with_capacity(set.models.len());
+        for m in &set.models {
+            let mut layers = Vec::with_capacity(m.images.len());
+            for img in &m.images {
+                let name = img.display().to_string();
+                let layer = self.textures.push_image(&name, img).map_err(|e| match e {
+                    AssetError::Load { path, why } => AssetError::Load {
+                        path,
+                        why: format!("{why} (a texture of {})", m.path.display()),
+                    },
+                    other => other,
+                })?;
+                layers.push(layer);
+            }
+            image_layers.push(layers);
+        }
+        self.models = Some(Models { set, image_layers, plain_layer });
+        Ok(self)
     }
 }
 

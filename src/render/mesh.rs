@@ -106,6 +106,74 @@ fn cuts(lo: i32, hi: i32) -> Vec<i32> {
 
 /// Appends the visible quads of `block` to `out`; `layer` is its texture layer.
 pub fn block_quads(grid: &BlockGrid, block: &Block, layer: u32, out: &mut Vec<FaceQuad>) {
+    block_faces(grid, block, Look { layer, model: None }, false, out, &mut Vec::new());
+}
+
+/// How a block is drawn: its texture layer and its model, if it has one.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Look {
+    /// Texture layer of its type.
+    pub layer: u32,
+    /// Index of its model in the renderer's model set; `None`: the unit cube (face quads).
+    pub model: Option<u16>,
+}
+
+/// A face of a block drawn by its model: the face is wholly exposed (no cell outside it is
+/// occupied). Orders by what the renderer draws together — model, size, alignment, face — then
+/// by place.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub struct ModelFace {
+    /// The model's index.
+    pub model: u16,
+    /// The block's edge in cells.
+    pub cells: u8,
+    /// The block's alignment ([`super::model_split::alignment`]).
+    pub align: [u8; 3],
+    /// The face: `axis·2 + positive`.
+    pub face: u8,
+    /// The block's minimum cell.
+    pub origin: [i32; 3],
+    /// Texture layer of its type.
+    pub layer: u32,
+}
+
+/// Whether no cell just outside face (`axis`, `positive`) of `block` is occupied.
+fn face_exposed(grid: &BlockGrid, block: &Block, axis: usize, positive: bool) -> bool {
+    let n = block.size.cells();
+    let (u, v) = ((axis + 1) % 3, (axis + 2) % 3);
+    let mut c = block.min;
+    c[axis] = if positive { block.min[axis] + n } else { block.min[axis] - 1 };
+    for dv in 0..n {
+        for du in 0..n {
+            c[u] = block.min[u] + du;
+            c[v] = block.min[v] + dv;
+            if grid.is_occupied(c) {
+                return false;
+            }
+        }
+    }
+    true
+}
+
+/// Every inner point of an edge of `len` cells, as an edge nibble.
+fn every_cell(len: i32) -> u32 {
+    (1u32 << (len - 1).clamp(0, 4)) - 1
+}
+
+/// Appends the visible faces of `block`: quads to `quads`, and for a block with a model, its
+/// wholly exposed faces to `models` (those get no quads). With `every_cell_marks` (a grid
+/// drawn with models), every quad edge holds a vertex at each cell point along it, as the
+/// models' box edges do, so flat faces and model faces meet vertex for vertex.
+pub fn block_faces(
+    grid: &BlockGrid,
+    block: &Block,
+    look: Look,
+    every_cell_marks: bool,
+    quads: &mut Vec<FaceQuad>,
+    models: &mut Vec<ModelFace>,
+) {
+    let layer = look.layer;
+    let out = quads;
     let n = block.size.cells();
     let lo = block.min;
     for axis in 0..3 {
@@ -113,6 +181,19 @@ pub fn block_quads(grid: &BlockGrid, block: &Block, layer: u32, out: &mut Vec<Fa
         let cu = cuts(lo[u], lo[u] + n);
         let cv = cuts(lo[v], lo[v] + n);
         for positive in [false, true] {
+            if let Some(model) = look.model
+                && face_exposed(grid, block, axis, positive)
+            {
+                models.push(ModelFace {
+                    model,
+                    cells: n as u8,
+                    align: super::model_split::alignment(lo, n),
+                    face: (axis * 2) as u8 + positive as u8,
+                    origin: lo.to_array(),
+                    layer,
+                });
+                continue;
+            }
             let plane = if positive { lo[axis] + n } else { lo[axis] };
             // The layer of cells just outside the face.
             let outside = if positive { plane } else { plane - 1 };
@@ -162,6 +243,13 @@ pub fn block_quads(grid: &BlockGrid, block: &Block, layer: u32, out: &mut Vec<Fa
                         n as u32,
                         layer,
                     );
+                    if every_cell_marks {
+                        let (lu, lv) = (u1 - u0, v1 - v0);
+                        edges = every_cell(lu)
+                            | every_cell(lv) << 4
+                            | every_cell(lu) << 8
+                            | every_cell(lv) << 12;
+                    }
                     q.edges = edges;
                     out.push(q);
                 }
@@ -224,6 +312,8 @@ struct Region {
     blocks: Vec<Block>,
     /// Each block's quads, beside it.
     quads: Vec<Vec<FaceQuad>>,
+    /// Each block's faces drawn by its model, beside it.
+    models: Vec<Vec<ModelFace>>,
 }
 
 impl Region {
@@ -252,14 +342,27 @@ fn block_order(b: &Block) -> [i32; 3] {
 #[derive(Clone, Debug, Default)]
 pub struct FaceCache {
     regions: BTreeMap<[i32; 3], Region>,
+    /// Mark every cell point on quad edges ([`block_faces`]): the grid is drawn with models.
+    every_cell_marks: bool,
     /// The change log and generation the lists were last brought up to.
     seen: Option<(u64, u64)>,
 }
 
 impl FaceCache {
+    /// An empty cache for a grid drawn with models: quads are marked at every cell point
+    /// ([`block_faces`]).
+    pub fn with_models() -> Self {
+        Self { every_cell_marks: true, ..Self::default() }
+    }
+
     /// Brings the lists up to date with `grid`; returns how many blocks' quads were rebuilt.
     /// `layer_of` gives a block's texture layer.
     pub fn update(&mut self, grid: &BlockGrid, layer_of: impl Fn(&Block) -> u32) -> usize {
+        self.update_looks(grid, |b| Look { layer: layer_of(b), model: None })
+    }
+
+    /// [`Self::update`] for blocks that may have models: `look_of` gives a block's look.
+    pub fn update_looks(&mut self, grid: &BlockGrid, layer_of: impl Fn(&Block) -> Look) -> usize {
         let log = grid.changes();
         let now = Some((log.id(), grid.generation()));
         if self.seen == now {
@@ -285,7 +388,7 @@ impl FaceCache {
         &mut self,
         grid: &BlockGrid,
         changes: impl Iterator<Item = &'a dentlab_components::changes::BlockChange>,
-        layer_of: &impl Fn(&Block) -> u32,
+        layer_of: &impl Fn(&Block) -> Look,
     ) -> Option<usize> {
         let mut near: Vec<(IVec3, IVec3)> = Vec::new();
         let mut emptied = BTreeSet::new();
@@ -297,10 +400,12 @@ impl FaceCache {
                 (Err(i), true) => {
                     r.blocks.insert(i, b);
                     r.quads.insert(i, Vec::new());
+                    r.models.insert(i, Vec::new());
                 }
                 (Ok(i), false) if r.blocks[i] == b => {
                     r.blocks.remove(i);
                     r.quads.remove(i);
+                    r.models.remove(i);
                 }
                 _ => return None,
             }
@@ -338,7 +443,9 @@ impl FaceCache {
             let i = r.blocks.binary_search_by_key(&order, block_order).ok()?;
             let b = r.blocks[i];
             r.quads[i].clear();
-            block_quads(grid, &b, layer_of(&b), &mut r.quads[i]);
+            r.models[i].clear();
+            let marks = self.every_cell_marks;
+            block_faces(grid, &b, layer_of(&b), marks, &mut r.quads[i], &mut r.models[i]);
         }
         Some(rebuilt)
     }
@@ -349,7 +456,7 @@ impl FaceCache {
         &mut self,
         grid: &BlockGrid,
         keys: &BTreeSet<[i32; 3]>,
-        layer_of: &impl Fn(&Block) -> u32,
+        layer_of: &impl Fn(&Block) -> Look,
     ) -> usize {
         let mut rebuilt = 0;
         for k in keys {
@@ -359,9 +466,11 @@ impl FaceCache {
                 continue;
             }
             r.quads.resize(r.blocks.len(), Vec::new());
-            for (b, q) in r.blocks.iter().zip(&mut r.quads) {
+            r.models.resize(r.blocks.len(), Vec::new());
+            for ((b, q), m) in r.blocks.iter().zip(&mut r.quads).zip(&mut r.models) {
                 q.clear();
-                block_quads(grid, b, layer_of(b), q);
+                m.clear();
+                block_faces(grid, b, layer_of(b), self.every_cell_marks, q, m);
             }
             rebuilt += r.blocks.len();
         }
@@ -369,7 +478,11 @@ impl FaceCache {
     }
 
     /// [`Self::update`] from every block of the grid.
-    fn update_from_blocks(&mut self, grid: &BlockGrid, layer_of: &impl Fn(&Block) -> u32) -> usize {
+    fn update_from_blocks(
+        &mut self,
+        grid: &BlockGrid,
+        layer_of: &impl Fn(&Block) -> Look,
+    ) -> usize {
         let mut blocks: Vec<([i32; 3], Block)> =
             grid.blocks().map(|(_, b)| (region_key(b.min), b)).collect();
         blocks.sort_by_key(|(k, b)| (*k, block_order(b)));
@@ -418,6 +531,14 @@ impl FaceCache {
                 out.extend(r.quads.iter().flatten().filter(|q| q.is_split() == split));
             }
         }
+        out
+    }
+
+    /// Every face drawn by a model, sorted as [`ModelFace`] orders (grouped for drawing).
+    pub fn model_faces(&self) -> Vec<ModelFace> {
+        let mut out: Vec<ModelFace> =
+            self.regions.values().flat_map(|r| &r.models).flatten().copied().collect();
+        out.sort_unstable();
         out
     }
 }

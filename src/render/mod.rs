@@ -20,6 +20,7 @@ pub mod headless;
 pub mod legend;
 pub mod mesh;
 pub mod model;
+pub mod model_split;
 pub mod renderer;
 
 pub use assets::{AssetError, RenderAssets};

@@ -9,14 +9,18 @@
 use super::assets::{RenderAssets, TEXTURE_EDGE};
 use super::bones::{ChunkBox, GpuBones, RenderDirty, chunk_key};
 use super::camera::{Camera, GizmoSize};
-use super::mesh::{FaceCache, FaceQuad, MAX_LAYER};
+use super::assets::Models;
+use super::mesh::{FaceCache, FaceQuad, Look, MAX_LAYER, ModelFace};
+use super::model_split::{ModelGpuVertex, split_model};
 use super::{Gpu, View};
 use bevy_ecs::prelude::*;
+use bytemuck::Zeroable;
 use dentlab_components::bones::BoneStorage;
 use dentlab_components::config::SimulationConfiguration;
 use dentlab_components::{BlockGrid, GridId, GridPlacement};
 use glam::Vec3;
-use std::collections::BTreeSet;
+use std::collections::{BTreeMap, BTreeSet};
+use std::ops::Range;
 
 /// Colour format of the picture (sRGB-encoded bytes, as PNG stores them).
 pub const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
@@ -58,6 +62,10 @@ struct GridGpu {
     /// Quads drawn as 4-vertex strips; the rest (`plain_count..quad_count`) are split (fans).
     plain_count: u32,
     bones: GpuBones,
+    /// Faces drawn by models: one instance per block face, grouped by what draws them.
+    model_instances: Option<wgpu::Buffer>,
+    /// The groups: variant, face, instances.
+    model_groups: Vec<ModelGroup>,
     /// The grid's placement as the shader's `Placement` (written when it changes).
     placement: wgpu::Buffer,
     /// The placement last written.
@@ -66,6 +74,33 @@ struct GridGpu {
     /// Chunks uploaded at the last tick synced: the previous bones must catch up there at the
     /// next tick (they are the current ones everywhere else).
     last_dirty: BTreeSet<[i32; 3]>,
+}
+
+/// Which cut of which model: (model, block edge in cells, alignment).
+type VariantKey = (u16, u8, [u8; 3]);
+
+/// A model cut for one size and alignment, on the GPU.
+struct VariantGpu {
+    vertices: wgpu::Buffer,
+    /// Every face's triangle indices, then every face's edge indices.
+    indices: wgpu::Buffer,
+    triangles: [Range<u32>; 6],
+    edges: [Range<u32>; 6],
+}
+
+/// Instances of one face of one variant.
+struct ModelGroup {
+    variant: VariantKey,
+    face: u8,
+    instances: Range<u32>,
+}
+
+/// One block face drawn by a model, as the GPU reads it.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
+struct ModelInstance {
+    origin: [i32; 3],
+    layer: u32,
 }
 
 struct Targets {
@@ -122,12 +157,18 @@ pub struct Renderer {
     strip_pipeline: wgpu::RenderPipeline,
     face_pipeline: wgpu::RenderPipeline,
     line_pipeline: wgpu::RenderPipeline,
+    model_pipeline: wgpu::RenderPipeline,
+    model_edge_pipeline: wgpu::RenderPipeline,
+    /// The block models (none: every block a cube).
+    models: Option<Models>,
+    /// How each block kind is drawn (index: `BlockKindId`).
+    look_of_kind: Vec<Look>,
+    /// Models cut per size and alignment, made when first drawn.
+    variants: BTreeMap<VariantKey, VariantGpu>,
     globals: wgpu::Buffer,
     globals_bg: wgpu::BindGroup,
     grid_layout: wgpu::BindGroupLayout,
     face_uv: [[f32; 4]; 12],
-    /// Texture layer of each block kind (index: `BlockKindId`).
-    layer_of_kind: Vec<u32>,
     grids: Vec<GridGpu>,
     targets: Option<Targets>,
     /// Totals since creation.
@@ -173,6 +214,19 @@ impl Renderer {
     /// A renderer for worlds of `config`'s block types, with `assets`.
     pub fn new(gpu: Gpu, config: &SimulationConfiguration, assets: &RenderAssets) -> Self {
         let (_, layer_of_kind) = type_layers(config);
+        let look_of_kind: Vec<Look> = config
+            .blocks
+            .iter()
+            .zip(&layer_of_kind)
+            .map(|(d, &layer)| Look {
+                layer,
+                model: assets
+                    .models
+                    .as_ref()
+                    .and_then(|m| m.set.model_of(&d.name, d.size))
+                    .map(|m| m as u16),
+            })
+            .collect();
         let device = &gpu.device;
         let src = draw_shader_source();
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
@@ -270,6 +324,70 @@ impl Renderer {
         // Plain quads as 4-vertex strips, split quads as 48-vertex triangle lists (fans).
         let strip_pipeline = faces("quads", wgpu::PrimitiveTopology::TriangleStrip);
         let face_pipeline = faces("fans", wgpu::PrimitiveTopology::TriangleList);
+        let model_attrs = wgpu::vertex_attr_array![
+            0 => Float32x3, 1 => Float32x3, 2 => Float32x2, 3 => Unorm8x4, 4 => Uint32
+        ];
+        let instance_attrs = wgpu::vertex_attr_array![5 => Sint32x3, 6 => Uint32];
+        let model_buffers = [
+            Some(wgpu::VertexBufferLayout {
+                array_stride: size_of::<ModelGpuVertex>() as u64,
+                step_mode: wgpu::VertexStepMode::Vertex,
+                attributes: &model_attrs,
+            }),
+            Some(wgpu::VertexBufferLayout {
+                array_stride: size_of::<ModelInstance>() as u64,
+                step_mode: wgpu::VertexStepMode::Instance,
+                attributes: &instance_attrs,
+            }),
+        ];
+        let models = |label, topology, vs, fs, cull_mode| {
+            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some(label),
+                layout: Some(&face_layout),
+                vertex: wgpu::VertexState {
+                    module: &module,
+                    entry_point: Some(vs),
+                    compilation_options: Default::default(),
+                    buffers: &model_buffers,
+                },
+                primitive: wgpu::PrimitiveState {
+                    topology,
+                    front_face: wgpu::FrontFace::Ccw,
+                    cull_mode,
+                    ..Default::default()
+                },
+                depth_stencil: Some(wgpu::DepthStencilState {
+                    format: DEPTH_FORMAT,
+                    depth_write_enabled: Some(true),
+                    depth_compare: Some(wgpu::CompareFunction::Less),
+                    stencil: Default::default(),
+                    bias: Default::default(),
+                }),
+                multisample: Default::default(),
+                fragment: Some(wgpu::FragmentState {
+                    module: &module,
+                    entry_point: Some(fs),
+                    compilation_options: Default::default(),
+                    targets: &target,
+                }),
+                multiview_mask: None,
+                cache: None,
+            })
+        };
+        let model_pipeline = models(
+            "models",
+            wgpu::PrimitiveTopology::TriangleList,
+            "vs_model",
+            "fs_model",
+            Some(wgpu::Face::Back),
+        );
+        let model_edge_pipeline = models(
+            "model edges",
+            wgpu::PrimitiveTopology::LineList,
+            "vs_model_edge",
+            "fs_model_edge",
+            None,
+        );
         let line_attrs = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x4];
         let line_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
             label: Some("lines"),
@@ -341,11 +459,15 @@ impl Renderer {
             strip_pipeline,
             face_pipeline,
             line_pipeline,
+            model_pipeline,
+            model_edge_pipeline,
+            models: assets.models.clone(),
+            look_of_kind,
+            variants: BTreeMap::new(),
             globals,
             globals_bg,
             grid_layout,
             face_uv,
-            layer_of_kind,
             grids: Vec::new(),
             targets: None,
             uploaded: UploadStats::default(),
@@ -507,7 +629,13 @@ impl Renderer {
                         entity,
                         id,
                         blocks_seen: u64::MAX,
-                        faces: FaceCache::default(),
+                        faces: if self.models.is_some() {
+                            FaceCache::with_models()
+                        } else {
+                            FaceCache::default()
+                        },
+                        model_instances: None,
+                        model_groups: Vec::new(),
                         quads: None,
                         quad_count: 0,
                         plain_count: 0,
@@ -530,8 +658,20 @@ impl Renderer {
                 changed = true;
             }
             if g.blocks_seen != grid.generation() {
-                let layers = &self.layer_of_kind;
-                g.faces.update(grid, |b| layers.get(b.kind.0 as usize).copied().unwrap_or(0));
+                let looks = &self.look_of_kind;
+                g.faces
+                    .update_looks(grid, |b| looks.get(b.kind.0 as usize).copied().unwrap_or_default());
+                if let Some(models) = &self.models {
+                    let faces = g.faces.model_faces();
+                    stats.quad_bytes += upload_model_faces(
+                        &self.gpu,
+                        models,
+                        &mut self.variants,
+                        &faces,
+                        &mut g.model_instances,
+                        &mut g.model_groups,
+                    );
+                }
                 let quads = g.faces.quads();
                 g.quad_count = quads.len() as u32;
                 g.plain_count = quads.iter().filter(|q| !q.is_split()).count() as u32;
@@ -738,6 +878,34 @@ impl Renderer {
                     pass.set_bind_group(1, &g.bind_group, &[]);
                     pass.set_vertex_buffer(0, q.slice(..));
                     pass.draw(vertices, range);
+                }
+            }
+            let wireframe = view == View::Wireframe;
+            for (pipeline, edges) in
+                [(&self.model_pipeline, false), (&self.model_edge_pipeline, true)]
+            {
+                if edges && !wireframe {
+                    continue;
+                }
+                pass.set_pipeline(pipeline);
+                for g in &self.grids {
+                    let Some(inst) = &g.model_instances else { continue };
+                    if g.model_groups.is_empty() {
+                        continue;
+                    }
+                    pass.set_bind_group(1, &g.bind_group, &[]);
+                    pass.set_vertex_buffer(1, inst.slice(..));
+                    for group in &g.model_groups {
+                        let Some(v) = self.variants.get(&group.variant) else { continue };
+                        let f = group.face as usize;
+                        let range = if edges { v.edges[f].clone() } else { v.triangles[f].clone() };
+                        if range.is_empty() {
+                            continue;
+                        }
+                        pass.set_vertex_buffer(0, v.vertices.slice(..));
+                        pass.set_index_buffer(v.indices.slice(..), wgpu::IndexFormat::Uint32);
+                        pass.draw_indexed(range, 0, group.instances.clone());
+                    }
                 }
             }
             if let Some(b) = &line_buf {
@@ -1083,6 +1251,87 @@ fn upload_textures(gpu: &Gpu, assets: &RenderAssets) -> (wgpu::TextureView, wgpu
         ..Default::default()
     });
     (view, sampler)
+}
+
+/// Uploads a grid's model faces as instances grouped by variant and face (`faces` sorted as
+/// [`ModelFace`] orders), cutting and uploading the variants not made yet; returns the
+/// instance bytes written.
+fn upload_model_faces(
+    gpu: &Gpu,
+    models: &Models,
+    variants: &mut BTreeMap<VariantKey, VariantGpu>,
+    faces: &[ModelFace],
+    buffer: &mut Option<wgpu::Buffer>,
+    groups: &mut Vec<ModelGroup>,
+) -> u64 {
+    groups.clear();
+    let mut instances = Vec::with_capacity(faces.len());
+    for (i, f) in faces.iter().enumerate() {
+        let variant = (f.model, f.cells, f.align);
+        let start = i as u32;
+        match groups.last_mut() {
+            Some(g) if g.variant == variant && g.face == f.face => g.instances.end = start + 1,
+            _ => groups.push(ModelGroup { variant, face: f.face, instances: start..start + 1 }),
+        }
+        instances.push(ModelInstance { origin: f.origin, layer: f.layer });
+        variants.entry(variant).or_insert_with(|| {
+            let m = f.model as usize;
+            let split = split_model(&models.set.models[m], f.cells as i32, f.align, |t| {
+                models.layer_of(m, t)
+            });
+            variant_gpu(gpu, &split)
+        });
+    }
+    let bytes: &[u8] = bytemuck::cast_slice(&instances);
+    let need = bytes.len().max(16) as u64;
+    if buffer.as_ref().is_none_or(|b| b.size() < need) {
+        *buffer = Some(gpu.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("model instances"),
+            size: need,
+            usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        }));
+    }
+    if !bytes.is_empty() {
+        gpu.queue.write_buffer(buffer.as_ref().expect("made above"), 0, bytes);
+    }
+    bytes.len() as u64
+}
+
+/// A split model's buffers.
+fn variant_gpu(gpu: &Gpu, split: &super::model_split::SplitModel) -> VariantGpu {
+    use wgpu::util::DeviceExt;
+    let mut indices: Vec<u32> = Vec::new();
+    let mut triangles: [Range<u32>; 6] = Default::default();
+    let mut edges: [Range<u32>; 6] = Default::default();
+    for (f, face) in split.faces.iter().enumerate() {
+        let start = indices.len() as u32;
+        indices.extend(&face.indices);
+        triangles[f] = start..indices.len() as u32;
+    }
+    for (f, face) in split.faces.iter().enumerate() {
+        let start = indices.len() as u32;
+        indices.extend(&face.edges);
+        edges[f] = start..indices.len() as u32;
+    }
+    if indices.is_empty() {
+        indices.push(0);
+    }
+    let mut vertices = split.vertices.clone();
+    if vertices.is_empty() {
+        vertices.push(ModelGpuVertex::zeroed());
+    }
+    let vertices = gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some("model vertices"),
+        contents: bytemuck::cast_slice(&vertices),
+        usage: wgpu::BufferUsages::VERTEX,
+    });
+    let indices = gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some("model indices"),
+        contents: bytemuck::cast_slice(&indices),
+        usage: wgpu::BufferUsages::INDEX,
+    });
+    VariantGpu { vertices, indices, triangles, edges }
 }
 
 /// A 2×2 box filter of a square RGBA8 image of edge `edge`.

@@ -201,6 +201,35 @@ fn heat(t: f32) -> vec3<f32> {
     return vec3<f32>(r, g, b);
 }
 
+// Light reaching a surface of unit `normal`: one light and a hemisphere ambient.
+fn light_at(normal: vec3<f32>) -> f32 {
+    let l = normalize(globals.light_dir.xyz);
+    let diffuse = max(dot(normal, l), 0.0);
+    // Hemisphere ambient: a little more from above (z up) than from below.
+    let ambient = 0.28 + 0.12 * normal.z;
+    return ambient + 0.75 * diffuse;
+}
+
+// The colour of a surface point in the view: `edge` is how much of a wireframe line covers
+// the pixel (0 off every line).
+fn view_colour(albedo: vec3<f32>, light: f32, offset: vec3<f32>, cause: vec3<f32>, edge: f32) -> vec3<f32> {
+    let mode = u32(globals.params.x);
+    var colour = albedo * light;
+    if mode == VIEW_HEATMAP {
+        let t = length(offset) / max(globals.params.y, 1e-6);
+        colour = heat(t) * (0.45 + 0.55 * light);
+    } else if mode == VIEW_GIZMOS {
+        colour = mix(colour, vec3<f32>(0.85), 0.55);
+    } else if mode == VIEW_WIREFRAME {
+        colour = mix(vec3<f32>(0.93) * (0.6 + 0.4 * light), WIRE_COLOUR, edge);
+    } else if mode == VIEW_CAUSE {
+        colour = cause * light;
+    }
+    return colour;
+}
+
+const WIRE_COLOUR: vec3<f32> = vec3<f32>(0.05, 0.08, 0.12);
+
 @fragment
 fn fs_face(in: FaceOut) -> @location(0) vec4<f32> {
     // The normal of the deformed surface, from screen-space derivatives of its position:
@@ -209,28 +238,110 @@ fn fs_face(in: FaceOut) -> @location(0) vec4<f32> {
     if dot(normal, in.nominal) < 0.0 {
         normal = -normal;
     }
-    let l = normalize(globals.light_dir.xyz);
-    let diffuse = max(dot(normal, l), 0.0);
-    // Hemisphere ambient: a little more from above (z up) than from below.
-    let ambient = 0.28 + 0.12 * normal.z;
-    let light = ambient + 0.75 * diffuse;
-    let mode = u32(globals.params.x);
+    let light = light_at(normal);
     let albedo = textureSample(armour, armour_sampler, in.uv, in.layer).rgb;
-    var colour = albedo * light;
-    if mode == VIEW_HEATMAP {
-        let t = length(in.offset) / max(globals.params.y, 1e-6);
-        colour = heat(t) * (0.45 + 0.55 * light);
-    } else if mode == VIEW_GIZMOS {
-        colour = mix(colour, vec3<f32>(0.85), 0.55);
-    } else if mode == VIEW_WIREFRAME {
-        let w = fwidth(in.st);
-        let edge = min(in.st, vec2<f32>(1.0) - in.st) / max(w, vec2<f32>(1e-6));
-        let e = 1.0 - clamp(min(edge.x, edge.y) - 0.5, 0.0, 1.0);
-        colour = mix(vec3<f32>(0.93) * (0.6 + 0.4 * light), vec3<f32>(0.05, 0.08, 0.12), e);
-    } else if mode == VIEW_CAUSE {
-        colour = in.cause * light;
+    let w = fwidth(in.st);
+    let edge = min(in.st, vec2<f32>(1.0) - in.st) / max(w, vec2<f32>(1e-6));
+    let e = 1.0 - clamp(min(edge.x, edge.y) - 0.5, 0.0, 1.0);
+    return vec4<f32>(view_colour(albedo, light, in.offset, in.cause, e), 1.0);
+}
+
+// A vertex of a block model (one of a split model's, `model_split.rs`) and the instance: the
+// block's minimum cell and its type's texture layer.
+struct ModelIn {
+    @location(0) position: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    @location(2) uv: vec2<f32>,
+    @location(3) colour: vec4<f32>,
+    @location(4) texture: u32,
+    @location(5) origin: vec3<i32>,
+    @location(6) layer: u32,
+};
+
+struct ModelOut {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) world: vec3<f32>,
+    @location(1) uv: vec2<f32>,
+    @location(2) @interpolate(flat) layer: u32,
+    @location(3) offset: vec3<f32>,
+    @location(4) cause: vec3<f32>,
+    // Where the point is drawn at rest (world metres): its flat normal against the deformed
+    // one's says how a dent turns the model's own normal.
+    @location(5) rest: vec3<f32>,
+    @location(6) normal: vec3<f32>,
+    @location(7) colour: vec3<f32>,
+};
+
+// A texture word that means "the block type's own layer" (model_split.rs, BLOCK_TYPE_LAYER).
+const BLOCK_TYPE_LAYER: u32 = 0xffffffffu;
+
+fn model_vertex(m: ModelIn) -> ModelOut {
+    // As for face quads: whole-cell points are exact, so a point shared with a neighbour (a
+    // box edge, a lattice plane) is deformed bit for bit alike.
+    let rest = (vec3<f32>(m.origin) + m.position) * CELL_SIZE_M;
+    var offset = sample_offset(rest);
+    let back = globals.params.z;
+    if back > 0.0 {
+        let before = sample_previous_offset(rest);
+        offset = select(mix(offset, before, back), before, back >= 1.0);
     }
-    return vec4<f32>(colour, 1.0);
+    let world = to_world(rest + offset);
+    var out: ModelOut;
+    out.clip = globals.view_proj * vec4<f32>(world, 1.0);
+    out.world = world;
+    out.uv = m.uv;
+    out.layer = select(m.texture, m.layer, m.texture == BLOCK_TYPE_LAYER);
+    out.offset = offset;
+    out.cause = vec3<f32>(0.0);
+    if u32(globals.params.x) == VIEW_CAUSE {
+        out.cause = sample_cause_colour(rest);
+    }
+    out.rest = to_world(rest);
+    out.normal = direction_to_world(m.normal);
+    out.colour = m.colour.rgb;
+    return out;
+}
+
+@vertex
+fn vs_model(m: ModelIn) -> ModelOut {
+    return model_vertex(m);
+}
+
+// Wireframe lines over a model's triangles: drawn a hair nearer than the faces they edge.
+@vertex
+fn vs_model_edge(m: ModelIn) -> ModelOut {
+    var out = model_vertex(m);
+    out.clip.z -= 2e-6 * out.clip.w;
+    return out;
+}
+
+// A unit vector along `v` (zero for a zero vector).
+fn unit_or_zero(v: vec3<f32>) -> vec3<f32> {
+    return v * inverseSqrt(max(dot(v, v), 1e-30));
+}
+
+@fragment
+fn fs_model(in: ModelOut) -> @location(0) vec4<f32> {
+    let own = unit_or_zero(in.normal);
+    // The model's normal, turned as the surface is: by the deformed flat normal less the
+    // flat normal at rest (both from screen-space derivatives, both facing the model's way).
+    var bent = unit_or_zero(cross(dpdx(in.world), dpdy(in.world)));
+    var resting = unit_or_zero(cross(dpdx(in.rest), dpdy(in.rest)));
+    if dot(bent, own) < 0.0 {
+        bent = -bent;
+    }
+    if dot(resting, own) < 0.0 {
+        resting = -resting;
+    }
+    let normal = unit_or_zero(own + bent - resting);
+    let light = light_at(normal);
+    let albedo = textureSample(armour, armour_sampler, in.uv, in.layer).rgb * in.colour;
+    return vec4<f32>(view_colour(albedo, light, in.offset, in.cause, 0.0), 1.0);
+}
+
+@fragment
+fn fs_model_edge(in: ModelOut) -> @location(0) vec4<f32> {
+    return vec4<f32>(WIRE_COLOUR, 1.0);
 }
 
 struct LineIn {
