@@ -1,13 +1,14 @@
 //! Renderer benchmarks on whatever adapter wgpu finds (lavapipe on the project's machines):
 //! frame time at 1280×720 for grids of 10,000 and 100,000 blocks, solid (only the surface is
 //! drawn: hidden faces are culled) and scattered (every block apart: all six faces drawn), and
-//! the bytes uploaded per explosion and per projectile hit. Run with
+//! the bytes uploaded per explosion and per projectile hit; block models (the shipped bevelled
+//! light armour) against cubes on the same solid hull. Run with
 //! `cargo bench --bench render` (`-- --quick` for a short run, `--frames` or `--uploads` for one
 //! half, `-- --blocks N` to add a size:
 //! `scripts/gpu-bench.sh` uses it for 1,000,000 blocks on a real GPU).
 #![allow(missing_docs)]
 
-use dentlab::render::headless::load_assets;
+use dentlab::render::headless::load_assets_with_models;
 use dentlab::render::renderer::world_bounds_m;
 use dentlab::render::{Camera, Gpu, Renderer, View};
 use dentlab::scenario::{BuiltScenario, build_simulation, parse_scenario};
@@ -44,6 +45,16 @@ fn dims(blocks: u64) -> (i64, i64, i64) {
 /// A grid of about `blocks` 1 m blocks as a box `x × y × z`; scattered leaves a 1 m gap
 /// between neighbours.
 fn scene(blocks: u64, scattered: bool, events: &str) -> (BuiltScenario, Renderer, Camera) {
+    scene_drawn(blocks, scattered, events, false)
+}
+
+/// [`scene`], drawn with the shipped block models (`assets/models.ron`) when `models`.
+fn scene_drawn(
+    blocks: u64,
+    scattered: bool,
+    events: &str,
+    models: bool,
+) -> (BuiltScenario, Renderer, Camera) {
     let (x, y, z) = dims(blocks);
     let (step, size) = if scattered { (8, 1.0) } else { (4, 1.0) };
     let mut specs = String::new();
@@ -68,7 +79,9 @@ fn scene(blocks: u64, scattered: bool, events: &str) -> (BuiltScenario, Renderer
     let loaded = parse_scenario(Path::new("bench.ron"), &ron).expect("scenario");
     let mut built = build_simulation(&loaded, None).expect("build");
     dentlab::render::bones::attach(&mut built.sim);
-    let assets = load_assets(&loaded.config, None).expect("assets");
+    let map = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/models.ron");
+    let assets = load_assets_with_models(&loaded.config, None, models.then_some(map.as_path()))
+        .expect("assets");
     let gpu = Gpu::new().expect("a wgpu adapter (install mesa-vulkan-drivers for lavapipe)");
     let r = Renderer::new(gpu, &loaded.config, &assets);
     let (lo, hi) = world_bounds_m(&mut built.sim.world).expect("blocks");
@@ -123,6 +136,48 @@ fn frame_bench(blocks: u64, scattered: bool, samples: usize) {
         (up.bone_bytes + up.quad_bytes) as f64 / 1024.0,
     );
     let _ = setup;
+}
+
+/// Median frame time (sync + draw, no read-back) of a solid grid of `blocks` 1 m blocks, and
+/// the triangles drawn.
+fn solid_frame_ms(blocks: u64, models: bool, samples: usize) -> (f64, u64) {
+    let (mut built, mut r, cam) = scene_drawn(blocks, false, "", models);
+    r.sync(&mut built.sim.world);
+    r.draw(&cam, View::Shaded, size(), 1.0, &[]);
+    let mut draw = Vec::new();
+    for _ in 0..samples {
+        let t = Instant::now();
+        r.sync(&mut built.sim.world);
+        r.draw(&cam, View::Shaded, size(), 1.0, &[]);
+        draw.push(t.elapsed().as_secs_f64());
+    }
+    (median(draw) * 1e3, r.triangle_count())
+}
+
+/// The bevelled light armour model against the cube on the same solid hull, same run.
+fn model_bench(sizes: &[u64], samples: usize) {
+    println!(
+        "\nblock models: solid hulls of the bevelled light armour model (assets/models.ron) \
+         against cubes, same run"
+    );
+    println!(
+        "{:<28} {:>12} {:>9} {:>12} {:>9} {:>7}  target",
+        "scene", "cube tris", "cube ms", "model tris", "model ms", "ratio"
+    );
+    for &n in sizes {
+        let (cube, cube_tris) = solid_frame_ms(n, false, samples);
+        let (model, model_tris) = solid_frame_ms(n, true, samples);
+        let ratio = model / cube;
+        let target = if n <= 10_000 {
+            format!("≤ 2×: {}", if ratio <= 2.0 { "met" } else { "MISSED" })
+        } else {
+            "(report)".into()
+        };
+        println!(
+            "{:<28} {cube_tris:>12} {cube:>9.1} {model_tris:>12} {model:>9.1} {ratio:>6.2}×  {target}",
+            format!("{n} blocks, solid")
+        );
+    }
 }
 
 fn first_grid(built: &mut BuiltScenario) -> bevy_ecs::entity::Entity {
@@ -210,6 +265,9 @@ fn main() {
         }
         frame_bench(n, false, samples);
         frame_bench(n, true, samples);
+    }
+    if !only_uploads {
+        model_bench(&sizes, samples);
     }
     if only_frames {
         return;

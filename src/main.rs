@@ -71,6 +71,10 @@ enum Command {
         /// Start an A/B compare: the same inputs under this configuration file (RON) as B.
         #[arg(long, value_name = "CONFIG")]
         compare: Option<PathBuf>,
+        /// Draw blocks with the models of this model map (RON, docs/rendering.md), over the
+        /// scenario's `models`; reloaded when its files change.
+        #[arg(long, value_name = "MAP")]
+        models: Option<PathBuf>,
     },
     /// Run the built-in headless demo: hit a small hull with every trigger, print what moved.
     Demo {
@@ -125,6 +129,10 @@ enum Command {
         /// Camera target in grid metres, over the scenario's camera.
         #[arg(long, value_name = "X,Y,Z", value_parser = parse_vec3, allow_hyphen_values = true)]
         camera_target: Option<glam::Vec3>,
+        /// With --png, draw blocks with the models of this model map (RON,
+        /// docs/rendering.md), over the scenario's `models`.
+        #[arg(long, value_name = "MAP")]
+        models: Option<PathBuf>,
     },
     /// Run the expectations of every scenario found under PATHS (default: scenarios/).
     Verify {
@@ -452,6 +460,7 @@ fn main() -> ExitCode {
         tool: None,
         tab: None,
         compare: None,
+        models: None,
     };
     match cli.command.unwrap_or(default) {
         Command::Sandbox {
@@ -465,6 +474,7 @@ fn main() -> ExitCode {
             tool,
             tab,
             compare,
+            models,
         } => dentlab::sandbox::run(&dentlab::sandbox::SandboxOptions {
             input,
             journal,
@@ -476,6 +486,7 @@ fn main() -> ExitCode {
             tool,
             tab,
             compare,
+            models,
         }),
         Command::Demo { seed } => {
             print!("{}", run_demo(seed));
@@ -497,6 +508,7 @@ fn main() -> ExitCode {
             view,
             camera_eye,
             camera_target,
+            models,
         } => {
             // A directory, a device or a FIFO is refused before anything reads it.
             if let Err(e) = check_regular_file(&scenario) {
@@ -509,6 +521,7 @@ fn main() -> ExitCode {
                         view,
                         eye: camera_eye,
                         target: camera_target,
+                        models: models.clone(),
                         ..PngOptions::new(file)
                     });
                     return seek_replay(&scenario, n, png.as_ref());
@@ -605,6 +618,7 @@ fn main() -> ExitCode {
                     target: camera_target,
                     ticks,
                     seed,
+                    models,
                     ..PngOptions::new(file)
                 };
                 match render_scenario(&loaded, &opts) {

@@ -688,6 +688,8 @@ pub fn replay_scenario_text(loaded: &LoadedScenario) -> String {
     s.events.clear();
     s.expect.clear();
     s.config_file = None;
+    // Pictures only, and named relative to the scenario: not the replay's to carry.
+    s.models = None;
     s.config = Some(crate::scenario::ConfigSections::all_of(&loaded.config));
     ron::ser::to_string_pretty(&s, ron::ser::PrettyConfig::default()).expect("scenarios serialise")
 }

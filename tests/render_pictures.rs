@@ -153,74 +153,6 @@ fn a_surrounded_destroyed_block_leaves_no_crack_at_any_angle() {
     }
 }
 
-/// Eight views around `target`: four from above, two from below, one straight down, one level.
-fn crack_cameras(target: Vec3) -> Vec<Camera> {
-    [
-        Vec3::new(-4.0, -6.0, 8.0),
-        Vec3::new(9.0, -4.0, 7.0),
-        Vec3::new(8.0, 9.0, 5.0),
-        Vec3::new(-5.0, 8.0, 4.0),
-        Vec3::new(0.1, -0.1, 12.0),
-        Vec3::new(-6.0, -3.0, -4.0),
-        Vec3::new(7.0, 6.0, -5.0),
-        Vec3::new(-7.0, 1.0, 0.0),
-    ]
-    .iter()
-    .map(|&e| Camera { eye: target + e, target, fov_deg: 50.0 })
-    .collect()
-}
-
-/// Background pixels whose eight neighbours are all armour: a T-junction's typical crack.
-fn pinholes(img: &image::RgbaImage) -> usize {
-    let bg = image::Rgba(background());
-    let (w, h) = img.dimensions();
-    let mut n = 0;
-    for y in 1..h - 1 {
-        for x in 1..w - 1 {
-            if *img.get_pixel(x, y) == bg
-                && (0..9)
-                    .filter(|k| *k != 4)
-                    .all(|k| *img.get_pixel(x + k % 3 - 1, y + k / 3 - 1) != bg)
-            {
-                n += 1;
-            }
-        }
-    }
-    n
-}
-
-/// Pixels of `after` that are background although every pixel within 3 of them is armour in
-/// `before` (the intact grid's silhouette, eroded); with how many pixels were checked.
-fn holes_inside(before: &image::RgbaImage, after: &image::RgbaImage) -> (usize, usize) {
-    let bg = image::Rgba(background());
-    let (w, h) = before.dimensions();
-    let inside = |x: i64, y: i64| {
-        (-3..=3).all(|dy: i64| {
-            (-3..=3).all(|dx: i64| {
-                let (px, py) = (x + dx, y + dy);
-                px >= 0
-                    && py >= 0
-                    && px < w as i64
-                    && py < h as i64
-                    && *before.get_pixel(px as u32, py as u32) != bg
-            })
-        })
-    };
-    let (mut covered, mut holes) = (0, 0);
-    for y in 0..h as i64 {
-        for x in 0..w as i64 {
-            if inside(x, y) {
-                covered += 1;
-                if *after.get_pixel(x as u32, y as u32) == bg {
-                    holes += 1;
-                    eprintln!("hole at ({x}, {y})");
-                }
-            }
-        }
-    }
-    (covered, holes)
-}
-
 #[test]
 fn every_view_draws_something_of_its_own() {
     let Some(gpu) = gpu_or_skip("every_view_draws_something_of_its_own") else { return };
@@ -249,27 +181,6 @@ fn every_view_draws_something_of_its_own() {
     // Cause colouring: destruction is red, so reddish pixels appear.
     let reddish = pics[4].pixels().filter(|p| p.0[0] > p.0[1] + 40 && p.0[0] > p.0[2] + 40).count();
     assert!(reddish > 100, "cause view shows {reddish} destruction-red pixels");
-}
-
-/// Compares with `tests/reference/NAME.png`: at most 0.5% of pixels may differ by more than
-/// 24 in a channel (drivers round differently). `DENTLAB_BLESS=1` writes the reference.
-fn check_reference(name: &str, img: &image::RgbaImage) {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/reference")
-        .join(format!("{name}.png"));
-    if std::env::var("DENTLAB_BLESS").is_ok_and(|v| v == "1") {
-        img.save(&path).expect("write reference");
-        eprintln!("blessed {}", path.display());
-        return;
-    }
-    let want = image::open(&path)
-        .unwrap_or_else(|e| panic!("{}: {e} (bless with DENTLAB_BLESS=1)", path.display()))
-        .to_rgba8();
-    assert_eq!(want.dimensions(), img.dimensions(), "{name}: size");
-    let bad = img.pixels().zip(want.pixels()).filter(|(a, b)| diff(a, b) > 24).count();
-    let limit = (img.len() / 4) / 200;
-    let kept = keep(img, &format!("{name}.got.png"));
-    assert!(bad <= limit, "{name}: {bad} pixels differ from {} (got: {kept:?})", path.display());
 }
 
 #[test]

@@ -51,6 +51,8 @@ pub struct PngOptions {
     pub seed: Option<u64>,
     /// Asset folder (default: [`default_asset_dir`]).
     pub assets: Option<PathBuf>,
+    /// A model map, over the scenario's `models` (none: every block a cube).
+    pub models: Option<PathBuf>,
 }
 
 impl PngOptions {
@@ -66,6 +68,7 @@ impl PngOptions {
             ticks: None,
             seed: None,
             assets: None,
+            models: None,
         }
     }
 }
@@ -95,6 +98,24 @@ pub fn load_assets(
     let (names, _) = type_layers(config);
     let dir = dir.map(Path::to_path_buf).unwrap_or_else(default_asset_dir);
     RenderAssets::load(&dir, &names)
+}
+
+/// [`load_assets`], with the models of the map at `models` where one is given.
+pub fn load_assets_with_models(
+    config: &SimulationConfiguration,
+    dir: Option<&Path>,
+    models: Option<&Path>,
+) -> Result<RenderAssets, AssetError> {
+    let assets = load_assets(config, dir)?;
+    match models {
+        Some(map) => assets.with_models(super::model::ModelSet::load(map)?),
+        None => Ok(assets),
+    }
+}
+
+/// The model map a picture of `loaded` uses: `opts.models`, else the scenario's.
+fn models_of(loaded: &LoadedScenario, opts: &PngOptions) -> Option<PathBuf> {
+    opts.models.clone().or_else(|| loaded.models_path())
 }
 
 /// The camera: flags over the scenario's over a three-quarter framing of `bounds`.
@@ -146,7 +167,9 @@ pub fn render_scenario(
     loaded: &LoadedScenario,
     opts: &PngOptions,
 ) -> Result<PngReport, RenderError> {
-    let assets = load_assets(&loaded.config, opts.assets.as_deref())?;
+    let models = models_of(loaded, opts);
+    let assets =
+        load_assets_with_models(&loaded.config, opts.assets.as_deref(), models.as_deref())?;
     let mut built = build_simulation(loaded, opts.seed)?;
     super::bones::attach(&mut built.sim);
     let gpu = Gpu::new()?;
@@ -203,7 +226,9 @@ pub fn render_state(
     sim: &mut dentlab_systems::prelude::Simulation,
     opts: &PngOptions,
 ) -> Result<PngReport, RenderError> {
-    let assets = load_assets(&loaded.config, opts.assets.as_deref())?;
+    let models = models_of(loaded, opts);
+    let assets =
+        load_assets_with_models(&loaded.config, opts.assets.as_deref(), models.as_deref())?;
     let gpu = Gpu::new()?;
     let adapter = format!("{} ({:?}, {:?})", gpu.info.name, gpu.info.backend, gpu.info.device_type);
     let mut renderer = Renderer::new(gpu, &loaded.config, &assets);

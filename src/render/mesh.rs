@@ -757,6 +757,61 @@ mod tests {
         }
     }
 
+    /// The faces of `g` with every block drawn by model 0: (quads, model faces).
+    fn with_models(g: &BlockGrid) -> (Vec<FaceQuad>, Vec<ModelFace>) {
+        let mut cache = FaceCache::with_models();
+        cache.update_looks(g, |_| Look { layer: 0, model: Some(0) });
+        (cache.quads(), cache.model_faces())
+    }
+
+    #[test]
+    fn a_lone_model_block_draws_its_six_faces_by_its_model_and_no_quads() {
+        let g = grid_of(&[(IVec3::new(1, 0, 0), BlockSize::One)]);
+        let (quads, models) = with_models(&g);
+        assert!(quads.is_empty());
+        let faces: Vec<u8> = models.iter().map(|m| m.face).collect();
+        assert_eq!(faces, [0, 1, 2, 3, 4, 5]);
+        // Minimum cell 1 on x: the plane x = 4 crosses it (alignment 1); 0 on y and z.
+        assert!(models.iter().all(|m| m.align == [1, 0, 0] && m.cells == 4));
+    }
+
+    #[test]
+    fn model_faces_between_touching_blocks_are_culled() {
+        let g = grid_of(&[(IVec3::ZERO, BlockSize::One), (IVec3::new(4, 0, 0), BlockSize::One)]);
+        let (quads, models) = with_models(&g);
+        // 6 + 6 faces less the two that touch.
+        assert_eq!((quads.len(), models.len()), (0, 10));
+        assert!(!models.iter().any(|m| m.origin == [0, 0, 0] && m.face == 1));
+        assert!(!models.iter().any(|m| m.origin == [4, 0, 0] && m.face == 0));
+        // Covered on every side: the middle block of 3 × 3 × 3 draws nothing.
+        let mut blocks = Vec::new();
+        for i in 0..27 {
+            blocks.push((IVec3::new(i % 3, i / 3 % 3, i / 9) * 4, BlockSize::One));
+        }
+        let (quads, models) = with_models(&grid_of(&blocks));
+        assert!(quads.is_empty());
+        assert!(!models.iter().any(|m| m.origin == [4, 4, 4]));
+        // Only the surface: 9 faces a side.
+        assert_eq!(models.len(), 6 * 9);
+    }
+
+    #[test]
+    fn a_model_face_partly_covered_is_drawn_flat_with_a_vertex_at_every_cell() {
+        // A 0.5 m block on the +x face of a 1 m one: that face is partly covered, so it is
+        // drawn as its flat quad (one lattice piece, 4 × 4 cells) whose four edges hold a
+        // vertex at each of their 3 inner cells (nibbles 0b111); the small block's −x face is
+        // wholly covered (nothing), its other five faces and the big one's other five are
+        // drawn by the model.
+        let g = grid_of(&[(IVec3::ZERO, BlockSize::One), (IVec3::new(4, 0, 0), BlockSize::Half)]);
+        let (quads, models) = with_models(&g);
+        assert_eq!(quads.len(), 1, "{quads:?}");
+        assert_eq!((quads[0].face(), quads[0].origin), (1, [4, 0, 0]));
+        assert_eq!(quads[0].edges, 0x7777);
+        assert_eq!(models.len(), 10);
+        assert!(!models.iter().any(|m| m.origin == [0, 0, 0] && m.face == 1));
+        assert!(!models.iter().any(|m| m.origin == [4, 0, 0] && m.face == 0));
+    }
+
     #[test]
     fn corners_follow_the_face_tangents() {
         let q = FaceQuad::new(IVec3::new(4, 0, 0), 1, 2, 3, 0, 0, 4, 7);

@@ -252,11 +252,8 @@ pub fn split_model(
 ) -> SplitModel {
     let cuts: [Vec<i32>; 3] = std::array::from_fn(|a| planes(n, align[a]));
     let nf = n as f32;
-    let mut b = Builder {
-        out: SplitModel::default(),
-        index_of: HashMap::new(),
-        edges: Default::default(),
-    };
+    let mut b =
+        Builder { out: SplitModel::default(), index_of: HashMap::new(), edges: Default::default() };
     for t in &model.triangles {
         let face = face_of(t);
         let texture = texture_of(t.texture);

@@ -6,10 +6,10 @@
 //! It only reads the world (and drains its own [`RenderDirty`] log): nothing drawn can change
 //! what is simulated.
 
+use super::assets::Models;
 use super::assets::{RenderAssets, TEXTURE_EDGE};
 use super::bones::{ChunkBox, GpuBones, RenderDirty, chunk_key};
 use super::camera::{Camera, GizmoSize};
-use super::assets::Models;
 use super::mesh::{FaceCache, FaceQuad, Look, MAX_LAYER, ModelFace};
 use super::model_split::{ModelGpuVertex, split_model};
 use super::{Gpu, View};
@@ -516,6 +516,34 @@ impl Renderer {
         self.grids.iter().map(|g| g.quad_count as u64).sum()
     }
 
+    /// Triangles drawn per frame (all grids): two a plain quad, sixteen a split one, and
+    /// each model face's triangles.
+    pub fn triangle_count(&self) -> u64 {
+        let quads = 2 * self.quad_count() + 14 * self.split_quad_count();
+        let models: u64 = self
+            .grids
+            .iter()
+            .flat_map(|g| &g.model_groups)
+            .map(|m| {
+                let tris = self.variants.get(&m.variant).map_or(0, |v| {
+                    let r = &v.triangles[m.face as usize];
+                    (r.end - r.start) / 3
+                });
+                tris as u64 * (m.instances.end - m.instances.start) as u64
+            })
+            .sum();
+        quads + models
+    }
+
+    /// Model faces drawn per frame (all grids).
+    pub fn model_face_count(&self) -> u64 {
+        self.grids
+            .iter()
+            .flat_map(|g| &g.model_groups)
+            .map(|m| (m.instances.end - m.instances.start) as u64)
+            .sum()
+    }
+
     /// Of those, the split ones (drawn as 16-triangle fans).
     pub fn split_quad_count(&self) -> u64 {
         self.grids.iter().map(|g| (g.quad_count - g.plain_count) as u64).sum()
@@ -659,8 +687,9 @@ impl Renderer {
             }
             if g.blocks_seen != grid.generation() {
                 let looks = &self.look_of_kind;
-                g.faces
-                    .update_looks(grid, |b| looks.get(b.kind.0 as usize).copied().unwrap_or_default());
+                g.faces.update_looks(grid, |b| {
+                    looks.get(b.kind.0 as usize).copied().unwrap_or_default()
+                });
                 if let Some(models) = &self.models {
                     let faces = g.faces.model_faces();
                     stats.quad_bytes += upload_model_faces(

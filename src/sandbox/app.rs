@@ -196,6 +196,8 @@ pub struct SandboxApp {
     /// Frame timing (printed at the end of a `--frames` run).
     pub stats: FrameStats,
     first_frame: Option<Instant>,
+    /// The [`super::ui::ModelWatch::version`] the viewports' renderers were made with.
+    models_drawn: u64,
 }
 
 /// The device the viewport draws on: the window's (direct) or one of its own (read-back).
@@ -228,6 +230,7 @@ impl SandboxApp {
             last_time: None,
             stats: FrameStats::default(),
             first_frame: None,
+            models_drawn: 0,
         }
     }
 
@@ -235,10 +238,14 @@ impl SandboxApp {
         vp: &mut Viewport,
         config: &dentlab_components::config::SimulationConfiguration,
         rs: Option<&egui_wgpu::RenderState>,
+        models: Option<&crate::render::model::ModelSet>,
     ) -> Result<(), String> {
         if vp.renderer.is_none() {
             let (gpu, direct) = viewport_gpu(rs)?;
-            let assets = load_assets(config, None).map_err(|e| e.to_string())?;
+            let mut assets = load_assets(config, None).map_err(|e| e.to_string())?;
+            if let Some(set) = models {
+                assets = assets.with_models(set.clone()).map_err(|e| e.to_string())?;
+            }
             let mut r = Renderer::new(gpu, config, &assets);
             r.keep_previous_tick(true);
             // The heatmap's legend is in the tool panel, off the hull (and in screenshots).
@@ -259,12 +266,13 @@ impl SandboxApp {
         config: &dentlab_components::config::SimulationConfiguration,
         shown: Shown,
         stats: &mut FrameStats,
+        models: Option<&crate::render::model::ModelSet>,
     ) -> Result<(), String> {
         let start = Instant::now();
         if vp.renderer.is_none() && vp.failed.as_ref() == Some(&shown) {
             return Ok(());
         }
-        if let Err(e) = Self::renderer_for(vp, config, rs) {
+        if let Err(e) = Self::renderer_for(vp, config, rs, models) {
             vp.failed = Some(shown);
             return Err(e);
         }
@@ -361,8 +369,10 @@ impl SandboxApp {
         {
             ctx.send_viewport_cmd(egui::ViewportCommand::CancelClose);
         }
-        if req.rebuild {
-            // Block definitions may have changed: a new renderer with their textures.
+        if req.rebuild || self.models_drawn != self.ui.models.version {
+            // Block definitions or models may have changed: a new renderer with their
+            // textures and models.
+            self.models_drawn = self.ui.models.version;
             self.a.reset();
             self.b.reset();
         }
@@ -387,6 +397,7 @@ impl SandboxApp {
             &config,
             shown.clone(),
             &mut self.stats,
+            self.ui.models.good.as_ref(),
         ) {
             if self.gpu_error.is_none() {
                 self.ui.status = format!("no picture: {e}");
@@ -415,6 +426,7 @@ impl SandboxApp {
                 &cfg,
                 shown_b,
                 &mut self.stats,
+                self.ui.models.good.as_ref(),
             );
         }
         if let Some(path) = req.screenshot {

@@ -66,6 +66,8 @@ pub struct SandboxOptions {
     pub tab: Option<String>,
     /// Start an A/B compare with this configuration file as B.
     pub compare: Option<PathBuf>,
+    /// Draw blocks with the models of this model map (over the scenario's `models`).
+    pub models: Option<PathBuf>,
 }
 
 /// The default journal folder: `$XDG_DATA_HOME/dentlab/sessions`, else
@@ -165,7 +167,17 @@ pub fn run(opts: &SandboxOptions) -> std::process::ExitCode {
     if let Some(e) = session.journal_error() {
         eprintln!("warning: no journal: {e}");
     }
+    let models = opts.models.clone().or_else(|| ui_models_of(&session));
     let mut ui = ui::SandboxUi::new(session, scenario_path);
+    if let Some(path) = models {
+        match ui::ModelWatch::open(path) {
+            Ok(w) => ui.models = w,
+            Err(e) => {
+                eprintln!("error: {e}");
+                return ExitCode::from(2);
+            }
+        }
+    }
     ui.session.playing = opts.play;
     if let Some(name) = &opts.tool {
         match tools::Tool::ALL.iter().find(|t| t.label().eq_ignore_ascii_case(name)) {
@@ -264,6 +276,7 @@ pub fn headless_fallback(opts: &SandboxOptions) -> std::process::ExitCode {
         opts.screenshot.clone().unwrap_or_else(|| std::env::temp_dir().join("dentlab-sandbox.png"));
     let popts = crate::render::headless::PngOptions {
         seed: opts.seed,
+        models: opts.models.clone(),
         ..crate::render::headless::PngOptions::new(&png)
     };
     match crate::render::headless::render_scenario(&loaded, &popts) {
@@ -284,4 +297,9 @@ pub fn headless_fallback(opts: &SandboxOptions) -> std::process::ExitCode {
         );
     }
     ExitCode::SUCCESS
+}
+
+/// The model map a session's scenario names, if any.
+fn ui_models_of(session: &session::Session) -> Option<PathBuf> {
+    session.loaded.models_path()
 }

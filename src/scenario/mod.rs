@@ -67,6 +67,14 @@ pub struct LoadedScenario {
     pub config: SimulationConfiguration,
 }
 
+impl LoadedScenario {
+    /// The scenario's model map (`models`), resolved against the scenario's folder.
+    pub fn models_path(&self) -> Option<PathBuf> {
+        let file = self.scenario.models.as_ref()?;
+        Some(self.path.parent().unwrap_or(Path::new(".")).join(file))
+    }
+}
+
 /// What a path is when it is not a regular file (`None` for a regular file).
 fn not_a_regular_file(t: &std::fs::FileType) -> Option<&'static str> {
     #[cfg(unix)]

@@ -43,6 +43,10 @@ pub struct Scenario {
     /// Inline configuration sections; each one given replaces the file's (or default) section.
     #[serde(default)]
     pub config: Option<ConfigSections>,
+    /// A model map (RON), relative to the scenario file: the models its pictures draw blocks
+    /// with (docs/rendering.md). Pictures only: the simulation never reads it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub models: Option<String>,
     /// A snapshot file (`dentlab run --save-state`), relative to the scenario file, to start
     /// from instead of building grids: its world, configuration, seed and tick rate are in
     /// force, and the scenario's ticks (events, `ticks`, expectations) count from it. Such a

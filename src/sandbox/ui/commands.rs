@@ -140,6 +140,9 @@ impl SandboxUi {
     }
 
     pub(super) fn poll_files(&mut self) {
+        if let Some(line) = self.models.poll() {
+            self.status = line;
+        }
         if !self.config_path.is_empty() {
             let p = PathBuf::from(&self.config_path);
             let m = mtime(&p);

@@ -233,6 +233,8 @@ pub struct SandboxUi {
     /// The scenario file the session came from (reloaded when edited on disk).
     pub scenario_path: Option<PathBuf>,
     scenario_mtime: Option<SystemTime>,
+    /// The block models the viewports draw with (reloaded when their files change).
+    pub models: ModelWatch,
     last_poll: f64,
     /// The calibration sheet's numbers under the current configuration.
     pub sheet: Vec<SheetEntry>,
@@ -317,6 +319,7 @@ impl SandboxUi {
             config_mtime: None,
             scenario_path,
             scenario_mtime,
+            models: ModelWatch::default(),
             last_poll: 0.0,
             sheet: Vec::new(),
             sheet_of: None,
@@ -560,5 +563,73 @@ impl SandboxUi {
         self.layout.viewport = central.response.rect;
         self.gesture = ctx.input(|i| i.pointer.any_down()) || ctx.memory(|m| m.focused().is_some());
         size
+    }
+}
+
+/// The block models the viewports draw with, followed on disk: a model map and the files it
+/// names. A change that loads replaces the models; one that does not keeps the last good ones
+/// and says why.
+#[derive(Clone, Debug, Default)]
+pub struct ModelWatch {
+    /// The model map (`None`: every block a cube).
+    pub path: Option<PathBuf>,
+    /// The models of the last map that loaded.
+    pub good: Option<crate::render::model::ModelSet>,
+    /// Bumped whenever `good` changes: the viewports make their renderers again.
+    pub version: u64,
+    /// Why the last load failed (the good models stay).
+    pub error: Option<String>,
+    /// The watched files' modification times at the last load.
+    stamp: Vec<Option<SystemTime>>,
+}
+
+impl ModelWatch {
+    /// Loads the map at `path` (a bad one is an error: nothing to keep yet).
+    pub fn open(path: PathBuf) -> Result<Self, crate::render::AssetError> {
+        let set = crate::render::model::ModelSet::load(&path)?;
+        let mut w = Self { path: Some(path), version: 1, ..Self::default() };
+        w.stamp = w.files_stamp(&set);
+        w.good = Some(set);
+        Ok(w)
+    }
+
+    /// The files a model set came from, with their modification times: the map, each model's
+    /// OBJ, the .mtl beside it and its textures.
+    fn files_stamp(&self, set: &crate::render::model::ModelSet) -> Vec<Option<SystemTime>> {
+        let mut files: Vec<PathBuf> = self.path.iter().cloned().collect();
+        for m in &set.models {
+            files.push(m.path.clone());
+            files.push(m.path.with_extension("mtl"));
+            files.extend(m.images.iter().cloned());
+        }
+        files.iter().map(|f| mtime(f)).collect()
+    }
+
+    /// Loads the map again where one of its files changed; returns a status line when it did
+    /// (the reload, or why the last good models stay).
+    pub fn poll(&mut self) -> Option<String> {
+        let path = self.path.clone()?;
+        let now = match &self.good {
+            Some(set) => self.files_stamp(set),
+            None => vec![mtime(&path)],
+        };
+        if now == self.stamp {
+            return None;
+        }
+        self.stamp = now;
+        match crate::render::model::ModelSet::load(&path) {
+            Ok(set) => {
+                self.stamp = self.files_stamp(&set);
+                self.good = Some(set);
+                self.version += 1;
+                self.error = None;
+                Some(format!("models reloaded from {}", path.display()))
+            }
+            Err(e) => {
+                let line = format!("models not reloaded, the last good ones stay: {e}");
+                self.error = Some(e.to_string());
+                Some(line)
+            }
+        }
     }
 }
