@@ -44,6 +44,9 @@ pub struct ModelGpuVertex {
 /// The triangles of one box face of a split model.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct SplitFace {
+    /// Its vertices: a range of [`SplitModel::vertices`] of its own (so that a draw of the
+    /// face runs the vertex shader on its vertices only).
+    pub vertices: std::ops::Range<u32>,
     /// Corners of the triangles: three indices each into [`SplitModel::vertices`].
     pub indices: Vec<u32>,
     /// The triangles' edges, each once: two indices each (the wireframe).
@@ -254,9 +257,36 @@ pub fn split_model(
     let nf = n as f32;
     let mut b =
         Builder { out: SplitModel::default(), index_of: HashMap::new(), edges: Default::default() };
+    // Face by face, each with vertices of its own.
+    let mut by_face: [Vec<&ModelTriangle>; 6] = Default::default();
     for t in &model.triangles {
-        let face = face_of(t);
-        let texture = texture_of(t.texture);
+        by_face[face_of(t)].push(t);
+    }
+    for (face, triangles) in by_face.iter().enumerate() {
+        let first = b.out.vertices.len() as u32;
+        b.index_of.clear();
+        for t in triangles {
+            b.cut_triangle(t, face, texture_of(t.texture), &cuts, nf);
+        }
+        b.out.faces[face].vertices = first..b.out.vertices.len() as u32;
+    }
+    for (f, set) in b.edges.iter().enumerate() {
+        b.out.faces[f].edges = set.iter().flat_map(|&(x, y)| [x, y]).collect();
+    }
+    b.out
+}
+
+impl Builder {
+    /// Cuts triangle `t` of face `face` at the lattice planes `cuts` (cells, per axis) of a
+    /// block of `nf` cells, marks its box edges, and adds the pieces.
+    fn cut_triangle(
+        &mut self,
+        t: &ModelTriangle,
+        face: usize,
+        texture: u32,
+        cuts: &[Vec<i32>; 3],
+        nf: f32,
+    ) {
         let mut pieces = vec![t.corners.iter().map(|v| Corner::of(v, nf)).collect::<Vec<_>>()];
         for (axis, ks) in cuts.iter().enumerate() {
             for &k in ks {
@@ -269,32 +299,47 @@ pub fn split_model(
             }
         }
         for mut poly in pieces {
-            if mark_box_edges(&mut poly, nf) {
-                // Corners in a row along a box edge: fan from the centre, so that no triangle
-                // is a sliver of three corners on one line.
-                let k = poly.len() as f32;
-                let centre = Corner {
-                    p: poly.iter().map(|c| c.p).sum::<Vec3>() / k,
-                    normal: (poly.iter().map(|c| c.normal).sum::<Vec3>() / k)
-                        .normalize_or(poly[0].normal),
-                    uv: poly.iter().map(|c| c.uv).sum::<Vec2>() / k,
-                    colour: poly.iter().map(|c| c.colour).sum::<Vec3>() / k,
-                };
-                for i in 0..poly.len() {
-                    let j = (i + 1) % poly.len();
-                    b.triangle(face, [&centre, &poly[i], &poly[j]], texture);
+            let marked = mark_box_edges(&mut poly, nf);
+            // Corners in a row along a box edge: fan from a corner off every such row, or
+            // else from the centre, so that no triangle is a sliver of three corners on one
+            // line.
+            match fan_apex(&poly).filter(|_| marked).or((!marked).then_some(0)) {
+                Some(apex) => {
+                    let m = poly.len();
+                    for i in 1..m - 1 {
+                        let (j, k) = ((apex + i) % m, (apex + i + 1) % m);
+                        self.triangle(face, [&poly[apex], &poly[j], &poly[k]], texture);
+                    }
                 }
-            } else {
-                for i in 1..poly.len() - 1 {
-                    b.triangle(face, [&poly[0], &poly[i], &poly[i + 1]], texture);
+                None => {
+                    let k = poly.len() as f32;
+                    let centre = Corner {
+                        p: poly.iter().map(|c| c.p).sum::<Vec3>() / k,
+                        normal: (poly.iter().map(|c| c.normal).sum::<Vec3>() / k)
+                            .normalize_or(poly[0].normal),
+                        uv: poly.iter().map(|c| c.uv).sum::<Vec2>() / k,
+                        colour: poly.iter().map(|c| c.colour).sum::<Vec3>() / k,
+                    };
+                    for i in 0..poly.len() {
+                        let j = (i + 1) % poly.len();
+                        self.triangle(face, [&centre, &poly[i], &poly[j]], texture);
+                    }
                 }
             }
         }
     }
-    for (f, set) in b.edges.iter().enumerate() {
-        b.out.faces[f].edges = set.iter().flat_map(|&(x, y)| [x, y]).collect();
-    }
-    b.out
+}
+
+/// A corner of a convex polygon from which a fan has no sliver: every triangle it makes has
+/// an area (a corner on a row of three or more corners in line would not).
+fn fan_apex(poly: &[Corner]) -> Option<usize> {
+    let m = poly.len();
+    (0..m).find(|&apex| {
+        (1..m - 1).all(|i| {
+            let (j, k) = ((apex + i) % m, (apex + i + 1) % m);
+            doubled_area(poly[apex].p, poly[j].p, poly[k].p) > 1e-6
+        })
+    })
 }
 
 #[cfg(test)]

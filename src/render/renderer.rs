@@ -86,6 +86,8 @@ struct VariantGpu {
     indices: wgpu::Buffer,
     triangles: [Range<u32>; 6],
     edges: [Range<u32>; 6],
+    /// Each face's first vertex: its indices count from it.
+    base_vertex: [i32; 6],
 }
 
 /// Instances of one face of one variant.
@@ -933,7 +935,7 @@ impl Renderer {
                         }
                         pass.set_vertex_buffer(0, v.vertices.slice(..));
                         pass.set_index_buffer(v.indices.slice(..), wgpu::IndexFormat::Uint32);
-                        pass.draw_indexed(range, 0, group.instances.clone());
+                        pass.draw_indexed(range, v.base_vertex[f], group.instances.clone());
                     }
                 }
             }
@@ -1333,16 +1335,18 @@ fn variant_gpu(gpu: &Gpu, split: &super::model_split::SplitModel) -> VariantGpu 
     let mut indices: Vec<u32> = Vec::new();
     let mut triangles: [Range<u32>; 6] = Default::default();
     let mut edges: [Range<u32>; 6] = Default::default();
+    // Indices relative to the face's first vertex (drawn with it as the base vertex).
     for (f, face) in split.faces.iter().enumerate() {
         let start = indices.len() as u32;
-        indices.extend(&face.indices);
+        indices.extend(face.indices.iter().map(|i| i - face.vertices.start));
         triangles[f] = start..indices.len() as u32;
     }
     for (f, face) in split.faces.iter().enumerate() {
         let start = indices.len() as u32;
-        indices.extend(&face.edges);
+        indices.extend(face.edges.iter().map(|i| i - face.vertices.start));
         edges[f] = start..indices.len() as u32;
     }
+    let base_vertex = split.faces.each_ref().map(|f| f.vertices.start as i32);
     if indices.is_empty() {
         indices.push(0);
     }
@@ -1360,7 +1364,7 @@ fn variant_gpu(gpu: &Gpu, split: &super::model_split::SplitModel) -> VariantGpu 
         contents: bytemuck::cast_slice(&indices),
         usage: wgpu::BufferUsages::INDEX,
     });
-    VariantGpu { vertices, indices, triangles, edges }
+    VariantGpu { vertices, indices, triangles, edges, base_vertex }
 }
 
 /// A 2×2 box filter of a square RGBA8 image of edge `edge`.
