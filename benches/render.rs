@@ -2,7 +2,8 @@
 //! frame time at 1280×720 for grids of 10,000 and 100,000 blocks, solid (only the surface is
 //! drawn: hidden faces are culled) and scattered (every block apart: all six faces drawn), and
 //! the bytes uploaded per explosion and per projectile hit; block models (the shipped bevelled
-//! light armour) against cubes on the same solid hull. Run with
+//! light armour, or the map `DENTLAB_BENCH_MODELS` names) against cubes on the same solid
+//! hull. Run with
 //! `cargo bench --bench render` (`-- --quick` for a short run, `--frames` or `--uploads` for one
 //! half, `-- --blocks N` to add a size:
 //! `scripts/gpu-bench.sh` uses it for 1,000,000 blocks on a real GPU).
@@ -79,7 +80,9 @@ fn scene_drawn(
     let loaded = parse_scenario(Path::new("bench.ron"), &ron).expect("scenario");
     let mut built = build_simulation(&loaded, None).expect("build");
     dentlab::render::bones::attach(&mut built.sim);
-    let map = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/models.ron");
+    let map = std::env::var_os("DENTLAB_BENCH_MODELS")
+        .map(std::path::PathBuf::from)
+        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/models.ron"));
     let assets = load_assets_with_models(&loaded.config, None, models.then_some(map.as_path()))
         .expect("assets");
     let gpu = Gpu::new().expect("a wgpu adapter (install mesa-vulkan-drivers for lavapipe)");

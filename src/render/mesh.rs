@@ -106,7 +106,7 @@ fn cuts(lo: i32, hi: i32) -> Vec<i32> {
 
 /// Appends the visible quads of `block` to `out`; `layer` is its texture layer.
 pub fn block_quads(grid: &BlockGrid, block: &Block, layer: u32, out: &mut Vec<FaceQuad>) {
-    block_faces(grid, block, Look { layer, model: None }, false, out, &mut Vec::new());
+    block_faces(grid, block, Look { layer, model: None }, out, &mut Vec::new());
 }
 
 /// How a block is drawn: its texture layer and its model, if it has one.
@@ -131,6 +131,11 @@ pub struct ModelFace {
     pub align: [u8; 3],
     /// The face: `axis·2 + positive`.
     pub face: u8,
+    /// Where neighbours' block ends lie inside the face's four box edges (the edge at
+    /// `v = 0`, at `u = n`, at `v = n`, at `u = 0`; bit `i`: `i + 1` cells from the edge's low
+    /// end; lattice points, where every face has a vertex, left out): the model gets a vertex
+    /// there, as a face quad gets its T-junction marks.
+    pub marks: [u16; 4],
     /// The block's minimum cell.
     pub origin: [i32; 3],
     /// Texture layer of its type.
@@ -155,20 +160,39 @@ fn face_exposed(grid: &BlockGrid, block: &Block, axis: usize, positive: bool) ->
     true
 }
 
-/// Every inner point of an edge of `len` cells, as an edge nibble.
-fn every_cell(len: i32) -> u32 {
-    (1u32 << (len - 1).clamp(0, 4)) - 1
+/// The marks of a model face's four box edges ([`ModelFace::marks`]).
+fn model_face_marks(grid: &BlockGrid, block: &Block, axis: usize, positive: bool) -> [u16; 4] {
+    let n = block.size.cells();
+    let lo = block.min;
+    let (u, v) = ((axis + 1) % 3, (axis + 2) % 3);
+    let plane = if positive { lo[axis] + n } else { lo[axis] };
+    let (inside, outside) = if positive { (plane - 1, plane) } else { (plane, plane - 1) };
+    let layers = [inside, outside];
+    let (su, sv) = ((lo[u], lo[u] + n), (lo[v], lo[v] + n));
+    let raw = [
+        (t_junctions(grid, axis, layers, u, su, v, (lo[v] - 1, lo[v])), u),
+        (t_junctions(grid, axis, layers, v, sv, u, (lo[u] + n, lo[u] + n - 1)), v),
+        (t_junctions(grid, axis, layers, u, su, v, (lo[v] + n, lo[v] + n - 1)), u),
+        (t_junctions(grid, axis, layers, v, sv, u, (lo[u] - 1, lo[u])), v),
+    ];
+    raw.map(|(mask, e)| {
+        // Lattice points are vertices of every face already (models are cut there).
+        let mut m = mask;
+        for i in 0..n - 1 {
+            if (lo[e] + i + 1).rem_euclid(CELLS_PER_BONE) == 0 {
+                m &= !(1 << i);
+            }
+        }
+        m as u16
+    })
 }
 
 /// Appends the visible faces of `block`: quads to `quads`, and for a block with a model, its
-/// wholly exposed faces to `models` (those get no quads). With `every_cell_marks` (a grid
-/// drawn with models), every quad edge holds a vertex at each cell point along it, as the
-/// models' box edges do, so flat faces and model faces meet vertex for vertex.
+/// wholly exposed faces to `models` (those get no quads).
 pub fn block_faces(
     grid: &BlockGrid,
     block: &Block,
     look: Look,
-    every_cell_marks: bool,
     quads: &mut Vec<FaceQuad>,
     models: &mut Vec<ModelFace>,
 ) {
@@ -189,6 +213,7 @@ pub fn block_faces(
                     cells: n as u8,
                     align: super::model_split::alignment(lo, n),
                     face: (axis * 2) as u8 + positive as u8,
+                    marks: model_face_marks(grid, block, axis, positive),
                     origin: lo.to_array(),
                     layer,
                 });
@@ -243,13 +268,6 @@ pub fn block_faces(
                         n as u32,
                         layer,
                     );
-                    if every_cell_marks {
-                        let (lu, lv) = (u1 - u0, v1 - v0);
-                        edges = every_cell(lu)
-                            | every_cell(lv) << 4
-                            | every_cell(lu) << 8
-                            | every_cell(lv) << 12;
-                    }
                     q.edges = edges;
                     out.push(q);
                 }
@@ -342,19 +360,11 @@ fn block_order(b: &Block) -> [i32; 3] {
 #[derive(Clone, Debug, Default)]
 pub struct FaceCache {
     regions: BTreeMap<[i32; 3], Region>,
-    /// Mark every cell point on quad edges ([`block_faces`]): the grid is drawn with models.
-    every_cell_marks: bool,
     /// The change log and generation the lists were last brought up to.
     seen: Option<(u64, u64)>,
 }
 
 impl FaceCache {
-    /// An empty cache for a grid drawn with models: quads are marked at every cell point
-    /// ([`block_faces`]).
-    pub fn with_models() -> Self {
-        Self { every_cell_marks: true, ..Self::default() }
-    }
-
     /// Brings the lists up to date with `grid`; returns how many blocks' quads were rebuilt.
     /// `layer_of` gives a block's texture layer.
     pub fn update(&mut self, grid: &BlockGrid, layer_of: impl Fn(&Block) -> u32) -> usize {
@@ -444,8 +454,7 @@ impl FaceCache {
             let b = r.blocks[i];
             r.quads[i].clear();
             r.models[i].clear();
-            let marks = self.every_cell_marks;
-            block_faces(grid, &b, layer_of(&b), marks, &mut r.quads[i], &mut r.models[i]);
+            block_faces(grid, &b, layer_of(&b), &mut r.quads[i], &mut r.models[i]);
         }
         Some(rebuilt)
     }
@@ -470,7 +479,7 @@ impl FaceCache {
             for ((b, q), m) in r.blocks.iter().zip(&mut r.quads).zip(&mut r.models) {
                 q.clear();
                 m.clear();
-                block_faces(grid, b, layer_of(b), self.every_cell_marks, q, m);
+                block_faces(grid, b, layer_of(b), q, m);
             }
             rebuilt += r.blocks.len();
         }
@@ -759,7 +768,7 @@ mod tests {
 
     /// The faces of `g` with every block drawn by model 0: (quads, model faces).
     fn with_models(g: &BlockGrid) -> (Vec<FaceQuad>, Vec<ModelFace>) {
-        let mut cache = FaceCache::with_models();
+        let mut cache = FaceCache::default();
         cache.update_looks(g, |_| Look { layer: 0, model: Some(0) });
         (cache.quads(), cache.model_faces())
     }
@@ -796,20 +805,34 @@ mod tests {
     }
 
     #[test]
-    fn a_model_face_partly_covered_is_drawn_flat_with_a_vertex_at_every_cell() {
-        // A 0.5 m block on the +x face of a 1 m one: that face is partly covered, so it is
-        // drawn as its flat quad (one lattice piece, 4 × 4 cells) whose four edges hold a
-        // vertex at each of their 3 inner cells (nibbles 0b111); the small block's −x face is
-        // wholly covered (nothing), its other five faces and the big one's other five are
-        // drawn by the model.
+    fn a_model_face_partly_covered_is_drawn_flat_and_model_edges_mark_neighbours_ends() {
+        // A 0.5 m block on the +x face of a 1 m one, flush with its y = 0 and z = 0 edges:
+        // that face is partly covered, so it is drawn as its flat quad (one lattice piece,
+        // 4 × 4 cells) with the small block's corner marked 2 cells along its y = 0 and z = 0
+        // edges (bit 1 of the first and fourth nibbles), as for cubes; the small block's −x
+        // face is wholly covered (nothing); the other ten faces are drawn by the model.
         let g = grid_of(&[(IVec3::ZERO, BlockSize::One), (IVec3::new(4, 0, 0), BlockSize::Half)]);
         let (quads, models) = with_models(&g);
         assert_eq!(quads.len(), 1, "{quads:?}");
         assert_eq!((quads[0].face(), quads[0].origin), (1, [4, 0, 0]));
-        assert_eq!(quads[0].edges, 0x7777);
+        assert_eq!(quads[0].edges, 0b10 | 0b10 << 12);
         assert_eq!(models.len(), 10);
         assert!(!models.iter().any(|m| m.origin == [0, 0, 0] && m.face == 1));
         assert!(!models.iter().any(|m| m.origin == [4, 0, 0] && m.face == 0));
+        // The big block's −y face (tangents z, x): its edge at x = 4 (the third, `v = n`,
+        // along z) meets the small block's end 2 cells up: bit 1.
+        let front = models.iter().find(|m| m.origin == [0, 0, 0] && m.face == 2).unwrap();
+        assert_eq!(front.marks, [0, 0, 0b10, 0]);
+        // Its bottom (tangents x, y): the edge at x = 4 (`u = n`, along y) meets the small
+        // block's end 2 cells along: bit 1 of the second edge. Its top's edges (at z = 4)
+        // meet nothing.
+        let bottom = models.iter().find(|m| m.origin == [0, 0, 0] && m.face == 4).unwrap();
+        assert_eq!(bottom.marks, [0, 0b10, 0, 0]);
+        let top = models.iter().find(|m| m.origin == [0, 0, 0] && m.face == 5).unwrap();
+        assert_eq!(top.marks, [0; 4]);
+        // Two equal neighbours mark nothing.
+        let g = grid_of(&[(IVec3::ZERO, BlockSize::One), (IVec3::new(4, 0, 0), BlockSize::One)]);
+        assert!(with_models(&g).1.iter().all(|m| m.marks == [0; 4]));
     }
 
     #[test]

@@ -6,10 +6,12 @@
 //! crosses the block (which planes depends on the block's size and on its minimum cell modulo
 //! 4, its *alignment*), and every piece lies in one lattice cell.
 //!
-//! Each piece is also given a vertex at every cell point of the block's box edges it runs
-//! along, so that wherever two faces meet along a box edge — of this block, or of a neighbour
-//! of any size, drawn as a model or as flat face quads marked the same way — they share every
-//! vertex and stay closed under any deformation.
+//! A piece that runs along one of its face's box edges is also given a vertex wherever a
+//! neighbouring block ends inside that edge (the marks face quads get for T-junctions,
+//! `mesh::ModelFace::marks`): so wherever two faces meet along a box edge — of this block, or
+//! of a neighbour of any size, drawn as a model or as face quads — they share every vertex and
+//! stay closed under any deformation. A model's own box-edge vertices must be its box's
+//! corners (docs/rendering.md).
 //!
 //! Triangles are grouped by the box face they belong to (the face whose pyramid from the box
 //! centre holds the triangle's centroid): the renderer draws a face's triangles only where that
@@ -177,24 +179,43 @@ fn along_box_edge(a: Vec3, b: Vec3, n: f32) -> Option<usize> {
     if fixed.len() == 2 { (0..3).find(|i| !fixed.contains(i)) } else { None }
 }
 
-/// Inserts a corner at every whole cell strictly inside each polygon edge that runs along a
-/// box edge; returns whether any was inserted.
-fn mark_box_edges(poly: &mut Vec<Corner>, n: f32) -> bool {
+/// Inserts a corner at each marked point strictly inside every polygon edge that runs along
+/// one of face `face`'s four box edges (`marks`, as [`crate::render::mesh::ModelFace::marks`]);
+/// returns whether any was inserted.
+fn mark_box_edges(poly: &mut Vec<Corner>, n: f32, face: usize, marks: [u16; 4]) -> bool {
+    if marks == [0; 4] {
+        return false;
+    }
+    let axis = face / 2;
+    let plane = if face % 2 == 1 { n } else { 0.0 };
+    let (u, v) = ((axis + 1) % 3, (axis + 2) % 3);
     let mut out = Vec::with_capacity(poly.len());
     let mut inserted = false;
     for (i, a) in poly.iter().enumerate() {
         let b = &poly[(i + 1) % poly.len()];
         out.push(*a);
-        let Some(axis) = along_box_edge(a.p, b.p, n) else { continue };
-        let (lo, hi) = (a.p[axis].min(b.p[axis]), a.p[axis].max(b.p[axis]));
-        let mut cells: Vec<f32> =
-            ((lo.floor() as i32 + 1)..=(hi.ceil() as i32 - 1)).map(|c| c as f32).collect();
-        cells.retain(|&c| c > lo && c < hi);
-        if a.p[axis] > b.p[axis] {
-            cells.reverse();
+        let Some(e) = along_box_edge(a.p, b.p, n) else { continue };
+        if a.p[axis] != plane || e == axis {
+            continue;
         }
-        for c in cells {
-            out.push(Corner::on_plane(a, b, axis, c));
+        // Which of the face's edges: along u at v = 0 or n, along v at u = n or 0.
+        let edge = match (e == u, if e == u { a.p[v] } else { a.p[u] } == 0.0) {
+            (true, true) => 0,
+            (false, false) => 1,
+            (true, false) => 2,
+            (false, true) => 3,
+        };
+        let (lo, hi) = (a.p[e].min(b.p[e]), a.p[e].max(b.p[e]));
+        let mut points: Vec<f32> = (0..16)
+            .filter(|bit| marks[edge] >> bit & 1 == 1)
+            .map(|bit| (bit + 1) as f32)
+            .filter(|&c| c > lo && c < hi)
+            .collect();
+        if a.p[e] > b.p[e] {
+            points.reverse();
+        }
+        for c in points {
+            out.push(Corner::on_plane(a, b, e, c));
             inserted = true;
         }
     }
@@ -245,12 +266,39 @@ impl Builder {
     }
 }
 
-/// Cuts `model` for blocks of `n` cells with alignment `align` ([`alignment`]);
-/// `texture_of` gives the layer of a triangle's texture.
+/// Cuts face `face` of `model` for blocks of `n` cells with alignment `align`
+/// ([`alignment`]), with a vertex at each of `marks`' points of its box edges; `texture_of`
+/// gives the layer of a triangle's texture. Only that face of the result has triangles.
+pub fn split_face(
+    model: &BlockModel,
+    n: i32,
+    align: [u8; 3],
+    face: usize,
+    marks: [u16; 4],
+    texture_of: impl Fn(ModelTexture) -> u32,
+) -> SplitModel {
+    let mut all = [[0; 4]; 6];
+    all[face] = marks;
+    split_faces(model, n, align, Some(face), all, texture_of)
+}
+
+/// Cuts every face of `model` (as [`split_face`]; `marks` per face).
 pub fn split_model(
     model: &BlockModel,
     n: i32,
     align: [u8; 3],
+    marks: [[u16; 4]; 6],
+    texture_of: impl Fn(ModelTexture) -> u32,
+) -> SplitModel {
+    split_faces(model, n, align, None, marks, texture_of)
+}
+
+fn split_faces(
+    model: &BlockModel,
+    n: i32,
+    align: [u8; 3],
+    only: Option<usize>,
+    marks: [[u16; 4]; 6],
     texture_of: impl Fn(ModelTexture) -> u32,
 ) -> SplitModel {
     let cuts: [Vec<i32>; 3] = std::array::from_fn(|a| planes(n, align[a]));
@@ -263,10 +311,13 @@ pub fn split_model(
         by_face[face_of(t)].push(t);
     }
     for (face, triangles) in by_face.iter().enumerate() {
+        if only.is_some_and(|f| f != face) {
+            continue;
+        }
         let first = b.out.vertices.len() as u32;
         b.index_of.clear();
         for t in triangles {
-            b.cut_triangle(t, face, texture_of(t.texture), &cuts, nf);
+            b.cut_triangle(t, face, texture_of(t.texture), &cuts, nf, marks[face]);
         }
         b.out.faces[face].vertices = first..b.out.vertices.len() as u32;
     }
@@ -278,7 +329,7 @@ pub fn split_model(
 
 impl Builder {
     /// Cuts triangle `t` of face `face` at the lattice planes `cuts` (cells, per axis) of a
-    /// block of `nf` cells, marks its box edges, and adds the pieces.
+    /// block of `nf` cells, marks its box edges (`marks`), and adds the pieces.
     fn cut_triangle(
         &mut self,
         t: &ModelTriangle,
@@ -286,6 +337,7 @@ impl Builder {
         texture: u32,
         cuts: &[Vec<i32>; 3],
         nf: f32,
+        marks: [u16; 4],
     ) {
         let mut pieces = vec![t.corners.iter().map(|v| Corner::of(v, nf)).collect::<Vec<_>>()];
         for (axis, ks) in cuts.iter().enumerate() {
@@ -299,7 +351,7 @@ impl Builder {
             }
         }
         for mut poly in pieces {
-            let marked = mark_box_edges(&mut poly, nf);
+            let marked = mark_box_edges(&mut poly, nf, face, marks);
             // Corners in a row along a box edge: fan from a corner off every such row, or
             // else from the centre, so that no triangle is a sliver of three corners on one
             // line.
@@ -443,7 +495,7 @@ mod tests {
             for r in 0..4 {
                 let min = IVec3::new(r, (r + 1) % 4, (r + 2) % 4);
                 let a = alignment(min, n);
-                let s = split_model(&m, n, a, |_| BLOCK_TYPE_LAYER);
+                let s = split_model(&m, n, a, [[0; 4]; 6], |_| BLOCK_TYPE_LAYER);
                 check_pieces(&s, n, a, min);
                 // Each face keeps its area: n × n cells.
                 for f in 0..6 {
@@ -455,26 +507,30 @@ mod tests {
     }
 
     #[test]
-    fn box_edges_get_a_vertex_at_every_cell() {
-        // A 2.5 m cube on the lattice: the top face's edge at y = 0 runs x 0..10; its
-        // vertices there are at every cell 0, 1, …, 10 (11 points).
-        let s = split_model(&cube(), 10, [0, 0, 0], |_| BLOCK_TYPE_LAYER);
-        let mut xs: Vec<i32> = s
-            .face_triangles(5)
-            .flatten()
-            .filter(|p| p.y == 0.0 && p.z == 10.0)
-            .map(|p| p.x as i32)
-            .collect();
-        xs.sort();
-        xs.dedup();
-        assert_eq!(xs, (0..=10).collect::<Vec<_>>());
-        // Every vertex on a box edge is a whole cell.
-        for p in s.vertices.iter().map(|v| Vec3::from_array(v.position)) {
-            let on = |x: f32| x == 0.0 || x == 10.0;
-            if (0..3).filter(|&i| on(p[i])).count() >= 2 {
-                assert_eq!(p, p.round(), "{p}");
-            }
-        }
+    fn box_edges_get_a_vertex_at_each_marked_point_and_nowhere_else() {
+        // A 2.5 m cube on the lattice, its top (face 5: tangents x, y) marked at 1 and 9 cells
+        // along its first edge (y = 0, along x: bits 0 and 8): that edge's vertices are the
+        // corners 0 and 10, the lattice points 4 and 8, and the marks 1 and 9.
+        let s = split_face(&cube(), 10, [0, 0, 0], 5, [1 | 1 << 8, 0, 0, 0], |_| BLOCK_TYPE_LAYER);
+        let on_edge = |y: f32| {
+            let mut xs: Vec<i32> = s
+                .face_triangles(5)
+                .flatten()
+                .filter(|p| p.y == y && p.z == 10.0)
+                .map(|p| p.x as i32)
+                .collect();
+            xs.sort();
+            xs.dedup();
+            xs
+        };
+        assert_eq!(on_edge(0.0), [0, 1, 4, 8, 9, 10]);
+        // The opposite edge, unmarked: corners and lattice points only.
+        assert_eq!(on_edge(10.0), [0, 4, 8, 10]);
+        // The face keeps its area, 10 × 10 cells; no other face is cut.
+        assert!((area(s.face_triangles(5)) - 100.0).abs() < 1e-3);
+        assert!((0..5).all(|f| s.faces[f].indices.is_empty()));
+        // Vertices on the marked edge are whole cells.
+        assert!(s.vertices.iter().all(|v| v.position[1] != 0.0 || v.position[0].fract() == 0.0));
     }
 
     #[test]
@@ -485,7 +541,7 @@ mod tests {
             tri([0., 0., 1.], [1., 0., 1.], [1., 1., 1.]),
             tri([0., 0., 1.], [1., 1., 1.], [0., 1., 1.]),
         ]);
-        let s = split_model(&m, 4, [2, 2, 0], |_| BLOCK_TYPE_LAYER);
+        let s = split_model(&m, 4, [2, 2, 0], [[0; 4]; 6], |_| BLOCK_TYPE_LAYER);
         let on_diagonal: BTreeSet<[u32; 3]> = s
             .vertices
             .iter()
@@ -504,7 +560,7 @@ mod tests {
         t.corners[0].uv = Vec2::new(0.0, 0.0);
         t.corners[1].uv = Vec2::new(1.0, 0.0);
         t.corners[2].uv = Vec2::new(1.0, 1.0);
-        let s = split_model(&model(vec![t]), 4, [2, 0, 0], |_| 7);
+        let s = split_model(&model(vec![t]), 4, [2, 0, 0], [[0; 4]; 6], |_| 7);
         // The cut x = 2 (half way) meets the edge (0,0)–(4,0) at (2, 0): u = 0.5.
         let mid = s.vertices.iter().find(|v| v.position == [2.0, 0.0, 4.0]).unwrap();
         assert_eq!(mid.uv, [0.5, 0.0]);

@@ -11,7 +11,7 @@ use super::assets::{RenderAssets, TEXTURE_EDGE};
 use super::bones::{ChunkBox, GpuBones, RenderDirty, chunk_key};
 use super::camera::{Camera, GizmoSize};
 use super::mesh::{FaceCache, FaceQuad, Look, MAX_LAYER, ModelFace};
-use super::model_split::{ModelGpuVertex, split_model};
+use super::model_split::{ModelGpuVertex, split_face};
 use super::{Gpu, View};
 use bevy_ecs::prelude::*;
 use bytemuck::Zeroable;
@@ -64,6 +64,9 @@ struct GridGpu {
     bones: GpuBones,
     /// Faces drawn by models: one instance per block face, grouped by what draws them.
     model_instances: Option<wgpu::Buffer>,
+    /// An upper bound of the length of any bone offset uploaded (metres): how far a face
+    /// may have moved from rest.
+    offset_bound_m: f32,
     /// The groups: variant, face, instances.
     model_groups: Vec<ModelGroup>,
     /// The grid's placement as the shader's `Placement` (written when it changes).
@@ -76,25 +79,28 @@ struct GridGpu {
     last_dirty: BTreeSet<[i32; 3]>,
 }
 
-/// Which cut of which model: (model, block edge in cells, alignment).
-type VariantKey = (u16, u8, [u8; 3]);
+/// Which cut of which model's face: (model, block edge in cells, alignment, face, edge
+/// marks).
+type VariantKey = (u16, u8, [u8; 3], u8, [u16; 4]);
 
-/// A model cut for one size and alignment, on the GPU.
+/// One face of a model cut for one size, alignment and set of edge marks, on the GPU.
 struct VariantGpu {
     vertices: wgpu::Buffer,
-    /// Every face's triangle indices, then every face's edge indices.
+    /// The triangle indices, then the edge indices.
     indices: wgpu::Buffer,
-    triangles: [Range<u32>; 6],
-    edges: [Range<u32>; 6],
-    /// Each face's first vertex: its indices count from it.
-    base_vertex: [i32; 6],
+    triangles: Range<u32>,
+    edges: Range<u32>,
 }
 
-/// Instances of one face of one variant.
+/// Instances of one variant.
 struct ModelGroup {
     variant: VariantKey,
-    face: u8,
     instances: Range<u32>,
+    /// How far behind its faces (grid metres, along the face's axis) a block of the group
+    /// reaches: the smallest block minimum for faces looking up the axis, the largest block
+    /// maximum for faces looking down it. An eye beyond that (by more than the bones move)
+    /// sees none of the group's triangles: the group is not drawn.
+    reach_m: f32,
 }
 
 /// One block face drawn by a model, as the GPU reads it.
@@ -195,6 +201,8 @@ pub struct Renderer {
     targets_made: u64,
     /// Pictures drawn so far ([`Self::draws`]).
     draws: u64,
+    /// Triangles in the last picture ([`Self::triangle_count`]).
+    drawn_triangles: u64,
 }
 
 /// The distinct type names of a configuration's block definitions, in first-seen order, and
@@ -482,6 +490,7 @@ impl Renderer {
             content_version: 0,
             targets_made: 0,
             draws: 0,
+            drawn_triangles: 0,
         }
     }
 
@@ -518,23 +527,10 @@ impl Renderer {
         self.grids.iter().map(|g| g.quad_count as u64).sum()
     }
 
-    /// Triangles drawn per frame (all grids): two a plain quad, sixteen a split one, and
-    /// each model face's triangles.
+    /// Triangles in the last picture (all grids): two a plain quad, sixteen a split one, and
+    /// the triangles of each model face drawn (groups facing away from the eye are not).
     pub fn triangle_count(&self) -> u64 {
-        let quads = 2 * self.quad_count() + 14 * self.split_quad_count();
-        let models: u64 = self
-            .grids
-            .iter()
-            .flat_map(|g| &g.model_groups)
-            .map(|m| {
-                let tris = self.variants.get(&m.variant).map_or(0, |v| {
-                    let r = &v.triangles[m.face as usize];
-                    (r.end - r.start) / 3
-                });
-                tris as u64 * (m.instances.end - m.instances.start) as u64
-            })
-            .sum();
-        quads + models
+        self.drawn_triangles
     }
 
     /// Model faces drawn per frame (all grids).
@@ -659,12 +655,9 @@ impl Renderer {
                         entity,
                         id,
                         blocks_seen: u64::MAX,
-                        faces: if self.models.is_some() {
-                            FaceCache::with_models()
-                        } else {
-                            FaceCache::default()
-                        },
+                        faces: FaceCache::default(),
                         model_instances: None,
+                        offset_bound_m: offset_bound(bones, &all),
                         model_groups: Vec::new(),
                         quads: None,
                         quad_count: 0,
@@ -747,6 +740,7 @@ impl Renderer {
                 }
                 stats.bone_chunks += chunks.len() as u64;
                 stats.bone_bytes += g.bones.upload(&self.gpu.queue, bones, &chunks);
+                g.offset_bound_m = g.offset_bound_m.max(offset_bound(bones, &chunks));
             }
         }
         if changed || stats != UploadStats::default() {
@@ -894,6 +888,7 @@ impl Renderer {
                 multiview_mask: None,
             });
             pass.set_bind_group(0, &self.globals_bg, &[]);
+            let mut triangles = 2 * self.quad_count() + 14 * self.split_quad_count();
             for (pipeline, split) in [(&self.strip_pipeline, false), (&self.face_pipeline, true)] {
                 pass.set_pipeline(pipeline);
                 for g in &self.grids {
@@ -926,19 +921,37 @@ impl Renderer {
                     }
                     pass.set_bind_group(1, &g.bind_group, &[]);
                     pass.set_vertex_buffer(1, inst.slice(..));
+                    // The eye in the grid's metres.
+                    let m = g.placed.rotation.matrix();
+                    let rel = camera.eye - g.placed.translation_m;
+                    let eye = Vec3::from_array(m.map(|c| Vec3::from_array(c).dot(rel)));
+                    let margin = 2.0 * g.offset_bound_m + 0.01;
                     for group in &g.model_groups {
+                        let face = group.variant.3;
+                        let along = eye[(face / 2) as usize];
+                        let behind = if face % 2 == 1 {
+                            along < group.reach_m - margin
+                        } else {
+                            along > group.reach_m + margin
+                        };
+                        if behind {
+                            continue;
+                        }
                         let Some(v) = self.variants.get(&group.variant) else { continue };
-                        let f = group.face as usize;
-                        let range = if edges { v.edges[f].clone() } else { v.triangles[f].clone() };
+                        let range = if edges { v.edges.clone() } else { v.triangles.clone() };
                         if range.is_empty() {
                             continue;
                         }
                         pass.set_vertex_buffer(0, v.vertices.slice(..));
                         pass.set_index_buffer(v.indices.slice(..), wgpu::IndexFormat::Uint32);
-                        pass.draw_indexed(range, v.base_vertex[f], group.instances.clone());
+                        if !edges {
+                            triangles += (range.len() / 3 * group.instances.len()) as u64;
+                        }
+                        pass.draw_indexed(range, 0, group.instances.clone());
                     }
                 }
             }
+            self.drawn_triangles = triangles;
             if let Some(b) = &line_buf {
                 pass.set_pipeline(&self.line_pipeline);
                 pass.set_bind_group(0, &self.globals_bg, &[]);
@@ -1298,19 +1311,32 @@ fn upload_model_faces(
     groups.clear();
     let mut instances = Vec::with_capacity(faces.len());
     for (i, f) in faces.iter().enumerate() {
-        let variant = (f.model, f.cells, f.align);
+        let variant = (f.model, f.cells, f.align, f.face, f.marks);
         let start = i as u32;
+        let axis = (f.face / 2) as usize;
+        let cell = dentlab_components::block::CELL_SIZE_M;
+        let reach_m = if f.face % 2 == 1 {
+            f.origin[axis] as f32 * cell
+        } else {
+            (f.origin[axis] + f.cells as i32) as f32 * cell
+        };
         match groups.last_mut() {
-            Some(g) if g.variant == variant && g.face == f.face => g.instances.end = start + 1,
-            _ => groups.push(ModelGroup { variant, face: f.face, instances: start..start + 1 }),
+            Some(g) if g.variant == variant => {
+                g.instances.end = start + 1;
+                g.reach_m =
+                    if f.face % 2 == 1 { g.reach_m.min(reach_m) } else { g.reach_m.max(reach_m) };
+            }
+            _ => groups.push(ModelGroup { variant, instances: start..start + 1, reach_m }),
         }
         instances.push(ModelInstance { origin: f.origin, layer: f.layer });
         variants.entry(variant).or_insert_with(|| {
             let m = f.model as usize;
-            let split = split_model(&models.set.models[m], f.cells as i32, f.align, |t| {
+            let face = f.face as usize;
+            let model = &models.set.models[m];
+            let split = split_face(model, f.cells as i32, f.align, face, f.marks, |t| {
                 models.layer_of(m, t)
             });
-            variant_gpu(gpu, &split)
+            variant_gpu(gpu, &split, face)
         });
     }
     let bytes: &[u8] = bytemuck::cast_slice(&instances);
@@ -1329,34 +1355,37 @@ fn upload_model_faces(
     bytes.len() as u64
 }
 
-/// A split model's buffers.
-fn variant_gpu(gpu: &Gpu, split: &super::model_split::SplitModel) -> VariantGpu {
+/// An upper bound of the offset lengths of the bones in `chunks` (keys as
+/// [`chunk_key`]): the length of the largest magnitude of each component.
+fn offset_bound(bones: &BoneStorage, chunks: &BTreeSet<[i32; 3]>) -> f32 {
+    let mut most = Vec3::ZERO;
+    for k in chunks {
+        if let Some(planes) = bones.chunk_planes(glam::IVec3::new(k[2], k[1], k[0])) {
+            for (axis, plane) in planes.iter().enumerate() {
+                most[axis] = plane.iter().fold(most[axis], |m, x| m.max(x.abs()));
+            }
+        }
+    }
+    most.length()
+}
+
+/// The buffers of face `face` of a split model.
+fn variant_gpu(gpu: &Gpu, split: &super::model_split::SplitModel, face: usize) -> VariantGpu {
     use wgpu::util::DeviceExt;
-    let mut indices: Vec<u32> = Vec::new();
-    let mut triangles: [Range<u32>; 6] = Default::default();
-    let mut edges: [Range<u32>; 6] = Default::default();
-    // Indices relative to the face's first vertex (drawn with it as the base vertex).
-    for (f, face) in split.faces.iter().enumerate() {
-        let start = indices.len() as u32;
-        indices.extend(face.indices.iter().map(|i| i - face.vertices.start));
-        triangles[f] = start..indices.len() as u32;
-    }
-    for (f, face) in split.faces.iter().enumerate() {
-        let start = indices.len() as u32;
-        indices.extend(face.edges.iter().map(|i| i - face.vertices.start));
-        edges[f] = start..indices.len() as u32;
-    }
-    let base_vertex = split.faces.each_ref().map(|f| f.vertices.start as i32);
+    let f = &split.faces[face];
+    let vertices = &split.vertices[f.vertices.start as usize..f.vertices.end as usize];
+    // Indices count from the face's first vertex.
+    let mut indices: Vec<u32> = f.indices.iter().map(|i| i - f.vertices.start).collect();
+    let triangles = 0..indices.len() as u32;
+    indices.extend(f.edges.iter().map(|i| i - f.vertices.start));
+    let edges = triangles.end..indices.len() as u32;
     if indices.is_empty() {
         indices.push(0);
     }
-    let mut vertices = split.vertices.clone();
-    if vertices.is_empty() {
-        vertices.push(ModelGpuVertex::zeroed());
-    }
+    let zero = [ModelGpuVertex::zeroed()];
     let vertices = gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
         label: Some("model vertices"),
-        contents: bytemuck::cast_slice(&vertices),
+        contents: bytemuck::cast_slice(if vertices.is_empty() { &zero } else { vertices }),
         usage: wgpu::BufferUsages::VERTEX,
     });
     let indices = gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
@@ -1364,7 +1393,7 @@ fn variant_gpu(gpu: &Gpu, split: &super::model_split::SplitModel) -> VariantGpu 
         contents: bytemuck::cast_slice(&indices),
         usage: wgpu::BufferUsages::INDEX,
     });
-    VariantGpu { vertices, indices, triangles, edges, base_vertex }
+    VariantGpu { vertices, indices, triangles, edges }
 }
 
 /// A 2×2 box filter of a square RGBA8 image of edge `edge`.
