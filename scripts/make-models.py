@@ -7,10 +7,13 @@
 Models (OBJ + MTL + 64x64 RGBA PNG textures), each in the unit box [0,1]^3, z up,
 counter-clockwise winding seen from outside:
 
-light_armor  a bevelled light armour block: per face a flat rim 0.04 wide at the box surface,
-             a 45 degree bevel down to a panel recessed 0.03, and two panel lines (grooves
-             0.02 wide, 0.015 deep): one across the panel at a third of its height, one from
-             it up to the top (a T). 50 triangles a face, 300 in all.
+light_armor  a bevelled light armour block, lean (drawn on every block of large hulls): per
+             face a flat rim 0.04 wide at the box surface, a 45 degree bevel down to a flat
+             panel recessed 0.03, and two panel lines painted into the panel's texture (dark
+             grooves 2 texels wide with a light edge 1 texel wide): one across the
+             panel at a third of its height, one from it up to the top (a T); the texture
+             check keeps them on the panel, off the rim. 18 triangles a face (8 rim, 8 bevel,
+             2 panel), 108 in all.
 heavy_armor  a heavy armour block: per face a rim 0.07 wide with a square countersunk notch
              (0.03 wide, 0.02 deep) in each rim corner against the bevel, a 45 degree bevel
              down to a panel recessed 0.06, and a cross brace 0.12 wide standing 0.03 proud of
@@ -35,7 +38,8 @@ form a disc whose boundary loop is the four edges of that face's square, run onc
 counter-clockwise seen from outside, and whose projection onto the face covers the square once
 with no triangle facing inward; normals are unit and match their polygons; texture
 coordinates are the face coordinates; the materials exist, at least two are used, one with a
-texture and one without; textures are 64x64 or 128x128 RGBA PNGs; every face's triangle count
+texture and one without; textures are 64x64 or 128x128 RGBA PNGs (the light plate's
+painted lines on its panel, as light_lines checks when it paints them); every face's triangle count
 is within the model's budget; and the files are what this script writes (textures compared by
 their pixels, not their compressed bytes). It prints the triangle counts per model and face.
 """
@@ -107,7 +111,50 @@ def brushed(base, seed, streak, mottle):
             shade = 1.0 + streak * (0.7 * streaks + 0.3 * row_tone) + mottle * mot
             row.append(tuple(clamp(c * shade) for c in base) + (255,))
         rows.append(row)
-    return png_bytes(rows)
+    return rows
+
+
+# The light plate's panel lines, painted (the panel itself is flat): texels of the 64x64
+# texture, column i from the left (s), row j from the bottom (t; image row 63 - j), with the
+# shade each is multiplied by. Each line is a dark groove 2 texels wide, its half towards the
+# top or left darker (in the shadow of that wall), with a light edge 1 texel wide below or right
+# of it (the far wall catching a light from the top left), in a T as the grooves were cut
+# before: one across the panel at a third of its height, from bevel to bevel, one from it up to
+# the top of the panel, at its middle. The dark texels come in aligned pairs, so the next mip
+# level (32x32) keeps each line one texel wide and dark.
+ACROSS, UPWARD = range(4, 60), range(22, 60)
+LIGHT_LINES = [
+    ("across", ACROSS, [21], 0.36),
+    ("across", ACROSS, [20], 0.46),
+    ("edge", ACROSS, [19], 1.2),
+    ("upward", [30], UPWARD, 0.36),
+    ("upward", [31], UPWARD, 0.46),
+    ("edge", [32], UPWARD, 1.2),
+]
+
+
+def light_lines(rows):
+    """Paints LIGHT_LINES into a plate (rows top first), after checking that they land on the
+    light block's panel: every painted texel, and the texel of the next mip level holding it,
+    clear of the rim (so neither linear filtering nor the mip chain carries a line onto it),
+    the line across spanning the panel from edge to edge and the line upward reaching its top."""
+    n = len(rows)
+    p, q = LIGHT_RIM + LIGHT_BEVEL, L - LIGHT_RIM - LIGHT_BEVEL
+    for _, cols, lines, _ in LIGHT_LINES:
+        for k in list(cols) + list(lines):
+            lo, hi = (k // 2 * 2) * L, (k // 2 * 2 + 2) * L  # the mip-1 texel, times n
+            if lo < LIGHT_RIM * n or hi > (L - LIGHT_RIM) * n:
+                raise ValueError(f"light_armor: painted texel {k} reaches the rim")
+    across = [c for name, cols, _, _ in LIGHT_LINES if name == "across" for c in cols]
+    upward = [r for name, _, lines, _ in LIGHT_LINES if name == "upward" for r in lines]
+    if min(across) * L > p * n or (max(across) + 1) * L < q * n or (max(upward) + 1) * L < q * n:
+        raise ValueError("light_armor: a painted line stops short of the panel's edge")
+    for _, cols, lines, shade in LIGHT_LINES:
+        for j in lines:
+            for i in cols:
+                r, g, b, a = rows[n - 1 - j][i]
+                rows[n - 1 - j][i] = (clamp(r * shade), clamp(g * shade), clamp(b * shade), a)
+    return rows
 
 
 # ---------------------------------------------------------------------------------------------
@@ -116,50 +163,29 @@ def brushed(base, seed, streak, mottle):
 # -depth, the polygon's front side looks to; its winding is set from it.
 
 UP = (0, 0, 1)
+LIGHT_RIM, LIGHT_BEVEL = 40, 30        # light block: rim width; bevel depth = width (45 degrees)
 
 
 def light_face():
-    rim, bevel = 40, 30                # rim width; bevel depth = width (45 degrees)
+    rim, bevel = LIGHT_RIM, LIGHT_BEVEL
     p = rim + bevel                    # panel from p to L - p, at depth `bevel`
     q = L - p
-    g = bevel + 15                     # groove floor depth
-    h0, h1 = 320, 340                  # the groove across the panel (t)
-    v0, v1 = 490, 510                  # the groove from it up to the top (s)
     r0, r1 = rim, L - rim
-    polys = []
-
-    def add(mat, pts, facing=UP):
-        polys.append((mat, pts, facing))
-
-    # Rim at the box surface.
-    add("plate", [(0, 0, 0), (L, 0, 0), (r1, r0, 0), (r0, r0, 0)])
-    add("plate", [(L, 0, 0), (L, L, 0), (r1, r1, 0), (r1, r0, 0)])
-    add("plate", [(L, L, 0), (0, L, 0), (r0, r1, 0), (r1, r1, 0)])
-    add("plate", [(0, L, 0), (0, 0, 0), (r0, r0, 0), (r0, r1, 0)])
-    # Bevel down to the panel.
     b = bevel
-    add("seam", [(r0, r0, 0), (r1, r0, 0), (q, p, b), (p, p, b)])
-    add("seam", [(r1, r0, 0), (r1, r1, 0), (q, q, b), (q, p, b)])
-    add("seam", [(r1, r1, 0), (r0, r1, 0), (p, q, b), (q, q, b)])
-    add("seam", [(r0, r1, 0), (r0, r0, 0), (p, p, b), (p, q, b)])
-    # Panel plates.
-    add("plate", [(p, p, b), (q, p, b), (q, h0, b), (p, h0, b)])
-    add("plate", [(p, h1, b), (v0, h1, b), (v0, q, b), (p, q, b)])
-    add("plate", [(v1, h1, b), (q, h1, b), (q, q, b), (v1, q, b)])
-    # Groove floors.
-    add("seam", [(p, h0, g), (q, h0, g), (q, h1, g), (p, h1, g)])
-    add("seam", [(v0, h1, g), (v1, h1, g), (v1, q, g), (v0, q, g)])
-    # Groove walls (vertical), facing into the grooves.
-    add("seam", [(p, h0, b), (q, h0, b), (q, h0, g), (p, h0, g)], (0, 1, 0))
-    add("seam", [(p, h1, b), (v0, h1, b), (v0, h1, g), (p, h1, g)], (0, -1, 0))
-    add("seam", [(v1, h1, b), (q, h1, b), (q, h1, g), (v1, h1, g)], (0, -1, 0))
-    add("seam", [(v0, h1, b), (v0, q, b), (v0, q, g), (v0, h1, g)], (1, 0, 0))
-    add("seam", [(v1, h1, b), (v1, q, b), (v1, q, g), (v1, h1, g)], (-1, 0, 0))
-    # Groove ends at the foot of the bevel.
-    add("seam", [(p, h0, b), (p, h1, b), (p, h1, g), (p, h0, g)], (1, 0, 0))
-    add("seam", [(q, h0, b), (q, h1, b), (q, h1, g), (q, h0, g)], (-1, 0, 0))
-    add("seam", [(v0, q, b), (v1, q, b), (v1, q, g), (v0, q, g)], (0, -1, 0))
-    return polys
+    return [
+        # Rim at the box surface.
+        ("plate", [(0, 0, 0), (L, 0, 0), (r1, r0, 0), (r0, r0, 0)], UP),
+        ("plate", [(L, 0, 0), (L, L, 0), (r1, r1, 0), (r1, r0, 0)], UP),
+        ("plate", [(L, L, 0), (0, L, 0), (r0, r1, 0), (r1, r1, 0)], UP),
+        ("plate", [(0, L, 0), (0, 0, 0), (r0, r0, 0), (r0, r1, 0)], UP),
+        # Bevel down to the panel.
+        ("seam", [(r0, r0, 0), (r1, r0, 0), (q, p, b), (p, p, b)], UP),
+        ("seam", [(r1, r0, 0), (r1, r1, 0), (q, q, b), (q, p, b)], UP),
+        ("seam", [(r1, r1, 0), (r0, r1, 0), (p, q, b), (q, q, b)], UP),
+        ("seam", [(r0, r1, 0), (r0, r0, 0), (p, p, b), (p, q, b)], UP),
+        # The panel: one plate; its panel lines are painted into the texture (light_lines).
+        ("plate", [(p, p, b), (q, p, b), (q, q, b), (p, q, b)], UP),
+    ]
 
 
 def rotate(polys, k):
@@ -209,10 +235,11 @@ def heavy_face():
 MODELS = [
     {
         "name": "light_armor",
-        "title": "bevelled light armour block with panel lines",
+        "title": "bevelled light armour block with panel lines (painted on the panel)",
         "face": light_face,
-        "budget": 60,
+        "budget": 20,
         "texture": ("light_armor_plate.png", (198, 203, 209), 0.035, 0.02, 17),
+        "paint": light_lines,
         "materials": [
             ("plate", (1, 1, 1), True),
             ("seam", (Fraction("0.28"), Fraction("0.3"), Fraction("0.33")), False),
@@ -224,6 +251,7 @@ MODELS = [
         "face": heavy_face,
         "budget": 100,
         "texture": ("heavy_armor_plate.png", (104, 110, 118), 0.045, 0.04, 71),
+        "paint": lambda rows: rows,
         "materials": [
             ("plate", (1, 1, 1), True),
             ("panel", (Fraction("0.8"), Fraction("0.8"), Fraction("0.8")), True),
@@ -462,7 +490,7 @@ def outputs():
         files[model["name"] + ".obj"] = obj.encode()
         files[model["name"] + ".mtl"] = mtl.encode()
         tex, base, streak, mottle, seed = model["texture"]
-        files[tex] = brushed(base, seed, streak, mottle)
+        files[tex] = png_bytes(model["paint"](brushed(base, seed, streak, mottle)))
     return files
 
 
@@ -779,12 +807,16 @@ def main():
     if args not in ([], ["--check"]):
         print(__doc__.split("\n\n")[1], file=sys.stderr)
         return 2
-    if not args:
-        os.makedirs(OUT_DIR, exist_ok=True)
-        for fname, data in outputs().items():
-            with open(os.path.join(OUT_DIR, fname), "wb") as f:
-                f.write(data)
-    return 0 if check() else 1
+    try:
+        if not args:
+            os.makedirs(OUT_DIR, exist_ok=True)
+            for fname, data in outputs().items():
+                with open(os.path.join(OUT_DIR, fname), "wb") as f:
+                    f.write(data)
+        return 0 if check() else 1
+    except ValueError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 1
 
 
 if __name__ == "__main__":
