@@ -5,7 +5,7 @@
 //! light armour, or the map `DENTLAB_BENCH_MODELS` names) against cubes on the same solid
 //! hull. Run with
 //! `cargo bench --bench render` (`-- --quick` for a short run, `--frames` or `--uploads` for one
-//! half, `-- --blocks N` to add a size:
+//! half, `--models` for the block models alone, `-- --blocks N` to add a size:
 //! `scripts/gpu-bench.sh` uses it for 1,000,000 blocks on a real GPU).
 #![allow(missing_docs)]
 
@@ -232,6 +232,7 @@ fn main() {
     let quick = args.iter().any(|a| a == "--quick");
     let only_frames = args.iter().any(|a| a == "--frames");
     let only_uploads = args.iter().any(|a| a == "--uploads");
+    let only_models = args.iter().any(|a| a == "--models");
     let extra: Option<u64> = args
         .iter()
         .position(|a| a == "--blocks")
@@ -263,7 +264,7 @@ fn main() {
     let mut sizes: Vec<u64> = if quick { vec![10_000] } else { vec![10_000, 100_000] };
     sizes.extend(extra);
     for &n in &sizes {
-        if only_uploads {
+        if only_uploads || only_models {
             break;
         }
         frame_bench(n, false, samples);
@@ -272,7 +273,7 @@ fn main() {
     if !only_uploads {
         model_bench(&sizes, samples);
     }
-    if only_frames {
+    if only_frames || only_models {
         return;
     }
     println!(

@@ -80,6 +80,10 @@ use std::path::{Path, PathBuf};
 
 use super::assets::AssetError;
 
+/// Where a model has no normals, faces meeting at an angle up to 60° are smoothed together;
+/// sharper edges stay hard (a box's 90° edges shade flat). This is cos 60°.
+pub const COS_CREASE: f64 = 0.5;
+
 /// Most triangles a model may have once its polygons are triangulated (a documented limit:
 /// every block drawn with the model draws its triangles).
 pub const MAX_MODEL_TRIANGLES: usize = 65_536;
@@ -946,13 +950,12 @@ pub fn load_model(
 
     // Smooth normals where the file has none: per object, per position.
     let key = |object: usize, p: Vec3| (object, p.to_array().map(f32::to_bits));
-    let mut sums: BTreeMap<(usize, [u32; 3]), (DVec3, f64)> = BTreeMap::new();
+    // The area-weighted face normals (cross products) meeting at each position.
+    let mut sums: BTreeMap<(usize, [u32; 3]), Vec<DVec3>> = BTreeMap::new();
     for (q, cross, t) in &kept {
         if t.n.is_none() {
             for p in q {
-                let s = sums.entry(key(t.object, *p)).or_insert((DVec3::ZERO, 0.0));
-                s.0 += *cross;
-                s.1 += cross.length();
+                sums.entry(key(t.object, *p)).or_default().push(*cross);
             }
         }
     }
@@ -1002,11 +1005,20 @@ pub fn load_model(
             }),
             None => {
                 computed += 1;
-                q.map(|p| match sums.get(&key(t.object, p)) {
-                    Some((sum, weight)) if sum.length() > 1e-6 * weight => {
+                // Smooth across edges up to 60° (COS_CREASE), hard beyond (a box's edges).
+                let own = cross.normalize();
+                let cos = COS_CREASE;
+                q.map(|p| {
+                    let near = sums.get(&key(t.object, p)).into_iter().flatten();
+                    let near: Vec<&DVec3> =
+                        near.filter(|c| c.normalize_or_zero().dot(own) >= cos).collect();
+                    let sum: DVec3 = near.iter().copied().sum();
+                    let weight: f64 = near.iter().map(|c| c.length()).sum();
+                    if sum.length() > 1e-6 * weight && weight > 0.0 {
                         sum.normalize().as_vec3()
+                    } else {
+                        face
                     }
-                    _ => face,
                 })
             }
         };
@@ -1229,21 +1241,19 @@ mod tests {
     }
 
     #[test]
-    fn missing_normals_are_area_weighted_over_a_shared_position_within_an_object() {
+    fn missing_normals_keep_edges_sharper_than_the_crease_hard_and_stay_within_an_object() {
         let m = load("no_normals.obj");
         assert_eq!(m.triangles.len(), 4 + 2);
         let s = std::f32::consts::FRAC_1_SQRT_2;
-        let (left, right, up, down) = (v(-s, 0., s), v(s, 0., s), v(0., 0., 1.), v(0., 0., -1.));
-        // Roof: A D B, D C B (left slope), D E F, D F C (right slope). The ridge corners D and
-        // C each touch as much left as right area: (−½,0,½)·2 + (½,0,½)·2 = (0,0,2) at D,
-        // (−½,0,½) + (½,0,½) = (0,0,1) at C → up. The eaves touch one slope: its normal.
-        // The plate shares the eaves' positions but is another object: it stays down, and
-        // the eaves stay on their slopes.
+        let (left, right, down) = (v(-s, 0., s), v(s, 0., s), v(0., 0., -1.));
+        // Roof: A D B, D C B (left slope), D E F, D F C (right slope). The slopes meet at
+        // 90°, past the 60° crease: each keeps its own normal, the ridge too. The plate shares
+        // the eaves' positions but is another object: it stays down.
         let expected = [
-            [left, up, left],
-            [up, up, left],
-            [up, right, right],
-            [up, right, up],
+            [left, left, left],
+            [left, left, left],
+            [right, right, right],
+            [right, right, right],
             [down, down, down],
             [down, down, down],
         ];
@@ -1253,6 +1263,45 @@ mod tests {
             }
         }
         assert!(m.notes.contains(&"normals computed: 6 of 6 triangles had none".into()));
+    }
+
+    #[test]
+    fn missing_normals_are_smoothed_across_a_shallow_ridge() {
+        // A ridge along y, each slope rising 1 in 4 (14.04° from flat, 28.07° between the two,
+        // inside the 60° crease), each slope a quad cut into two triangles of equal area from
+        // its first corner. The eaves keep their slope's normal (∓1, 0, 4)/√17. The ridge
+        // corner at y = 0 (file vertex 3) is in one left triangle and both right ones:
+        // (−1, 0, 4) + 2 · (1, 0, 4) = (1, 0, 12), over √145; the one at y = 1 (vertex 4) in
+        // both left and one right: (−1, 0, 12)/√145.
+        let dir = std::env::temp_dir().join(format!("dentlab-ridge-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let obj = dir.join("ridge.obj");
+        std::fs::write(
+            &obj,
+            "v 0 0 0\nv 0 1 0\nv 4 0 1\nv 4 1 1\nv 8 0 0\nv 8 1 0\n\
+             f 1 3 4 2\nf 3 5 6 4\n",
+        )
+        .unwrap();
+        let m = load_model(&obj, Up::Z, None).unwrap();
+        let k = 17f32.sqrt();
+        let (left, right) = (v(-1. / k, 0., 4. / k), v(1. / k, 0., 4. / k));
+        let r = 145f32.sqrt();
+        let (ridge_front, ridge_back) = (v(1. / r, 0., 12. / r), v(-1. / r, 0., 12. / r));
+        for t in &m.triangles {
+            for c in t.corners {
+                // Fitted: x 0..8 becomes 0..1 (the ridge at x = 0.5), y 0..1 becomes
+                // 0.4375..0.5625 (centred).
+                let want = if (c.position.x - 0.5).abs() < 1e-6 {
+                    if c.position.y < 0.5 { ridge_front } else { ridge_back }
+                } else if c.position.x < 0.5 {
+                    left
+                } else {
+                    right
+                };
+                assert!(close(c.normal, want), "{} at {}", c.normal, c.position);
+            }
+        }
+        let _ = std::fs::remove_dir_all(&dir);
     }
 
     #[test]

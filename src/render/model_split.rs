@@ -21,7 +21,7 @@ use super::model::{BlockModel, ModelTexture, ModelTriangle, ModelVertex};
 use bytemuck::{Pod, Zeroable};
 use dentlab_components::bones::CELLS_PER_BONE;
 use glam::{IVec3, Vec2, Vec3};
-use std::collections::{BTreeSet, HashMap};
+use std::collections::{BTreeMap, BTreeSet};
 
 /// The texture word of a vertex drawn with its block type's texture layer (the instance's).
 pub const BLOCK_TYPE_LAYER: u32 = u32::MAX;
@@ -231,7 +231,7 @@ fn doubled_area(a: Vec3, b: Vec3, c: Vec3) -> f32 {
 /// Builds the vertex list and faces, sharing vertices that are equal in every field.
 struct Builder {
     out: SplitModel,
-    index_of: HashMap<[u32; 10], u32>,
+    index_of: BTreeMap<[u32; 10], u32>,
     edges: [BTreeSet<(u32, u32)>; 6],
 }
 
@@ -304,7 +304,7 @@ fn split_faces(
     let cuts: [Vec<i32>; 3] = std::array::from_fn(|a| planes(n, align[a]));
     let nf = n as f32;
     let mut b =
-        Builder { out: SplitModel::default(), index_of: HashMap::new(), edges: Default::default() };
+        Builder { out: SplitModel::default(), index_of: BTreeMap::new(), edges: Default::default() };
     // Face by face, each with vertices of its own.
     let mut by_face: [Vec<&ModelTriangle>; 6] = Default::default();
     for t in &model.triangles {
