@@ -303,8 +303,11 @@ fn split_faces(
 ) -> SplitModel {
     let cuts: [Vec<i32>; 3] = std::array::from_fn(|a| planes(n, align[a]));
     let nf = n as f32;
-    let mut b =
-        Builder { out: SplitModel::default(), index_of: BTreeMap::new(), edges: Default::default() };
+    let mut b = Builder {
+        out: SplitModel::default(),
+        index_of: BTreeMap::new(),
+        edges: Default::default(),
+    };
     // Face by face, each with vertices of its own.
     let mut by_face: [Vec<&ModelTriangle>; 6] = Default::default();
     for t in &model.triangles {
