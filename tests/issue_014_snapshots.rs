@@ -132,6 +132,7 @@ mod every_shipped_scenario_continues_from_its_snapshots {
     every_scenario!(
         aligned_corner,
         all_16_corner_positions,
+        bevelled_hull,
         explosion_near_hull,
         hole_in_wall,
         imported_corvette,
