@@ -12,8 +12,9 @@ use std::time::{Duration, SystemTime};
 const CUBE: &str = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nv 0 0 1\nv 1 0 1\nv 0 1 1\nv 1 1 1\n\
 f 1 3 4 2\nf 5 6 8 7\nf 1 2 6 5\nf 3 7 8 4\nf 1 5 7 3\nf 2 4 8 6\n";
 
-fn folder() -> PathBuf {
-    let d = std::env::temp_dir().join(format!("dentlab-models-{}", std::process::id()));
+/// A fresh folder of this test's own (tests run in parallel).
+fn folder(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("dentlab-models-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
     d
@@ -29,7 +30,7 @@ fn write_at(path: &Path, text: &str, secs: u64) {
 
 #[test]
 fn an_edited_model_reloads_and_a_bad_edit_keeps_the_last_good_models() {
-    let d = folder();
+    let d = folder("reload");
     let obj = d.join("cube.obj");
     let map = d.join("models.ron");
     write_at(&obj, CUBE, 1);
@@ -68,8 +69,7 @@ fn an_edited_model_reloads_and_a_bad_edit_keeps_the_last_good_models() {
 
 #[test]
 fn the_status_line_reports_a_bad_reload_within_a_second() {
-    let d = folder().join("status");
-    std::fs::create_dir_all(&d).unwrap();
+    let d = folder("status");
     let obj = d.join("cube.obj");
     let map = d.join("models.ron");
     write_at(&obj, CUBE, 1);
