@@ -7,7 +7,8 @@
 
 use bevy_ecs::entity::Entity;
 use dentlab_systems::destruction::{
-    EDGES, PatternScratch, bone_intensities, destroy_block_bones, destruction_rng, edge_geometry,
+    EDGES, Edge, PatternScratch, bone_intensities, destroy_block_bones, destruction_rng,
+    edge_geometry,
 };
 use dentlab_systems::prelude::*;
 use dentlab_systems::radial::{RadialPush, radial_push};
@@ -58,7 +59,7 @@ struct Se1Grid {
 
 impl Se1Grid {
     fn qualifies(&self, block: &Block, edge: usize) -> bool {
-        let (a, p, q, sp, sq) = EDGES[edge];
+        let Edge { axis: a, p, q, side_p: sp, side_q: sq } = EDGES[edge];
         let n = block.size.cells();
         let (cp, cq) = edge_geometry(block, edge).corner;
         let cell = |t: i32, c: i32| if t > 0 { c } else { c - 1 };
@@ -91,7 +92,7 @@ impl Se1Grid {
             let (ou, ov) = g.position;
             let [ic, ip, iq] = bone_intensities(table.0[ou as usize][ov as usize], g.position);
             for plane in g.planes.0..=g.planes.1 {
-                let along = IVec3::AXES[EDGES[edge].0] * plane;
+                let along = IVec3::AXES[EDGES[edge].axis] * plane;
                 for (bone, i) in [(g.corner_bone, ic), (g.p_bone, ip), (g.q_bone, iq)] {
                     *self.bones.entry(bone + along).or_default() += g.direction * amount * i;
                     self.touched.push(bone + along);

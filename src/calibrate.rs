@@ -1,9 +1,12 @@
 //! `dentlab calibrate`: the deformation table and how each of the 16 corner positions looks.
+//! The fit itself (offline, `f64`) is in [`fit`].
+
+pub mod fit;
 
 use dentlab_components::config::{
     CORNER_TABLE_KEYS, CornerDeformationIntensities, CubeGridDeformationConfiguration,
 };
-use dentlab_systems::calibration::{fit_table, position_looks, reference_field};
+use fit::{fit_table, position_looks, reference_field};
 use std::fmt::Write as _;
 
 /// A Markdown report: the shipped table beside the fit, and the 16 positions' looks.

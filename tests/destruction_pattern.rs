@@ -3,7 +3,7 @@
 mod common;
 
 use common::*;
-use dentlab_systems::destruction::{EDGES, bone_intensities, edge_geometry};
+use dentlab_systems::destruction::{EDGES, Edge, bone_intensities, edge_geometry};
 use dentlab_systems::prelude::*;
 use glam::{IVec3, Vec3};
 
@@ -11,7 +11,7 @@ const TEN: i32 = 10;
 
 /// Places the three blocks that, with `b`, surround edge `edge` (2.5 m blocks).
 fn surround_edge(sim: &mut Simulation, grid: bevy_ecs::entity::Entity, b: IVec3, edge: usize) {
-    let (_, p, q, sp, sq) = EDGES[edge];
+    let Edge { p, q, side_p: sp, side_q: sq, .. } = EDGES[edge];
     for (tp, tq) in [(-sp, sq), (sp, -sq), (-sp, -sq)] {
         let mut min = b;
         // The neighbour shares the edge: offset by a whole block on each axis where it lies
@@ -31,7 +31,7 @@ fn expected_push(b: &Block, edge: usize, cfg: &SimulationConfiguration) -> Vec<(
     let t = cfg.cube_grid_deformation.lookup().0[g.position.0 as usize][g.position.1 as usize];
     let [ic, ip, iq] = bone_intensities(t, g.position);
     let amount = cfg.cube_grid_deformation.scale(b.size) * cfg.bone_deformation.max_bone_offset_m;
-    let a = EDGES[edge].0;
+    let a = EDGES[edge].axis;
     let mut out = Vec::new();
     for plane in g.planes.0..=g.planes.1 {
         let along = IVec3::AXES[a] * plane;
@@ -68,7 +68,7 @@ fn each_of_the_12_edges_pulls_its_three_bones_per_plane_towards_the_centre() {
         // The push points from the edge into the block.
         let geom = edge_geometry(&block, edge);
         let edge_point = {
-            let (_, p, q, ..) = EDGES[edge];
+            let Edge { p, q, .. } = EDGES[edge];
             let mut e = block.centre_m();
             e[p] = geom.corner.0 as f32 * CELL_SIZE_M;
             e[q] = geom.corner.1 as f32 * CELL_SIZE_M;
@@ -134,7 +134,7 @@ fn the_seed_padding_example_uses_key_1_2_with_the_seed_intensities() {
     let block_e = sim.place(g, "light_armor", BlockSize::TwoAndHalf, b).unwrap();
     let block = *sim.world.get::<Block>(block_e).unwrap();
     // Edge along z with the block on +x, +y (edge index 8: a = z, sp = sq = +1).
-    assert_eq!(EDGES[8], (2, 0, 1, 1, 1));
+    assert_eq!(EDGES[8], Edge { axis: 2, p: 0, q: 1, side_p: 1, side_q: 1 });
     let geom = edge_geometry(&block, 8);
     assert_eq!(geom.corner, (3, 2));
     assert_eq!(geom.position, (1, 2));

@@ -2,7 +2,7 @@
 //! - the bone boxes it uploads were copied before the no-inversion pass, widened by one bone,
 //!   but that pass's fixes spread from bone to bone (a worklist) and its own writes were
 //!   dropped: bones it moved further away kept their old offsets on the GPU. The pass now
-//!   keeps its writes (`BoneStorage::settled`) and the renderer copies them after it;
+//!   keeps its writes (`BoneStorage::no_inversion_writes`) and the renderer copies them after it;
 //! - it rebuilt face lists only when a grid's block count changed, so a removal and a
 //!   placement between two frames left the removed block drawn and the new one missing.
 //!
@@ -62,7 +62,7 @@ fn every_bone_a_tick_moves_lies_in_a_box_the_renderer_is_told_about() {
         // Whatever the no-inversion pass wrote is among the boxes, exactly.
         let mut q = sim.world.query::<&BoneStorage>();
         for bones in q.iter(&sim.world) {
-            for (lo, hi) in bones.settled() {
+            for (lo, hi) in bones.no_inversion_writes() {
                 assert!(dirty.iter().any(|(_, a, b)| a == lo && b == hi), "{lo}..={hi}");
                 settled_seen += 1;
             }

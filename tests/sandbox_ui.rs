@@ -275,7 +275,7 @@ fn the_calibration_auto_fit_proposes_the_table() {
     h.run_steps(2);
     h.get_by_label("Auto-fit").click();
     h.run_steps(3);
-    let want = dentlab_systems::calibration::fit_table();
+    let want = dentlab::calibrate::fit::fit_table();
     let got = &h.state().session.config().cube_grid_deformation.corner_deformation_intensities;
     assert_eq!(got[0].intensities, want[0]);
     assert_eq!(h.state().sheet.len(), 16);

@@ -37,12 +37,13 @@ pub fn bone_rest_position_m(b: IVec3) -> Vec3 {
 pub struct BoneStorage {
     bones: ChunkedVolume<f32, 3, 3>,
     /// Cause attribution, chunk for chunk beside the bones: per trigger kind the accumulated
-    /// length of the pushes asked of each bone, and the code of the last trigger.
+    /// length of the pushes asked of each bone, and the last trigger that moved it (as
+    /// [`Trigger::as_stored_f32`]).
     causes: ChunkedVolume<f32, 3, CAUSE_LANES>,
     touched: Vec<(IVec3, IVec3)>,
     /// The boxes the last no-inversion pass wrote (its writes are not seeds for the next
     /// tick, but views that follow the bones need them).
-    settled: Vec<(IVec3, IVec3)>,
+    no_inversion_writes: Vec<(IVec3, IVec3)>,
 }
 
 /// What moved a bone (spec's four triggers, and repair).
@@ -83,9 +84,33 @@ impl Trigger {
         self as usize
     }
 
-    /// The code stored as "last trigger" (0 = never moved).
-    pub const fn code(self) -> f32 {
-        (self as usize + 1) as f32
+    /// The trigger's number: its place in [`Self::ALL`] plus one (1 destruction, 2 explosion,
+    /// 3 projectile, 4 light impact, 5 repair), so that 0 can stand for "never moved" wherever
+    /// a last trigger is stored as a number (the attribution's last-trigger plane, the
+    /// renderer's cause view).
+    pub const fn number(self) -> u8 {
+        self as u8 + 1
+    }
+
+    /// The trigger as the attribution's last-trigger plane stores it: [`Self::number`] as an
+    /// `f32` (exact), beside the `f32` pushed lengths, so that a chunk's attribution is one
+    /// plane type and a row of eight bones is written as one vector. A bone no trigger moved
+    /// holds [`Self::NONE_STORED_F32`].
+    pub const fn as_stored_f32(self) -> f32 {
+        self.number() as f32
+    }
+
+    /// What the last-trigger plane holds for a bone no trigger moved.
+    pub const NONE_STORED_F32: f32 = 0.0;
+
+    /// The trigger a last-trigger plane value stands for (see [`Self::as_stored_f32`]):
+    /// `None` for [`Self::NONE_STORED_F32`] and for any value no trigger is stored as (below
+    /// 1, not a number, or past the last trigger; a fraction is read as the number below it,
+    /// since a restored state may hold any bits).
+    pub fn from_stored_f32(value: f32) -> Option<Self> {
+        // `as` rounds towards zero, and takes NaN and negative values to 0.
+        let number = value as usize;
+        number.checked_sub(1).and_then(|i| Self::ALL.get(i).copied())
     }
 }
 
@@ -95,7 +120,8 @@ fn slots(lo: IVec3, hi: IVec3) -> u64 {
     d.x.saturating_mul(d.y).saturating_mul(d.z)
 }
 
-/// Attribution lanes: one accumulator per trigger kind, then the last trigger's code.
+/// Attribution lanes: one accumulator per trigger kind, then the last trigger (as
+/// [`Trigger::as_stored_f32`]).
 const CAUSE_LANES: usize = Trigger::ALL.len() + 1;
 const LAST_LANE: usize = Trigger::ALL.len();
 /// The attribution of a chunk with none recorded.
@@ -122,10 +148,11 @@ pub struct BoneChunkMut<'a> {
     pub z: &'a mut [f32],
     /// The writing trigger's accumulated push length per bone: add what you push.
     pub moved: &'a mut [f32],
-    /// Last-trigger codes: set to `code` where you push.
-    pub last: &'a mut [f32],
-    /// The writing trigger's code.
-    pub code: f32,
+    /// The last-trigger plane (values as [`Trigger::as_stored_f32`]): set to
+    /// [`Self::writer`] where you push.
+    pub last_trigger: &'a mut [f32],
+    /// The writing trigger, as the last-trigger plane stores it ([`Trigger::as_stored_f32`]).
+    pub writer: f32,
 }
 
 /// The chunks of a box, from [`BoneStorage::box_chunks_mut`]: dense (one entry per chunk
@@ -172,7 +199,7 @@ impl BoneChunkMut<'_> {
     #[inline(always)]
     pub fn attribute(&mut self, i: usize, len: f32) {
         self.moved[i] += len;
-        self.last[i] = self.code;
+        self.last_trigger[i] = self.writer;
     }
 }
 
@@ -230,16 +257,15 @@ impl BoneStorage {
         self.set(b, v)?;
         let mut c = self.causes.get_lanes(b);
         c[trigger.lane()] += delta.length();
-        c[LAST_LANE] = trigger.code();
+        c[LAST_LANE] = trigger.as_stored_f32();
         self.causes.set_lanes(b, c)
     }
 
     /// Which triggers moved bone `b`, and by how much.
     pub fn cause(&self, b: IVec3) -> BoneCause {
         let c = self.causes.get_lanes(b);
-        let code = c[LAST_LANE] as usize;
         BoneCause {
-            last: code.checked_sub(1).and_then(|i| Trigger::ALL.get(i).copied()),
+            last: Trigger::from_stored_f32(c[LAST_LANE]),
             moved_m: core::array::from_fn(|i| c[i]),
         }
     }
@@ -285,10 +311,10 @@ impl BoneStorage {
                 }
                 debug_assert_eq!(causes.chunk_number(chunk), Some(n), "attribution out of step");
                 let c = causes.chunk_by_number_mut(n);
-                let (moved, last) = c.split_at_mut(LAST_LANE * Self::CHUNK_LEN);
+                let (moved, last_trigger) = c.split_at_mut(LAST_LANE * Self::CHUNK_LEN);
                 let moved = &mut moved[trigger.lane() * Self::CHUNK_LEN..][..Self::CHUNK_LEN];
-                let code = trigger.code();
-                f(base, l0, l1, &mut BoneChunkMut { x, y, z, moved, last, code });
+                let writer = trigger.as_stored_f32();
+                f(base, l0, l1, &mut BoneChunkMut { x, y, z, moved, last_trigger, writer });
             },
         );
         self.log_touched(lo, hi);
@@ -370,13 +396,13 @@ impl BoneStorage {
         let numbers = || stored.iter().map(|&(n, _)| n);
         let bones = self.bones.sorted_chunks_mut(numbers());
         let causes = self.causes.sorted_chunks_mut(numbers());
-        let (lane, code) = (trigger.lane(), trigger.code());
+        let (lane, writer) = (trigger.lane(), trigger.as_stored_f32());
         for ((d, c), &(_, at)) in bones.zip(causes).zip(&stored) {
             let (x, rest) = d.split_at_mut(Self::CHUNK_LEN);
             let (y, z) = rest.split_at_mut(Self::CHUNK_LEN);
-            let (moved, last) = c.split_at_mut(LAST_LANE * Self::CHUNK_LEN);
+            let (moved, last_trigger) = c.split_at_mut(LAST_LANE * Self::CHUNK_LEN);
             let moved = &mut moved[lane * Self::CHUNK_LEN..][..Self::CHUNK_LEN];
-            out[at] = Some(BoneChunkMut { x, y, z, moved, last, code });
+            out[at] = Some(BoneChunkMut { x, y, z, moved, last_trigger, writer });
         }
         BoxChunks { min: clo, dims, chunks: out, coords: Vec::new() }
     }
@@ -409,15 +435,15 @@ impl BoneStorage {
         let numbers = || met.iter().map(|&(n, _)| n);
         let bones = self.bones.sorted_chunks_mut(numbers());
         let causes = self.causes.sorted_chunks_mut(numbers());
-        let (lane, code) = (trigger.lane(), trigger.code());
+        let (lane, writer) = (trigger.lane(), trigger.as_stored_f32());
         // Borrowed in chunk-number order, handed out in canonical order.
         let mut out: Vec<(IVec3, BoneChunkMut<'_>)> = (bones.zip(causes).zip(&met))
             .map(|((d, c), &(_, at))| {
                 let (x, rest) = d.split_at_mut(Self::CHUNK_LEN);
                 let (y, z) = rest.split_at_mut(Self::CHUNK_LEN);
-                let (moved, last) = c.split_at_mut(LAST_LANE * Self::CHUNK_LEN);
+                let (moved, last_trigger) = c.split_at_mut(LAST_LANE * Self::CHUNK_LEN);
                 let moved = &mut moved[lane * Self::CHUNK_LEN..][..Self::CHUNK_LEN];
-                (at, BoneChunkMut { x, y, z, moved, last, code })
+                (at, BoneChunkMut { x, y, z, moved, last_trigger, writer })
             })
             .collect();
         out.sort_unstable_by_key(|(c, _)| (c.z, c.y, c.x));
@@ -488,13 +514,18 @@ impl BoneStorage {
         let _ = self.update_chunks_with(lo, hi, trigger, true, |base, l0, l1, c| {
             // Fixed-size views, and indices masked to their size, so that the row loop has
             // no bounds checks.
-            fn row8(p: &mut [f32]) -> &mut [[f32; 8]; 64] {
+            fn plane_rows(p: &mut [f32]) -> &mut [[f32; 8]; 64] {
                 let groups: &mut [[f32; 8]] = p.as_chunks_mut().0;
                 groups.try_into().expect("a chunk plane is 64 rows of 8")
             }
-            let code = c.code;
-            let [x, y, z, moved, last] =
-                [row8(c.x), row8(c.y), row8(c.z), row8(c.moved), row8(c.last)];
+            let writer = c.writer;
+            let [x, y, z, moved, last_trigger] = [
+                plane_rows(c.x),
+                plane_rows(c.y),
+                plane_rows(c.z),
+                plane_rows(c.moved),
+                plane_rows(c.last_trigger),
+            ];
             let mu: Option<&[[f32; 8]]> =
                 multipliers.and_then(|g| g.multiplier_chunk(base >> 3i32)).map(|m| m.as_chunks().0);
             // Which 8 lanes of the box's 16-lane rows this chunk holds.
@@ -504,7 +535,7 @@ impl BoneStorage {
                 for ly in l0.y..l1.y + 1 {
                     let r = (rz + ly) as usize;
                     let d = (lz * 8 + ly) as usize & 63;
-                    let mut row = sums.row8(r, half);
+                    let mut row = sums.half_row_sums(RowHalf { row: r, half });
                     if let Some(mu) = mu {
                         let m = &mu[d];
                         for plane in &mut row {
@@ -514,8 +545,8 @@ impl BoneStorage {
                         }
                     }
                     add_clamped8(
-                        [&mut x[d], &mut y[d], &mut z[d], &mut moved[d], &mut last[d]],
-                        code,
+                        [&mut x[d], &mut y[d], &mut z[d], &mut moved[d], &mut last_trigger[d]],
+                        writer,
                         row,
                         max_len,
                         max2,
@@ -564,13 +595,16 @@ impl BoneStorage {
 
     /// Records the boxes the no-inversion pass wrote this tick (replacing the last tick's), so
     /// views that follow the bones by what was written see them.
-    pub fn set_settled(&mut self, boxes: Vec<(IVec3, IVec3)>) {
-        self.settled = boxes;
+    pub fn set_no_inversion_writes(&mut self, boxes: Vec<(IVec3, IVec3)>) {
+        self.no_inversion_writes = boxes;
     }
 
-    /// The boxes the last no-inversion pass wrote (see [`Self::set_settled`]).
-    pub fn settled(&self) -> &[(IVec3, IVec3)] {
-        &self.settled
+    /// The boxes of bones the last no-inversion pass wrote (inclusive, may overlap), kept
+    /// until the next tick's pass: its fixes are no seeds for the next pass (they are not in
+    /// [`Self::touched`]), but views that follow the bones must copy them (see
+    /// [`Self::set_no_inversion_writes`]).
+    pub fn no_inversion_writes(&self) -> &[(IVec3, IVec3)] {
+        &self.no_inversion_writes
     }
 
     /// Empties the touched log, keeping its allocation.
@@ -639,7 +673,7 @@ impl BoneStorage {
 
     /// The whole state of stored chunk `chunk`: its offsets (x, y, z planes of 512 values
     /// each, local (z, y, x) order: 1,536 values) and its attribution (one plane of 512 per
-    /// trigger kind in [`Trigger::ALL`] order, then the last-trigger codes: 3,072 values).
+    /// trigger kind in [`Trigger::ALL`] order, then the last-trigger plane, as [`Trigger::as_stored_f32`]: 3,072 values).
     pub fn chunk_state(&self, chunk: IVec3) -> Option<(&[f32], &[f32])> {
         let bones = self.bones.chunk_data(chunk)?;
         let causes = self.causes.chunk_data(chunk);
@@ -763,7 +797,7 @@ impl BoneStorage {
         self.bones.clear_values();
         self.causes.clear_values();
         self.touched.clear();
-        self.settled.clear();
+        self.no_inversion_writes.clear();
     }
 
     /// The displacement of a mesh point at `x` (grid metres): the trilinear interpolation of
@@ -784,14 +818,14 @@ impl BoneStorage {
     }
 }
 
-/// One chunk row of 8 bones (x, y, z, the trigger's pushed lengths, last-trigger codes): adds
-/// the sums `s` (x, y, z, lengths) where the length is positive, clamps to `max` and
-/// attributes to `code`. Written lane by lane
+/// One chunk row of 8 bones (x, y, z, the trigger's pushed lengths, the last-trigger plane):
+/// adds the sums `s` (x, y, z, lengths) where the length is positive, clamps to `max` and
+/// attributes to `writer` (the trigger as [`Trigger::as_stored_f32`]). Written lane by lane
 /// without branches on fixed-size arrays so the compiler keeps all eight lanes in one vector.
 #[inline(always)]
 fn add_clamped8(
-    [x, y, z, moved, last]: [&mut [f32; 8]; 5],
-    code: f32,
+    [x, y, z, moved, last_trigger]: [&mut [f32; 8]; 5],
+    writer: f32,
     [sx, sy, sz, sl]: [[f32; 8]; 4],
     max: f32,
     max2: f32,
@@ -799,7 +833,7 @@ fn add_clamped8(
     // Everything is read into local arrays, computed lane by lane and stored whole: with no
     // store left conditional the compiler uses plain 8-lane loads and stores (a `select`
     // that writes the old value back became a masked store, several times slower).
-    let (ox, oy, oz, om, ol) = (*x, *y, *z, *moved, *last);
+    let (ox, oy, oz, om, ol) = (*x, *y, *z, *moved, *last_trigger);
     let mut out = [[0.0f32; 8]; 5];
     for i in 0..8 {
         let (nx, ny, nz) = (ox[i] + sx[i], oy[i] + sy[i], oz[i] + sz[i]);
@@ -810,23 +844,56 @@ fn add_clamped8(
         out[1][i] = if active { ny * scale } else { oy[i] };
         out[2][i] = if active { nz * scale } else { oz[i] };
         out[3][i] = om[i] + if active { sl[i] } else { 0.0 };
-        out[4][i] = if active { code } else { ol[i] };
+        out[4][i] = if active { writer } else { ol[i] };
     }
-    [*x, *y, *z, *moved, *last] = out;
+    [*x, *y, *z, *moved, *last_trigger] = out;
 }
+
+/// Eight bones of a box that [`RowSums::half_row_sums`] is asked for: one half of one of the
+/// box's rows along x, which is one bone chunk's row.
+///
+/// A box `lo..=hi` is at most [`crate::DELTA_MAX_DIM`] bones wide, so each of its rows lies
+/// in the 16 bones from `x0` (its first bone x rounded down to a multiple of 8): two chunk
+/// rows of 8, the two halves.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct RowHalf {
+    /// The box row: `(z − lo.z) · dims.y + (y − lo.y)`, `dims = hi − lo + 1`.
+    pub row: usize,
+    /// Which half: bones `x0 + 8 · half + i` for lanes `i` in 0..8 (0 or 1).
+    pub half: usize,
+}
+
+/// The sums for eight bones in four planes of eight lanes: the summed push's x, y and z, and
+/// the summed push length.
+pub type Sums8 = [[f32; 8]; 4];
 
 /// Sums for [`BoneStorage::apply_sums`], made one chunk row at a time.
 pub trait RowSums {
-    /// The sums for row `r` of the box (`r = (z − lo.z) · dims.y + (y − lo.y)`), bones
-    /// `x0 + 8 · half + i` for lanes `i` in 0..8, where `x0` is the box's first bone x rounded
-    /// down to a multiple of 8: planes x, y, z and the summed push length. A bone whose summed
-    /// length is not above 0 is left as it is (lanes outside the box must be so).
-    fn row8(&mut self, r: usize, half: usize) -> [[f32; 8]; 4];
+    /// The sums for the eight bones `at`. A bone whose summed length is not above 0 is left
+    /// as it is (lanes outside the box must be so).
+    fn half_row_sums(&mut self, at: RowHalf) -> Sums8;
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_last_trigger_is_stored_as_its_number_one_to_five_and_zero_for_none() {
+        // Spec's triggers in attribution order, then repair: numbers 1..=5, stored exactly.
+        let stored = Trigger::ALL.map(Trigger::as_stored_f32);
+        assert_eq!(stored, [1.0, 2.0, 3.0, 4.0, 5.0]);
+        assert_eq!(Trigger::Impact.number(), 4);
+        assert_eq!(Trigger::from_stored_f32(3.0), Some(Trigger::Projectile));
+        assert_eq!(Trigger::from_stored_f32(5.0), Some(Trigger::Repair));
+        // Nothing stands for "never moved"; values no trigger is stored as read as none.
+        assert_eq!(Trigger::from_stored_f32(Trigger::NONE_STORED_F32), None);
+        for v in [6.0, -1.0, 0.5, f32::NAN, f32::INFINITY] {
+            assert_eq!(Trigger::from_stored_f32(v), None, "{v}");
+        }
+        // A fraction reads as the number below it (2.5 → 2, explosion), as before.
+        assert_eq!(Trigger::from_stored_f32(2.5), Some(Trigger::Explosion));
+    }
 
     #[test]
     fn a_chunk_written_whole_reads_back_bit_for_bit_with_its_attribution() {
@@ -836,7 +903,7 @@ mod tests {
         offsets[0] = -0.0; // a negative zero keeps its sign
         offsets[512 + 9] = 0.25; // y of local bone 9 = (1, 1, 0)
         causes[Trigger::Explosion.lane() * 512 + 9] = 0.5;
-        causes[5 * 512 + 9] = Trigger::Explosion.code();
+        causes[5 * 512 + 9] = Trigger::Explosion.as_stored_f32();
         s.write_chunk(IVec3::new(-1, 0, 2), &offsets, &causes).unwrap();
         let (o, c) = s.chunk_state(IVec3::new(-1, 0, 2)).unwrap();
         assert_eq!(o[0].to_bits(), (-0.0f32).to_bits());

@@ -7,6 +7,7 @@
 //! [`crate::BoneStorage::apply_delta`] adds and clamps eight bones per instruction. Applying it
 //! leaves it zeroed, ready for the next event, so no event pays to clear what it did not use.
 
+use crate::bones::{RowHalf, Sums8};
 use glam::{IVec3, Vec3, Vec4};
 
 /// Lanes per row of a [`BoneDelta`]: two rows of a bone chunk (8 bones each). A row starts
@@ -296,7 +297,7 @@ impl BoneDelta {
     }
 
     /// Copies the sums into `out`, relative to the box, to be read back for another box of
-    /// the same size (see [`DeltaSnapshot::row8`]).
+    /// the same size (see [`DeltaSnapshot::half_row_sums`]).
     pub fn snapshot_into(&self, out: &mut DeltaSnapshot) {
         let rows = (self.dims.y * self.dims.z) as usize;
         let off = self.lane_offset();
@@ -326,11 +327,11 @@ impl BoneDelta {
 }
 
 impl crate::bones::RowSums for BoneDelta {
-    /// Takes the row's sums, leaving zeros.
+    /// Takes the half row's sums, leaving zeros.
     #[inline(always)]
-    fn row8(&mut self, r: usize, half: usize) -> [[f32; 8]; 4] {
+    fn half_row_sums(&mut self, RowHalf { row, half }: RowHalf) -> Sums8 {
         // Rows past the box read as zero; the mask only lets the compiler drop its checks.
-        let at = (r * DELTA_ROW + 8 * half) & (PLANE - 1) & !7;
+        let at = (row * DELTA_ROW + 8 * half) & (PLANE - 1) & !7;
         self.planes.each_mut().map(|p| {
             let lanes: &mut [f32; 8] = (&mut p[at..at + 8]).try_into().expect("8 lanes");
             core::mem::take(lanes)
@@ -339,12 +340,13 @@ impl crate::bones::RowSums for BoneDelta {
 }
 
 impl DeltaSnapshot {
-    /// Lanes `8 · half .. 8 · half + 8` of row `r` of the four planes, as they lie in a delta
-    /// row whose box starts at lane `off` (0..8).
+    /// The sums of the eight bones `at` (lanes `8 · half .. 8 · half + 8` of box row `row`, in
+    /// the four planes), as they lie in a delta row whose box's first bone is at lane
+    /// `first_lane` (0..8).
     #[inline(always)]
-    pub fn row8(&self, r: usize, half: usize, off: usize) -> [[f32; 8]; 4] {
-        let from = 8 * (half & 1) + 8 - (off & 7);
-        let row = &self.rows[r];
+    pub fn half_row_sums(&self, RowHalf { row, half }: RowHalf, first_lane: usize) -> Sums8 {
+        let from = 8 * (half & 1) + 8 - (first_lane & 7);
+        let row = &self.rows[row];
         core::array::from_fn(|p| row[p][from..from + 8].try_into().expect("8 lanes"))
     }
 

@@ -1083,10 +1083,11 @@ pub struct RunsAlong<'a, const A: usize> {
     step: usize,
 }
 
-/// A cell coordinate along one axis as a [`Neighbourhood`] addresses it (see
-/// [`Neighbourhood::cell_at`]): worked out once per coordinate, used by many runs.
+/// A cell coordinate along one axis, split the way a [`Neighbourhood`] addresses its cells:
+/// which of the view's two chunks along that axis holds it, and where in that chunk (see
+/// [`Neighbourhood::coord_along`]). Worked out once per coordinate, used by many runs.
 #[derive(Clone, Copy, Debug, Default)]
-pub struct CellAt {
+pub struct NeighbourhoodCoord {
     /// The chunk step along the axis (0 or 1), at the axis' bit of the view's chunk number.
     chunk: u8,
     /// The coordinate within its chunk.
@@ -1097,18 +1098,18 @@ impl Neighbourhood<'_> {
     /// Cell coordinate `c` along `axis`, which must lie in the view (outside it, runs that use
     /// the result test unspecified cells; debug builds panic).
     #[inline(always)]
-    pub fn cell_at(&self, axis: usize, c: i32) -> CellAt {
+    pub fn coord_along(&self, axis: usize, c: i32) -> NeighbourhoodCoord {
         let o = (c >> 4) - self.base[axis];
         debug_assert!((0..=1).contains(&o), "cell {c} outside the view along {axis}");
-        CellAt { chunk: ((o & 1) << axis) as u8, local: (c & 15) as u8 }
+        NeighbourhoodCoord { chunk: ((o & 1) << axis) as u8, local: (c & 15) as u8 }
     }
 }
 
 impl<const A: usize> RunsAlong<'_, A> {
     /// [`Self::occupied`] for cell coordinates already worked out by
-    /// [`Neighbourhood::cell_at`] (`p` along the first other axis, `q` the second).
+    /// [`Neighbourhood::coord_along`] (`p` along the first other axis, `q` the second).
     #[inline(always)]
-    pub fn occupied_at(&self, p: CellAt, q: CellAt) -> bool {
+    pub fn occupied_at(&self, p: NeighbourhoodCoord, q: NeighbourhoodCoord) -> bool {
         let chunk = (self.step | usize::from(p.chunk) | usize::from(q.chunk)) & 7;
         // Rows along A are numbered (slower other axis · 16 + faster one): q is the slower.
         let r = usize::from(q.local) * 16 + usize::from(p.local);
@@ -1124,7 +1125,7 @@ impl<const A: usize> RunsAlong<'_, A> {
     #[inline(always)]
     pub fn occupied(&self, cp: i32, cq: i32) -> bool {
         let (p, q) = [(1, 2), (0, 2), (0, 1)][A];
-        self.occupied_at(self.around.cell_at(p, cp), self.around.cell_at(q, cq))
+        self.occupied_at(self.around.coord_along(p, cp), self.around.coord_along(q, cq))
     }
 }
 
@@ -1194,7 +1195,7 @@ mod tests {
                             start[q] = cq;
                             let want = g.run_occupied(start, A, len);
                             assert_eq!(runs.occupied(cp, cq), want, "along {A} from {start}");
-                            let at = runs.occupied_at(nb.cell_at(p, cp), nb.cell_at(q, cq));
+                            let at = runs.occupied_at(nb.coord_along(p, cp), nb.coord_along(q, cq));
                             assert_eq!(at, want, "along {A} from {start}");
                         }
                     }

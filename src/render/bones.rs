@@ -39,7 +39,7 @@ fn record_touched(mut dirty: ResMut<RenderDirty>, grids: Query<(Entity, &BoneSto
 /// well past the boxes it started from). Reads the simulation, writes only [`RenderDirty`].
 fn record_settled(mut dirty: ResMut<RenderDirty>, grids: Query<(Entity, &BoneStorage)>) {
     for (e, bones) in &grids {
-        for &(lo, hi) in bones.settled() {
+        for &(lo, hi) in bones.no_inversion_writes() {
             dirty.0.push((e, lo, hi));
         }
     }
@@ -137,7 +137,7 @@ pub fn pack_chunk(bones: &BoneStorage, c: IVec3, out: &mut Vec<[f32; 4]>) {
             for x in 0..CHUNK_EDGE {
                 let b = base + IVec3::new(x, y, z);
                 let v = bones.get(b);
-                let code = bones.cause(b).last.map_or(0.0, |t| t.code());
+                let code = bones.cause(b).last.map_or(0.0, |t| f32::from(t.number()));
                 out.push([v.x, v.y, v.z, code]);
             }
         }

@@ -2,11 +2,11 @@
 //! take in the bone lattice, side by side (`scenarios/all_16_corner_positions.ron`), with each
 //! position's corner displacement, measured in the run and predicted by the table's model.
 
+use crate::calibrate::fit::{fit_table, position_looks};
 use crate::render::headless::load_assets;
 use crate::render::{Camera, Gpu, Renderer, View};
 use crate::scenario::{LoadedScenario, ScenarioError, build_simulation, parse_scenario};
 use dentlab_components::config::{CORNER_TABLE_KEYS, SimulationConfiguration};
-use dentlab_systems::calibration::{fit_table, position_looks};
 use glam::Vec3;
 use std::path::Path;
 

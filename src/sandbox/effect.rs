@@ -54,7 +54,7 @@ fn record_touched(mut log: ResMut<EffectTouched>, grids: Query<(Entity, &BoneSto
 }
 
 fn record_settled(mut log: ResMut<EffectTouched>, grids: Query<(Entity, &BoneStorage)>) {
-    record(&mut log, &grids, BoneStorage::settled);
+    record(&mut log, &grids, BoneStorage::no_inversion_writes);
 }
 
 /// Adds the systems that copy each tick's touched boxes into [`EffectTouched`] while a

@@ -223,7 +223,7 @@ impl Snapshot {
                 stored_chunks: stored,
                 chunks,
                 touched: bones.touched().to_vec(),
-                settled: bones.settled().to_vec(),
+                settled: bones.no_inversion_writes().to_vec(),
                 placement,
             });
         }
@@ -554,7 +554,7 @@ impl Snapshot {
                     .map_err(|x| too_far(&format!("chunks[{ci}]"), x))?;
             }
             bones.set_touched(g.touched.clone());
-            bones.set_settled(g.settled.clone());
+            bones.set_no_inversion_writes(g.settled.clone());
             let mut grid = ent.get_mut::<BlockGrid>().expect("grid");
             grid.set_cell_bounds(g.cell_bounds);
             grid.set_kind_multipliers(&g.kind_multipliers);

@@ -4,8 +4,8 @@
 //! [`attach`] adds one app-side system that only copies: the boxes of bones the tick's
 //! triggers wrote (`BoneStorage`'s touched boxes, before the no-inversion pass drains them).
 //! [`WireMeasurer::after_tick`] runs outside the simulation's systems, given the tick's input
-//! events: it adds the no-inversion pass's own boxes (`settled`, kept until the next tick),
-//! visits only the bones in those boxes,
+//! events: it adds the no-inversion pass's own boxes (`BoneStorage::no_inversion_writes`,
+//! kept until the next tick), visits only the bones in those boxes,
 //! compares each with the copy of the server's bones it keeps (allocated by 8³ chunk where a
 //! bone ever moved), and encodes what changed. Its wall time is kept apart
 //! ([`WireTotals::time`]) so that a run's ticks per second leave it out.
@@ -238,7 +238,7 @@ impl WireMeasurer {
         {
             let mut q = sim.world.query::<(Entity, &BoneStorage)>();
             for (e, bones) in q.iter(&sim.world) {
-                for &(lo, hi) in bones.settled() {
+                for &(lo, hi) in bones.no_inversion_writes() {
                     inputs.dirty.push((e, lo, hi));
                 }
             }

@@ -437,8 +437,8 @@ pub fn bone_constraint_system(
             stats.bones_clamped += bones.clamp_all(bd.max_bone_offset_m);
             enforce_min_gap_everywhere(&mut bones, gap)
         } else if bones.touched().is_empty() {
-            if !bones.settled().is_empty() {
-                bones.set_settled(Vec::new());
+            if !bones.no_inversion_writes().is_empty() {
+                bones.set_no_inversion_writes(Vec::new());
             }
             continue;
         } else {
@@ -450,7 +450,7 @@ pub fn bone_constraint_system(
         stats.gaps.pairs_zeroed = stats.gaps.pairs_zeroed.saturating_add(r.pairs_zeroed);
         // The pass's own writes: not seeds for the next tick, but kept for views.
         let written = bones.take_touched();
-        bones.set_settled(written);
+        bones.set_no_inversion_writes(written);
     }
 }
 

@@ -1,7 +1,6 @@
 #![doc = include_str!("../README.md")]
 
 pub mod block_events;
-pub mod calibration;
 pub mod constraints;
 pub mod damage;
 pub mod destruction;

@@ -139,7 +139,7 @@ fn radial_push_with(
         let (first, last) = (first.max(lo.x), last.min(hi.x + 1));
         (first < last).then_some((dy, dz, dyz2, first, last))
     };
-    let code = f32x8::splat(trigger.code());
+    let writer = f32x8::splat(trigger.as_stored_f32());
     let (r2v, max2v) = (f32x8::splat(r2), f32x8::splat(max2));
     // One chunk row of a run: all eight bones at once (AVX where the build has it; + − × ÷
     // sqrt round exactly in SIMD as in scalar code), bones outside the run, the sphere or the
@@ -162,7 +162,7 @@ fn radial_push_with(
         };
         let k = pushed / len;
         let mut mask = span & d2.cmp_lt(r2v) & d2.cmp_gt(f32x8::ZERO) & k.cmp_gt(f32x8::ZERO);
-        if let Some(o) = ch.own {
+        if let Some(o) = ch.owner_counts {
             mask &= f32x8::from_i32x8(i32x8::from_u16x8(u16x8::new(o[row]))).cmp_gt(f32x8::ZERO);
         }
         let bits = mask.move_mask();
@@ -185,7 +185,7 @@ fn radial_push_with(
         };
         let m = f32x8::from(ch.moved[row]);
         let ms = m + (pushed & mask);
-        let lasts = mask.blend(code, f32x8::from(ch.last[row]));
+        let lasts = mask.blend(writer, f32x8::from(ch.last_trigger[row]));
         // Bones are written in the 4-bone halves that have one to move (the rest of the row
         // is left as it is, not rewritten with factor 0), as the 4-lane kernel this replaced
         // did: its results, bit for bit.
@@ -199,7 +199,7 @@ fn radial_push_with(
         ch.y[row] = ys.to_array();
         ch.z[row] = zs.to_array();
         ch.moved[row] = ms.to_array();
-        ch.last[row] = lasts.to_array();
+        ch.last_trigger[row] = lasts.to_array();
         bits.count_ones()
     };
     // The run of a row as the kernel's lane values, `first..last` from the box's first bone.
@@ -273,8 +273,10 @@ struct ChunkRows<'a> {
     y: &'a mut [[f32; EDGE]; 64],
     z: &'a mut [[f32; EDGE]; 64],
     moved: &'a mut [[f32; EDGE]; 64],
-    last: &'a mut [[f32; EDGE]; 64],
-    own: Option<&'a [[u16; EDGE]; 64]>,
+    /// The last-trigger plane (see [`Trigger::as_stored_f32`]).
+    last_trigger: &'a mut [[f32; EDGE]; 64],
+    /// How many blocks own each bone (`None`: every bone counts as owned).
+    owner_counts: Option<&'a [[u16; EDGE]; 64]>,
     /// `None` where every multiplier is 1 (no owners given, or no block below 1).
     mu: Option<&'a [[f32; EDGE]; 64]>,
 }
@@ -287,7 +289,7 @@ fn chunk_rows<'a>(
     owners: Option<&'a BlockGrid>,
 ) -> Option<ChunkRows<'a>> {
     let chunk = chunk?;
-    let own = match owners {
+    let owner_counts = match owners {
         None => None,
         Some(g) => Some(rows(g.owner_chunk(c)?)),
     };
@@ -297,8 +299,8 @@ fn chunk_rows<'a>(
         y: rows_mut(chunk.y),
         z: rows_mut(chunk.z),
         moved: rows_mut(chunk.moved),
-        last: rows_mut(chunk.last),
-        own,
+        last_trigger: rows_mut(chunk.last_trigger),
+        owner_counts,
         mu,
     })
 }
@@ -419,7 +421,7 @@ mod tests {
         bones.update_chunks(lo, hi, trigger, |base, l0, l1, chunk| {
             // Owner counts of this chunk (all owned when no grid is given; none when the grid has
             // no block there).
-            let own: Option<&[u16]> = match owners {
+            let owner_counts: Option<&[u16]> = match owners {
                 None => None,
                 Some(g) => match g.owner_chunk(base / BoneStorage::CHUNK_EDGE) {
                     Some(c) => Some(c),
@@ -442,12 +444,12 @@ mod tests {
                     let x0 = base.x as f32 * BONE_SPACING_M - centre_m.x;
                     // Four lanes at a time in SIMD (glam's Vec4: + − × ÷ sqrt round exactly there,
                     // as in scalar code), bones outside the run or the sphere masked to factor 0.
-                    let own: Option<&[u16]> = own.map(|o| &o[row0..row0 + EDGE]);
+                    let owner_counts: Option<&[u16]> = owner_counts.map(|o| &o[row0..row0 + EDGE]);
                     let mu: Option<&[f32]> = owners
                         .filter(|g| g.has_soft_blocks())
                         .and_then(|g| g.multiplier_chunk(base / BoneStorage::CHUNK_EDGE))
                         .map(|m| &m[row0..row0 + EDGE]);
-                    let code = chunk.code;
+                    let writer = chunk.writer;
                     for half in 0..2 {
                         // Halves the run does not reach cost nothing.
                         if first >= 4 * half as i32 + 4 || last <= 4 * half as i32 {
@@ -469,7 +471,7 @@ mod tests {
                             & d2.cmplt(Vec4::splat(r2))
                             & d2.cmpgt(Vec4::ZERO)
                             & k.cmpgt(Vec4::ZERO);
-                        if let Some(o) = own {
+                        if let Some(o) = owner_counts {
                             let o = &o[4 * half..4 * half + 4];
                             mask &= BVec4A::new(o[0] > 0, o[1] > 0, o[2] > 0, o[3] > 0);
                         }
@@ -497,10 +499,10 @@ mod tests {
                         moved_len.write_to_slice(&mut chunk.moved[at..at + 4]);
                         let last = Vec4::select(
                             mask,
-                            Vec4::splat(code),
-                            Vec4::from_slice(&chunk.last[at..at + 4]),
+                            Vec4::splat(writer),
+                            Vec4::from_slice(&chunk.last_trigger[at..at + 4]),
                         );
-                        last.write_to_slice(&mut chunk.last[at..at + 4]);
+                        last.write_to_slice(&mut chunk.last_trigger[at..at + 4]);
                     }
                 }
             }
@@ -665,15 +667,15 @@ mod tests {
                 .box_chunks_mut(everywhere.0, everywhere.1, Trigger::Explosion)
                 .is_sparse()
         );
-        let own: Vec<IVec3> = sparse.chunk_coords().to_vec();
+        let stored_chunks: Vec<IVec3> = sparse.chunk_coords().to_vec();
         let bits = |s: &BoneStorage| {
             let mut out = Vec::new();
-            for &c in &own {
+            for &c in &stored_chunks {
                 for i in 0..512 {
                     let b = c * 8 + IVec3::new(i & 7, (i >> 3) & 7, i >> 6);
                     let (v, cause) = (s.get(b), s.cause(b));
                     out.push((b, v.to_array().map(f32::to_bits), cause.moved_m.map(f32::to_bits)));
-                    out.push((b, [cause.last.map_or(0, |t| t as u32 + 1), 0, 0], [0; 5]));
+                    out.push((b, [cause.last.map_or(0, |t| u32::from(t.number())), 0, 0], [0; 5]));
                 }
             }
             out

@@ -68,18 +68,18 @@ impl EventRng {
     }
 
     /// The draws that the next `n` calls of [`Self::direction_and_unit`] would keep (those
-    /// whose point lies in the disc), in order, into `out`; [`KeptDraws::lanes8`] and
+    /// whose point lies in the disc), in order, into `out`; [`AcceptedDraws::lanes8`] and
     /// [`directions8`] turn them into the same results. The acceptance test is the scalar
     /// one, lane for lane. It may draw up to three more numbers from the stream than `n`
     /// calls would, so use it for an event's last draws only (the random pass is).
     ///
     /// # Panics
-    /// When `n` is over [`KeptDraws::MAX`].
-    pub fn accepted_draws(&mut self, n: usize, out: &mut KeptDraws) {
-        assert!(n <= KeptDraws::MAX, "{n} draws, more than KeptDraws::MAX");
+    /// When `n` is over [`AcceptedDraws::MAX`].
+    pub fn accepted_draws(&mut self, n: usize, out: &mut AcceptedDraws) {
+        assert!(n <= AcceptedDraws::MAX, "{n} draws, more than AcceptedDraws::MAX");
         let kept_draws = &mut *out.draws;
-        let mut kept = KeptDraws::PAD;
-        while kept < KeptDraws::PAD + n {
+        let mut kept = AcceptedDraws::PAD;
+        while kept < AcceptedDraws::PAD + n {
             let r: [u64; 4] = core::array::from_fn(|_| self.0.next_u64());
             let (a, b) = coords4(r);
             let inside = (a * a + b * b).cmplt(Vec4::ONE).bitmask();
@@ -87,28 +87,29 @@ impl EventRng {
                 // Every draw is stored where the next kept one goes and stays only if it is
                 // kept (no branch). The index never reaches the end (PAD + MAX + 3 < SLOTS):
                 // the mask only lets the compiler drop its bounds check.
-                kept_draws[kept & (KeptDraws::SLOTS - 1)] = ri;
+                kept_draws[kept & (AcceptedDraws::SLOTS - 1)] = ri;
                 kept += (inside >> i) as usize & 1;
             }
         }
     }
 }
 
-/// The kept draws of [`EventRng::accepted_draws`], at [`KeptDraws::PAD`] entries from the
-/// start, in a fixed buffer. Entries around them (padding) hold draws of earlier events or
-/// zeros: whoever reads them must not use them.
+/// The raw 64-bit draws that [`EventRng::accepted_draws`] accepted (those whose Marsaglia point
+/// lies in the unit disc), in order, at [`AcceptedDraws::PAD`] entries from the start of a
+/// fixed buffer. Entries around them (padding) hold draws of earlier events, rejected draws
+/// or zeros: whoever reads them must not use them.
 #[derive(Clone, Debug)]
-pub struct KeptDraws {
-    draws: Box<[u64; KeptDraws::SLOTS]>,
+pub struct AcceptedDraws {
+    draws: Box<[u64; AcceptedDraws::SLOTS]>,
 }
 
-impl Default for KeptDraws {
+impl Default for AcceptedDraws {
     fn default() -> Self {
-        KeptDraws { draws: Box::new([0; KeptDraws::SLOTS]) }
+        AcceptedDraws { draws: Box::new([0; AcceptedDraws::SLOTS]) }
     }
 }
 
-impl KeptDraws {
+impl AcceptedDraws {
     /// Entries before the draws that [`Self::lanes8`] may read.
     pub const PAD: usize = 8;
     /// The most draws one call keeps: a 2.5 m block's 5 × 5 × 5 bones fit.
@@ -116,7 +117,7 @@ impl KeptDraws {
     /// Entries in the buffer, a power of two.
     const SLOTS: usize = 256;
 
-    /// Kept draws `j..j + 8` (`−PAD ≤ j ≤ n + PAD` for `n` kept; entries outside the draws
+    /// Accepted draws `j..j + 8` (`−PAD ≤ j ≤ n + PAD` for `n` kept; entries outside the draws
     /// are padding) as their low and high 32 bits.
     #[inline(always)]
     pub fn lanes8(&self, j: isize) -> (i32x8, i32x8) {
@@ -126,10 +127,12 @@ impl KeptDraws {
     }
 }
 
-const _: () = assert!(KeptDraws::PAD + KeptDraws::MAX + 2 * KeptDraws::PAD < KeptDraws::SLOTS);
+const _: () = assert!(
+    AcceptedDraws::PAD + AcceptedDraws::MAX + 2 * AcceptedDraws::PAD < AcceptedDraws::SLOTS
+);
 
-/// [`EventRng::direction_and_unit`]'s result for each of eight kept draws (their low and
-/// high halves, see [`KeptDraws::lanes8`]): the planes of the directions' x, y and z, and
+/// [`EventRng::direction_and_unit`]'s result for each of eight accepted draws (their low and
+/// high halves, see [`AcceptedDraws::lanes8`]): the planes of the directions' x, y and z, and
 /// `u`, bit for bit. Lanes of padding hold garbage, possibly NaN.
 #[inline(always)]
 pub fn directions8((lo, hi): (i32x8, i32x8)) -> [f32x8; 4] {
@@ -201,8 +204,8 @@ mod tests {
     fn the_batched_draws_are_the_scalar_draws() {
         // One buffer for all: the longest first, so that the shorter ones see its draws in
         // their padding.
-        let mut kept = KeptDraws::default();
-        for (seed, n) in [(6, KeptDraws::MAX), (1, 0), (2, 1), (3, 5), (4, 64), (5, 125)] {
+        let mut kept = AcceptedDraws::default();
+        for (seed, n) in [(6, AcceptedDraws::MAX), (1, 0), (2, 1), (3, 5), (4, 64), (5, 125)] {
             let id = [seed as i64, n as i64];
             let mut one = EventRng::new(seed, StreamKind::DestructionRandomPass, &id);
             let mut many = EventRng::new(seed, StreamKind::DestructionRandomPass, &id);
@@ -214,7 +217,7 @@ mod tests {
                 })
                 .collect();
             // Every start the random pass may read from, padding before and after included.
-            for j in -(KeptDraws::PAD as isize)..=(n + KeptDraws::PAD) as isize {
+            for j in -(AcceptedDraws::PAD as isize)..=(n + AcceptedDraws::PAD) as isize {
                 let planes = directions8(kept.lanes8(j)).map(|p| p.to_array());
                 for lane in 0..8 {
                     let i = j + lane as isize;
@@ -228,10 +231,10 @@ mod tests {
     }
 
     #[test]
-    #[should_panic(expected = "more than KeptDraws::MAX")]
+    #[should_panic(expected = "more than AcceptedDraws::MAX")]
     fn more_batched_draws_than_the_buffer_holds_are_refused() {
         let mut rng = EventRng::new(1, StreamKind::DestructionRandomPass, &[]);
-        rng.accepted_draws(KeptDraws::MAX + 1, &mut KeptDraws::default());
+        rng.accepted_draws(AcceptedDraws::MAX + 1, &mut AcceptedDraws::default());
     }
 
     #[test]

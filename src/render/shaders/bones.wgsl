@@ -78,7 +78,7 @@ fn sample_cause_colour(x: vec3<f32>) -> vec3<f32> {
     return acc;
 }
 
-// Colour of a trigger code (Trigger::code: 1 destruction, 2 explosion, 3 projectile,
+// Colour of a trigger code (Trigger::number: 1 destruction, 2 explosion, 3 projectile,
 // 4 impact, 5 repair; 0 never moved).
 fn cause_colour(code: u32) -> vec3<f32> {
     switch code {

@@ -2,9 +2,9 @@
 //! key, the rendered sheet (labelled in the picture), and the sheet in its own window.
 
 use super::SandboxUi;
+use crate::calibrate::fit::position_looks;
 use crate::sandbox::calibration::{SHEET_SIZE, SheetEntry, measure, proposed_table};
 use dentlab_components::config::{CORNER_TABLE_KEYS, CubeGridDeformationConfiguration};
-use dentlab_systems::calibration::position_looks;
 use egui::Vec2;
 
 /// The title of the window Open large opens.

@@ -259,7 +259,7 @@ pub(super) fn cause_legend_ui(ui: &mut egui::Ui) -> Rect {
         ui.label("Cause: the trigger that last moved each bone");
         let mut rows: Vec<(&str, [u8; 3])> = Trigger::ALL
             .iter()
-            .map(|t| (t.label(), crate::render::legend::cause_colour(t.code() as u32)))
+            .map(|t| (t.label(), crate::render::legend::cause_colour(u32::from(t.number()))))
             .collect();
         rows.push(("never moved", crate::render::legend::cause_colour(0)));
         for (name, [r, g, b]) in rows {

@@ -1,5 +1,9 @@
 //! Calibration of the deformation table: making all 16 corner positions look alike.
 //!
+//! Offline tooling, in `f64`: the simulation only reads the table the fit produced
+//! (`DEFAULT_CORNER_DEFORMATION_INTENSITIES`, or a configuration's own); nothing here runs in
+//! a tick.
+//!
 //! Along a qualifying edge the pattern moves three bones per lattice plane by the same
 //! direction, so across the edge the displacement is a scalar field `D(u, v)` (in units of
 //! `s(n) · MaxBoneOffset`), the bilinear interpolation of the three moved bones over the 2D
@@ -23,6 +27,7 @@
 use dentlab_components::config::{
     CORNER_TABLE_KEYS, CornerDeformationIntensities, CornerLookup, corner_table_key,
 };
+use dentlab_systems::destruction::bone_intensities;
 
 /// Weight of the corner point in the fit.
 pub const CORNER_WEIGHT: f64 = 2000.0;
@@ -35,7 +40,7 @@ pub const SEED_ENTRY: CornerDeformationIntensities =
 /// `D(u, v)` for corner position `(ou, ov)` and table entry `t`: bilinear interpolation of the
 /// corner bone `C = (ou, ov)`, `P = (ou − 4, ov)` and `Q = (ou, ov − 4)` (spec §3.4).
 pub fn corner_field(ou: u8, ov: u8, t: CornerDeformationIntensities, u: f64, v: f64) -> f64 {
-    let [ic, ip, iq] = crate::destruction::bone_intensities(t, (ou, ov));
+    let [ic, ip, iq] = bone_intensities(t, (ou, ov));
     let (ou, ov) = (ou as f64, ov as f64);
     let bone = |bu: f64, bv: f64| -> f64 {
         if bu == ou && bv == ov {
