@@ -79,7 +79,7 @@ fn scene_drawn(
         format!("(name: \"bench\", grids: [(blocks: [{specs}])], events: [{events}], ticks: 1)");
     let loaded = parse_scenario(Path::new("bench.ron"), &ron).expect("scenario");
     let mut built = build_simulation(&loaded, None).expect("build");
-    dentlab::render::bones::attach(&mut built.sim);
+    dentlab::render::bones::follow(&mut built.sim.world);
     let map = std::env::var_os("DENTLAB_BENCH_MODELS")
         .map(std::path::PathBuf::from)
         .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/models.ron"));

@@ -2,7 +2,7 @@
 //! - the bone boxes it uploads were copied before the no-inversion pass, widened by one bone,
 //!   but that pass's fixes spread from bone to bone (a worklist) and its own writes were
 //!   dropped: bones it moved further away kept their old offsets on the GPU. The pass now
-//!   keeps its writes (`BoneStorage::settled`) and the renderer copies them after it;
+//!   keeps its writes (`BoneStorage::settled`) and the renderer reads them after the tick;
 //! - it rebuilt face lists only when a grid's block count changed, so a removal and a
 //!   placement between two frames left the removed block drawn and the new one missing.
 //!
@@ -11,7 +11,7 @@
 mod render_support;
 
 use bevy_ecs::prelude::*;
-use dentlab::render::bones::{RenderDirty, attach};
+use dentlab::render::bones::{follow, record_tick, take_dirty};
 use dentlab::render::gpu_or_skip;
 use dentlab::scenario::{build_simulation, parse_scenario};
 use dentlab_components::prelude::*;
@@ -39,12 +39,13 @@ fn bones_of(world: &mut World) -> std::collections::BTreeMap<[i32; 3], [u32; 3]>
 fn every_bone_a_tick_moves_lies_in_a_box_the_renderer_is_told_about() {
     let loaded = parse_scenario(Path::new("crowded.ron"), CROWDED).expect("scenario");
     let mut built = build_simulation(&loaded, None).expect("build");
-    attach(&mut built.sim);
+    follow(&mut built.sim.world);
     let mut before = bones_of(&mut built.sim.world);
     let mut settled_seen = 0;
     built.run(2, |tick, sim| {
         let after = bones_of(&mut sim.world);
-        let dirty = std::mem::take(&mut sim.world.resource_mut::<RenderDirty>().0);
+        record_tick(&mut sim.world);
+        let dirty = take_dirty(&mut sim.world).expect("every tick recorded");
         let listed =
             |b: IVec3| dirty.iter().any(|(_, lo, hi)| b.cmpge(*lo).all() && b.cmple(*hi).all());
         // Moved: changed, appeared or went back to rest.
@@ -110,7 +111,7 @@ fn following_a_run_with_the_renderer_changes_no_state_hash() {
         let mut built = build_simulation(&loaded, None).expect("build");
         let mut follow = follow;
         if follow.is_some() {
-            attach(&mut built.sim);
+            dentlab::render::bones::follow(&mut built.sim.world);
         }
         let mut out = vec![state_hash(&mut built.sim.world)];
         built.run(2, |_, sim| {

@@ -196,7 +196,7 @@ fn shipped_scenarios_match_their_reference_pictures() {
             std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("scenarios/{file}.ron"));
         let loaded = dentlab::scenario::load_scenario(&path).expect("scenario");
         let mut built = dentlab::scenario::build_simulation(&loaded, None).expect("build");
-        dentlab::render::bones::attach(&mut built.sim);
+        dentlab::render::bones::follow(&mut built.sim.world);
         let cam = dentlab::render::headless::resolve_camera(
             &loaded,
             dentlab::render::renderer::world_bounds_m(&mut built.sim.world),

@@ -43,6 +43,10 @@ pub struct BoneStorage {
     /// The boxes the last no-inversion pass wrote (its writes are not seeds for the next
     /// tick, but views that follow the bones need them).
     settled: Vec<(IVec3, IVec3)>,
+    /// The touched log as the last no-inversion pass drained it: the boxes written between
+    /// the pass before and that one (the tick's triggers, and writes made between ticks).
+    /// Kept for views that read the bones after the tick; not part of a snapshot.
+    drained: Vec<(IVec3, IVec3)>,
 }
 
 /// What moved a bone (spec's four triggers, and repair).
@@ -573,6 +577,24 @@ impl BoneStorage {
         &self.settled
     }
 
+    /// Keeps the touched log the no-inversion pass just drained (replacing the last tick's),
+    /// so views that read the bones after the tick see what the tick's triggers wrote.
+    pub fn set_drained(&mut self, boxes: Vec<(IVec3, IVec3)>) {
+        self.drained = boxes;
+    }
+
+    /// The touched log as the last no-inversion pass drained it (see [`Self::set_drained`]).
+    pub fn drained(&self) -> &[(IVec3, IVec3)] {
+        &self.drained
+    }
+
+    /// Every box of bones the last tick wrote (inclusive, may overlap): [`Self::drained`],
+    /// then [`Self::settled`]. Both are kept until the next tick's no-inversion pass, so a
+    /// view follows the bones by reading this after each tick, outside the tick's systems.
+    pub fn written_last_tick(&self) -> impl Iterator<Item = (IVec3, IVec3)> + '_ {
+        self.drained.iter().chain(&self.settled).copied()
+    }
+
     /// Empties the touched log, keeping its allocation.
     pub fn clear_touched(&mut self) {
         self.touched.clear();
@@ -764,6 +786,7 @@ impl BoneStorage {
         self.causes.clear_values();
         self.touched.clear();
         self.settled.clear();
+        self.drained.clear();
     }
 
     /// The displacement of a mesh point at `x` (grid metres): the trilinear interpolation of

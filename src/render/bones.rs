@@ -1,15 +1,18 @@
 //! Bones on the GPU: a dense box of 8³ chunks in one storage buffer, uploaded chunk by chunk
 //! where the simulation wrote since the last frame.
 //!
-//! The simulation's `BoneStorage` logs the boxes it writes (`touched`) and the tick's last
-//! phase drains that log. [`attach`] adds an app-side system just before that phase which
-//! copies the boxes into [`RenderDirty`]; the renderer drains it each frame and uploads only
-//! the chunks they meet, so an explosion costs an upload proportional to the bones it moved.
+//! The simulation's `BoneStorage` keeps, until the next tick, the boxes of bones the last
+//! tick wrote ([`BoneStorage::written_last_tick`]: its triggers' writes and the no-inversion
+//! pass's). The renderer reads them after the tick, outside the tick's systems: it adds
+//! nothing to the simulation's schedule. Where several ticks run between two frames, the code
+//! that runs them copies each tick's boxes into a [`RenderDirty`] log ([`record_tick`]); the
+//! renderer drains it each frame and uploads only the chunks the boxes meet, so an explosion
+//! costs an upload proportional to the bones it moved.
 
 use bevy_ecs::prelude::*;
 use dentlab_components::BlockGrid;
 use dentlab_components::bones::{BoneStorage, bone_range_of_block};
-use dentlab_systems::prelude::{Simulation, TickSystems};
+use dentlab_components::events::SimulationTick;
 use glam::{IVec3, Vec3};
 use std::collections::BTreeSet;
 
@@ -20,38 +23,96 @@ pub const CHUNK_BONES: usize = 512;
 /// Bytes a chunk takes on the GPU: per bone an offset and a cause code, four `f32`.
 pub const CHUNK_BYTES: u64 = (CHUNK_BONES * 16) as u64;
 
-/// Boxes of bones written since the renderer last looked, per grid entity (inclusive): the
-/// triggers' writes and the no-inversion pass's.
+/// The app's log of the boxes of bones written by the ticks since the renderer last synced,
+/// per grid entity (inclusive), kept in the world beside the simulation (which never reads
+/// it; the state hash does not see it). [`follow`] starts it, [`record_tick`] adds a tick's
+/// boxes, the renderer takes them ([`take_dirty`]). Without one, the renderer uploads every
+/// chunk every frame.
 #[derive(Resource, Default, Debug)]
-pub struct RenderDirty(pub Vec<(Entity, IVec3, IVec3)>);
+pub struct RenderDirty {
+    /// Boxes written by the ticks recorded since the renderer last took them: grid entity,
+    /// lowest and highest bone.
+    pub boxes: Vec<(Entity, IVec3, IVec3)>,
+    /// The simulation tick the log is complete up to: [`follow`]'s tick, then that of the
+    /// last [`record_tick`] or [`take_dirty`].
+    pub through_tick: Option<u64>,
+    /// Whether a tick went unrecorded since the renderer last took the boxes ([`record_tick`]
+    /// found the world more than one tick on): the log then cannot say what changed.
+    pub missed: bool,
+}
 
-/// Copies the tick's touched boxes before the constraint pass drains them. Reads the
-/// simulation, writes only [`RenderDirty`].
-fn record_touched(mut dirty: ResMut<RenderDirty>, grids: Query<(Entity, &BoneStorage)>) {
-    for (e, bones) in &grids {
-        for &(lo, hi) in bones.touched() {
-            dirty.0.push((e, lo, hi));
-        }
+/// The simulation tick of `world` (`None`: not a simulation's world).
+pub fn world_tick(world: &World) -> Option<u64> {
+    world.get_resource::<SimulationTick>().map(|t| t.0)
+}
+
+/// Whether tick `b` directly follows tick `a`.
+fn next_tick(a: Option<u64>, b: Option<u64>) -> bool {
+    matches!((a, b), (Some(a), Some(b)) if a.checked_add(1) == Some(b))
+}
+
+/// Starts a [`RenderDirty`] log in `world`, complete up to its present tick, so that
+/// renderers follow it by dirty chunks (without it, every frame uploads every chunk). It
+/// adds nothing to the simulation's schedule: where several ticks can run between two
+/// frames, call [`record_tick`] after each (one tick between two frames needs no call).
+pub fn follow(world: &mut World) {
+    let through_tick = world_tick(world);
+    world.insert_resource(RenderDirty { boxes: Vec::new(), through_tick, missed: false });
+}
+
+/// After a tick: copies into `world`'s [`RenderDirty`] log (if [`follow`] started one) the
+/// boxes of bones each grid's storage says that tick wrote. Reads the simulation, writes only
+/// the log. Recording the same tick twice adds nothing; a tick left unrecorded before this one
+/// makes the next frame upload every chunk.
+pub fn record_tick(world: &mut World) {
+    let tick = world_tick(world);
+    let Some(through) = world.get_resource::<RenderDirty>().map(|d| d.through_tick) else {
+        return;
+    };
+    if through == tick {
+        return;
+    }
+    let mut boxes = Vec::new();
+    last_tick_boxes(world, &mut boxes);
+    let mut log = world.resource_mut::<RenderDirty>();
+    log.missed |= !next_tick(through, tick);
+    log.boxes.append(&mut boxes);
+    log.through_tick = tick;
+}
+
+/// Appends to `out` the boxes of bones the last tick wrote, for every grid of `world`
+/// ([`BoneStorage::written_last_tick`]).
+pub fn last_tick_boxes(world: &mut World, out: &mut Vec<(Entity, IVec3, IVec3)>) {
+    let mut q = world.query::<(Entity, &BoneStorage)>();
+    for (e, bones) in q.iter(world) {
+        out.extend(bones.written_last_tick().map(|(lo, hi)| (e, lo, hi)));
     }
 }
 
-/// Copies the boxes the constraint pass itself wrote (its fixes can spread from bone to bone,
-/// well past the boxes it started from). Reads the simulation, writes only [`RenderDirty`].
-fn record_settled(mut dirty: ResMut<RenderDirty>, grids: Query<(Entity, &BoneStorage)>) {
-    for (e, bones) in &grids {
-        for &(lo, hi) in bones.settled() {
-            dirty.0.push((e, lo, hi));
-        }
+/// The boxes of bones written since the [`RenderDirty`] log was last taken, taken out of it
+/// (the log is then complete up to the world's tick): the log's boxes, with the last tick's
+/// where the log stops one tick short of the world. `None`, meaning every chunk must go up:
+/// without a log, when a tick went unrecorded, or when the world is at a tick the log cannot
+/// reach (further on by more than one, or back: restored).
+pub fn take_dirty(world: &mut World) -> Option<Vec<(Entity, IVec3, IVec3)>> {
+    let tick = world_tick(world);
+    let mut log = world.get_resource_mut::<RenderDirty>()?;
+    let mut boxes = std::mem::take(&mut log.boxes);
+    let (through, missed) = (log.through_tick, log.missed);
+    log.through_tick = tick;
+    log.missed = false;
+    if missed {
+        return None;
     }
-}
-
-/// Lets a renderer follow `sim` by dirty chunks (without it, every frame uploads every chunk).
-pub fn attach(sim: &mut Simulation) {
-    sim.world.init_resource::<RenderDirty>();
-    sim.schedule.add_systems((
-        record_touched.after(TickSystems::Destruction).before(TickSystems::Constraints),
-        record_settled.after(TickSystems::Constraints).before(TickSystems::Advance),
-    ));
+    if through == tick {
+        return Some(boxes);
+    }
+    if !next_tick(through, tick) {
+        return None;
+    }
+    // One tick ran unrecorded since the log was complete: its boxes are still in the bones.
+    last_tick_boxes(world, &mut boxes);
+    Some(boxes)
 }
 
 /// The dense box of chunks a grid keeps on the GPU.
@@ -369,4 +430,96 @@ pub fn sample_on_gpu(
     let data = super::renderer::map_read(gpu, &read);
     let vals: &[[f32; 4]] = bytemuck::cast_slice(&data);
     vals.iter().take(points.len()).map(|v| Vec3::new(v[0], v[1], v[2])).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A world at tick `t` with one grid's bones, and that grid.
+    fn world_at(t: u64) -> (World, Entity) {
+        let mut w = World::new();
+        w.insert_resource(SimulationTick(t));
+        let e = w.spawn(BoneStorage::new()).id();
+        (w, e)
+    }
+
+    /// Leaves `e`'s bones as a tick that wrote bones `lo..=hi` (on each axis) leaves them.
+    fn wrote(w: &mut World, e: Entity, lo: i32, hi: i32) {
+        let mut b = w.get_mut::<BoneStorage>(e).expect("grid");
+        b.set_drained(vec![(IVec3::splat(lo), IVec3::splat(hi))]);
+        b.set_settled(Vec::new());
+    }
+
+    fn tick_to(w: &mut World, t: u64) {
+        w.resource_mut::<SimulationTick>().0 = t;
+    }
+
+    fn boxes(v: &[(Entity, IVec3, IVec3)]) -> Vec<(i32, i32)> {
+        v.iter().map(|(_, lo, hi)| (lo.x, hi.x)).collect()
+    }
+
+    #[test]
+    fn without_a_log_every_chunk_goes_up() {
+        let (mut w, _) = world_at(0);
+        assert!(take_dirty(&mut w).is_none());
+    }
+
+    #[test]
+    fn a_log_with_no_tick_since_holds_nothing() {
+        let (mut w, e) = world_at(3);
+        wrote(&mut w, e, 0, 1);
+        follow(&mut w);
+        // The boxes in the bones are tick 3's, which the renderer saw before following.
+        assert_eq!(take_dirty(&mut w).map(|v| boxes(&v)), Some(vec![]));
+    }
+
+    #[test]
+    fn one_tick_left_unrecorded_is_read_from_the_bones() {
+        let (mut w, e) = world_at(3);
+        follow(&mut w);
+        tick_to(&mut w, 4);
+        wrote(&mut w, e, 2, 5);
+        assert_eq!(take_dirty(&mut w).map(|v| boxes(&v)), Some(vec![(2, 5)]));
+        // Taken: complete up to tick 4, nothing new.
+        assert_eq!(take_dirty(&mut w).map(|v| boxes(&v)), Some(vec![]));
+    }
+
+    #[test]
+    fn recorded_ticks_add_up_once_each() {
+        let (mut w, e) = world_at(3);
+        follow(&mut w);
+        for (t, lo) in [(4, 10), (5, 20)] {
+            tick_to(&mut w, t);
+            wrote(&mut w, e, lo, lo + 1);
+            record_tick(&mut w);
+            // Recording the same tick again adds nothing.
+            record_tick(&mut w);
+        }
+        assert_eq!(take_dirty(&mut w).map(|v| boxes(&v)), Some(vec![(10, 11), (20, 21)]));
+        // Recorded up to tick 5, tick 6 unrecorded: the log adds it from the bones.
+        tick_to(&mut w, 6);
+        wrote(&mut w, e, 30, 31);
+        assert_eq!(take_dirty(&mut w).map(|v| boxes(&v)), Some(vec![(30, 31)]));
+    }
+
+    #[test]
+    fn a_tick_missed_or_a_world_put_back_uploads_everything() {
+        let (mut w, e) = world_at(3);
+        follow(&mut w);
+        // Tick 4 runs unrecorded, tick 5 is recorded: tick 4's boxes are lost.
+        tick_to(&mut w, 5);
+        wrote(&mut w, e, 1, 2);
+        record_tick(&mut w);
+        assert!(take_dirty(&mut w).is_none());
+        // Then the log is whole again from tick 5.
+        assert_eq!(take_dirty(&mut w).map(|v| boxes(&v)), Some(vec![]));
+        // Two ticks on, unrecorded.
+        tick_to(&mut w, 7);
+        assert!(take_dirty(&mut w).is_none());
+        // Back to tick 2 (a restored state).
+        tick_to(&mut w, 2);
+        assert!(take_dirty(&mut w).is_none());
+        assert_eq!(take_dirty(&mut w).map(|v| boxes(&v)), Some(vec![]));
+    }
 }

@@ -171,7 +171,7 @@ pub fn render_scenario(
     let assets =
         load_assets_with_models(&loaded.config, opts.assets.as_deref(), models.as_deref())?;
     let mut built = build_simulation(loaded, opts.seed)?;
-    super::bones::attach(&mut built.sim);
+    super::bones::follow(&mut built.sim.world);
     let gpu = Gpu::new()?;
     let adapter = format!("{} ({:?}, {:?})", gpu.info.name, gpu.info.backend, gpu.info.device_type);
     let mut renderer = Renderer::new(gpu, &loaded.config, &assets);
@@ -198,6 +198,8 @@ pub fn render_scenario(
         shoot(&mut built.sim.world, sequence_path(&opts.file, 0), &mut written);
         let ticks = opts.ticks.unwrap_or(loaded.scenario.ticks);
         built.run(ticks, |tick, sim| {
+            // Pictures are `n` ticks apart: the renderer's log keeps each tick's boxes.
+            super::bones::record_tick(&mut sim.world);
             if tick % n == 0 {
                 shoot(&mut sim.world, sequence_path(&opts.file, tick), &mut written);
             }

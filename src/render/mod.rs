@@ -4,9 +4,11 @@
 //!
 //! - [`mesh`]: visible block faces cut at the lattice lines, built on the CPU when blocks
 //!   change.
-//! - [`bones`]: the lattice on the GPU, uploaded by dirty chunks.
+//! - [`bones`]: the lattice on the GPU, uploaded by dirty chunks (the boxes each tick wrote,
+//!   read after the tick).
 //! - [`assets`]: the armour mesh (OBJ) and textures (PNG).
-//! - [`renderer`]: pipelines, drawing, read-back; [`camera`], [`legend`].
+//! - [`renderer`]: the renderer, one file per part (pipelines, textures, following a world,
+//!   models, drawing and read-back, gizmos, the world's bounds); [`camera`], [`legend`].
 //! - [`gpu`]: the device (its own, or one shared with the window).
 //! - [`headless`]: `dentlab run SCENARIO --png FILE`.
 //!

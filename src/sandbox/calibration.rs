@@ -116,7 +116,7 @@ pub fn render_sheet(
     let loaded = sheet_scenario(config);
     let assets = load_assets(config, None)?;
     let mut built = build_simulation(&loaded, None)?;
-    crate::render::bones::attach(&mut built.sim);
+    crate::render::bones::follow(&mut built.sim.world);
     built.run(loaded.scenario.ticks, |_, _| {});
     let entries = measure(config)?;
     let mut renderer = Renderer::new(gpu, config, &assets);

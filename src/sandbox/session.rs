@@ -214,7 +214,7 @@ impl Session {
 
     fn build(loaded: &LoadedScenario, seed: u64) -> Result<BuiltScenario, ScenarioError> {
         let mut built = build_simulation(loaded, Some(seed))?;
-        crate::render::bones::attach(&mut built.sim);
+        crate::render::bones::follow(&mut built.sim.world);
         super::effect::attach(&mut built.sim);
         add_phase_clock(&mut built.sim);
         Ok(built)
@@ -421,6 +421,8 @@ impl Session {
             self.built.sim.push_event(e.clone());
         }
         self.built.sim.step();
+        // Several ticks can run between two frames: the renderer's log keeps each one's boxes.
+        crate::render::bones::record_tick(&mut self.built.sim.world);
         let hash = self.built.sim.state_hash();
         self.hash = hash;
         let tick = t + 1;
@@ -649,7 +651,7 @@ impl Session {
             ));
         }
         let mut sim = seeker.into_simulation();
-        crate::render::bones::attach(&mut sim);
+        crate::render::bones::follow(&mut sim.world);
         super::effect::attach(&mut sim);
         add_phase_clock(&mut sim);
         self.built.sim = sim;

@@ -432,18 +432,23 @@ pub fn bone_constraint_system(
     for mut bones in grids.iter_mut() {
         let (r, seeds) = if tightened {
             // The tick's own writes are covered by the pass over everything; the clamp's and
-            // the pass's writes are what the views must follow.
-            bones.clear_touched();
+            // the pass's writes are what the views must follow, with the tick's own.
+            let drained = bones.take_touched();
+            bones.set_drained(drained);
             stats.bones_clamped += bones.clamp_all(bd.max_bone_offset_m);
             enforce_min_gap_everywhere(&mut bones, gap)
         } else if bones.touched().is_empty() {
-            if !bones.settled().is_empty() {
+            if !bones.settled().is_empty() || !bones.drained().is_empty() {
                 bones.set_settled(Vec::new());
+                bones.set_drained(Vec::new());
             }
             continue;
         } else {
             let boxes = bones.take_touched();
-            enforce_min_gap_in_boxes(&mut bones, &boxes, gap)
+            let r = enforce_min_gap_in_boxes(&mut bones, &boxes, gap);
+            // Not seeds for the next tick, but kept for views (what the tick's triggers wrote).
+            bones.set_drained(boxes);
+            r
         };
         stats.bones_checked += seeds;
         stats.gaps.pairs_fixed = stats.gaps.pairs_fixed.saturating_add(r.pairs_fixed);

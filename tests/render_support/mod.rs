@@ -13,7 +13,7 @@ use std::path::Path;
 pub fn scene(ron: &str) -> (BuiltScenario, dentlab_components::config::SimulationConfiguration) {
     let loaded = parse_scenario(Path::new("test.ron"), ron).expect("scenario");
     let mut built = build_simulation(&loaded, None).expect("build");
-    dentlab::render::bones::attach(&mut built.sim);
+    dentlab::render::bones::follow(&mut built.sim.world);
     (built, loaded.config)
 }
 
