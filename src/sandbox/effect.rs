@@ -3,7 +3,7 @@
 //! largest change in |offset| in metres).
 //!
 //! The bones compared are only those the simulation wrote while the measurement was open (the
-//! boxes `BoneStorage` logs as touched, copied by [`attach`]'s systems), so a measurement costs
+//! boxes each tick wrote, read after the tick by [`record_tick`]), so a measurement costs
 //! what the action touched, not a walk of the grid (the grid's bones are copied once when the
 //! measurement opens: a copy, not a walk). The round a Shoot fired keeps the
 //! measurement open while it flies (until it is spent or out of range); the body a Throw threw
@@ -17,7 +17,7 @@ use dentlab_components::bones::BoneStorage;
 use dentlab_components::config::SimulationConfiguration;
 use dentlab_components::events::{Impactor, Projectile, SimulationTick, SpawnCounter};
 use dentlab_components::grid::{BlockGrid, GridId};
-use dentlab_systems::prelude::{Simulation, TickSystems};
+use dentlab_systems::prelude::Simulation;
 use glam::IVec3;
 use std::collections::BTreeSet;
 
@@ -35,36 +35,24 @@ pub struct EffectTouched {
     pub boxes: Vec<(Entity, IVec3, IVec3)>,
 }
 
-/// Copies every grid's boxes that `boxes` reads into the log, while a measurement is open.
-fn record(
-    log: &mut EffectTouched,
-    grids: &Query<(Entity, &BoneStorage)>,
-    boxes: fn(&BoneStorage) -> &[(IVec3, IVec3)],
-) {
-    if !log.on {
+/// Starts the [`EffectTouched`] log in `sim`'s world (nothing is added to its schedule:
+/// [`record_tick`] reads each tick's boxes after the tick).
+pub fn follow(sim: &mut Simulation) {
+    sim.world.init_resource::<EffectTouched>();
+}
+
+/// Copies the boxes the tick just run wrote (`BoneStorage::written_last_tick`) into the log,
+/// while a measurement is open. Call after every tick.
+pub fn record_tick(world: &mut World) {
+    if !world.get_resource::<EffectTouched>().is_some_and(|l| l.on) {
         return;
     }
-    for (e, bones) in grids {
-        log.boxes.extend(boxes(bones).iter().map(|&(lo, hi)| (e, lo, hi)));
-    }
-}
-
-fn record_touched(mut log: ResMut<EffectTouched>, grids: Query<(Entity, &BoneStorage)>) {
-    record(&mut log, &grids, BoneStorage::touched);
-}
-
-fn record_settled(mut log: ResMut<EffectTouched>, grids: Query<(Entity, &BoneStorage)>) {
-    record(&mut log, &grids, BoneStorage::no_inversion_writes);
-}
-
-/// Adds the systems that copy each tick's touched boxes into [`EffectTouched`] while a
-/// measurement is open (they read the simulation and write only that resource).
-pub fn attach(sim: &mut Simulation) {
-    sim.world.init_resource::<EffectTouched>();
-    sim.schedule.add_systems((
-        record_touched.after(TickSystems::Destruction).before(TickSystems::Constraints),
-        record_settled.after(TickSystems::Constraints).before(TickSystems::Advance),
-    ));
+    let mut q = world.query::<(Entity, &BoneStorage)>();
+    let written: Vec<(Entity, IVec3, IVec3)> = q
+        .iter(world)
+        .flat_map(|(e, bones)| bones.written_last_tick().map(move |(lo, hi)| (e, lo, hi)))
+        .collect();
+    world.resource_mut::<EffectTouched>().boxes.extend(written);
 }
 
 /// A measurement opened when a tool's events were queued.

@@ -215,7 +215,7 @@ impl Session {
     fn build(loaded: &LoadedScenario, seed: u64) -> Result<BuiltScenario, ScenarioError> {
         let mut built = build_simulation(loaded, Some(seed))?;
         crate::render::bones::follow(&mut built.sim.world);
-        super::effect::attach(&mut built.sim);
+        super::effect::follow(&mut built.sim);
         add_phase_clock(&mut built.sim);
         Ok(built)
     }
@@ -423,6 +423,7 @@ impl Session {
         self.built.sim.step();
         // Several ticks can run between two frames: the renderer's log keeps each one's boxes.
         crate::render::bones::record_tick(&mut self.built.sim.world);
+        super::effect::record_tick(&mut self.built.sim.world);
         let hash = self.built.sim.state_hash();
         self.hash = hash;
         let tick = t + 1;
@@ -652,7 +653,7 @@ impl Session {
         }
         let mut sim = seeker.into_simulation();
         crate::render::bones::follow(&mut sim.world);
-        super::effect::attach(&mut sim);
+        super::effect::follow(&mut sim);
         add_phase_clock(&mut sim);
         self.built.sim = sim;
         // What clients have is the state jumped to: the next message starts from it.

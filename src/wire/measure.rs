@@ -1,11 +1,10 @@
 //! The per-run measurer: encodes every tick both ways and against SE1's boxes, keeping what
 //! clients have (docs/wire.md).
 //!
-//! [`attach`] adds one app-side system that only copies: the boxes of bones the tick's
-//! triggers wrote (`BoneStorage`'s touched boxes, before the no-inversion pass drains them).
 //! [`WireMeasurer::after_tick`] runs outside the simulation's systems, given the tick's input
-//! events: it adds the no-inversion pass's own boxes (`BoneStorage::no_inversion_writes`,
-//! kept until the next tick), visits only the bones in those boxes,
+//! events: it reads the boxes of bones the tick wrote (`BoneStorage::written_last_tick`: the
+//! triggers' boxes and the no-inversion pass's own, kept until the next tick — nothing is
+//! added to the simulation's schedule), visits only the bones in those boxes,
 //! compares each with the copy of the server's bones it keeps (allocated by 8³ chunk where a
 //! bone ever moved), and encodes what changed. Its wall time is kept apart
 //! ([`WireTotals::time`]) so that a run's ticks per second leave it out.
@@ -18,37 +17,13 @@ use dentlab_components::bones::BoneStorage;
 use dentlab_components::config::SimulationConfiguration;
 use dentlab_components::events::SimEvent;
 use dentlab_components::grid::GridId;
-use dentlab_systems::prelude::{Simulation, TickSystems};
+use dentlab_systems::prelude::Simulation;
 use glam::IVec3;
 use std::collections::BTreeMap;
 use std::time::{Duration, Instant};
 
 const EDGE: i32 = 8;
 const CHUNK: usize = 512;
-
-/// The boxes of bones the tick's triggers wrote, copied by the system [`attach`] adds.
-#[derive(Resource, Default, Debug)]
-pub struct WireInputs {
-    /// Boxes of bones written this tick, per grid entity (inclusive).
-    pub dirty: Vec<(Entity, IVec3, IVec3)>,
-}
-
-fn record_touched(mut inputs: ResMut<WireInputs>, grids: Query<(Entity, &BoneStorage)>) {
-    for (e, bones) in &grids {
-        for &(lo, hi) in bones.touched() {
-            inputs.dirty.push((e, lo, hi));
-        }
-    }
-}
-
-/// Adds the copying system to `sim` (it reads the simulation and writes only
-/// [`WireInputs`]; the state hash never sees it).
-pub fn attach(sim: &mut Simulation) {
-    sim.world.init_resource::<WireInputs>();
-    sim.schedule.add_systems(
-        record_touched.after(TickSystems::Destruction).before(TickSystems::Constraints),
-    );
-}
 
 /// One tick's figures.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -199,10 +174,9 @@ fn chunk_of(b: IVec3) -> (IVec3, usize) {
 }
 
 impl WireMeasurer {
-    /// Attaches the copying systems to `sim` and takes its present bones as what clients
-    /// already have (a client joins with the world as it is: a snapshot or the scenario).
+    /// Takes `sim`'s present bones as what clients already have (a client joins with the
+    /// world as it is: a snapshot or the scenario).
     pub fn new(sim: &mut Simulation) -> Self {
-        attach(sim);
         let config = sim.world.resource::<SimulationConfiguration>().clone();
         let mut m = Self {
             grids: BTreeMap::new(),
@@ -233,14 +207,13 @@ impl WireMeasurer {
     /// quantised value changed, and SE1's boxes of the tick's dirty regions.
     pub fn after_tick(&mut self, sim: &mut Simulation, tick: u64, events: &[SimEvent]) -> TickWire {
         let start = Instant::now();
-        let mut inputs = std::mem::take(&mut *sim.world.resource_mut::<WireInputs>());
-        // The no-inversion pass's own writes, kept by each grid until the next tick.
+        // What the tick wrote: its triggers' boxes and the no-inversion pass's own, kept by
+        // each grid until the next tick.
+        let mut written: Vec<(Entity, IVec3, IVec3)> = Vec::new();
         {
             let mut q = sim.world.query::<(Entity, &BoneStorage)>();
             for (e, bones) in q.iter(&sim.world) {
-                for &(lo, hi) in bones.no_inversion_writes() {
-                    inputs.dirty.push((e, lo, hi));
-                }
+                written.extend(bones.written_last_tick().map(|(lo, hi)| (e, lo, hi)));
             }
         }
         let mut t = TickWire { events: events.len() as u64, ..Default::default() };
@@ -271,7 +244,7 @@ impl WireMeasurer {
         let mut changed: BTreeMap<u32, Vec<IVec3>> = BTreeMap::new();
         let mut dirty: BTreeMap<u32, Vec<IVec3>> = BTreeMap::new();
         let mut sent: BTreeMap<u32, Vec<(IVec3, [i8; 3])>> = BTreeMap::new();
-        let mut boxes = std::mem::take(&mut inputs.dirty);
+        let mut boxes = written;
         boxes.sort_by_key(|(e, lo, hi)| (*e, lo.to_array(), hi.to_array()));
         boxes.dedup();
         for (e, lo, hi) in &boxes {
@@ -348,10 +321,6 @@ impl WireMeasurer {
             t.bone_raw_bytes = encode_bones_raw(&msg).len() as u64;
             self.last_bones = Some(bytes);
         }
-        // Hand the emptied buffer back (its allocation is reused).
-        inputs.dirty = boxes;
-        inputs.dirty.clear();
-        *sim.world.resource_mut::<WireInputs>() = inputs;
         self.last = t;
         self.totals.add(&t);
         self.totals.time += start.elapsed();
