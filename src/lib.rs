@@ -2,6 +2,7 @@
 //! runner, the wgpu renderer and the interactive sandbox. The rules live in `dentlab_systems`, the data in
 //! `dentlab_components`; nothing here feeds back into them except through events.
 
+pub mod batch;
 pub mod calibrate;
 pub mod demo;
 pub mod formats;

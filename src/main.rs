@@ -1,6 +1,7 @@
 //! The `dentlab` command line.
 
 use clap::{Parser, Subcommand};
+use dentlab::batch::{self, Shard};
 use dentlab::render::View;
 use dentlab::render::headless::{PngOptions, render_scenario};
 use dentlab::runner::{RunOptions, dump_bones_json, format_report, run_scenario};
@@ -138,6 +139,16 @@ enum Command {
     Verify {
         /// Scenario files or directories.
         paths: Vec<PathBuf>,
+        /// Scenarios run at once (1 to 1024; default: every core).
+        #[arg(long, value_name = "N", value_parser = batch::parse_jobs)]
+        jobs: Option<usize>,
+        /// Run only shard I of N of the sorted scenario list: the Ith scenario and every Nth
+        /// after it (docs/batch.md).
+        #[arg(long, value_name = "I/N", value_parser = Shard::parse)]
+        shard: Option<Shard>,
+        /// Write the results as JSON (shards' results: `dentlab merge`).
+        #[arg(long, value_name = "FILE")]
+        json: Option<PathBuf>,
     },
     /// Run a scenario under N seeds; report per-bone mean and spread of the final offsets.
     Sweep {
@@ -146,10 +157,30 @@ enum Command {
         /// How many seeds, from the scenario's own (1 to 1,000,000).
         #[arg(long, default_value_t = 16)]
         seeds: u64,
-        /// Write every bone's statistics as JSON.
+        /// Write every bone's statistics as JSON (shards' statistics: `dentlab merge`).
         #[arg(long, value_name = "FILE")]
         json: Option<PathBuf>,
         /// Rows of the table (largest spread first).
+        #[arg(long, default_value_t = 15)]
+        top: usize,
+        /// Seeds run at once (1 to 1024; default: every core).
+        #[arg(long, value_name = "N", value_parser = batch::parse_jobs)]
+        jobs: Option<usize>,
+        /// Run only shard I of N of the seeds: the Ith seed and every Nth after it
+        /// (docs/batch.md).
+        #[arg(long, value_name = "I/N", value_parser = Shard::parse)]
+        shard: Option<Shard>,
+    },
+    /// Merge the --json results of a verify's or a sweep's shards into the report one run
+    /// would give (docs/batch.md).
+    Merge {
+        /// The shards' result files: every shard of the run, each once.
+        #[arg(required = true)]
+        files: Vec<PathBuf>,
+        /// Write the merged results (JSON, as one run's --json).
+        #[arg(short, long, value_name = "FILE")]
+        output: Option<PathBuf>,
+        /// For a sweep: rows of the table (largest spread first).
         #[arg(long, default_value_t = 15)]
         top: usize,
     },
@@ -447,6 +478,156 @@ fn check_save_state(
     None
 }
 
+/// A progress bar of `len` steps on standard error, drawn only on a terminal.
+fn progress_bar(len: u64) -> indicatif::ProgressBar {
+    let bar = indicatif::ProgressBar::new(len);
+    if !std::io::IsTerminal::is_terminal(&std::io::stderr()) {
+        bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+    }
+    bar
+}
+
+/// The worker threads of `--jobs` (default: every core), or the exit status of an error.
+fn workers(jobs: Option<usize>) -> Result<batch::Workers, ExitCode> {
+    batch::Workers::new(jobs.unwrap_or_else(batch::default_jobs)).map_err(|e| {
+        eprintln!("error: {e}");
+        ExitCode::from(2)
+    })
+}
+
+/// Checks before the runs that `json` can be written, rather than after them.
+fn check_output(json: Option<&std::path::Path>) -> Result<(), ExitCode> {
+    match json.map(dentlab::output::check_writable) {
+        Some(Err(e)) => {
+            eprintln!("error: {e}");
+            Err(ExitCode::from(2))
+        }
+        _ => Ok(()),
+    }
+}
+
+/// Writes a result file whole, then says so: `  WHAT written to PATH`.
+fn write_results(path: &std::path::Path, text: &str, what: &str) -> Result<(), ExitCode> {
+    if let Err(e) = dentlab::output::write_atomic(path, text.as_bytes()) {
+        eprintln!("error: {e}");
+        return Err(ExitCode::from(2));
+    }
+    println!("  {what} written to {}", path.display());
+    Ok(())
+}
+
+/// `dentlab verify [PATHS…] [--jobs N] [--shard I/N] [--json FILE]`.
+fn verify(
+    paths: Vec<PathBuf>,
+    jobs: Option<usize>,
+    shard: Option<Shard>,
+    json: Option<PathBuf>,
+) -> ExitCode {
+    let paths = if paths.is_empty() { vec![PathBuf::from("scenarios")] } else { paths };
+    // A path given that is not there is a typo to say, not an empty folder.
+    if let Some(missing) = paths.iter().find(|p| std::fs::metadata(p).is_err()) {
+        eprintln!("error: {}: no such file or directory", missing.display());
+        return ExitCode::from(2);
+    }
+    let files = find_scenarios(&paths);
+    if files.is_empty() {
+        eprintln!("error: no scenarios (*.ron) under {paths:?}");
+        return ExitCode::from(2);
+    }
+    if let Err(code) = check_output(json.as_deref()) {
+        return code;
+    }
+    let workers = match workers(jobs) {
+        Ok(w) => w,
+        Err(code) => return code,
+    };
+    let shard = shard.unwrap_or(Shard::WHOLE);
+    let bar = progress_bar(shard.len_of(files.len() as u64));
+    let run = batch::verify::run_verify(&files, shard, &workers, batch::ctrl_c_flag(), |e| {
+        bar.suspend(|| println!("{}", e.line()));
+        bar.inc(1);
+    });
+    bar.finish_and_clear();
+    print!("{}", run.totals_text());
+    if let Some(path) = json
+        && let Err(code) = write_results(&path, &run.to_json(), "results")
+    {
+        return code;
+    }
+    ExitCode::from(run.exit_code())
+}
+
+/// `dentlab sweep SCENARIO [--seeds N] [--json FILE] [--top K] [--jobs N] [--shard I/N]`.
+fn sweep(
+    scenario: &std::path::Path,
+    seeds: u64,
+    json: Option<PathBuf>,
+    top: usize,
+    jobs: Option<usize>,
+    shard: Option<Shard>,
+) -> ExitCode {
+    let loaded = match load_scenario(scenario) {
+        Ok(l) => l,
+        Err(e) => return input_error(e),
+    };
+    if let Err(e) = dentlab::runner::sweep_seeds(&loaded, seeds) {
+        return input_error(e);
+    }
+    if let Err(code) = check_output(json.as_deref()) {
+        return code;
+    }
+    let workers = match workers(jobs) {
+        Ok(w) => w,
+        Err(code) => return code,
+    };
+    let shard = shard.unwrap_or(Shard::WHOLE);
+    let bar = progress_bar(shard.len_of(seeds));
+    let stop = batch::ctrl_c_flag();
+    let run = batch::sweep::run_sweep(&loaded, seeds, shard, &workers, stop, |n| {
+        bar.set_position(n);
+    });
+    bar.finish_and_clear();
+    let run = match run {
+        Ok(r) => r,
+        Err(e) => return input_error(e),
+    };
+    print!("{}", run.report(top));
+    if let Some(path) = json
+        && let Err(code) = write_results(&path, &run.to_json(), "statistics")
+    {
+        return code;
+    }
+    ExitCode::from(run.exit_code())
+}
+
+/// `dentlab merge FILE… [-o OUT] [--top K]`: the report (and with `-o` the result file) of
+/// one run, exiting as that run would; 2 for files that are not the shards of one run.
+fn merge(files: &[PathBuf], output: Option<PathBuf>, top: usize) -> ExitCode {
+    if let Err(code) = check_output(output.as_deref()) {
+        return code;
+    }
+    let merged = match batch::merge::merge_files(files) {
+        Ok(m) => m,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    let (text, json, code, what) = match &merged {
+        batch::merge::Results::Verify(v) => (v.report(), v.to_json(), v.exit_code(), "results"),
+        batch::merge::Results::Sweep(s) => {
+            (s.report(top), s.to_json(), s.exit_code(), "statistics")
+        }
+    };
+    print!("{text}");
+    if let Some(path) = output
+        && let Err(code) = write_results(&path, &json, what)
+    {
+        return code;
+    }
+    ExitCode::from(code)
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let default = Command::Sandbox {
@@ -641,124 +822,11 @@ fn main() -> ExitCode {
             }
             if report.failures.is_empty() { ExitCode::SUCCESS } else { ExitCode::FAILURE }
         }
-        Command::Verify { paths } => {
-            let paths = if paths.is_empty() { vec![PathBuf::from("scenarios")] } else { paths };
-            // A path given that is not there is a typo to say, not an empty folder.
-            if let Some(missing) = paths.iter().find(|p| std::fs::metadata(p).is_err()) {
-                eprintln!("error: {}: no such file or directory", missing.display());
-                return ExitCode::from(2);
-            }
-            let files = find_scenarios(&paths);
-            if files.is_empty() {
-                eprintln!("error: no scenarios (*.ron) under {paths:?}");
-                return ExitCode::from(2);
-            }
-            let bar = indicatif::ProgressBar::new(files.len() as u64);
-            let (mut failed, mut invalid) = (0, 0);
-            for f in &files {
-                bar.set_message(f.display().to_string());
-                let opts = RunOptions { hash_every: Some(1), ..RunOptions::default() };
-                let outcome =
-                    load_scenario(f).and_then(|l| run_scenario(&l, &opts).map(|r| (l, r)));
-                // With a golden beside the scenario, every tick's hash is checked too.
-                let outcome = outcome.map(|(l, mut r)| {
-                    dentlab::runner::check_golden_ticks(f, l.scenario.seed, &mut r);
-                    (l, r)
-                });
-                let line = match outcome {
-                    Err(e) => {
-                        invalid += 1;
-                        format!("INVALID {e}")
-                    }
-                    Ok((_, r)) if !r.failures.is_empty() => {
-                        failed += 1;
-                        let first = r
-                            .first_divergent_tick
-                            .map(|t| format!(" (first divergent tick: {t})"))
-                            .unwrap_or_default();
-                        let details: Vec<String> =
-                            r.failures.iter().map(|x| format!("\n          {x}")).collect();
-                        format!("FAIL    {}{first}{}", f.display(), details.concat())
-                    }
-                    Ok((_, r)) => format!(
-                        "ok      {} ({} ticks, {:.0} ticks/s)",
-                        f.display(),
-                        r.ticks,
-                        r.ticks_per_second()
-                    ),
-                };
-                bar.suspend(|| println!("{line}"));
-                bar.inc(1);
-            }
-            bar.finish_and_clear();
-            println!(
-                "{} passed, {} failed, {} invalid",
-                files.len() - failed - invalid,
-                failed,
-                invalid
-            );
-            if invalid > 0 {
-                ExitCode::from(2)
-            } else if failed > 0 {
-                ExitCode::FAILURE
-            } else {
-                ExitCode::SUCCESS
-            }
+        Command::Verify { paths, jobs, shard, json } => verify(paths, jobs, shard, json),
+        Command::Sweep { scenario, seeds, json, top, jobs, shard } => {
+            sweep(&scenario, seeds, json, top, jobs, shard)
         }
-        Command::Sweep { scenario, seeds, json, top } => {
-            let loaded = match load_scenario(&scenario) {
-                Ok(l) => l,
-                Err(e) => return input_error(e),
-            };
-            if let Err(e) = dentlab::runner::sweep_seeds(&loaded, seeds) {
-                return input_error(e);
-            }
-            // The output can be written, checked before the runs rather than after them.
-            if let Some(Err(e)) = json.as_deref().map(dentlab::output::check_writable) {
-                eprintln!("error: {e}");
-                return ExitCode::from(2);
-            }
-            // Shown only on a terminal.
-            let bar = indicatif::ProgressBar::new(seeds);
-            if !std::io::IsTerminal::is_terminal(&std::io::stderr()) {
-                bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
-            }
-            let stats =
-                dentlab::runner::sweep_with_progress(&loaded, seeds, |n| bar.set_position(n));
-            bar.finish_and_clear();
-            let stats = match stats {
-                Ok(s) => s,
-                Err(e) => return input_error(e),
-            };
-            println!(
-                "{}: {} seeds from {}, {} bones moved",
-                loaded.scenario.name,
-                seeds,
-                loaded.scenario.seed,
-                stats.len()
-            );
-            let mut rows: Vec<_> = stats.iter().collect();
-            rows.sort_by(|a, b| b.spread_m.total_cmp(&a.spread_m).then(a.bone.cmp(&b.bone)));
-            println!("  {:>4} {:>16} {:>10} {:>10}", "grid", "bone", "mean (m)", "spread (m)");
-            for r in rows.iter().take(top) {
-                println!(
-                    "  {:>4} {:>16} {:>10.4} {:>10.4}",
-                    r.grid,
-                    format!("{:?}", r.bone),
-                    r.mean_len_m,
-                    r.spread_m
-                );
-            }
-            if let Some(path) = json {
-                let text = serde_json::to_string_pretty(&stats).expect("json");
-                if let Err(e) = dentlab::output::write_atomic(&path, text.as_bytes()) {
-                    eprintln!("error: {e}");
-                    return ExitCode::from(2);
-                }
-                println!("  statistics written to {}", path.display());
-            }
-            ExitCode::SUCCESS
-        }
+        Command::Merge { files, output, top } => merge(&files, output, top),
         Command::Import { blueprint, output, map } => import_blueprint(&blueprint, output, map),
         Command::Calibrate { config, png } => {
             let cfg = match config {

@@ -1,8 +1,8 @@
 //! Running a scenario headless: hashes, expectations, a per-trigger summary, bone dumps.
 
 use crate::scenario::{
-    Expectation, LoadedScenario, MAX_FILE_BYTES, ScenarioError, build_simulation, parse_hash,
-    read_text_file,
+    BuiltScenario, Expectation, LoadedScenario, MAX_FILE_BYTES, ScenarioError, build_simulation,
+    parse_hash, read_text_file,
 };
 use bevy_ecs::prelude::*;
 use dentlab_components::config::FieldIssue;
@@ -10,6 +10,7 @@ use dentlab_components::limits::{self, MAX_SWEEP_SEEDS};
 use dentlab_systems::prelude::*;
 use glam::IVec3;
 use std::fmt::Write as _;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 /// Options of one run.
@@ -162,6 +163,34 @@ pub fn run_scenario(
     loaded: &LoadedScenario,
     opts: &RunOptions,
 ) -> Result<RunReport, ScenarioError> {
+    let never = AtomicBool::new(false);
+    Ok(run_scenario_until(loaded, opts, &never)?.expect("never stopped"))
+}
+
+/// Runs `ticks` ticks of `built` (as [`BuiltScenario::run`]), checking `stop` before each:
+/// `false` if it was set and the run stopped at a tick boundary.
+pub fn run_until(
+    built: &mut BuiltScenario,
+    ticks: u64,
+    stop: &AtomicBool,
+    mut each: impl FnMut(u64, &mut Simulation),
+) -> bool {
+    for t in 0..ticks {
+        if stop.load(Ordering::Relaxed) {
+            return false;
+        }
+        built.run_range(t, t + 1, &mut each);
+    }
+    true
+}
+
+/// [`run_scenario`], stopping at the next tick boundary once `stop` is set: `None` then (a
+/// run cut short reports nothing).
+pub fn run_scenario_until(
+    loaded: &LoadedScenario,
+    opts: &RunOptions,
+    stop: &AtomicBool,
+) -> Result<Option<RunReport>, ScenarioError> {
     opts.validate(loaded)?;
     let mut built = build_simulation(loaded, opts.seed)?;
     add_phase_clock(&mut built.sim);
@@ -188,7 +217,7 @@ pub fn run_scenario(
     }
     let start = Instant::now();
     let (mut dropped, mut invalid, mut detonations) = (0u64, 0u64, 0u64);
-    built.run(ticks, |tick, sim| {
+    let finished = run_until(&mut built, ticks, stop, |tick, sim| {
         let w = &sim.world;
         dropped += w.resource::<EventStats>().dropped
             + w.resource::<ExplosionStats>().dropped
@@ -212,6 +241,9 @@ pub fn run_scenario(
             report.hashes.push((tick, sim.state_hash()));
         }
     });
+    if !finished {
+        return Ok(None);
+    }
     // The wire measurer works between ticks: its time is not the simulation's.
     report.elapsed = start.elapsed().saturating_sub(wire.totals.time);
     report.wire = wire.totals;
@@ -302,7 +334,7 @@ pub fn run_scenario(
             }
         }
     }
-    Ok(report)
+    Ok(Some(report))
 }
 
 /// The hash recorded after `tick` (the hashes are in tick order).
@@ -444,55 +476,17 @@ pub fn sweep(loaded: &LoadedScenario, seeds: u64) -> Result<Vec<BoneSpread>, Sce
 
 /// [`sweep`], calling `done(runs)` after each run. Memory is one accumulator per bone that
 /// moved, whatever the number of seeds (at most [`MAX_SWEEP_SEEDS`], see [`sweep_seeds`]).
+/// On one thread; `crate::batch::sweep::run_sweep` runs the seeds on several, or a shard of
+/// them, with the same statistics.
 pub fn sweep_with_progress(
     loaded: &LoadedScenario,
     seeds: u64,
-    mut done: impl FnMut(u64),
+    done: impl FnMut(u64),
 ) -> Result<Vec<BoneSpread>, ScenarioError> {
-    use std::collections::BTreeMap;
-    let range = sweep_seeds(loaded, seeds)?;
-    // Per bone, the sum of its offsets and of their squared lengths over the runs (a bone
-    // at rest in a run adds zero there); the BTreeMap keeps a canonical order.
-    let mut sums: BTreeMap<(u32, [i32; 3]), ([f64; 3], f64)> = BTreeMap::new();
-    for (run, seed) in range.enumerate() {
-        let mut built = build_simulation(loaded, Some(seed))?;
-        built.run(loaded.scenario.ticks, |_, _| {});
-        let sim = &mut built.sim;
-        let grids: Vec<(GridId, Entity)> = sim
-            .world
-            .query::<(Entity, &GridId)>()
-            .iter(&sim.world)
-            .map(|(e, id)| (*id, e))
-            .collect();
-        for (id, e) in grids {
-            for (b, v) in sim.bones(e).iter_nonzero() {
-                let (s, q) = sums.entry((id.0, b.to_array())).or_insert(([0.0; 3], 0.0));
-                let v = [f64::from(v.x), f64::from(v.y), f64::from(v.z)];
-                for (s, v) in s.iter_mut().zip(v) {
-                    *s += v;
-                }
-                *q += v.iter().map(|c| c * c).sum::<f64>();
-            }
-        }
-        done(run as u64 + 1);
-    }
-    let n = seeds as f64;
-    Ok(sums
-        .into_iter()
-        .map(|((grid, bone), (s, q))| {
-            let mean = s.map(|c| c / n);
-            let mean_sq: f64 = mean.iter().map(|c| c * c).sum();
-            // E|x − mean|² = E|x|² − |mean|².
-            let var = (q / n - mean_sq).max(0.0);
-            BoneSpread {
-                grid,
-                bone,
-                mean_m: mean.map(|c| c as f32),
-                mean_len_m: mean_sq.sqrt() as f32,
-                spread_m: var.sqrt() as f32,
-            }
-        })
-        .collect())
+    use crate::batch::{Shard, Workers, sweep::run_sweep};
+    let never = AtomicBool::new(false);
+    let run = run_sweep(loaded, seeds, Shard::WHOLE, &Workers::serial(), &never, done)?;
+    Ok(run.spreads())
 }
 
 /// How often goldens record the state hash: every tick for short runs, about 20 times a run
