@@ -46,7 +46,7 @@ fn print_rows(what: &str, unit: &str, count: usize, jobs: &[usize], secs: &[f64]
         Some(i) => {
             let r = secs[0] / secs[i];
             let verdict = if r >= TARGET { "met" } else { "MISSED" };
-            println!("  target: at least {TARGET}× with 2 threads: {r:.2}×, {verdict}");
+            println!("  target: at least {TARGET}× with 2 threads: {r:.3}×, {verdict}");
         }
         None => println!("  target: at least {TARGET}× with 2 threads: not measured (1 core)"),
     }
@@ -83,8 +83,17 @@ fn main() {
     if cores > 2 {
         jobs.push(cores);
     }
-    let (seeds, scenarios, reps) = if quick { (16, 8, 1) } else { (64, 16, 3) };
-    println!("batch runs: {cores} core(s) available; best of {reps} run(s) per thread count\n");
+    let (seeds, scenarios, reps) = if quick { (16, 8, 3) } else { (64, 16, 9) };
+    println!("batch runs: {cores} core(s) available; best of {reps} run(s) per thread count");
+    // Other processes on the cores lower the ratios: say how busy the machine was.
+    if let Some(load) = std::fs::read_to_string("/proc/loadavg")
+        .ok()
+        .as_deref()
+        .and_then(|l| l.split(' ').next().map(str::to_owned))
+    {
+        println!("load average before the runs (1 min): {load}");
+    }
+    println!();
     let never = AtomicBool::new(false);
 
     let hull = load_scenario(Path::new("scenarios/explosion_near_hull.ron")).unwrap();

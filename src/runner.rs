@@ -481,7 +481,7 @@ pub fn sweep(loaded: &LoadedScenario, seeds: u64) -> Result<Vec<BoneSpread>, Sce
 pub fn sweep_with_progress(
     loaded: &LoadedScenario,
     seeds: u64,
-    done: impl FnMut(u64),
+    done: impl FnMut(u64) + Send,
 ) -> Result<Vec<BoneSpread>, ScenarioError> {
     use crate::batch::{Shard, Workers, sweep::run_sweep};
     let never = AtomicBool::new(false);

@@ -381,6 +381,31 @@ fn a_stopped_sweep_reports_the_runs_done_and_says_it_is_partial() {
     })
     .unwrap();
     assert!(run.partial && (3..12).contains(&run.runs), "{}", run.runs);
+    // Seeds are handed out in order: the runs done are some of the first 8, and the sums are
+    // exactly theirs (a run stopped on the other thread adds nothing, and loses nothing).
+    let never = stop_never();
+    let per_seed: Vec<_> = (0..8)
+        .map(|k| {
+            let mut one = loaded.clone();
+            one.scenario.seed = 3 + k;
+            run_sweep(&one, 1, Shard::WHOLE, &Workers::serial(), &never, |_| {}).unwrap().bones
+        })
+        .collect();
+    let sum_of = |mask: u32| {
+        let mut total = std::collections::BTreeMap::new();
+        for (_, bones) in per_seed.iter().enumerate().filter(|(k, _)| mask >> k & 1 == 1) {
+            for (key, sums) in bones {
+                let slot: &mut dentlab::batch::sweep::BoneSums = total.entry(*key).or_default();
+                *slot = slot.checked_add(sums).unwrap();
+            }
+        }
+        total
+    };
+    let runs = u32::try_from(run.runs).unwrap();
+    assert!(
+        (0u32..256).filter(|m| m.count_ones() == runs).any(|m| sum_of(m) == run.bones),
+        "the partial sums are not those of {runs} of the first 8 seeds"
+    );
 }
 
 fn stop_never() -> AtomicBool {

@@ -74,7 +74,8 @@ impl<const LIMBS: usize, const LOW: u32> Fixed<LIMBS, LOW> {
     }
 
     /// Adds `m · 2^(e)` where `m · 2^e` lies on this type's grid and within its range (the
-    /// callers guarantee it: `f32` values and their squares).
+    /// callers guarantee it: `f32` values and their squares). Only the limbs it touches and
+    /// a carry or borrow past them change.
     fn add_scaled(&mut self, negative: bool, m: u64, e: i32) {
         if m == 0 {
             return;
@@ -88,15 +89,27 @@ impl<const LIMBS: usize, const LOW: u32> Fixed<LIMBS, LOW> {
             (m, shift as u32)
         };
         let (i, o) = ((shift / 64) as usize, shift % 64);
-        let mut t = [0u64; LIMBS];
-        if i < LIMBS {
-            t[i] = m << o;
+        if i >= LIMBS {
+            return;
         }
-        if o != 0 && i + 1 < LIMBS {
-            t[i + 1] = m >> (64 - o);
+        let parts = [m << o, if o == 0 { 0 } else { m >> (64 - o) }];
+        let mut carry = false;
+        let mut j = i;
+        while j < LIMBS && (j < i + 2 || carry) {
+            let part = if j < i + 2 { parts[j - i] } else { 0 };
+            let (v, c1, c2) = if negative {
+                let (v, c1) = self.limbs[j].overflowing_sub(part);
+                let (v, c2) = v.overflowing_sub(u64::from(carry));
+                (v, c1, c2)
+            } else {
+                let (v, c1) = self.limbs[j].overflowing_add(part);
+                let (v, c2) = v.overflowing_add(u64::from(carry));
+                (v, c1, c2)
+            };
+            self.limbs[j] = v;
+            carry = c1 || c2;
+            j += 1;
         }
-        let t = if negative { Self::negated(t) } else { t };
-        self.limbs = Self::add_limbs(&self.limbs, &t);
     }
 
     /// Adds `x` exactly. `x` must be an `f32`, or for [`SumSquaresF32`] the product of two

@@ -50,8 +50,8 @@ pub struct Workers {
 }
 
 impl Workers {
-    /// `jobs` worker threads (1..=[`MAX_JOBS`]); for 1, none: the calling thread runs
-    /// everything.
+    /// `jobs` threads at work (1..=[`MAX_JOBS`]): the calling thread and a pool of
+    /// `jobs − 1`; for 1, no pool.
     ///
     /// # Errors
     /// `jobs` out of range, or the threads could not be started.
@@ -63,12 +63,12 @@ impl Workers {
             return Ok(Self::serial());
         }
         let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(jobs)
+            .num_threads(jobs - 1)
             .thread_name(|i| format!("dentlab-batch-{i}"))
             // The main thread's stack size: a simulation runs the same on either.
             .stack_size(8 << 20)
             .build()
-            .map_err(|e| format!("cannot start {jobs} worker threads: {e}"))?;
+            .map_err(|e| format!("cannot start {} worker threads: {e}", jobs - 1))?;
         Ok(Self { pool: Some(pool) })
     }
 
@@ -79,17 +79,18 @@ impl Workers {
 
     /// How many runs go at once.
     pub fn jobs(&self) -> usize {
-        self.pool.as_ref().map_or(1, |p| p.current_num_threads())
+        self.pool.as_ref().map_or(1, |p| p.current_num_threads() + 1)
     }
 
     /// Runs `work(i)` for every `i` in `0..n`, handed out in index order to the threads as
-    /// they come free, and calls `each(i, result)` on the calling thread in index order as
-    /// soon as the results up to `i` are in (at most about one result per thread waits).
+    /// they come free (the calling thread is one of them), and calls `each(i, result)` in
+    /// index order as soon as the results up to `i` are in: on whichever thread finished the
+    /// last of them, one call at a time (at most about one result per thread waits).
     pub fn for_each_in_order<R: Send>(
         &self,
         n: usize,
         work: impl Fn(usize) -> R + Sync,
-        mut each: impl FnMut(usize, R),
+        mut each: impl FnMut(usize, R) + Send,
     ) {
         let Some(pool) = &self.pool else {
             for i in 0..n {
@@ -97,35 +98,39 @@ impl Workers {
             }
             return;
         };
+        /// The results waiting for the ones before them, and who reports them.
+        struct InOrder<R, F> {
+            waiting: std::collections::BTreeMap<usize, R>,
+            due: usize,
+            each: F,
+        }
         let next = AtomicUsize::new(0);
-        let (tx, rx) = std::sync::mpsc::channel::<(usize, R)>();
-        let (next, work) = (&next, &work);
-        std::thread::scope(|scope| {
-            scope.spawn(move || {
-                pool.scope(|s| {
-                    for _ in 0..pool.current_num_threads() {
-                        let tx = tx.clone();
-                        s.spawn(move |_| {
-                            loop {
-                                let i = next.fetch_add(1, Ordering::Relaxed);
-                                if i >= n || tx.send((i, work(i))).is_err() {
-                                    break;
-                                }
-                            }
-                        });
-                    }
-                });
-                drop(tx);
-            });
-            let mut waiting = std::collections::BTreeMap::new();
-            let mut due = 0;
-            for (i, r) in rx {
-                waiting.insert(i, r);
-                while let Some(r) = waiting.remove(&due) {
-                    each(due, r);
-                    due += 1;
+        let order = std::sync::Mutex::new(InOrder {
+            waiting: std::collections::BTreeMap::new(),
+            due: 0,
+            each: &mut each,
+        });
+        let worker = || {
+            loop {
+                let i = next.fetch_add(1, Ordering::Relaxed);
+                if i >= n {
+                    break;
+                }
+                let r = work(i);
+                let mut guard = order.lock().unwrap_or_else(|e| e.into_inner());
+                let o = &mut *guard;
+                o.waiting.insert(i, r);
+                while let Some(r) = o.waiting.remove(&o.due) {
+                    (o.each)(o.due, r);
+                    o.due += 1;
                 }
             }
+        };
+        pool.in_place_scope(|s| {
+            for _ in 0..pool.current_num_threads() {
+                s.spawn(|_| worker());
+            }
+            worker();
         });
     }
 }
@@ -288,5 +293,26 @@ mod tests {
         }
         assert!(Workers::new(0).is_err());
         assert!(Workers::new(1025).is_err());
+    }
+
+    #[test]
+    fn every_thread_of_the_pool_works_at_once() {
+        // 2 × jobs items of 50 ms each (sleeping: no core needed): all `jobs` threads are in
+        // `work` together at some point.
+        for jobs in [2, 8] {
+            let w = Workers::new(jobs).unwrap();
+            let (now, most) = (AtomicUsize::new(0), AtomicUsize::new(0));
+            w.for_each_in_order(
+                2 * jobs,
+                |_| {
+                    let n = now.fetch_add(1, Ordering::SeqCst) + 1;
+                    most.fetch_max(n, Ordering::SeqCst);
+                    std::thread::sleep(std::time::Duration::from_millis(50));
+                    now.fetch_sub(1, Ordering::SeqCst);
+                },
+                |_, ()| {},
+            );
+            assert_eq!(most.load(Ordering::SeqCst), jobs);
+        }
     }
 }

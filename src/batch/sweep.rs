@@ -1,18 +1,20 @@
 //! `dentlab sweep`: one scenario under many seeds, on every core, optionally one shard of the
 //! seed range; the per-bone statistics of the final offsets, as text and as JSON.
 //!
-//! Each seed's run is independent: the workers run them and hand back the bones that moved;
-//! their offsets are added into exact sums ([`super::exact`]), so the statistics do not
-//! depend on which thread ran what, nor on how the seeds were split into shards.
+//! Each seed's run is independent: the workers run them and add the final offsets of the
+//! bones that moved into their own exact sums ([`super::exact`]), added together at the end;
+//! so the statistics do not depend on which thread ran what, nor on how the seeds were split
+//! into shards.
 
 use super::exact::{SumF32, SumSquaresF32};
 use super::{EXIT_INTERRUPTED, RESULT_VERSION, Shard, Workers};
 use crate::runner::{BoneSpread, run_until, sweep_seeds};
-use crate::scenario::{LoadedScenario, ScenarioError, build_simulation};
+use crate::scenario::{BuiltScenario, LoadedScenario, ScenarioError, build_simulation};
 use bevy_ecs::prelude::Entity;
 use dentlab_systems::prelude::GridId;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
+use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
@@ -242,20 +244,20 @@ pub fn identity(loaded: &LoadedScenario, seeds: u64) -> Result<SweepIdentity, Sc
     })
 }
 
-/// One seed's run: the bones that moved, (grid, bone, offset).
-type Moved = Vec<(u32, [i32; 3], [f32; 3])>;
+/// Per bone that moved (grid id, lattice index), its sums.
+type Sums = BTreeMap<(u32, [i32; 3]), BoneSums>;
 
 enum SeedRun {
-    Done(Moved),
+    Done,
     /// Stopped, or not started after a stop or an error.
     NotRun,
     Failed(ScenarioError),
 }
 
 /// Runs `shard`'s seeds of a sweep of `seeds` from the scenario's own on `workers`, calling
-/// `done(runs)` on the calling thread after each run; once `stop` is set the runs in
-/// progress stop at their next tick and the result is partial. Memory is one [`BoneSums`]
-/// per bone that moved, whatever the number of seeds, and one run's bones per thread.
+/// `done(runs)` after each run (one call at a time, in order); once `stop` is set the runs in
+/// progress stop at their next tick and the result is partial. Memory is, per thread, one
+/// [`BoneSums`] per bone that moved, whatever the number of seeds, and up to two simulations.
 ///
 /// # Errors
 /// `seeds` out of range ([`sweep_seeds`]), or a run that cannot be built (the first, in seed
@@ -266,7 +268,7 @@ pub fn run_sweep(
     shard: Shard,
     workers: &Workers,
     stop: &AtomicBool,
-    mut done: impl FnMut(u64),
+    mut done: impl FnMut(u64) + Send,
 ) -> Result<SweepRun, ScenarioError> {
     let identity = identity(loaded, seeds)?;
     let first = identity.first_seed;
@@ -274,6 +276,9 @@ pub fn run_sweep(
     let total = shard.len_of(seeds);
     let start = Instant::now();
     let failed = AtomicBool::new(false);
+    // The sums each thread adds its runs into (one set per thread at work), added together
+    // at the end, each with the thread's last simulation.
+    let spare: Mutex<Vec<(Sums, Option<BuiltScenario>)>> = Mutex::new(Vec::new());
     let work = |i: usize| {
         if stop.load(Ordering::Relaxed) || failed.load(Ordering::Relaxed) {
             return SeedRun::NotRun;
@@ -281,14 +286,24 @@ pub fn run_sweep(
         // The i-th seed of the shard: index − 1 + i · count from the first (within the
         // range `sweep_seeds` checked, so no overflow).
         let k = shard.index - 1 + i as u64 * shard.count;
-        let mut built = match build_simulation(loaded, Some(first + k)) {
+        // This thread's sums, and the simulation of its last run, dropped only once the
+        // next one is built: the allocator reuses its memory rather than returning it and
+        // taking it again (a tenth of a small run's time).
+        let (mut sums, last) =
+            spare.lock().unwrap_or_else(|e| e.into_inner()).pop().unwrap_or_default();
+        let built = build_simulation(loaded, Some(first + k));
+        drop(last);
+        let give_back = |slot| spare.lock().unwrap_or_else(|e| e.into_inner()).push(slot);
+        let mut built = match built {
             Ok(b) => b,
             Err(e) => {
                 failed.store(true, Ordering::Relaxed);
+                give_back((sums, None));
                 return SeedRun::Failed(e);
             }
         };
         if !run_until(&mut built, ticks, stop, |_, _| {}) {
+            give_back((sums, None));
             return SeedRun::NotRun;
         }
         let sim = &mut built.sim;
@@ -298,11 +313,15 @@ pub fn run_sweep(
             .iter(&sim.world)
             .map(|(e, id)| (*id, e))
             .collect();
-        let mut moved = Vec::new();
+        // Added on this thread, into sums no other thread is adding to: exact, so which
+        // thread adds which run does not matter.
         for (id, e) in grids {
-            moved.extend(sim.bones(e).iter_nonzero().map(|(b, v)| (id.0, b.to_array(), v.into())));
+            for (b, v) in sim.bones(e).iter_nonzero() {
+                sums.entry((id.0, b.to_array())).or_default().add(v.into());
+            }
         }
-        SeedRun::Done(moved)
+        give_back((sums, Some(built)));
+        SeedRun::Done
     };
     let mut run = SweepRun {
         identity,
@@ -315,10 +334,7 @@ pub fn run_sweep(
     let mut error = None;
     let n = usize::try_from(total).unwrap_or(usize::MAX);
     workers.for_each_in_order(n, work, |_, r| match r {
-        SeedRun::Done(moved) => {
-            for (grid, bone, v) in moved {
-                run.bones.entry((grid, bone)).or_default().add(v);
-            }
+        SeedRun::Done => {
             run.runs += 1;
             done(run.runs);
         }
@@ -329,6 +345,17 @@ pub fn run_sweep(
     });
     if let Some(e) = error {
         return Err(e);
+    }
+    for (sums, _) in spare.into_inner().unwrap_or_else(|e| e.into_inner()) {
+        if run.bones.is_empty() {
+            run.bones = sums;
+            continue;
+        }
+        for (key, s) in sums {
+            let slot = run.bones.entry(key).or_default();
+            // At most 2²⁰ runs of f32 offsets: far inside the sums' range.
+            *slot = slot.checked_add(&s).expect("runs stay inside the sums' range");
+        }
     }
     run.partial = run.runs < total;
     run.elapsed = start.elapsed();

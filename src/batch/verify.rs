@@ -300,15 +300,15 @@ pub fn verify_one(index: u64, path: &std::path::Path, stop: &AtomicBool) -> Opti
     Some(entry)
 }
 
-/// Runs `shard`'s part of the sorted list `files` on `workers`, calling `each(entry)` on the
-/// calling thread for every scenario in list order as soon as the ones before it are done;
+/// Runs `shard`'s part of the sorted list `files` on `workers`, calling `each(entry)` for
+/// every scenario in list order (one call at a time) as soon as the ones before it are done;
 /// once `stop` is set the runs in progress stop at their next tick and the result is partial.
 pub fn run_verify(
     files: &[PathBuf],
     shard: Shard,
     workers: &Workers,
     stop: &AtomicBool,
-    mut each: impl FnMut(&VerifyEntry),
+    mut each: impl FnMut(&VerifyEntry) + Send,
 ) -> VerifyRun {
     let start = Instant::now();
     let total = files.len() as u64;
