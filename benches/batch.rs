@@ -4,8 +4,8 @@
 //! temporary folder). Target: at least 1.8× with 2 threads on 2 cores. It prints the
 //! ratios and whether the target was met; it never fails on a clock.
 //!
-//! Run with `cargo bench --bench batch` (`-- --quick` for 16 seeds and 8 scenarios, as CI
-//! does). Each timing is the best of several runs, the thread counts interleaved, so that a
+//! Run with `cargo bench --bench batch` (`-- --quick`, as CI does: the same 64 seeds and 16
+//! scenarios, fewer repetitions). Each timing is the best of several runs, the thread counts interleaved, so that a
 //! machine whose speed drifts slows them alike.
 #![allow(missing_docs)]
 
@@ -83,7 +83,8 @@ fn main() {
     if cores > 2 {
         jobs.push(cores);
     }
-    let (seeds, scenarios, reps) = if quick { (16, 8, 3) } else { (64, 16, 9) };
+    // The quick run measures the same batches (they take well under a second), fewer times.
+    let (seeds, scenarios, reps) = if quick { (64, 16, 5) } else { (64, 16, 9) };
     println!("batch runs: {cores} core(s) available; best of {reps} run(s) per thread count");
     // Other processes on the cores lower the ratios: say how busy the machine was.
     if let Some(load) = std::fs::read_to_string("/proc/loadavg")

@@ -167,6 +167,8 @@ fn model_bench(sizes: &[u64], samples: usize) {
         "{:<28} {:>12} {:>9} {:>12} {:>9} {:>7}  target",
         "scene", "cube tris", "cube ms", "model tris", "model ms", "ratio"
     );
+    // A ratio of two medians: at least 9 frames each, even in the quick run.
+    let samples = samples.max(9);
     for &n in sizes {
         let (cube, cube_tris) = solid_frame_ms(n, false, samples);
         let (model, model_tris) = solid_frame_ms(n, true, samples);
