@@ -307,8 +307,9 @@ fn the_sandbox_cost_panel_shows_both_encodings_beside_se1_boxes() {
     for label in ["events only", "bone state", "SE1 dense boxes", "B/tick", "B/event"] {
         assert!(h.query_by_label(label).is_some(), "{label} is shown");
     }
+    // The same number may show elsewhere too (a timing figure): any node with it will do.
     assert!(
-        h.query_by_label(&bytes.to_string()).is_some(),
+        h.query_all_by_label(&bytes.to_string()).next().is_some(),
         "the bone-state bytes, {bytes}, are shown"
     );
 }
